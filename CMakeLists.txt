@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.16)
+project(liquepipe LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(DOLFINX REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(MPI REQUIRED)
+
+# --- UFL forms -> C (ffcx), one file per physics, generated into the build tree
+find_program(FFCX ffcx REQUIRED)
+set(LIQUEPIPE_FORMS consolidation)
+set(LIQUEPIPE_FORM_SOURCES "")
+foreach(form ${LIQUEPIPE_FORMS})
+  add_custom_command(
+    OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/forms/${form}.c ${CMAKE_CURRENT_BINARY_DIR}/forms/${form}.h
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/forms
+    COMMAND ${FFCX} ${CMAKE_CURRENT_SOURCE_DIR}/forms/${form}.py -o ${CMAKE_CURRENT_BINARY_DIR}/forms
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/forms/${form}.py
+    COMMENT "ffcx: compiling forms/${form}.py"
+    VERBATIM)
+  list(APPEND LIQUEPIPE_FORM_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/forms/${form}.c)
+endforeach()
+
+# --- the library
+add_library(liquepipe_core
+  src/consolidation/Reconsolidation1D.cpp
+  src/io/Scene.cpp
+  src/io/ConsolidationScene.cpp
+  src/io/Results.cpp
+  src/app/consolidate.cpp
+  ${LIQUEPIPE_FORM_SOURCES})
+target_include_directories(liquepipe_core PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_BINARY_DIR}/forms)
+target_link_libraries(liquepipe_core PUBLIC dolfinx tomlplusplus::tomlplusplus
+  CLI11::CLI11 spdlog::spdlog MPI::MPI_CXX)
+target_compile_definitions(liquepipe_core PRIVATE
+  LIQUEPIPE_SCRIPTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scripts")
+set_source_files_properties(${LIQUEPIPE_FORM_SOURCES} PROPERTIES COMPILE_FLAGS "-O2 -w")
+
+add_executable(liquepipe src/app/main.cpp)
+target_link_libraries(liquepipe PRIVATE liquepipe_core)
+
+# --- tests
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,595 @@
+// liquepipe — gmsh-generated 2D meshes of a rigid pipe in a fluid domain.
+#include "PipeMeshes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <dolfinx/common/MPI.h>
+#include <dolfinx/fem/CoordinateElement.h>
+#include <dolfinx/graph/AdjacencyList.h>
+#include <dolfinx/io/cells.h>
+#include <dolfinx/io/xdmf_utils.h>
+#include <dolfinx/mesh/Mesh.h>
+#include <dolfinx/mesh/MeshTags.h>
+#include <dolfinx/mesh/Topology.h>
+#include <dolfinx/mesh/cell_types.h>
+
+#include <gmsh.h>
+
+namespace liquepipe::meshing
+{
+namespace
+{
+constexpr double pi = std::numbers::pi;
+
+// gmsh element type numbers (see gmsh's MSH format documentation).
+constexpr int gmsh_line2 = 1;
+constexpr int gmsh_triangle3 = 2;
+constexpr int gmsh_line3 = 8;
+constexpr int gmsh_triangle6 = 9;
+
+// Physical tag of the fluid surface; dolfinx only needs the cells, but a
+// physical surface keeps gmsh's element set well defined.
+constexpr int fluid_surface_tag = 1;
+
+//-----------------------------------------------------------------------------
+// Validation helpers: every message names the struct field, its value and
+// the allowed range, so that a scene file can be fixed without reading code.
+[[noreturn]] void fail(const std::string& msg)
+{
+  throw std::invalid_argument(msg);
+}
+
+std::string num(double v)
+{
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+void require_positive(const std::string& name, double v)
+{
+  if (!std::isfinite(v) or v <= 0)
+    fail(name + " = " + num(v) + " is invalid: it must be a finite number > 0 [m]");
+}
+
+void require_order(const std::string& name, int order)
+{
+  if (order != 1 and order != 2)
+  {
+    fail(name + " = " + std::to_string(order)
+         + " is invalid: allowed values are 1 (straight triangles) and 2 "
+           "(curved 6-node triangles)");
+  }
+}
+
+void require_segments(const std::string& name, int n)
+{
+  if (n < 8)
+  {
+    fail(name + " = " + std::to_string(n)
+         + " is invalid: it must be >= 8 (fewer edges do not resolve the "
+           "circle)");
+  }
+}
+
+/// Element size on the tank's pipe boundary [m].
+double tank_pipe_size(const TankGeometry& g)
+{
+  return pi * g.pipe_diameter / g.pipe_segments;
+}
+
+/// Element size on the annulus's inner circle [m].
+double annulus_inner_size(const AnnulusGeometry& g)
+{
+  return 2 * pi * g.inner_radius / g.inner_segments;
+}
+
+//-----------------------------------------------------------------------------
+/// Mesh data on rank 0 in dolfinx input ordering (empty on other ranks).
+struct RawMesh
+{
+  std::vector<double> x;              // (num_nodes, 2), row-major
+  std::vector<std::int64_t> cells;    // (num_cells, nodes_per_cell), dolfinx order
+  std::vector<std::int64_t> facets;   // (num_facets, nodes_per_facet), dolfinx order
+  std::vector<std::int32_t> facet_values; // BoundaryTag of each facet
+};
+
+/// RAII gmsh session: gmsh keeps global state, so it is opened and closed
+/// around every mesh build (gmsh 4.8 has no isInitialized to share one).
+class GmshSession
+{
+public:
+  explicit GmshSession(const std::string& model_name)
+  {
+    // Do not read the user's gmshrc: meshes must not depend on it.
+    gmsh::initialize(0, nullptr, false);
+    // initialize() switches terminal output on; the library must be silent.
+    gmsh::option::setNumber("General.Terminal", 0);
+    // Keep gmsh messages so that a failure can be reported with its cause.
+    gmsh::logger::start();
+    gmsh::model::add(model_name);
+  }
+  GmshSession(const GmshSession&) = delete;
+  GmshSession& operator=(const GmshSession&) = delete;
+  ~GmshSession()
+  {
+    try
+    {
+      gmsh::logger::stop();
+      gmsh::finalize();
+    }
+    catch (...)
+    {
+      // A destructor must not throw; gmsh state is discarded anyway.
+    }
+  }
+};
+
+/// @brief Add circle arcs from angle theta0 to theta1 (either direction)
+/// around centre point `c`, split so that each arc is < pi (a requirement
+/// of geo::addCircleArc) and carries a transfinite constraint giving
+/// exactly `n_edges` equal-angle edges in total.
+/// @param[in] first_point Existing point tag at theta0, or -1 to create it
+/// @param[in] last_point Existing point tag at theta1, or -1 to create it
+/// @return Arc curve tags in order from theta0 to theta1
+std::vector<int> add_arcs(int c, double cx, double cy, double r,
+                          double theta0, double theta1, int n_edges,
+                          int first_point, int last_point)
+{
+  const double sweep = theta1 - theta0;
+  // Pieces of at most a quarter turn (plus rounding of the edge counts)
+  // stay well below pi.
+  const int pieces = std::max(
+      1, static_cast<int>(std::ceil(std::abs(sweep) / (pi / 2) - 1e-12)));
+  auto point_at = [&](int edge_index)
+  {
+    const double t = theta0 + sweep * edge_index / n_edges;
+    return gmsh::model::geo::addPoint(cx + r * std::cos(t), cy + r * std::sin(t),
+                                      0.0);
+  };
+
+  std::vector<int> arcs;
+  int start = first_point >= 0 ? first_point : point_at(0);
+  for (int k = 0; k < pieces; ++k)
+  {
+    // Integer split of the edges: piece k covers edges [e0, e1).
+    const int e0 = n_edges * k / pieces;
+    const int e1 = n_edges * (k + 1) / pieces;
+    const int end = (k == pieces - 1 and last_point >= 0) ? last_point
+                                                           : point_at(e1);
+    const int arc = gmsh::model::geo::addCircleArc(start, c, end);
+    gmsh::model::geo::mesh::setTransfiniteCurve(arc, e1 - e0 + 1);
+    arcs.push_back(arc);
+    start = end;
+  }
+  return arcs;
+}
+
+/// @brief Add a full circle of `n_edges` equal edges around centre point
+/// `c`, starting (and closing) at its lowest point so that, for n_edges
+/// divisible by 4, nodes sit at the bottom, top and springlines (where
+/// contact and forces are of interest).
+/// @return Arc curve tags, counter-clockwise
+std::vector<int> add_circle(int c, double cx, double cy, double r, int n_edges)
+{
+  const int p = gmsh::model::geo::addPoint(cx, cy - r, 0.0);
+  return add_arcs(c, cx, cy, r, -pi / 2, 3 * pi / 2, n_edges, p, p);
+}
+
+/// @brief Background size field: `size_min` on `curves`, growing linearly
+/// with distance to `size_max` at `dist_max`, constant beyond.
+void set_size_field(const std::vector<int>& curves, double size_min,
+                    double size_max, double dist_max, int samples_per_curve)
+{
+  namespace field = gmsh::model::mesh::field;
+  const int dist = field::add("Distance");
+  field::setNumbers(dist, "CurvesList",
+                    std::vector<double>(curves.begin(), curves.end()));
+  // The distance is measured to sample points on the curves: sample finer
+  // than the boundary edges so that the field is smooth near the pipe.
+  field::setNumber(dist, "NumPointsPerCurve", samples_per_curve);
+
+  const int thr = field::add("Threshold");
+  field::setNumber(thr, "InField", dist);
+  field::setNumber(thr, "SizeMin", size_min);
+  field::setNumber(thr, "SizeMax", size_max);
+  field::setNumber(thr, "DistMin", 0.0);
+  field::setNumber(thr, "DistMax", dist_max);
+  field::setAsBackgroundMesh(thr);
+
+  // Only the field decides sizes (the transfinite pipe curves are
+  // prescribed separately): no sizes from points, curvature or from
+  // boundary extension, which would override the grading.
+  gmsh::option::setNumber("Mesh.MeshSizeExtendFromBoundary", 0);
+  gmsh::option::setNumber("Mesh.MeshSizeFromPoints", 0);
+  gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 0);
+}
+
+/// @brief Generate the 2D mesh of the current gmsh model and convert it to
+/// dolfinx input ordering.
+RawMesh generate_and_extract(int order)
+{
+  gmsh::model::mesh::generate(2);
+  if (order == 2)
+  {
+    // High-order nodes on curves are placed on the CAD curve, i.e. on the
+    // exact circle.
+    gmsh::model::mesh::setOrder(2);
+  }
+
+  const int cell_type = order == 1 ? gmsh_triangle3 : gmsh_triangle6;
+  const int line_type = order == 1 ? gmsh_line2 : gmsh_line3;
+  const int nodes_per_cell = order == 1 ? 3 : 6;
+  const int nodes_per_facet = order == 1 ? 2 : 3;
+
+  std::vector<std::size_t> element_tags, cell_nodes;
+  gmsh::model::mesh::getElementsByType(cell_type, element_tags, cell_nodes, -1);
+  if (cell_nodes.empty())
+    throw std::runtime_error("gmsh produced no triangles");
+
+  // All gmsh nodes (this includes e.g. arc centre points that no cell
+  // uses; those must not reach dolfinx).
+  std::vector<std::size_t> node_tags;
+  std::vector<double> coords, param;
+  gmsh::model::mesh::getNodes(node_tags, coords, param, -1, -1, false, false);
+  const std::size_t max_tag
+      = node_tags.empty() ? 0 : *std::max_element(node_tags.begin(), node_tags.end());
+  std::vector<std::int64_t> tag_to_pos(max_tag + 1, -1);
+  for (std::size_t i = 0; i < node_tags.size(); ++i)
+    tag_to_pos[node_tags[i]] = static_cast<std::int64_t>(i);
+
+  // Number the nodes used by cells contiguously (in gmsh tag order); this
+  // index is the "input global index" dolfinx uses for cells and facets.
+  std::vector<std::int64_t> tag_to_index(max_tag + 1, -1);
+  for (std::size_t t : cell_nodes)
+  {
+    if (t > max_tag or tag_to_pos[t] < 0)
+      throw std::runtime_error("gmsh cell refers to an unknown node");
+    tag_to_index[t] = 0;
+  }
+  RawMesh raw;
+  std::int64_t num_nodes = 0;
+  for (std::size_t t = 0; t <= max_tag; ++t)
+  {
+    if (tag_to_index[t] < 0)
+      continue;
+    tag_to_index[t] = num_nodes++;
+    const std::size_t p = tag_to_pos[t];
+    // gdim = 2: drop z (dolfinx takes the geometric dimension from xshape).
+    raw.x.push_back(coords[3 * p]);
+    raw.x.push_back(coords[3 * p + 1]);
+  }
+
+  std::vector<std::int64_t> cells(cell_nodes.size());
+  std::transform(cell_nodes.begin(), cell_nodes.end(), cells.begin(),
+                 [&](std::size_t t) { return tag_to_index[t]; });
+  raw.cells = dolfinx::io::cells::apply_permutation(
+      cells, {cells.size() / nodes_per_cell, std::size_t(nodes_per_cell)},
+      dolfinx::io::cells::perm_gmsh(dolfinx::mesh::CellType::triangle,
+                                    nodes_per_cell));
+
+  // Boundary line elements with the physical tag of their group.
+  std::vector<std::int64_t> facets;
+  gmsh::vectorpair groups;
+  gmsh::model::getPhysicalGroups(groups, 1);
+  for (auto [dim, tag] : groups)
+  {
+    std::vector<int> entities;
+    gmsh::model::getEntitiesForPhysicalGroup(dim, tag, entities);
+    for (int e : entities)
+    {
+      std::vector<std::size_t> line_tags, line_nodes;
+      gmsh::model::mesh::getElementsByType(line_type, line_tags, line_nodes, e);
+      for (std::size_t t : line_nodes)
+      {
+        if (t > max_tag or tag_to_index[t] < 0)
+          throw std::runtime_error("gmsh boundary line refers to a node of no cell");
+        facets.push_back(tag_to_index[t]);
+      }
+      raw.facet_values.insert(raw.facet_values.end(),
+                              line_nodes.size() / nodes_per_facet, tag);
+    }
+  }
+  raw.facets = dolfinx::io::cells::apply_permutation(
+      facets, {facets.size() / nodes_per_facet, std::size_t(nodes_per_facet)},
+      dolfinx::io::cells::perm_gmsh(dolfinx::mesh::CellType::interval,
+                                    nodes_per_facet));
+  return raw;
+}
+
+/// @brief Run `build_model` (gmsh geometry + size field) on rank 0, mesh,
+/// and distribute the result over `comm`.
+///
+/// gmsh errors on rank 0 are broadcast so that every rank throws instead
+/// of the others waiting forever in the collective mesh creation.
+template <typename F>
+Domain build_domain(MPI_Comm comm, int order, const std::string& name,
+                    F build_model, std::array<double, 2> centre, double radius)
+{
+  const int rank = dolfinx::MPI::rank(comm);
+  RawMesh raw;
+  std::string error;
+  if (rank == 0)
+  {
+    try
+    {
+      GmshSession session(name);
+      try
+      {
+        build_model();
+        gmsh::model::geo::synchronize();
+        raw = generate_and_extract(order);
+      }
+      catch (const std::exception&)
+      {
+        throw; // our own checks of gmsh's output
+      }
+      catch (...)
+      {
+        // gmsh 4.8 throws std::string (not std::exception) on errors; the
+        // logger holds the same message.
+        std::string last;
+        gmsh::logger::getLastError(last);
+        throw std::runtime_error(last.empty() ? "unknown gmsh error" : last);
+      }
+    }
+    catch (const std::exception& e)
+    {
+      error = e.what();
+      raw = RawMesh();
+    }
+    catch (...)
+    {
+      error = "unknown gmsh error";
+      raw = RawMesh();
+    }
+  }
+
+  int error_size = static_cast<int>(error.size());
+  MPI_Bcast(&error_size, 1, MPI_INT, 0, comm);
+  if (error_size > 0)
+  {
+    error.resize(error_size);
+    MPI_Bcast(error.data(), error_size, MPI_CHAR, 0, comm);
+    throw std::runtime_error("liquepipe::meshing: gmsh failed to mesh '" + name
+                             + "': " + error);
+  }
+
+  const int nodes_per_cell = order == 1 ? 3 : 6;
+  const std::size_t num_nodes = raw.x.size() / 2;
+  const dolfinx::fem::CoordinateElement cmap(dolfinx::mesh::CellType::triangle,
+                                             order);
+  auto mesh = std::make_shared<dolfinx::mesh::Mesh>(dolfinx::mesh::create_mesh(
+      comm, dolfinx::graph::regular_adjacency_list(std::move(raw.cells),
+                                                   nodes_per_cell),
+      cmap, raw.x, {num_nodes, 2}, dolfinx::mesh::GhostMode::none));
+
+  // Facet entities and facet->cell connectivity: needed by the tags below
+  // and by every ds integral.
+  const int tdim = mesh->topology().dim();
+  mesh->topology_mutable().create_entities(tdim - 1);
+  mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
+
+  // Map the facets (in input node indices, all on rank 0) to local vertex
+  // lists on the ranks that hold them.
+  auto [entities, values] = dolfinx::io::xdmf_utils::distribute_entity_data(
+      *mesh, tdim - 1, raw.facets, raw.facet_values);
+  auto facet_tags = std::make_shared<dolfinx::mesh::MeshTags<std::int32_t>>(
+      dolfinx::mesh::create_meshtags(
+          mesh, tdim - 1,
+          dolfinx::graph::regular_adjacency_list(std::move(entities), 2),
+          std::span<const std::int32_t>(values)));
+  facet_tags->name = "facet_tags";
+
+  return Domain{mesh, facet_tags, centre, radius};
+}
+} // namespace
+
+//-----------------------------------------------------------------------------
+void validate(const TankGeometry& g)
+{
+  require_positive("TankGeometry.width", g.width);
+  require_positive("TankGeometry.height", g.height);
+  require_positive("TankGeometry.pipe_diameter", g.pipe_diameter);
+  require_positive("TankGeometry.far_size", g.far_size);
+  require_segments("TankGeometry.pipe_segments", g.pipe_segments);
+  require_order("TankGeometry.order", g.order);
+  if (!std::isfinite(g.grading_distance) or g.grading_distance < 0)
+  {
+    fail("TankGeometry.grading_distance = " + num(g.grading_distance)
+         + " is invalid: it must be >= 0 [m] (0 selects 2*pipe_diameter)");
+  }
+  if (!std::isfinite(g.pipe_x) or !std::isfinite(g.pipe_y))
+  {
+    fail("TankGeometry pipe centre (pipe_x, pipe_y) = (" + num(g.pipe_x) + ", "
+         + num(g.pipe_y) + ") is invalid: it must be finite [m]");
+  }
+
+  // The pipe must keep at least one pipe-boundary element between itself
+  // and each tank boundary, otherwise gmsh produces degenerate cells (or
+  // the hole cuts the boundary).
+  const double r = 0.5 * g.pipe_diameter;
+  const double h = tank_pipe_size(g);
+  const std::string gap = " (the gap must be at least one pipe element, "
+                          "pi*pipe_diameter/pipe_segments = "
+                          + num(h) + " m)";
+  auto check_range = [&](const std::string& field, double v, double lo,
+                         double hi, const std::string& walls)
+  {
+    if (v < lo or v > hi)
+    {
+      fail("TankGeometry." + field + " = " + num(v)
+           + " puts the pipe (diameter " + num(g.pipe_diameter)
+           + ") outside or too close to " + walls + ": allowed range is ["
+           + num(lo) + ", " + num(hi) + "] m" + gap);
+    }
+  };
+  const double x_lo = r + h, x_hi = g.width - r - h;
+  const double y_lo = r + h, y_hi = g.height - r - h;
+  if (x_lo > x_hi)
+  {
+    fail("TankGeometry.width = " + num(g.width) + " is too small for "
+         "pipe_diameter = " + num(g.pipe_diameter) + ": need width >= "
+         + num(2 * (r + h)) + " m" + gap);
+  }
+  if (y_lo > y_hi)
+  {
+    fail("TankGeometry.height = " + num(g.height) + " is too small for "
+         "pipe_diameter = " + num(g.pipe_diameter) + ": need height >= "
+         + num(2 * (r + h)) + " m" + gap);
+  }
+  // For the half tank the line x = pipe_x is a symmetry line, not a wall,
+  // but the pipe must still lie inside the tank 0 <= x <= width.
+  check_range("pipe_x", g.pipe_x, x_lo, x_hi,
+              "the side walls x = 0 and x = width = " + num(g.width));
+  check_range("pipe_y", g.pipe_y, y_lo, y_hi,
+              "the bottom y = 0 and the free surface y = height = "
+                  + num(g.height));
+}
+
+//-----------------------------------------------------------------------------
+void validate(const AnnulusGeometry& g)
+{
+  require_positive("AnnulusGeometry.inner_radius", g.inner_radius);
+  require_positive("AnnulusGeometry.outer_radius", g.outer_radius);
+  require_positive("AnnulusGeometry.outer_size", g.outer_size);
+  require_segments("AnnulusGeometry.inner_segments", g.inner_segments);
+  require_order("AnnulusGeometry.order", g.order);
+  const double h = annulus_inner_size(g);
+  if (g.outer_radius < g.inner_radius + h)
+  {
+    fail("AnnulusGeometry.outer_radius = " + num(g.outer_radius)
+         + " is invalid: it must be >= inner_radius + 2*pi*inner_radius/"
+           "inner_segments = "
+         + num(g.inner_radius + h)
+         + " m (the gap must hold at least one pipe element)");
+  }
+}
+
+//-----------------------------------------------------------------------------
+Domain build_tank(MPI_Comm comm, const TankGeometry& g)
+{
+  // Every rank validates (cheap, deterministic), so all ranks throw the
+  // same std::invalid_argument before any collective call.
+  validate(g);
+  const double r = 0.5 * g.pipe_diameter;
+  const double h_pipe = tank_pipe_size(g);
+  const double grading
+      = g.grading_distance > 0 ? g.grading_distance : 2 * g.pipe_diameter;
+
+  auto build_model = [&]()
+  {
+    namespace geo = gmsh::model::geo;
+    const double W = g.width, H = g.height, px = g.pipe_x, py = g.pipe_y;
+    const int c = geo::addPoint(px, py, 0.0);
+    std::vector<int> pipe_arcs;
+    int surface = -1;
+    std::vector<int> bottoms, sides, tops, symmetry_lines;
+    if (!g.half)
+    {
+      const int p00 = geo::addPoint(0, 0, 0), p10 = geo::addPoint(W, 0, 0);
+      const int p11 = geo::addPoint(W, H, 0), p01 = geo::addPoint(0, H, 0);
+      bottoms = {geo::addLine(p00, p10)};
+      sides = {geo::addLine(p10, p11), geo::addLine(p01, p00)};
+      tops = {geo::addLine(p11, p01)};
+      const int outer = geo::addCurveLoop({bottoms[0], sides[0], tops[0], sides[1]});
+      pipe_arcs = add_circle(c, px, py, r, g.pipe_segments);
+      const int hole_loop = geo::addCurveLoop(pipe_arcs);
+      surface = geo::addPlaneSurface({outer, hole_loop});
+    }
+    else
+    {
+      // Half tank x >= pipe_x: one loop running bottom -> side wall -> free
+      // surface -> upper symmetry line -> half circle (top to bottom,
+      // clockwise) -> lower symmetry line.
+      const int a = geo::addPoint(px, 0, 0), b = geo::addPoint(W, 0, 0);
+      const int cc = geo::addPoint(W, H, 0), d = geo::addPoint(px, H, 0);
+      const int e = geo::addPoint(px, py + r, 0), f = geo::addPoint(px, py - r, 0);
+      bottoms = {geo::addLine(a, b)};
+      sides = {geo::addLine(b, cc)};
+      tops = {geo::addLine(cc, d)};
+      const int sym_top = geo::addLine(d, e);
+      const int n_half = (g.pipe_segments + 1) / 2;
+      pipe_arcs = add_arcs(c, px, py, r, pi / 2, -pi / 2, n_half, e, f);
+      const int sym_bottom = geo::addLine(f, a);
+      symmetry_lines = {sym_top, sym_bottom};
+      std::vector<int> loop = {bottoms[0], sides[0], tops[0], sym_top};
+      loop.insert(loop.end(), pipe_arcs.begin(), pipe_arcs.end());
+      loop.push_back(sym_bottom);
+      surface = geo::addPlaneSurface({geo::addCurveLoop(loop)});
+    }
+    geo::synchronize();
+
+    gmsh::model::addPhysicalGroup(2, {surface}, fluid_surface_tag);
+    gmsh::model::setPhysicalName(2, fluid_surface_tag, "fluid");
+    auto group = [](const std::vector<int>& curves, BoundaryTag tag,
+                    const std::string& label)
+    {
+      if (curves.empty())
+        return;
+      gmsh::model::addPhysicalGroup(1, curves, tag);
+      gmsh::model::setPhysicalName(1, tag, label);
+    };
+    group(bottoms, BoundaryTag::bottom, "bottom");
+    group(sides, BoundaryTag::side_wall, "side_wall");
+    group(tops, BoundaryTag::free_surface, "free_surface");
+    group(pipe_arcs, BoundaryTag::pipe, "pipe");
+    group(symmetry_lines, BoundaryTag::symmetry, "symmetry");
+
+    const int edges_per_arc = g.pipe_segments / 4 + 1;
+    set_size_field(pipe_arcs, h_pipe, g.far_size, grading, 8 * edges_per_arc);
+    gmsh::option::setNumber("Mesh.MeshSizeMax", std::max(h_pipe, g.far_size));
+  };
+
+  return build_domain(comm, g.order, g.half ? "half_tank" : "tank", build_model,
+                      {g.pipe_x, g.pipe_y}, r);
+}
+
+//-----------------------------------------------------------------------------
+Domain build_annulus(MPI_Comm comm, const AnnulusGeometry& g)
+{
+  validate(g);
+  const double a = g.inner_radius, b = g.outer_radius;
+  const double h_inner = annulus_inner_size(g);
+
+  auto build_model = [&]()
+  {
+    namespace geo = gmsh::model::geo;
+    const int c = geo::addPoint(0, 0, 0);
+    const std::vector<int> inner = add_circle(c, 0, 0, a, g.inner_segments);
+
+    // The outer wall is sized by the field (about outer_size), but a
+    // transfinite count keeps its edges of equal angle, which makes the
+    // polygonal (order 1) area predictable.
+    const int n_outer = std::max(
+        8, static_cast<int>(std::ceil(2 * pi * b / g.outer_size - 1e-9)));
+    const std::vector<int> outer = add_circle(c, 0, 0, b, n_outer);
+    const int surface = geo::addPlaneSurface(
+        {geo::addCurveLoop(outer), geo::addCurveLoop(inner)});
+    geo::synchronize();
+
+    gmsh::model::addPhysicalGroup(2, {surface}, fluid_surface_tag);
+    gmsh::model::setPhysicalName(2, fluid_surface_tag, "fluid");
+    gmsh::model::addPhysicalGroup(1, inner, BoundaryTag::pipe);
+    gmsh::model::setPhysicalName(1, BoundaryTag::pipe, "pipe");
+    gmsh::model::addPhysicalGroup(1, outer, BoundaryTag::outer_wall);
+    gmsh::model::setPhysicalName(1, BoundaryTag::outer_wall, "outer_wall");
+
+    const int edges_per_arc = g.inner_segments / 4 + 1;
+    set_size_field(inner, h_inner, g.outer_size, b - a, 8 * edges_per_arc);
+    gmsh::option::setNumber("Mesh.MeshSizeMax", std::max(h_inner, g.outer_size));
+  };
+
+  return build_domain(comm, g.order, "annulus", build_model, {0.0, 0.0}, a);
+}
+
+} // namespace liquepipe::meshing

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package that liquepipe's build, tests and plots need.
+# Idempotent: packages already present are left alone. Run as root (or with sudo).
+set -euo pipefail
+
+packages=(
+  # toolchain
+  g++ cmake make pkg-config git
+  # FEniCSx 0.5 stack: dolfinx C++ (pulls PETSc 3.18 with MUMPS/hypre, HDF5, MPI), basix, ffcx + UFL
+  libdolfinx-dev python3-ffcx python3-ufl python3-basix
+  # meshing (gmsh C++ API)
+  libgmsh-dev
+  # config, CLI, logging, tests
+  libtomlplusplus-dev libcli11-dev libspdlog-dev catch2
+  # MPI launcher
+  openmpi-bin
+  # optimised BLAS/LAPACK: without it MUMPS factorises ~2.3x slower (reference BLAS)
+  libopenblas0-pthread
+  # plots
+  python3-matplotlib python3-numpy
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} Debian packages already installed"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "setup: installing ${missing[*]}"
+$SUDO apt-get update -q
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,26 @@
+// liquepipe — the CLI subcommands as library functions (main.cpp only parses).
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <mpi.h>
+
+namespace liquepipe::app
+{
+
+/// Options shared by every subcommand.
+struct CommonOptions
+{
+  std::filesystem::path scene_file;
+  std::optional<std::filesystem::path> out_dir; ///< default results/<scene name>
+  bool quiet = false;
+  bool plots = true; ///< --no-plots turns the matplotlib step off
+};
+
+/// @brief `liquepipe consolidate SCENE.toml`: 1D re-consolidation (Eqs. 10–14).
+/// @return process exit code
+int consolidate(MPI_Comm comm, const CommonOptions& options);
+
+} // namespace liquepipe::app

@@ -1,0 +1,68 @@
+// liquepipe — command line entry point. Parses arguments and dispatches to the
+// subcommands in commands.h; all physics lives in the library.
+#include "commands.h"
+
+#include "../io/Results.h"
+#include "../io/Scene.h"
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <dolfinx/common/log.h>
+#include <petscsys.h>
+
+int main(int argc, char* argv[])
+{
+  CLI::App cli{"liquepipe: buried pipelines in liquefied, re-consolidating "
+               "sand (SI units throughout)"};
+  cli.require_subcommand(1);
+  liquepipe::app::CommonOptions opts;
+  auto add_common = [&opts](CLI::App* sub)
+  {
+    sub->add_option("scene", opts.scene_file, "scene file (TOML)")->required();
+    sub->add_option("--out", opts.out_dir,
+                    "results directory (default results/<scene name>)");
+    sub->add_flag("--quiet", opts.quiet, "only warnings and errors");
+    sub->add_flag("--no-plots", [&opts](std::int64_t) { opts.plots = false; },
+                  "skip the matplotlib plots");
+  };
+  auto* consolidate = cli.add_subcommand(
+      "consolidate", "1D post-liquefaction re-consolidation (paper Eqs. 10-14)");
+  add_common(consolidate);
+
+  try
+  {
+    cli.parse(argc, argv);
+  }
+  catch (const CLI::ParseError& e)
+  {
+    return cli.exit(e);
+  }
+
+  // dolfinx's own logging (loguru) stays at warnings; PETSc gets no options
+  // from the command line (CLI11 owns it) but reads PETSC_OPTIONS.
+  int fake_argc = 1;
+  char** fake_argv = argv;
+  dolfinx::init_logging(fake_argc, fake_argv);
+  PetscInitialize(&fake_argc, &fake_argv, nullptr, nullptr);
+  int code = 1;
+  {
+    MPI_Comm comm = MPI_COMM_WORLD;
+    int rank;
+    MPI_Comm_rank(comm, &rank);
+    liquepipe::io::init_logging(comm, opts.quiet);
+    try
+    {
+      if (*consolidate)
+        code = liquepipe::app::consolidate(comm, opts);
+    }
+    catch (const std::exception& e)
+    {
+      // Every rank reads the same scene and fails the same way: report once.
+      if (rank == 0)
+        std::fprintf(stderr, "liquepipe: error: %s\n", e.what());
+      code = 1;
+    }
+  }
+  PetscFinalize();
+  return code;
+}

@@ -1,0 +1,187 @@
+#include "Results.h"
+
+#include <cstdlib>
+#include <spdlog/sinks/null_sink.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <stdexcept>
+#include <system_error>
+
+#ifndef LIQUEPIPE_SCRIPTS_DIR
+#define LIQUEPIPE_SCRIPTS_DIR "scripts"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace liquepipe::io
+{
+
+void init_logging(MPI_Comm comm, bool quiet)
+{
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  spdlog::drop("liquepipe");
+  std::shared_ptr<spdlog::logger> log;
+  if (rank == 0)
+    log = spdlog::stdout_logger_mt("liquepipe");
+  else
+    log = std::make_shared<spdlog::logger>(
+        "liquepipe", std::make_shared<spdlog::sinks::null_sink_mt>());
+  if (rank != 0)
+    spdlog::register_logger(log);
+  log->set_pattern("[%H:%M:%S] %v");
+  log->set_level(quiet ? spdlog::level::warn : spdlog::level::info);
+  log->flush_on(spdlog::level::info);
+}
+
+std::shared_ptr<spdlog::logger> logger()
+{
+  auto log = spdlog::get("liquepipe");
+  if (!log)
+    log = spdlog::default_logger();
+  return log;
+}
+
+ResultsDirectory::ResultsDirectory(MPI_Comm comm, fs::path dir)
+    : _comm(comm), _dir(std::move(dir)), _staging(_dir / ".incomplete")
+{
+  MPI_Comm_rank(comm, &_rank);
+  int ok = 1;
+  std::string msg;
+  if (_rank == 0)
+  {
+    std::error_code ec;
+    fs::create_directories(_dir, ec);
+    if (!ec)
+    {
+      fs::remove_all(_staging, ec);
+      fs::create_directories(_staging, ec);
+    }
+    if (ec)
+    {
+      ok = 0;
+      msg = ec.message();
+    }
+  }
+  MPI_Bcast(&ok, 1, MPI_INT, 0, comm);
+  if (!ok)
+    throw std::runtime_error("cannot create the results directory '"
+                             + _staging.string() + "': " + msg
+                             + " (choose another --out DIR)");
+}
+
+ResultsDirectory::~ResultsDirectory()
+{
+  if (!_committed and _rank == 0)
+    logger()->warn("run incomplete: partial results are in {} (earlier "
+                   "results in {} are untouched)",
+                   _staging.string(), _dir.string());
+}
+
+fs::path ResultsDirectory::staged(const std::string& name) const
+{
+  return _staging / name;
+}
+
+fs::path ResultsDirectory::final_path(const std::string& name) const
+{
+  return _dir / name;
+}
+
+void ResultsDirectory::commit()
+{
+  MPI_Barrier(_comm);
+  if (_rank == 0)
+  {
+    for (auto& entry : fs::directory_iterator(_staging))
+    {
+      fs::path target = _dir / entry.path().filename();
+      std::error_code ec;
+      if (fs::is_directory(target))
+        fs::remove_all(target, ec);
+      fs::rename(entry.path(), target);
+    }
+    fs::remove(_staging);
+  }
+  _committed = true;
+  MPI_Barrier(_comm);
+}
+
+CsvWriter::CsvWriter(MPI_Comm comm, const fs::path& file,
+                     const std::vector<std::string>& columns)
+    : _ncols(columns.size())
+{
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  if (rank != 0)
+    return;
+  _f = std::fopen(file.c_str(), "w");
+  if (!_f)
+    throw std::runtime_error("cannot write '" + file.string() + "'");
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    std::fprintf(_f, "%s%s", i ? "," : "", columns[i].c_str());
+  std::fprintf(_f, "\n");
+}
+
+CsvWriter::~CsvWriter()
+{
+  if (_f)
+    std::fclose(_f);
+}
+
+void CsvWriter::row(const std::vector<double>& values)
+{
+  if (!_f)
+    return;
+  if (values.size() != _ncols)
+    throw std::logic_error("CsvWriter: row size does not match the header");
+  for (std::size_t i = 0; i < values.size(); ++i)
+    std::fprintf(_f, "%s%.12g", i ? "," : "", values[i]);
+  std::fprintf(_f, "\n");
+  std::fflush(_f);
+}
+
+void write_text(MPI_Comm comm, const fs::path& file, const std::string& text)
+{
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  if (rank != 0)
+    return;
+  std::FILE* f = std::fopen(file.c_str(), "w");
+  if (!f)
+    throw std::runtime_error("cannot write '" + file.string() + "'");
+  std::fputs(text.c_str(), f);
+  std::fclose(f);
+}
+
+bool run_plot_script(MPI_Comm comm, const std::string& script,
+                     const fs::path& dir, bool quiet)
+{
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  int ok = 0;
+  if (rank == 0)
+  {
+    const char* env = std::getenv("LIQUEPIPE_SCRIPTS_DIR");
+    fs::path path = fs::path(env ? env : LIQUEPIPE_SCRIPTS_DIR) / script;
+    // Debian's python3 has matplotlib; another python3 first on PATH may not.
+    std::string python
+        = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+    if (!fs::exists(path))
+      logger()->warn("plots skipped: {} not found (set LIQUEPIPE_SCRIPTS_DIR)",
+                     path.string());
+    else
+    {
+      std::string cmd = python + " '" + path.string() + "' '" + dir.string()
+                        + "'" + (quiet ? " > /dev/null" : "");
+      ok = std::system(cmd.c_str()) == 0;
+      if (!ok)
+        logger()->warn("plots skipped: '{}' failed (is python3-matplotlib "
+                       "installed? scripts/setup.sh installs it)",
+                       cmd);
+    }
+  }
+  MPI_Bcast(&ok, 1, MPI_INT, 0, comm);
+  return ok;
+}
+
+} // namespace liquepipe::io

@@ -1,0 +1,81 @@
+// liquepipe — results directories written atomically, CSV tables, logging.
+#pragma once
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <mpi.h>
+#include <spdlog/spdlog.h>
+
+namespace liquepipe::io
+{
+
+/// @brief Set up the "liquepipe" spdlog logger: rank 0 logs to stdout, other
+/// ranks are silent; `quiet` keeps only warnings and errors.
+void init_logging(MPI_Comm comm, bool quiet);
+
+/// @brief The project logger (valid after init_logging).
+std::shared_ptr<spdlog::logger> logger();
+
+/// @brief A results directory filled through a staging folder.
+///
+/// Files are written to DIR/.incomplete/ and moved into DIR only by commit(),
+/// so an interrupted or failed run never leaves a half-written file under its
+/// final name and never destroys results of an earlier run. Collective.
+class ResultsDirectory
+{
+public:
+  /// @brief Create DIR (if needed) and an empty staging folder in it.
+  ResultsDirectory(MPI_Comm comm, std::filesystem::path dir);
+  ~ResultsDirectory();
+
+  /// @brief Path of `name` inside the staging folder.
+  std::filesystem::path staged(const std::string& name) const;
+
+  /// @brief Final path of `name` (valid after commit()).
+  std::filesystem::path final_path(const std::string& name) const;
+
+  /// @brief Move every staged file into DIR (replacing older ones). Collective.
+  void commit();
+
+  /// The results directory.
+  const std::filesystem::path& dir() const { return _dir; }
+
+private:
+  MPI_Comm _comm;
+  int _rank;
+  std::filesystem::path _dir, _staging;
+  bool _committed = false;
+};
+
+/// @brief A CSV table written row by row (rank 0 only; other ranks no-op).
+class CsvWriter
+{
+public:
+  CsvWriter(MPI_Comm comm, const std::filesystem::path& file,
+            const std::vector<std::string>& columns);
+  ~CsvWriter();
+  CsvWriter(const CsvWriter&) = delete;
+  CsvWriter& operator=(const CsvWriter&) = delete;
+
+  /// @brief Append a row; size must match the header.
+  void row(const std::vector<double>& values);
+
+private:
+  std::FILE* _f = nullptr;
+  std::size_t _ncols;
+};
+
+/// @brief Write `text` to `file` on rank 0.
+void write_text(MPI_Comm comm, const std::filesystem::path& file,
+                const std::string& text);
+
+/// @brief Run a plotting script with Debian's python3 (rank 0). Returns false,
+/// with a warning, when python3/matplotlib or the script is unavailable.
+bool run_plot_script(MPI_Comm comm, const std::string& script,
+                     const std::filesystem::path& dir, bool quiet);
+
+} // namespace liquepipe::io

@@ -1,0 +1,33 @@
+find_package(Catch2 REQUIRED)
+
+add_executable(test_consolidation test_main.cpp test_consolidation.cpp)
+target_link_libraries(test_consolidation PRIVATE liquepipe_core Catch2::Catch2)
+target_compile_definitions(test_consolidation PRIVATE
+  LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+set(PY /usr/bin/python3)
+# Open MPI refuses to run as root (CI runs as root) and to place 2 ranks on a
+# machine it counts as 1 slot without these flags.
+if(NOT MPIEXEC_PREFLAGS)
+  set(MPIEXEC_PREFLAGS --allow-run-as-root --oversubscribe)
+endif()
+string(JOIN " " MPIRUN ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS})
+
+# Re-consolidation (paper Eqs. 10-14)
+add_test(NAME consolidation.terzaghi COMMAND test_consolidation "[terzaghi]~[convergence]")
+add_test(NAME consolidation.terzaghi_order COMMAND test_consolidation "[terzaghi][convergence]")
+add_test(NAME consolidation.eq13 COMMAND test_consolidation "[eq13]")
+add_test(NAME consolidation.scenes COMMAND test_consolidation "[scenes]~[convergence]")
+add_test(NAME consolidation.refinement COMMAND test_consolidation "[scenes][convergence]")
+add_test(NAME consolidation.mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_consolidation --rtol 1e-10
+          consolidate isochrones.csv timeseries.csv dissipation.csv)
+add_test(NAME cli.bad_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --good ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/bad_scenes)
+set_tests_properties(consolidation.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")

@@ -1,0 +1,85 @@
+#!/usr/bin/env python3
+"""CTest: bad scene files exit non-zero with one clear message on stderr that
+names the file, the key, the value and what is allowed; the results directory
+of an earlier run is left intact."""
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+
+def mutate(text, key, new_line):
+    """Replace the line assigning `key` (first match) by new_line ('' deletes)."""
+    pat = re.compile(rf"^{re.escape(key)}\s*=.*$", re.M)
+    assert pat.search(text), key
+    return pat.sub(new_line, text, count=1)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--liquepipe", required=True)
+    ap.add_argument("--good", required=True)
+    ap.add_argument("--work", required=True)
+    ap.add_argument("--command", default="consolidate")
+    a = ap.parse_args()
+    good = open(a.good).read()
+    shutil.rmtree(a.work, ignore_errors=True)
+    os.makedirs(a.work)
+
+    # (name, scene text or None for an unreadable file, words the message must contain)
+    cases = [
+        ("missing_key", mutate(good, "layer_thickness", ""),
+         ["soil.layer_thickness", "missing", "> 0"]),
+        ("misspelt_key", mutate(good, "layer_thickness", "layer_thicknes = 1.2"),
+         ["soil.layer_thicknes", "did you mean 'soil.layer_thickness'"]),
+        ("negative_H", mutate(good, "layer_thickness", "layer_thickness = -1.2"),
+         ["soil.layer_thickness", "-1.2", "out of range", "> 0"]),
+        ("alpha_too_large", mutate(good, "alpha", "alpha = 1.6"),
+         ["stiffness.alpha", "1.6", "0 <= alpha <= 1.5"]),
+        ("alpha_negative", mutate(good, "alpha", "alpha = -0.1"),
+         ["stiffness.alpha", "-0.1", "0 <= alpha <= 1.5"]),
+        ("unknown_law", mutate(good, "law", 'law = "kozeny"'),
+         ["permeability.law", '"kozeny"', '"adamidis2016"', '"constant"']),
+        ("non_numeric", mutate(good, "chi", 'chi = "seven hundred"'),
+         ["stiffness.chi", '"seven hundred"', "not a number"]),
+        ("bad_toml", good + "\n[broken\n", ["not valid TOML"]),
+        ("unreadable", None, ["cannot read"]),
+    ]
+    out_dir = os.path.join(a.work, "existing_results")
+    os.makedirs(out_dir)
+    marker = os.path.join(out_dir, "earlier_result.csv")
+    with open(marker, "w") as f:
+        f.write("t,u\n0,1\n")
+    failed = 0
+    for name, text, words in cases:
+        path = os.path.join(a.work, name + ".toml")
+        if text is not None:
+            with open(path, "w") as f:
+                f.write(text)
+        p = subprocess.run([a.liquepipe, a.command, path, "--out", out_dir, "--no-plots"],
+                           capture_output=True, text=True)
+        err = p.stderr.strip()
+        problems = []
+        if p.returncode == 0:
+            problems.append("exit code 0")
+        if len(err.splitlines()) != 1:
+            problems.append(f"{len(err.splitlines())} lines on stderr")
+        for w in [path] + words:
+            if w not in err:
+                problems.append(f"message lacks {w!r}")
+        if sorted(os.listdir(out_dir)) != ["earlier_result.csv"] or \
+                open(marker).read() != "t,u\n0,1\n":
+            problems.append(f"results directory changed: {os.listdir(out_dir)}")
+        status = "ok  " if not problems else "FAIL"
+        print(f"{status} {name}: exit {p.returncode}: {err}")
+        for pr in problems:
+            print(f"       {pr}")
+        failed += bool(problems)
+    print(f"{len(cases) - failed} passed, {failed} failed")
+    sys.exit(1 if failed else 0)
+
+
+if __name__ == "__main__":
+    main()
