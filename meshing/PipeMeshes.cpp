@@ -73,11 +73,14 @@ void require_order(const std::string& name, int order)
 
 void require_segments(const std::string& name, int n)
 {
-  if (n < 8)
+  // The upper bound keeps the integer edge arithmetic far from overflow
+  // and catches unit mistakes long before gmsh would run out of memory.
+  constexpr int max_segments = 100000;
+  if (n < 8 or n > max_segments)
   {
     fail(name + " = " + std::to_string(n)
-         + " is invalid: it must be >= 8 (fewer edges do not resolve the "
-           "circle)");
+         + " is invalid: allowed range is [8, " + std::to_string(max_segments)
+         + "] (fewer than 8 edges do not resolve the circle)");
   }
 }
 

@@ -55,8 +55,8 @@ struct TankGeometry
   /// tank with pipe_x = width/2; the mirror condition is not enforced, so
   /// the full tank modelled is [pipe_x - (width - pipe_x), width]).
   bool half = false;
-  /// Number of mesh edges on the full pipe circle (edge size pi*D/n). The
-  /// half circle uses ceil(n/2) edges.
+  /// Number of mesh edges on the full pipe circle, 8..100000 (edge size
+  /// pi*D/n). The half circle uses ceil(n/2) edges.
   int pipe_segments = 64;
   double far_size = 0.1; ///< element size far from the pipe [m]
   /// Distance from the pipe over which the size grows from the pipe size
@@ -73,10 +73,12 @@ struct AnnulusGeometry
 {
   double inner_radius = 0.5; ///< pipe radius a [m]
   double outer_radius = 1.0; ///< outer wall radius b [m]
-  /// Number of mesh edges on the pipe circle (edge size 2*pi*a/n); the
-  /// size grows linearly to outer_size at the outer wall.
+  /// Number of mesh edges on the pipe circle, 8..100000 (edge size
+  /// 2*pi*a/n); the size grows linearly to outer_size at the outer wall.
   int inner_segments = 64;
-  double outer_size = 0.1; ///< element size at the outer wall [m]
+  /// Element size at the outer wall [m]: the outer circle gets
+  /// max(8, ceil(2*pi*b/outer_size)) equal edges.
+  double outer_size = 0.1;
   int order = 2;           ///< geometry order (1 or 2), as TankGeometry
 };
 

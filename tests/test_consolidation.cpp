@@ -112,7 +112,8 @@ TEST_CASE("P1 converges at second order in space (Terzaghi, time error "
     q.initial_step = q.max_step = step;
     q.min_step = step / 10;
     q.step_growth = 1.0001;
-    q.target_change = 0.49;
+    q.target_change = 0.49;  // neither step criterion may interfere:
+    q.time_tolerance = 0.09; // the steps stay fixed
     Reconsolidation1D s(MPI_COMM_SELF, q);
     s.advance_to(t);
     return std::vector<double>(s.nodal_excess_pore_pressure());
@@ -249,8 +250,9 @@ TEST_CASE("Nonlinear scenes converge under mesh and time-step refinement",
           "[scenes][convergence]")
 {
   // Error of the shipped resolution and of half of it against a reference
-  // with 4x the cells and 1/4 of the target change per step; the shipped
-  // resolution must be within 1 % of gamma'H and closer than the coarse one.
+  // with 4x the cells and 1/4 of the time step (time_tolerance / 16: the
+  // local error of backward Euler is O(dt^2)); the shipped resolution must be
+  // within 1 % of gamma'H and closer than the coarse one.
   for (const char* file : {"horsten2016_sample2.toml",
                            "adamidis2016_oa2eq2.toml", "towhata1999.toml"})
   {
@@ -260,7 +262,8 @@ TEST_CASE("Nonlinear scenes converge under mesh and time-step refinement",
     {
       ConsolidationParameters q = p;
       q.cells = int(std::lround(p.cells * f));
-      q.target_change = p.target_change / f;
+      q.target_change = std::min(0.49, p.target_change / f);
+      q.time_tolerance = std::min(0.09, p.time_tolerance / (f * f));
       q.initial_step = p.initial_step / f;
       return q;
     };

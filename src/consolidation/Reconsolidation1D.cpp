@@ -74,6 +74,8 @@ void ConsolidationParameters::validate() const
   require(step_growth > 1, "step_growth must be > 1");
   require(target_change > 0 and target_change < 1,
           "target_change must be in (0, 1)");
+  require(time_tolerance > 0 and time_tolerance < 1,
+          "time_tolerance must be in (0, 1)");
   require(max_step_failures >= 1 and newton_max_iterations >= 1,
           "iteration limits must be >= 1");
   require(newton_tolerance > 0, "newton_tolerance must be > 0");
@@ -99,7 +101,8 @@ std::string ConsolidationParameters::describe() const
     s << "  stiffness: constant E_oed = " << oedometer_stiffness << " Pa\n";
   s << "  mesh: " << cells << " P1 cells, grading " << mesh_grading << "\n"
     << "  steps: initial " << initial_step << " s, max " << max_step
-    << " s, target change " << target_change << " gamma'H, growth "
+    << " s, local error " << time_tolerance << " gamma'H, max change "
+    << target_change << " gamma'H, growth "
     << step_growth << "\n"
     << "  Newton: tol " << newton_tolerance << " gamma'H, max "
     << newton_max_iterations << " iterations";
@@ -138,6 +141,9 @@ Reconsolidation1D::Reconsolidation1D(MPI_Comm comm,
   _u_previous = std::make_shared<Function<T>>(_V);
   _u_initial = std::make_shared<Function<T>>(_V);
   _du = std::make_shared<Function<T>>(_V);
+  _u_older = std::make_shared<Function<T>>(_V);
+  _psi_previous = std::make_shared<Function<T>>(_V);
+  _psi_initial = std::make_shared<Function<T>>(_V);
 
   const double gamma_b = _p.buoyant_unit_weight();
   const double ru = _p.initial_pore_pressure_ratio;
@@ -154,6 +160,11 @@ Reconsolidation1D::Reconsolidation1D(MPI_Comm comm,
   const double chi = janbu ? _p.chi : _p.oedometer_stiffness / _p.reference_stress;
   const double alpha = janbu ? _p.alpha : 0.0;
 
+  // Constant factors of Psi(s) = int_0^s ds'/E_oed(max(s', floor)).
+  const double floor = _p.sigma_v_eff_floor, sref = _p.reference_stress;
+  const double E_floor = chi * sref * std::pow(floor / sref, alpha);
+  const bool log_branch = std::abs(1.0 - alpha) < 1e-12;
+
   _dt = std::make_shared<Constant<T>>(_next_dt);
   auto c = [](double v) { return std::make_shared<const Constant<T>>(v); };
   const std::map<std::string, std::shared_ptr<const Constant<T>>> constants
@@ -168,9 +179,16 @@ Reconsolidation1D::Reconsolidation1D(MPI_Comm comm,
          {"chi", c(chi)},
          {"alpha", c(alpha)},
          {"sigma_ref", c(_p.reference_stress)},
-         {"sigma_floor", c(_p.sigma_v_eff_floor)}};
+         {"sigma_floor", c(floor)},
+         {"compliance_floor", c(1.0 / E_floor)},
+         {"compliance_coefficient", c(std::pow(sref, alpha - 1.0) / chi)},
+         {"floor_power", c(std::pow(floor, 1.0 - alpha))},
+         {"inverse_one_minus_alpha", c(log_branch ? 0.0 : 1.0 / (1.0 - alpha))},
+         {"log_branch", c(log_branch ? 1.0 : 0.0)}};
   const std::map<std::string, std::shared_ptr<const Function<T>>> coefficients
-      = {{"u", _u}, {"u_previous", _u_previous}, {"u_initial", _u_initial}};
+      = {{"u", _u},
+         {"psi_previous", _psi_previous},
+         {"psi_initial", _psi_initial}};
 
   auto make_form = [&](const ufcx_form* f,
                        std::vector<std::shared_ptr<const dolfinx::fem::FunctionSpace>>
@@ -243,6 +261,16 @@ Reconsolidation1D::Reconsolidation1D(MPI_Comm comm,
   for (std::size_t i = 0; i < _order.size(); ++i)
     _z_nodes[i] = z_all[_order[i]];
 
+  // Nodal compliance integral at t = 0 (u = u_initial now).
+  _psi_expression = std::make_shared<dolfinx::fem::Expression<T>>(
+      dolfinx::fem::create_expression<T>(
+          *expression_consolidation_compliance_integral, coefficients,
+          constants, _mesh));
+  _psi_initial->interpolate(*_psi_expression);
+  _psi_initial->x()->scatter_fwd();
+  std::copy(_psi_initial->x()->array().begin(), _psi_initial->x()->array().end(),
+            _psi_previous->x()->mutable_array().begin());
+
   // Output fields, filled by compiled UFL expressions (one source of truth for
   // the constitutive laws).
   const std::pair<const ufcx_expression*, const char*> outputs[]
@@ -307,7 +335,8 @@ void Reconsolidation1D::assemble_residual()
   VecGhostUpdateEnd(_b, ADD_VALUES, SCATTER_REVERSE);
 }
 
-int Reconsolidation1D::try_step(double dt, double& max_change)
+int Reconsolidation1D::try_step(double dt, double& max_change,
+                                double& error_estimate)
 {
   _dt->value = {dt};
   std::span<T> u = _u->x()->mutable_array();
@@ -316,6 +345,16 @@ int Reconsolidation1D::try_step(double dt, double& max_change)
   const double tol = _p.newton_tolerance * _p.buoyant_unit_weight()
                      * _p.layer_thickness;
 
+  // Predictor: linear extrapolation of the last accepted step (the
+  // consolidation front moves steadily), a better Newton start than u_n.
+  if (_previous_step > 0)
+  {
+    const double w = dt / _previous_step;
+    std::span<const T> u_old = _u_older->x()->array();
+    for (std::size_t i = 0; i < u.size(); ++i)
+      u[i] = u_prev[i] + w * (u_prev[i] - u_old[i]);
+  }
+  double previous_increment = 0;
   for (int it = 1; it <= _p.newton_max_iterations; ++it)
   {
     // Residual with the Dirichlet rows set to (u - 0), so that u -= dx
@@ -357,12 +396,32 @@ int Reconsolidation1D::try_step(double dt, double& max_change)
     _u->x()->scatter_fwd();
     if (global[1] > 0)
       break; // NaN or failed linear solve: reject the step
-    if (global[0] <= tol)
+    // Converged when the increment is below tolerance, or when quadratic
+    // convergence predicts the next one to be (|dx_k|^2/|dx_{k-1}| <= tol).
+    const bool predicted = it > 1 and global[0] < 0.1 * previous_increment
+                           and global[0] * global[0] / previous_increment <= tol;
+    previous_increment = global[0];
+    if (global[0] <= tol or predicted)
     {
-      double change = 0;
+      // Change per step, and the local error of backward Euler estimated by
+      // the distance to the linear predictor: u - u_pred ~ dt^2 u''; the
+      // local error is half of it.
+      double local_max[2] = {0.0, 0.0};
+      const double w = _previous_step > 0 ? dt / _previous_step : 0.0;
+      std::span<const T> u_old = _u_older->x()->array();
       for (std::int32_t i = 0; i < n_owned; ++i)
-        change = std::max(change, std::abs(u[i] - u_prev[i]));
-      MPI_Allreduce(&change, &max_change, 1, MPI_DOUBLE, MPI_MAX, _comm);
+      {
+        local_max[0] = std::max(local_max[0], std::abs(u[i] - u_prev[i]));
+        if (_previous_step > 0)
+        {
+          const double u_pred = u_prev[i] + w * (u_prev[i] - u_old[i]);
+          local_max[1] = std::max(local_max[1], 0.5 * std::abs(u[i] - u_pred));
+        }
+      }
+      double global_max[2];
+      MPI_Allreduce(local_max, global_max, 2, MPI_DOUBLE, MPI_MAX, _comm);
+      max_change = global_max[0];
+      error_estimate = global_max[1];
       return it;
     }
   }
@@ -401,10 +460,14 @@ AdvanceStats Reconsolidation1D::advance_one_step(double t_end)
       dt = remaining;
     const bool clipped = dt < _next_dt;
 
-    double max_change = 0;
-    const int its = try_step(dt, max_change);
-    const double ratio = max_change / (_p.target_change * u_ref);
-    const bool accept = its > 0 and ratio <= 2.0;
+    double max_change = 0, error_estimate = 0;
+    const int its = try_step(dt, max_change, error_estimate);
+    // Two step-size criteria, as ratios to their targets: the local
+    // truncation error (~dt^2) and, as a cap, the change of u_e per step (~dt).
+    const double ratio_change = max_change / (_p.target_change * u_ref);
+    const double ratio_error = error_estimate / (_p.time_tolerance * u_ref);
+    const double shrink = std::max(ratio_change, std::sqrt(ratio_error));
+    const bool accept = its > 0 and shrink <= 2.0;
     stats.newton_iterations += its > 0 ? its : _p.newton_max_iterations;
     if (!accept)
     {
@@ -414,7 +477,7 @@ AdvanceStats Reconsolidation1D::advance_one_step(double t_end)
                   _u->x()->mutable_array().begin());
       ++failures;
       ++stats.rejected;
-      _next_dt = its < 0 ? 0.25 * dt : dt * std::max(0.1, 0.8 / ratio);
+      _next_dt = its < 0 ? 0.25 * dt : dt * std::max(0.1, 0.8 / shrink);
       if (failures > _p.max_step_failures or _next_dt < _p.min_step)
       {
         std::ostringstream s;
@@ -439,15 +502,20 @@ AdvanceStats Reconsolidation1D::advance_one_step(double t_end)
     ++stats.steps;
     stats.last_step = dt;
     update_diagnostics(dt);
+    std::copy(_u_previous->x()->array().begin(), _u_previous->x()->array().end(),
+              _u_older->x()->mutable_array().begin());
     std::copy(_u->x()->array().begin(), _u->x()->array().end(),
               _u_previous->x()->mutable_array().begin());
+    _psi_previous->interpolate(*_psi_expression);
+    _psi_previous->x()->scatter_fwd();
+    _previous_step = dt;
     gather_nodal_values();
 
-    // Grow after an easy Newton solve, and size the step so that the change
-    // of u_e per step approaches the target (accuracy control).
+    // Grow after an easy Newton solve, and size the step so that the local
+    // error and the change per step approach their targets (accuracy control).
     double factor = its <= _p.newton_fast_iterations ? _p.step_growth : 1.0;
-    if (ratio > 0)
-      factor = std::min(factor, 0.9 / ratio);
+    if (shrink > 0)
+      factor = std::min(factor, 0.9 / shrink);
     factor = std::max(factor, 0.2);
     double proposal = dt * factor;
     if (clipped)

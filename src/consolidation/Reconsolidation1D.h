@@ -82,15 +82,18 @@ struct ConsolidationParameters
   double min_step = 1e-9;     ///< [s]; below it the solver gives up
   double max_step = 10.0;     ///< [s]
   double step_growth = 1.5;   ///< max growth factor after an easy step
-  /// Target max change of u_e per step, as a fraction of gamma' H: the step
-  /// is sized so that this is met (accuracy control).
-  double target_change = 0.01;
+  /// Target local truncation error of a backward-Euler step (max over the
+  /// nodes, estimated from the linear predictor), as a fraction of gamma' H:
+  /// the step size follows it (accuracy control).
+  double time_tolerance = 1e-4;
+  /// Cap on the change of u_e per step, as a fraction of gamma' H.
+  double target_change = 0.05;
   int max_step_failures = 12; ///< consecutive failed attempts before giving up
 
   // Newton
   int newton_max_iterations = 25;
   /// Converged when max |delta u_e| <= newton_tolerance * gamma' H
-  double newton_tolerance = 1e-10;
+  double newton_tolerance = 1e-9;
   /// Newton steps with at most this many iterations let the step grow
   int newton_fast_iterations = 4;
 
@@ -217,7 +220,7 @@ public:
 private:
   /// One backward-Euler step of size dt from the current state; returns the
   /// number of Newton iterations, or -1 on failure (state restored).
-  int try_step(double dt, double& max_change);
+  int try_step(double dt, double& max_change, double& error_estimate);
   void update_diagnostics(double dt_step);
   void assemble_residual();
   void gather_nodal_values();
@@ -230,7 +233,9 @@ private:
   std::shared_ptr<dolfinx::mesh::Mesh> _mesh;
   std::shared_ptr<dolfinx::fem::FunctionSpace> _V;
   std::shared_ptr<dolfinx::fem::Function<double>> _u, _u_previous, _u_initial,
-      _du;
+      _du, _u_older, _psi_previous, _psi_initial;
+  std::shared_ptr<dolfinx::fem::Expression<double>> _psi_expression;
+  double _previous_step = 0; // last accepted step [s], 0 before the first
   std::shared_ptr<dolfinx::fem::Constant<double>> _dt;
   std::shared_ptr<dolfinx::fem::Form<double>> _F, _J, _settlement_form,
       _settlement_small_form, _u_integral_form;

@@ -69,6 +69,8 @@ ConsolidationParameters read_consolidation_parameters(Scene& s)
                               "s (<= initial_step)"});
   p.step_growth = s.number(t + "step_growth", p.step_growth,
                            Range{1.0, 10.0, false, true, ""});
+  p.time_tolerance = s.number(t + "time_tolerance", p.time_tolerance,
+                              Range{0.0, 0.1, false, true, "(fraction of gamma' H)"});
   p.target_change = s.number(t + "target_change", p.target_change,
                              Range{0.0, 0.5, false, true, "(fraction of gamma' H)"});
   p.max_step_failures = int(s.integer(t + "max_failures", p.max_step_failures,
