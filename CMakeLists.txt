@@ -13,10 +13,12 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(MPI REQUIRED)
+find_library(GMSH_LIBRARY NAMES gmsh REQUIRED)
+find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 
 # --- UFL forms -> C (ffcx), one file per physics, generated into the build tree
 find_program(FFCX ffcx REQUIRED)
-set(LIQUEPIPE_FORMS consolidation)
+set(LIQUEPIPE_FORMS consolidation bingham_stokes)
 set(LIQUEPIPE_FORM_SOURCES "")
 foreach(form ${LIQUEPIPE_FORMS})
   add_custom_command(
@@ -35,12 +37,17 @@ add_library(liquepipe_core
   src/io/Scene.cpp
   src/io/ConsolidationScene.cpp
   src/io/Results.cpp
+  src/io/FlowScene.cpp
+  src/flow/BinghamStokes.cpp
+  meshing/PipeMeshes.cpp
   src/app/consolidate.cpp
+  src/app/drag.cpp
   ${LIQUEPIPE_FORM_SOURCES})
 target_include_directories(liquepipe_core PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_BINARY_DIR}/forms)
+  ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}
+  ${CMAKE_CURRENT_BINARY_DIR}/forms ${GMSH_INCLUDE_DIR})
 target_link_libraries(liquepipe_core PUBLIC dolfinx tomlplusplus::tomlplusplus
-  CLI11::CLI11 spdlog::spdlog MPI::MPI_CXX)
+  CLI11::CLI11 spdlog::spdlog MPI::MPI_CXX ${GMSH_LIBRARY})
 target_compile_definitions(liquepipe_core PRIVATE
   LIQUEPIPE_SCRIPTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scripts")
 set_source_files_properties(${LIQUEPIPE_FORM_SOURCES} PROPERTIES COMPILE_FLAGS "-O2 -w")

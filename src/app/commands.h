@@ -23,4 +23,9 @@ struct CommonOptions
 /// @return process exit code
 int consolidate(MPI_Comm comm, const CommonOptions& options);
 
+/// @brief `liquepipe drag SCENE.toml`: steady Bingham flow around a pipe at
+/// prescribed speeds (or Bingham numbers, or regularisation values); drag.csv.
+/// @return 0, or 2 if a case did not converge (its row is still written)
+int drag(MPI_Comm comm, const CommonOptions& options);
+
 } // namespace liquepipe::app

@@ -28,6 +28,9 @@ int main(int argc, char* argv[])
   auto* consolidate = cli.add_subcommand(
       "consolidate", "1D post-liquefaction re-consolidation (paper Eqs. 10-14)");
   add_common(consolidate);
+  auto* drag = cli.add_subcommand(
+      "drag", "steady Bingham flow around a pipe moving at prescribed speeds");
+  add_common(drag);
 
   try
   {
@@ -54,6 +57,8 @@ int main(int argc, char* argv[])
     {
       if (*consolidate)
         code = liquepipe::app::consolidate(comm, opts);
+      else if (*drag)
+        code = liquepipe::app::drag(comm, opts);
     }
     catch (const std::exception& e)
     {

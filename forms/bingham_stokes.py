@@ -1,0 +1,101 @@
+# liquepipe — regularised Bingham Stokes flow (paper Eqs. 1–3, 8 without
+# inertia), 2D plane strain, Taylor–Hood P2/P1 on curved (P2-geometry)
+# triangles. SI units.
+#
+# Stress (paper Eq. 2, with pressure p = -mean stress): sigma = -p I + s,
+# Eq. (3): s = tau_y e/|e| + 2 eta e  where |e| = sqrt(1/2 e:e), e = sym grad u.
+# With the shear rate gamma_dot = 2|e| = sqrt(2 e:e) this is s = 2 mu e with
+#     mu = eta + tau_y / gamma_dot,
+# which in simple shear gives back Eq. (1): tau = tau_y + eta gamma_dot.
+# The singular tau_y/gamma_dot is regularised (selectable, Constant `law`):
+#     0  Papanastasiou (1987): tau_y (1 - exp(-m gamma_dot)) / gamma_dot
+#     1  simple:               tau_y / (gamma_dot + epsilon)
+#     2  sqrt (Bercovier & Engelman 1980): tau_y / sqrt(gamma_dot^2 + epsilon^2)
+# Inertia is dropped: for the scenes of the paper Re = rho U D / eta < 1e-2
+# (U < 0.1 m/s, D < 0.2 m, eta > 300 Pa s), see demos/drag/README.md.
+from ufl import (Coefficient, Constant, FacetNormal, FiniteElement,
+                 FunctionSpace, Identity, Measure, Mesh, MixedElement,
+                 TestFunctions, TrialFunction, VectorElement, conditional,
+                 derivative, div, eq, exp, grad, gt, inner, split, sqrt, sym,
+                 triangle)
+
+coordinate_element = VectorElement("Lagrange", triangle, 2)
+mesh = Mesh(coordinate_element)
+
+P2 = VectorElement("Lagrange", triangle, 2)
+P1 = FiniteElement("Lagrange", triangle, 1)
+TH = MixedElement([P2, P1])
+
+W = FunctionSpace(mesh, TH)
+S = FunctionSpace(mesh, P1)
+w = Coefficient(W)           # (u [m/s], p [Pa]) at the current Newton iterate
+u, p = split(w)
+v, q = TestFunctions(W)
+dw = TrialFunction(W)
+
+viscosity = Coefficient(S)      # eta(x) [Pa s], Eq. (5)
+yield_stress = Coefficient(S)   # tau_y(x) [Pa], Eq. (4)
+
+density = Constant(mesh)              # rho [kg/m^3]
+gravity = Constant(mesh, shape=(2,))  # g [m/s^2], e.g. (0, -9.81)
+law = Constant(mesh)                  # regularisation, see above
+papanastasiou_m = Constant(mesh)      # m [s]
+epsilon = Constant(mesh)              # [1/s] for laws 1 and 2
+# Keeps gamma_dot > 0 (and its derivative finite) where the fluid is at rest
+# exactly, e.g. hydrostatics [1/s]; far below any rate of interest.
+strain_rate_floor = Constant(mesh)
+
+
+def strain_rate(u):
+    return sym(grad(u))
+
+
+def shear_rate(u):
+    """gamma_dot = 2 |e| = sqrt(2 e:e) [1/s], floored."""
+    e = strain_rate(u)
+    return sqrt(2.0 * inner(e, e) + strain_rate_floor**2)
+
+
+def plastic_viscosity(gd):
+    """Regularised tau_y / gamma_dot [Pa s]."""
+    papanastasiou = yield_stress * (1.0 - exp(-papanastasiou_m * gd)) / gd
+    simple = yield_stress / (gd + epsilon)
+    root = yield_stress / sqrt(gd**2 + epsilon**2)
+    return conditional(eq(law, 0.0), papanastasiou,
+                       conditional(eq(law, 1.0), simple, root))
+
+
+gamma_dot = shear_rate(u)
+effective_viscosity = viscosity + plastic_viscosity(gamma_dot)
+deviatoric_stress = 2.0 * effective_viscosity * strain_rate(u)
+
+# Residual (momentum tested with v, incompressibility with q) and its exact
+# Jacobian. Quadrature degree 4: P2 gradients are P1, times the nonlinear
+# viscosity on curved cells.
+dxq = Measure("dx", domain=mesh, metadata={"quadrature_degree": 4})
+F = (inner(deviatoric_stress, strain_rate(v)) - p * div(v) - q * div(u)
+     - density * inner(gravity, v)) * dxq
+J = derivative(F, w, dw)
+
+# Force on the pipe by the fluid as a traction integral: F = -int sigma n ds
+# with n the outward normal of the fluid (pointing into the pipe); the pipe
+# boundary carries facet tag 4 (meshing::BoundaryTag::pipe).
+n = FacetNormal(mesh)
+ds_pipe = Measure("ds", domain=mesh, subdomain_id=4,
+                  metadata={"quadrature_degree": 6})
+sigma = -p * Identity(2) + deviatoric_stress
+traction = -sigma * n
+traction_x = traction[0] * ds_pipe
+traction_y = traction[1] * ds_pipe
+
+# Dissipation rate [W/m]: the work rate of the drag, F_drag U (a check).
+dissipation = inner(deviatoric_stress, strain_rate(u)) * dxq
+
+# Cell fields for output: shear rate, effective viscosity, and the yielded
+# indicator |s| > tau_y (Eq. 3: |s| = mu gamma_dot in this notation).
+midpoint = [[1.0 / 3.0, 1.0 / 3.0]]
+yielded = conditional(gt(effective_viscosity * gamma_dot, yield_stress), 1.0, 0.0)
+
+forms = [F, J, traction_x, traction_y, dissipation]
+expressions = [(gamma_dot, midpoint), (effective_viscosity, midpoint),
+               (yielded, midpoint)]

@@ -1,0 +1,201 @@
+// liquepipe — regularised Bingham Stokes flow around a rigid pipe (paper
+// Eqs. 1–3, 8 without inertia), Taylor–Hood P2/P1, Newton with continuation.
+#pragma once
+
+#include "../../meshing/PipeMeshes.h"
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <mpi.h>
+#include <petscksp.h>
+
+namespace dolfinx::fem
+{
+template <typename T>
+class Function;
+template <typename T>
+class Form;
+template <typename T>
+class Constant;
+template <typename T>
+class Expression;
+template <typename T>
+class DirichletBC;
+class FunctionSpace;
+} // namespace dolfinx::fem
+namespace dolfinx::la::petsc
+{
+class Matrix;
+}
+
+namespace liquepipe
+{
+
+/// Regularisations of the singular tau_y/gamma_dot term of Eq. (3).
+enum class Regularization
+{
+  papanastasiou, ///< tau_y (1 - exp(-m gamma_dot))/gamma_dot, parameter m [s]
+  simple,        ///< tau_y/(gamma_dot + epsilon), parameter epsilon [1/s]
+  sqrt           ///< tau_y/sqrt(gamma_dot^2 + epsilon^2), parameter epsilon [1/s]
+};
+
+/// @brief Parameters of the Bingham flow solver, SI units.
+struct FlowParameters
+{
+  double density = 1876;                      ///< rho [kg/m^3] (18.4 kN/m^3 / g)
+  std::array<double, 2> gravity = {0, -9.81}; ///< [m/s^2]
+  Regularization regularization = Regularization::papanastasiou;
+  /// Target sharpness: m [s] (Papanastasiou) or epsilon [1/s] (simple, sqrt).
+  double regularization_parameter = 1e3;
+  /// gamma_dot floor keeping the exact-rest state differentiable [1/s].
+  double strain_rate_floor = 1e-12;
+
+  // Newton (per solve)
+  int newton_max_iterations = 30;   ///< per continuation stage
+  /// Converged when max|delta u| <= rtol max|u| and max|delta p| <= rtol max|p|.
+  double newton_rtol = 1e-9;
+  /// Looser tolerance of the intermediate continuation stages.
+  double stage_rtol = 1e-4;
+  bool line_search = true;          ///< backtracking on the residual norm
+
+  // Continuation in the regularisation (sharpness s = m or 1/epsilon)
+  bool continuation = true;
+  /// Sharpness of the first stage as s0 * gamma_ref (gamma_ref = |U|/D, the
+  /// nominal shear rate): 1 means m gamma_ref = 1 (almost Newtonian).
+  double continuation_start = 1.0;
+  double continuation_factor = 10; ///< first ratio between stages
+  double continuation_max_factor = 1000;
+  int continuation_max_stages = 60;
+
+  /// Linear solver: PETSc options prefix "flow_" (e.g. -flow_pc_type);
+  /// direct LU with this package by default.
+  std::string lu_package = "mumps";
+
+  /// @brief Throws std::invalid_argument naming the field.
+  void validate() const;
+  /// @brief Human-readable listing (printed at start-up).
+  std::string describe() const;
+};
+
+/// Force on the pipe by the fluid, per unit length, full pipe [N/m].
+struct PipeForce
+{
+  /// Variationally consistent: minus the residual tested with a rigid
+  /// translation of the pipe boundary (the more accurate, used downstream).
+  std::array<double, 2> reaction = {0, 0};
+  /// Integral of -sigma n over the pipe boundary.
+  std::array<double, 2> traction = {0, 0};
+};
+
+/// Statistics of one BinghamStokes::solve().
+struct FlowSolveStats
+{
+  bool converged = false;
+  int newton_iterations = 0;   ///< total over all stages
+  int stages = 0;              ///< continuation stages (1 = direct)
+  int rejected_stages = 0;     ///< stages retried with a smaller step
+  double final_parameter = 0;  ///< m or epsilon of the returned solution
+  double seconds = 0;          ///< wall time
+  std::string message;         ///< why it failed, if it did
+};
+
+/// @brief Steady Stokes flow of a regularised Bingham fluid around a rigid
+/// pipe moving with a prescribed velocity.
+///
+/// Viscosity and yield stress are P1 fields (set them uniformly or node by
+/// node, e.g. from p'(z, t) via Eqs. 4–7). Boundary conditions by facet tag:
+/// no-slip on bottom, side walls and outer wall; traction-free free surface;
+/// u_x = 0 on the symmetry line; rigid velocity (no-slip: rough pipe) on the
+/// pipe. Without a free surface the pressure is fixed to 0 at one point.
+/// The Jacobian's sparsity and the LU factorisation's symbolic analysis are
+/// reused across Newton iterations and solves.
+class BinghamStokes
+{
+public:
+  /// @brief Spaces, forms, boundary conditions and solver on `domain`.
+  /// @pre domain.mesh has P2 (curved) geometry
+  BinghamStokes(const meshing::Domain& domain, const FlowParameters& parameters);
+  ~BinghamStokes();
+  BinghamStokes(const BinghamStokes&) = delete;
+  BinghamStokes& operator=(const BinghamStokes&) = delete;
+
+  /// @brief Uniform viscosity eta [Pa s] and yield stress tau_y [Pa].
+  void set_uniform_rheology(double viscosity, double yield_stress);
+
+  /// The P1 viscosity field eta(x) [Pa s] (write its values, then solve).
+  dolfinx::fem::Function<double>& viscosity() { return *_viscosity; }
+  /// The P1 yield stress field tau_y(x) [Pa].
+  dolfinx::fem::Function<double>& yield_stress() { return *_yield_stress; }
+
+  /// @brief Rigid pipe velocity (U_x, U_y) [m/s] imposed on the pipe boundary.
+  void set_pipe_velocity(std::array<double, 2> velocity);
+
+  /// @brief Target regularisation parameter (m [s] or epsilon [1/s]).
+  void set_regularization_parameter(double value);
+
+  /// @brief Solve from the current state (warm start). A cold or failing
+  /// start uses continuation in the regularisation, if enabled.
+  FlowSolveStats solve();
+
+  /// @brief Force on the pipe from the last solve (collective).
+  PipeForce pipe_force();
+
+  /// @brief Viscous + plastic dissipation rate [W/m], full pipe domain.
+  double dissipation();
+
+  /// @brief Forget the solution (next solve is a cold start).
+  void reset();
+
+  /// @brief Output fields of the current state (collective): velocity (P2),
+  /// pressure (P2 interpolation of P1, matching the geometry for XDMF),
+  /// and cell fields shear rate, effective viscosity, yielded indicator.
+  std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>
+  output_fields();
+
+  /// Number of global unknowns.
+  std::int64_t num_dofs() const;
+  /// The mesh.
+  std::shared_ptr<dolfinx::mesh::Mesh> mesh() const { return _mesh; }
+  /// The parameters.
+  const FlowParameters& parameters() const { return _p; }
+  /// True if the domain is the half tank (forces are doubled to the full pipe).
+  bool half_domain() const { return _half; }
+
+private:
+  /// Newton at the current constants; returns iterations or -1.
+  int newton(double rtol, std::string& why);
+  void assemble_residual();
+  void set_sharpness(double s);
+  double sharpness_of(double parameter) const;
+  double parameter_of(double sharpness) const;
+
+  FlowParameters _p;
+  MPI_Comm _comm;
+  std::shared_ptr<dolfinx::mesh::Mesh> _mesh;
+  std::shared_ptr<dolfinx::mesh::MeshTags<std::int32_t>> _facet_tags;
+  std::shared_ptr<dolfinx::fem::FunctionSpace> _W, _S, _V, _Q2, _DG0;
+  std::shared_ptr<dolfinx::fem::Function<double>> _w, _w_saved, _dw,
+      _viscosity, _yield_stress, _pipe_velocity;
+  std::shared_ptr<dolfinx::fem::Constant<double>> _m, _epsilon;
+  std::shared_ptr<dolfinx::fem::Form<double>> _F, _J, _traction_x,
+      _traction_y, _dissipation;
+  std::vector<std::shared_ptr<dolfinx::fem::Expression<double>>> _cell_exprs;
+  std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> _bcs;
+  std::array<std::vector<std::int32_t>, 2> _pipe_dofs; // owned, per component
+  std::vector<std::int32_t> _velocity_dofs, _pressure_dofs; // owned dofs of W
+  std::unique_ptr<dolfinx::la::petsc::Matrix> _A;
+  Vec _b = nullptr, _dx = nullptr;
+  KSP _ksp = nullptr;
+  std::vector<double> _residual;
+  bool _half = false;
+  bool _has_solution = false;
+  double _pipe_diameter;
+  std::array<double, 2> _U = {0, 0};
+  double _target;   // target regularisation parameter
+  double _current;  // parameter of the stored solution
+};
+
+} // namespace liquepipe

@@ -1,0 +1,123 @@
+#include "FlowScene.h"
+
+#include <stdexcept>
+
+namespace liquepipe::io
+{
+
+DomainSpec read_domain(Scene& s)
+{
+  DomainSpec d;
+  d.kind = s.choice("domain.kind", std::nullopt, {"tank", "half_tank", "annulus"});
+  const Range pos = Range::positive("m");
+  if (d.kind == "annulus")
+  {
+    auto& a = d.annulus;
+    a.inner_radius = 0.5 * s.number("domain.pipe_diameter", std::nullopt, pos);
+    a.outer_radius = s.number("domain.outer_radius", std::nullopt, pos);
+    a.inner_segments = int(s.integer("domain.pipe_segments", a.inner_segments,
+                                     Range::between(8, 100000)));
+    a.outer_size = s.number("domain.outer_size", std::nullopt, pos);
+    a.order = 2;
+    try
+    {
+      meshing::validate(a);
+    }
+    catch (const std::invalid_argument& e)
+    {
+      throw SceneError(s.file() + ": [domain]: " + e.what());
+    }
+  }
+  else
+  {
+    auto& t = d.tank;
+    t.width = s.number("domain.width", std::nullopt, pos);
+    t.height = s.number("domain.height", std::nullopt, pos);
+    t.pipe_diameter = s.number("domain.pipe_diameter", std::nullopt, pos);
+    t.pipe_x = s.number("domain.pipe_x", t.width / 2, Range{});
+    t.pipe_y = s.number("domain.pipe_y", std::nullopt, Range{});
+    t.half = d.kind == "half_tank";
+    t.pipe_segments = int(s.integer("domain.pipe_segments", t.pipe_segments,
+                                    Range::between(8, 100000)));
+    t.far_size = s.number("domain.far_size", std::nullopt, pos);
+    t.grading_distance = s.number("domain.grading_distance", 0.0,
+                                  Range::at_least(0.0, "m (0: 2 D)"));
+    t.order = 2;
+    try
+    {
+      meshing::validate(t);
+    }
+    catch (const std::invalid_argument& e)
+    {
+      throw SceneError(s.file() + ": [domain]: " + e.what());
+    }
+  }
+  return d;
+}
+
+FlowParameters read_flow_parameters(Scene& s)
+{
+  FlowParameters p;
+  p.density = s.number("fluid.density", p.density, Range::at_least(0.0, "kg/m^3"));
+  auto g = s.numbers("fluid.gravity", std::vector<double>{0.0, -9.81},
+                     Range{-100, 100, true, true, "m/s^2"});
+  if (g.size() != 2)
+    s.fail("fluid.gravity", "must have 2 components [g_x, g_y]");
+  p.gravity = {g[0], g[1]};
+
+  const std::string law = s.choice("regularization.law", "papanastasiou",
+                                   {"papanastasiou", "simple", "sqrt"});
+  if (law == "papanastasiou")
+  {
+    p.regularization = Regularization::papanastasiou;
+    p.regularization_parameter
+        = s.number("regularization.m", 1e3, Range::positive("s"));
+  }
+  else
+  {
+    p.regularization = law == "simple" ? Regularization::simple
+                                       : Regularization::sqrt;
+    p.regularization_parameter
+        = s.number("regularization.epsilon", 1e-3, Range::positive("1/s"));
+  }
+  p.strain_rate_floor = s.number("regularization.strain_rate_floor",
+                                 p.strain_rate_floor, Range::positive("1/s"));
+
+  p.newton_max_iterations = int(s.integer(
+      "solver.newton_max_iterations", p.newton_max_iterations, Range::between(1, 1000)));
+  p.newton_rtol = s.number("solver.newton_rtol", p.newton_rtol,
+                           Range{0.0, 0.1, false, true, ""});
+  p.stage_rtol = s.number("solver.stage_rtol", p.stage_rtol,
+                          Range{0.0, 0.5, false, true, ""});
+  p.line_search = s.flag("solver.line_search", p.line_search);
+  p.continuation = s.flag("solver.continuation", p.continuation);
+  p.continuation_start = s.number("solver.continuation_start",
+                                  p.continuation_start, Range::positive());
+  p.continuation_factor = s.number("solver.continuation_factor",
+                                   p.continuation_factor,
+                                   Range{1.0, 1e6, false, true, ""});
+  p.continuation_max_factor = s.number(
+      "solver.continuation_max_factor", p.continuation_max_factor,
+      Range::at_least(p.continuation_factor, "(>= continuation_factor)"));
+  p.continuation_max_stages = int(s.integer(
+      "solver.continuation_max_stages", p.continuation_max_stages, Range::between(1, 1000)));
+  p.lu_package = s.choice("solver.lu_package", p.lu_package,
+                          {"mumps", "superlu_dist", "petsc"});
+  return p;
+}
+
+FluidSpec read_fluid(Scene& s)
+{
+  FluidSpec f;
+  f.viscosity = s.number("fluid.viscosity", std::nullopt, Range::positive("Pa s"));
+  f.yield_stress = s.number("fluid.yield_stress", 0.0, Range::at_least(0.0, "Pa"));
+  return f;
+}
+
+meshing::Domain build_domain(MPI_Comm comm, const DomainSpec& spec)
+{
+  return spec.kind == "annulus" ? meshing::build_annulus(comm, spec.annulus)
+                                : meshing::build_tank(comm, spec.tank);
+}
+
+} // namespace liquepipe::io

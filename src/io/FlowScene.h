@@ -1,0 +1,47 @@
+// liquepipe — reading the flow parts of a scene ([domain], [fluid],
+// [regularization], [solver]) into parameter structs.
+#pragma once
+
+#include "../../meshing/PipeMeshes.h"
+#include "../flow/BinghamStokes.h"
+#include "Scene.h"
+
+#include <string>
+#include <variant>
+
+namespace liquepipe::io
+{
+
+/// @brief The geometry of a flow scene: a tank (full or half) or an annulus.
+struct DomainSpec
+{
+  std::string kind; ///< "tank", "half_tank" or "annulus"
+  meshing::TankGeometry tank;
+  meshing::AnnulusGeometry annulus;
+  double pipe_diameter() const
+  {
+    return kind == "annulus" ? 2 * annulus.inner_radius : tank.pipe_diameter;
+  }
+};
+
+/// Uniform rheology of a scene's fluid [Pa s], [Pa].
+struct FluidSpec
+{
+  double viscosity = 0;
+  double yield_stress = 0;
+};
+
+/// @brief Read [domain]; geometry errors (pipe outside the tank, touching a
+/// wall, non-positive sizes) are reported as SceneError before gmsh runs.
+DomainSpec read_domain(Scene& scene);
+
+/// @brief Read [fluid] (density, gravity) and [regularization], [solver].
+FlowParameters read_flow_parameters(Scene& scene);
+
+/// @brief Read the uniform viscosity and yield stress of [fluid].
+FluidSpec read_fluid(Scene& scene);
+
+/// @brief Build the mesh of a domain spec (collective).
+meshing::Domain build_domain(MPI_Comm comm, const DomainSpec& spec);
+
+} // namespace liquepipe::io
