@@ -15,9 +15,9 @@
 # (U < 0.1 m/s, D < 0.2 m, eta > 300 Pa s), see demos/drag/README.md.
 from ufl import (Coefficient, Constant, FacetNormal, FiniteElement,
                  FunctionSpace, Identity, Measure, Mesh, MixedElement,
-                 TestFunctions, TrialFunction, VectorElement, conditional,
-                 derivative, div, eq, exp, grad, gt, inner, split, sqrt, sym,
-                 triangle)
+                 TestFunctions, TrialFunction, VectorElement, as_tensor,
+                 conditional, derivative, div, eq, exp, grad, gt, inner, split,
+                 sqrt, sym, triangle)
 
 coordinate_element = VectorElement("Lagrange", triangle, 2)
 mesh = Mesh(coordinate_element)
@@ -96,6 +96,57 @@ dissipation = inner(deviatoric_stress, strain_rate(u)) * dxq
 midpoint = [[1.0 / 3.0, 1.0 / 3.0]]
 yielded = conditional(gt(effective_viscosity * gamma_dot, yield_stress), 1.0, 0.0)
 
-forms = [F, J, traction_x, traction_y, dissipation]
+# ---------------------------------------------------------------------------
+# Mixed (velocity, pressure, plastic stress) formulation, after Aposporidis,
+# Haber, Olshanskii & Veneziani (2011): the plastic stress is an unknown,
+# s = 2 eta e + tau_y L, and the regularised law becomes the constraint
+#     L g(gamma_dot) - 2 e h(gamma_dot) = 0    (tested with DG1 tensors),
+# Papanastasiou: g = gamma_dot/(1 - exp(-m gamma_dot)), h = 1; simple:
+# g = gamma_dot + epsilon, h = 1; sqrt: g = sqrt(gamma_dot^2 + epsilon^2),
+# h = 1. Newton on the mixed system linearises around an L that is not tied
+# to the current strain rate, and converges in far fewer iterations at sharp
+# regularisation than Newton on the primal form above. L is a symmetric
+# tensor stored as 3 DG1 components (L_xx, L_xy, L_yy).
+Lel = VectorElement("DG", triangle, 1, dim=3)
+THL = MixedElement([P2, P1, Lel])
+WL = FunctionSpace(mesh, THL)
+z = Coefficient(WL)
+uL, pL, lL = split(z)
+vL, qL, tL = TestFunctions(WL)
+dz = TrialFunction(WL)
+L = as_tensor([[lL[0], lL[1]], [lL[1], lL[2]]])
+Tt = as_tensor([[tL[0], tL[1]], [tL[1], tL[2]]])
+eL = strain_rate(uL)
+gdL = shear_rate(uL)
+# g >= 1/m or epsilon > 0 keeps the L-block of the Jacobian invertible in
+# rigid (unyielded) zones, where gamma_dot -> 0.
+g_law = conditional(eq(law, 0.0), gdL / (1.0 - exp(-papanastasiou_m * gdL)),
+                    conditional(eq(law, 1.0), gdL + epsilon,
+                                sqrt(gdL**2 + epsilon**2)))
+h_law = 1.0
+stress_L = 2.0 * viscosity * eL + yield_stress * L
+F_mixed = (inner(stress_L, strain_rate(vL)) - pL * div(vL) - qL * div(uL)
+           - density * inner(gravity, vL)
+           + inner(L * g_law - 2.0 * eL * h_law, Tt)) * dxq
+J_mixed = derivative(F_mixed, z, dz)
+sigma_L = -pL * Identity(2) + stress_L
+traction_mixed_x = (-sigma_L * n)[0] * ds_pipe
+traction_mixed_y = (-sigma_L * n)[1] * ds_pipe
+dissipation_mixed = inner(stress_L, eL) * dxq
+gamma_dot_mixed = shear_rate(uL)
+effective_viscosity_mixed = viscosity + plastic_viscosity(gamma_dot_mixed)
+yielded_mixed = conditional(
+    gt(effective_viscosity_mixed * gamma_dot_mixed, yield_stress), 1.0, 0.0)
+# Initial plastic stress from a velocity field (warm start of the mixed form).
+plastic_stress_of_velocity = as_tensor([2.0 * eL[0, 0] * h_law / g_law,
+                                        2.0 * eL[0, 1] * h_law / g_law,
+                                        2.0 * eL[1, 1] * h_law / g_law])
+dg1_points = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+
+forms = [F, J, traction_x, traction_y, dissipation,
+         F_mixed, J_mixed, traction_mixed_x, traction_mixed_y, dissipation_mixed]
 expressions = [(gamma_dot, midpoint), (effective_viscosity, midpoint),
-               (yielded, midpoint)]
+               (yielded, midpoint),
+               (gamma_dot_mixed, midpoint), (effective_viscosity_mixed, midpoint),
+               (yielded_mixed, midpoint),
+               (plastic_stress_of_velocity, dg1_points)]

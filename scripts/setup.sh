@@ -17,7 +17,7 @@ packages=(
   # optimised BLAS/LAPACK: without it MUMPS factorises ~2.3x slower (reference BLAS)
   libopenblas0-pthread
   # plots
-  python3-matplotlib python3-numpy
+  python3-matplotlib python3-numpy python3-h5py
 )
 
 missing=()

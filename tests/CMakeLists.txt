@@ -5,6 +5,11 @@ target_link_libraries(test_consolidation PRIVATE liquepipe_core Catch2::Catch2)
 target_compile_definitions(test_consolidation PRIVATE
   LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+add_executable(test_flow test_main.cpp test_flow.cpp)
+target_link_libraries(test_flow PRIVATE liquepipe_core Catch2::Catch2)
+target_compile_definitions(test_flow PRIVATE
+  LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 set(PY /usr/bin/python3)
 # Open MPI refuses to run as root (CI runs as root) and to place 2 ranks on a
 # machine it counts as 1 slot without these flags.
@@ -31,3 +36,24 @@ add_test(NAME cli.bad_scenes
           --good ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/bad_scenes)
 set_tests_properties(consolidation.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
+# Bingham flow around a pipe (paper Eqs. 1-3, 8)
+add_test(NAME flow.hydrostatics COMMAND test_flow "[hydrostatics]")
+add_test(NAME flow.annulus COMMAND test_flow "[annulus]")
+add_test(NAME flow.plastic_limit COMMAND test_flow "[plastic]")
+add_test(NAME flow.plastic_limit_full COMMAND test_flow "[plastic]")
+set_tests_properties(flow.plastic_limit_full PROPERTIES LABELS full
+  ENVIRONMENT "LIQUEPIPE_FULL=1")
+add_test(NAME flow.mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_drag --rtol 1e-8
+          --columns Fx,Fy,F_drag,Fx_traction,Fy_traction
+          drag drag.csv)
+set_tests_properties(flow.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+add_test(NAME cli.bad_drag_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe> --command drag
+          --good ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/bad_drag_scenes)

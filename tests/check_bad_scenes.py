@@ -29,7 +29,33 @@ def main():
     os.makedirs(a.work)
 
     # (name, scene text or None for an unreadable file, words the message must contain)
-    cases = [
+    generic = [
+        ("bad_toml", good + "\n[broken\n", ["not valid TOML"]),
+        ("unreadable", None, ["cannot read"]),
+    ]
+    drag_cases = lambda: [
+        ("missing_key", mutate(good, "viscosity", ""),
+         ["fluid.viscosity", "missing", "> 0"]),
+        ("misspelt_key", mutate(good, "viscosity", "viscosty = 1.0"),
+         ["fluid.viscosty", "did you mean 'fluid.viscosity'"]),
+        ("pipe_outside", mutate(good, "pipe_y", "pipe_y = 12.0"),
+         ["[domain]", "pipe_y", "12"]),
+        ("pipe_touching_surface", mutate(good, "pipe_y", "pipe_y = 9.5"),
+         ["[domain]", "pipe_y", "9.5"]),
+        ("zero_diameter", mutate(good, "pipe_diameter", "pipe_diameter = 0.0"),
+         ["domain.pipe_diameter", "0", "> 0"]),
+        ("negative_viscosity", mutate(good, "viscosity", "viscosity = -1.0"),
+         ["fluid.viscosity", "-1", "> 0"]),
+        ("negative_yield_stress", mutate(good, "yield_stress", "yield_stress = -5.0"),
+         ["fluid.yield_stress", "-5", ">= 0"]),
+        ("unknown_regularization", mutate(good, "law", 'law = "bingham"'),
+         ["regularization.law", '"bingham"', '"papanastasiou"', '"simple"', '"sqrt"']),
+        ("zero_mesh_size", mutate(good, "far_size", "far_size = 0.0"),
+         ["domain.far_size", "0", "> 0"]),
+        ("non_numeric", mutate(good, "m", 'm = "large"'),
+         ["regularization.m", '"large"', "not a number"]),
+    ]
+    consolidate_cases = lambda: [
         ("missing_key", mutate(good, "layer_thickness", ""),
          ["soil.layer_thickness", "missing", "> 0"]),
         ("misspelt_key", mutate(good, "layer_thickness", "layer_thicknes = 1.2"),
@@ -44,9 +70,8 @@ def main():
          ["permeability.law", '"kozeny"', '"adamidis2016"', '"constant"']),
         ("non_numeric", mutate(good, "chi", 'chi = "seven hundred"'),
          ["stiffness.chi", '"seven hundred"', "not a number"]),
-        ("bad_toml", good + "\n[broken\n", ["not valid TOML"]),
-        ("unreadable", None, ["cannot read"]),
     ]
+    cases = (drag_cases() if a.command == "drag" else consolidate_cases()) + generic
     out_dir = os.path.join(a.work, "existing_results")
     os.makedirs(out_dir)
     marker = os.path.join(out_dir, "earlier_result.csv")

@@ -28,6 +28,7 @@ def main():
     ap.add_argument("--scene", required=True)
     ap.add_argument("--work", required=True)
     ap.add_argument("--rtol", type=float, required=True)
+    ap.add_argument("--columns", default="", help="comma-separated columns to compare (default all)")
     ap.add_argument("command")
     ap.add_argument("files", nargs="+")
     a = ap.parse_args()
@@ -46,7 +47,8 @@ def main():
             failed = True
             continue
         worst = 0.0
-        for j in range(len(h1)):
+        wanted = a.columns.split(",") if a.columns else h1
+        for j in (h1.index(c) for c in wanted):
             scale = max(max(abs(r[j]) for r in r1), 1e-300)
             for x, y in zip((r[j] for r in r1), (r[j] for r in r2)):
                 d = abs(x - y) / max(abs(x), abs(y), 1e-6 * scale)

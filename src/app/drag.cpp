@@ -57,6 +57,7 @@ int drag(MPI_Comm comm, const CommonOptions& options)
     scene.fail("drag.speeds", "must hold exactly one speed when sweeping Bingham "
                               "numbers or regularization values");
   const bool xdmf = scene.flag("output.xdmf", true);
+  const bool plots = scene.flag("output.plots", true);
   scene.check_no_unknown_keys();
 
   // The cases: (U, tau_y, m-or-epsilon).
@@ -149,6 +150,8 @@ int drag(MPI_Comm comm, const CommonOptions& options)
   if (file)
     file->close();
   results.commit();
+  if (plots and options.plots)
+    io::run_plot_script(comm, "plot_drag.py", dir, options.quiet);
   log->info("done: {} case(s), {} failed; total {:.2f} s; results in {}",
             cases.size(), failures,
             std::chrono::duration<double>(clock::now() - t_start).count(),

@@ -77,7 +77,10 @@ std::string FlowParameters::describe() const
   s << "Bingham flow parameters (SI):\n"
     << "  rho = " << density << " kg/m3, g = (" << gravity[0] << ", "
     << gravity[1] << ") m/s2\n"
-    << "  regularisation: " << name_of(regularization) << ", "
+    << "  formulation: "
+    << (formulation == Formulation::mixed ? "mixed (u, p, plastic stress)"
+                                          : "primal (u, p)")
+    << "\n  regularisation: " << name_of(regularization) << ", "
     << (regularization == Regularization::papanastasiou ? "m = " : "epsilon = ")
     << regularization_parameter
     << (regularization == Regularization::papanastasiou ? " s" : " 1/s") << "\n"
@@ -87,7 +90,9 @@ std::string FlowParameters::describe() const
     << "  continuation: " << (continuation ? "on" : "off") << ", start "
     << continuation_start << " x nominal rate, factor " << continuation_factor
     << " (max " << continuation_max_factor << ")\n"
-    << "  linear solver: LU (" << lu_package << "), PETSc prefix flow_";
+    << "  linear solver: LU (" << lu_package << ")"
+    << (reuse_factorization ? ", lagged as GMRES preconditioner" : "")
+    << ", PETSc prefix flow_";
   return s.str();
 }
 
@@ -103,8 +108,12 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
     throw std::invalid_argument(
         "BinghamStokes needs a mesh with curved (order 2) geometry");
 
+  const bool mixed = _p.formulation == Formulation::mixed;
+  const char* state = mixed ? "z" : "w";
   _W = std::make_shared<FunctionSpace>(dolfinx::fem::create_functionspace(
-      functionspace_form_bingham_stokes_F, "w", _mesh));
+      mixed ? functionspace_form_bingham_stokes_F_mixed
+            : functionspace_form_bingham_stokes_F,
+      state, _mesh));
   _S = std::make_shared<FunctionSpace>(dolfinx::fem::create_functionspace(
       functionspace_form_bingham_stokes_F, "viscosity", _mesh));
   {
@@ -146,7 +155,7 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
          {"epsilon", _epsilon},
          {"strain_rate_floor", c(_p.strain_rate_floor)}};
   const std::map<std::string, std::shared_ptr<const Function<T>>> coefficients
-      = {{"w", _w}, {"viscosity", _viscosity}, {"yield_stress", _yield_stress}};
+      = {{state, _w}, {"viscosity", _viscosity}, {"yield_stress", _yield_stress}};
   auto tdim = _mesh->topology().dim();
   _mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
   const std::map<dolfinx::fem::IntegralType,
@@ -159,16 +168,42 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
     return std::make_shared<dolfinx::fem::Form<T>>(dolfinx::fem::create_form<T>(
         *f, spaces, coefficients, constants, subdomains, _mesh));
   };
-  _F = make_form(form_bingham_stokes_F, {_W});
-  _J = make_form(form_bingham_stokes_J, {_W, _W});
-  _traction_x = make_form(form_bingham_stokes_traction_x, {});
-  _traction_y = make_form(form_bingham_stokes_traction_y, {});
-  _dissipation = make_form(form_bingham_stokes_dissipation, {});
-  for (auto e : {expression_bingham_stokes_gamma_dot,
-                 expression_bingham_stokes_effective_viscosity,
-                 expression_bingham_stokes_yielded})
+  if (mixed)
+  {
+    _F = make_form(form_bingham_stokes_F_mixed, {_W});
+    _J = make_form(form_bingham_stokes_J_mixed, {_W, _W});
+    _traction_x = make_form(form_bingham_stokes_traction_mixed_x, {});
+    _traction_y = make_form(form_bingham_stokes_traction_mixed_y, {});
+    _dissipation = make_form(form_bingham_stokes_dissipation_mixed, {});
+  }
+  else
+  {
+    _F = make_form(form_bingham_stokes_F, {_W});
+    _J = make_form(form_bingham_stokes_J, {_W, _W});
+    _traction_x = make_form(form_bingham_stokes_traction_x, {});
+    _traction_y = make_form(form_bingham_stokes_traction_y, {});
+    _dissipation = make_form(form_bingham_stokes_dissipation, {});
+  }
+  const std::vector<ufcx_expression*> cell_exprs
+      = mixed ? std::vector{expression_bingham_stokes_gamma_dot_mixed,
+                            expression_bingham_stokes_effective_viscosity_mixed,
+                            expression_bingham_stokes_yielded_mixed}
+              : std::vector{expression_bingham_stokes_gamma_dot,
+                            expression_bingham_stokes_effective_viscosity,
+                            expression_bingham_stokes_yielded};
+  for (auto e : cell_exprs)
     _cell_exprs.push_back(std::make_shared<dolfinx::fem::Expression<T>>(
         dolfinx::fem::create_expression<T>(*e, coefficients, constants, _mesh)));
+  if (mixed)
+  {
+    _stress_of_velocity = std::make_shared<dolfinx::fem::Expression<T>>(
+        dolfinx::fem::create_expression<T>(
+            *expression_bingham_stokes_plastic_stress_of_velocity,
+            coefficients, constants, _mesh));
+    auto [L, map] = _W->sub({2})->collapse();
+    _L = std::make_shared<FunctionSpace>(std::move(L));
+    _L_map = map;
+  }
 
   // Boundary conditions by facet tag.
   using meshing::BoundaryTag;
@@ -267,6 +302,9 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
     for (auto d : map1)
       if (d < n_owned)
         _pressure_dofs.push_back(d);
+    for (auto d : _L_map)
+      if (d < n_owned)
+        _stress_dofs.push_back(d);
   }
 
   // Linear algebra
@@ -282,11 +320,25 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
       dolfinx::fem::petsc::create_matrix(*_J), false);
   KSPCreate(_comm, &_ksp);
   KSPSetOptionsPrefix(_ksp, "flow_");
-  KSPSetType(_ksp, KSPPREONLY);
+  if (_p.reuse_factorization)
+  {
+    KSPSetType(_ksp, KSPGMRES);
+    KSPGMRESSetRestart(_ksp, _p.krylov_max_iterations);
+    KSPSetTolerances(_ksp, _p.krylov_rtol, 1e-300, 1e300,
+                     _p.krylov_max_iterations);
+  }
+  else
+    KSPSetType(_ksp, KSPPREONLY);
   PC pc;
   KSPGetPC(_ksp, &pc);
   PCSetType(pc, PCLU);
   PCFactorSetMatSolverType(pc, _p.lu_package.c_str());
+  // MUMPS: the mixed form's plastic-stress block needs delayed pivots, more
+  // than MUMPS's default 20 % workspace margin allows (INFOG(1) = -9).
+  PetscBool set = PETSC_FALSE;
+  PetscOptionsHasName(nullptr, nullptr, "-flow_mat_mumps_icntl_14", &set);
+  if (!set)
+    PetscOptionsSetValue(nullptr, "-flow_mat_mumps_icntl_14", "200");
   KSPSetFromOptions(_ksp);
 }
 
@@ -391,7 +443,7 @@ int BinghamStokes::newton(double rtol, std::string& why)
     if (!std::isfinite(r))
     {
       why = "non-finite residual";
-      return -1;
+      return -it;
     }
     Mat A = _A->mat();
     MatZeroEntries(A);
@@ -404,20 +456,52 @@ int BinghamStokes::newton(double rtol, std::string& why)
     MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY);
     MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY);
     KSPSetOperators(_ksp, A, A);
+    // Lagged factorisation: precondition GMRES with the LU factors of an
+    // earlier Jacobian while that takes few Krylov iterations; refactor
+    // (numerically; the symbolic analysis is always reused) otherwise.
+    const bool reuse = _p.reuse_factorization and _factorized
+                       and _last_krylov_iterations <= _p.krylov_refactor_after;
+    KSPSetReusePreconditioner(_ksp, reuse ? PETSC_TRUE : PETSC_FALSE);
     KSPSolve(_ksp, _b, _dx);
     KSPConvergedReason reason;
     KSPGetConvergedReason(_ksp, &reason);
+    if (reason < 0 and reuse)
+    {
+      KSPSetReusePreconditioner(_ksp, PETSC_FALSE);
+      KSPSolve(_ksp, _b, _dx);
+      KSPGetConvergedReason(_ksp, &reason);
+      ++_factorizations;
+    }
+    else if (!reuse)
+      ++_factorizations;
+    {
+      PetscInt n;
+      KSPGetIterationNumber(_ksp, &n);
+      _last_krylov_iterations = n;
+      _krylov_iterations += n;
+    }
+    _factorized = reason >= 0;
     if (reason < 0)
     {
-      why = "linear solve failed (KSP reason " + std::to_string(reason) + ")";
-      return -1;
+      // A failed factorisation leaves the PC in a failed state: start afresh
+      // (the next attempt refactors from scratch).
+      PetscInt infog1 = 0;
+      PC pc;
+      KSPGetPC(_ksp, &pc);
+      Mat F;
+      if (_p.lu_package == "mumps" and PCFactorGetMatrix(pc, &F) == 0)
+        MatMumpsGetInfog(F, 1, &infog1);
+      KSPReset(_ksp);
+      why = "linear solve failed (KSP reason " + std::to_string(reason)
+            + (infog1 ? ", MUMPS INFOG(1) = " + std::to_string(infog1) : "") + ")";
+      return -it;
     }
 
     // Converged when the full Newton increment is small relative to the
     // state, per block (velocity and pressure have different units); the
     // velocity floor covers a fluid at rest (hydrostatics).
     std::span<const T> dx = _dw->x()->array();
-    double local[4] = {0, 0, 0, 0};
+    double local[6] = {0, 0, 0, 0, 0, 0};
     for (auto d : _velocity_dofs)
     {
       local[0] = std::max(local[0], std::abs(dx[d]));
@@ -428,15 +512,19 @@ int BinghamStokes::newton(double rtol, std::string& why)
       local[2] = std::max(local[2], std::abs(dx[d]));
       local[3] = std::max(local[3], std::abs(x[d] - dx[d]));
     }
-    double global[4];
-    MPI_Allreduce(local, global, 4, MPI_DOUBLE, MPI_MAX, _comm);
+    for (auto d : _stress_dofs) // dimensionless, |L| <= 1 where yielded
+      local[4] = std::max(local[4], std::abs(dx[d]));
+    double global[6];
+    MPI_Allreduce(local, global, 6, MPI_DOUBLE, MPI_MAX, _comm);
     const bool converged = global[0] <= rtol * std::max(global[1], 1e-14)
-                           and global[2] <= rtol * std::max(global[3], 1e-10);
+                           and global[2] <= rtol * std::max(global[3], 1e-10)
+                           and global[4] <= rtol;
 
     // Backtracking line search on the residual norm (x <- x - a dx); a
     // converged step is taken in full.
     std::vector<T> x0(x.begin(), x.end());
     double a = 1.0, r_new = r;
+
     const int max_ls = (_p.line_search and !converged) ? 8 : 1;
     for (int ls = 0; ls < max_ls; ++ls)
     {
@@ -451,10 +539,17 @@ int BinghamStokes::newton(double rtol, std::string& why)
       a *= 0.5;
     }
     r = r_new;
+    // A stage that has not reached quadratic convergence after many damped
+    // steps is abandoned early: a smaller continuation step is cheaper.
+    if (it >= _p.newton_patience and a < 1.0)
+    {
+      why = "damped Newton steps after " + std::to_string(it) + " iterations";
+      return -it;
+    }
   }
   why = "no convergence in " + std::to_string(_p.newton_max_iterations)
         + " Newton iterations";
-  return -1;
+  return -_p.newton_max_iterations;
 }
 
 FlowSolveStats BinghamStokes::solve()
@@ -473,8 +568,12 @@ FlowSolveStats BinghamStokes::solve()
     std::copy(_w_saved->x()->array().begin(), _w_saved->x()->array().end(),
               _w->x()->mutable_array().begin());
   };
+  _factorizations = 0;
+  _krylov_iterations = 0;
   auto finish = [&](bool ok)
   {
+    stats.factorizations = _factorizations;
+    stats.krylov_iterations = _krylov_iterations;
     stats.converged = ok;
     stats.final_parameter = _current;
     stats.seconds = std::chrono::duration<double>(clock::now() - t0).count();
@@ -487,21 +586,22 @@ FlowSolveStats BinghamStokes::solve()
   if (_has_solution or !_p.continuation)
   {
     set_sharpness(s_target);
+    initialize_plastic_stress();
     std::string why;
     const int its = newton(_p.newton_rtol, why);
     stats.stages = 1;
+    stats.newton_iterations += std::abs(its);
     if (its > 0)
     {
-      stats.newton_iterations += its;
       _current = _target;
       return finish(true);
     }
-    stats.newton_iterations += _p.newton_max_iterations;
     stats.message = "direct solve at the target: " + why;
     restore();
     if (!_p.continuation)
       return finish(false);
   }
+  const bool warm = _has_solution;
 
   // Continuation: from an almost Newtonian state (s0 * gamma_ref small)
   // towards the target, growing the step after easy stages and halving
@@ -509,27 +609,48 @@ FlowSolveStats BinghamStokes::solve()
   const double D = _pipe_diameter;
   const double speed = std::hypot(_U[0], _U[1]);
   const double gamma_ref = speed > 0 ? speed / D : 1.0;
+  // A warm state that failed at the target restarts two decades below it
+  // (it is close to the new solution); a cold one from the soft start.
   double s = std::min(s_target, _p.continuation_start / gamma_ref);
+  if (warm)
+    s = std::max(s, s_target / 100);
   double factor = _p.continuation_factor;
-  double s_done = 0;
+  double s_done = 0, s_before = 0; // sharpness of the last two converged stages
+  auto older = std::make_shared<Function<T>>(_W); // solution at s_before
   while (stats.stages < _p.continuation_max_stages)
   {
     ++stats.stages;
+    // Secant predictor in log(s) from the last two converged stages: the
+    // solution moves smoothly along the continuation path.
+    if (s_before > 0)
+    {
+      const double theta = std::log(s / s_done) / std::log(s_done / s_before);
+      std::span<T> x = _w->x()->mutable_array();
+      std::span<const T> x1 = _w_saved->x()->array(), x0 = older->x()->array();
+      for (std::size_t i = 0; i < x.size(); ++i)
+        x[i] = x1[i] + theta * (x1[i] - x0[i]);
+    }
     set_sharpness(s);
+    initialize_plastic_stress();
     const bool last = s >= s_target;
     std::string why;
     const int its = newton(last ? _p.newton_rtol : _p.stage_rtol, why);
-    stats.newton_iterations += its > 0 ? its : _p.newton_max_iterations;
+    stats.newton_iterations += std::abs(its);
     if (its > 0)
     {
+      if (s_done > 0)
+        std::copy(_w_saved->x()->array().begin(), _w_saved->x()->array().end(),
+                  older->x()->mutable_array().begin());
       save();
+      s_before = s_done;
       s_done = s;
       _current = parameter_of(s);
       if (last)
         return finish(true);
-      if (its <= 3)
+      // Aim at three to five Newton iterations per stage.
+      if (its <= 2)
         factor = std::min(factor * factor, _p.continuation_max_factor);
-      else if (its > 6)
+      else if (its >= 6)
         factor = std::sqrt(factor);
       s = std::min(s * factor, s_target);
     }
@@ -553,6 +674,20 @@ FlowSolveStats BinghamStokes::solve()
   stats.message = "continuation did not reach the target in "
                   + std::to_string(_p.continuation_max_stages) + " stages";
   return finish(false);
+}
+
+void BinghamStokes::initialize_plastic_stress()
+{
+  // Mixed formulation: start Newton with the plastic stress consistent with
+  // the current velocity at the current regularisation.
+  if (!_stress_of_velocity)
+    return;
+  Function<T> l(_L);
+  l.interpolate(*_stress_of_velocity);
+  std::span<const T> lv = l.x()->array();
+  std::span<T> x = _w->x()->mutable_array();
+  for (std::size_t i = 0; i < _L_map.size(); ++i)
+    x[_L_map[i]] = lv[i];
 }
 
 void BinghamStokes::reset()

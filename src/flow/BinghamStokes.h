@@ -42,6 +42,13 @@ enum class Regularization
   sqrt           ///< tau_y/sqrt(gamma_dot^2 + epsilon^2), parameter epsilon [1/s]
 };
 
+/// Discrete formulations of the same regularised problem.
+enum class Formulation
+{
+  primal, ///< velocity-pressure; Newton on the regularised viscosity
+  mixed   ///< velocity-pressure-plastic stress (Aposporidis et al. 2011)
+};
+
 /// @brief Parameters of the Bingham flow solver, SI units.
 struct FlowParameters
 {
@@ -50,29 +57,39 @@ struct FlowParameters
   Regularization regularization = Regularization::papanastasiou;
   /// Target sharpness: m [s] (Papanastasiou) or epsilon [1/s] (simple, sqrt).
   double regularization_parameter = 1e3;
+  Formulation formulation = Formulation::primal;
   /// gamma_dot floor keeping the exact-rest state differentiable [1/s].
   double strain_rate_floor = 1e-12;
 
   // Newton (per solve)
   int newton_max_iterations = 30;   ///< per continuation stage
+  /// A continuation stage still taking damped steps after this many
+  /// iterations is abandoned for a smaller step.
+  int newton_patience = 10;
   /// Converged when max|delta u| <= rtol max|u| and max|delta p| <= rtol max|p|.
   double newton_rtol = 1e-9;
   /// Looser tolerance of the intermediate continuation stages.
-  double stage_rtol = 1e-4;
+  double stage_rtol = 1e-3;
   bool line_search = true;          ///< backtracking on the residual norm
 
   // Continuation in the regularisation (sharpness s = m or 1/epsilon)
   bool continuation = true;
   /// Sharpness of the first stage as s0 * gamma_ref (gamma_ref = |U|/D, the
-  /// nominal shear rate): 1 means m gamma_ref = 1 (almost Newtonian).
-  double continuation_start = 1.0;
-  double continuation_factor = 10; ///< first ratio between stages
-  double continuation_max_factor = 1000;
+  /// nominal shear rate): 0.01 means m gamma_ref = 0.01 (almost Newtonian).
+  double continuation_start = 0.01;
+  double continuation_factor = 3; ///< first ratio between stages
+  double continuation_max_factor = 10;
   int continuation_max_stages = 60;
 
   /// Linear solver: PETSc options prefix "flow_" (e.g. -flow_pc_type);
   /// direct LU with this package by default.
   std::string lu_package = "mumps";
+  /// Reuse the LU factors of an earlier Jacobian as the preconditioner of
+  /// GMRES on the current one, refactoring when that needs many iterations.
+  bool reuse_factorization = false;
+  int krylov_max_iterations = 30;  ///< GMRES iterations before refactoring
+  int krylov_refactor_after = 8;   ///< refactor next time after this many
+  double krylov_rtol = 1e-10;      ///< relative tolerance of GMRES
 
   /// @brief Throws std::invalid_argument naming the field.
   void validate() const;
@@ -99,6 +116,8 @@ struct FlowSolveStats
   int rejected_stages = 0;     ///< stages retried with a smaller step
   double final_parameter = 0;  ///< m or epsilon of the returned solution
   double seconds = 0;          ///< wall time
+  int factorizations = 0;      ///< numeric LU factorisations
+  int krylov_iterations = 0;   ///< GMRES iterations (lagged factorisation)
   std::string message;         ///< why it failed, if it did
 };
 
@@ -165,7 +184,8 @@ public:
   bool half_domain() const { return _half; }
 
 private:
-  /// Newton at the current constants; returns iterations or -1.
+  /// Newton at the current constants; returns iterations, or minus the
+  /// iterations spent on failure.
   int newton(double rtol, std::string& why);
   void assemble_residual();
   void set_sharpness(double s);
@@ -185,12 +205,19 @@ private:
   std::vector<std::shared_ptr<dolfinx::fem::Expression<double>>> _cell_exprs;
   std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> _bcs;
   std::array<std::vector<std::int32_t>, 2> _pipe_dofs; // owned, per component
-  std::vector<std::int32_t> _velocity_dofs, _pressure_dofs; // owned dofs of W
+  std::vector<std::int32_t> _velocity_dofs, _pressure_dofs,
+      _stress_dofs; // owned dofs of W per block
+  std::shared_ptr<dolfinx::fem::FunctionSpace> _L; // collapsed plastic stress
+  std::vector<std::int32_t> _L_map;                // L dofs -> W dofs
+  std::shared_ptr<dolfinx::fem::Expression<double>> _stress_of_velocity;
+  void initialize_plastic_stress();
   std::unique_ptr<dolfinx::la::petsc::Matrix> _A;
   Vec _b = nullptr, _dx = nullptr;
   KSP _ksp = nullptr;
   std::vector<double> _residual;
   bool _half = false;
+  bool _factorized = false;
+  int _last_krylov_iterations = 0, _krylov_iterations = 0, _factorizations = 0;
   bool _has_solution = false;
   double _pipe_diameter;
   std::array<double, 2> _U = {0, 0};

@@ -5,6 +5,18 @@
 namespace liquepipe::io
 {
 
+namespace
+{
+// Geometry messages name struct fields; name the scene keys instead.
+std::string scene_keys(std::string m)
+{
+  for (const std::string from : {"TankGeometry.", "AnnulusGeometry."})
+    for (std::size_t at; (at = m.find(from)) != std::string::npos;)
+      m.replace(at, from.size(), "domain.");
+  return m;
+}
+} // namespace
+
 DomainSpec read_domain(Scene& s)
 {
   DomainSpec d;
@@ -25,7 +37,7 @@ DomainSpec read_domain(Scene& s)
     }
     catch (const std::invalid_argument& e)
     {
-      throw SceneError(s.file() + ": [domain]: " + e.what());
+      throw SceneError(s.file() + ": [domain]: " + scene_keys(e.what()));
     }
   }
   else
@@ -49,7 +61,7 @@ DomainSpec read_domain(Scene& s)
     }
     catch (const std::invalid_argument& e)
     {
-      throw SceneError(s.file() + ": [domain]: " + e.what());
+      throw SceneError(s.file() + ": [domain]: " + scene_keys(e.what()));
     }
   }
   return d;
@@ -83,6 +95,10 @@ FlowParameters read_flow_parameters(Scene& s)
   p.strain_rate_floor = s.number("regularization.strain_rate_floor",
                                  p.strain_rate_floor, Range::positive("1/s"));
 
+  p.formulation = s.choice("solver.formulation", "primal", {"primal", "mixed"})
+                          == "mixed"
+                      ? Formulation::mixed
+                      : Formulation::primal;
   p.newton_max_iterations = int(s.integer(
       "solver.newton_max_iterations", p.newton_max_iterations, Range::between(1, 1000)));
   p.newton_rtol = s.number("solver.newton_rtol", p.newton_rtol,
@@ -101,6 +117,7 @@ FlowParameters read_flow_parameters(Scene& s)
       Range::at_least(p.continuation_factor, "(>= continuation_factor)"));
   p.continuation_max_stages = int(s.integer(
       "solver.continuation_max_stages", p.continuation_max_stages, Range::between(1, 1000)));
+  p.reuse_factorization = s.flag("solver.reuse_factorization", p.reuse_factorization);
   p.lu_package = s.choice("solver.lu_package", p.lu_package,
                           {"mumps", "superlu_dist", "petsc"});
   return p;

@@ -1,0 +1,145 @@
+// liquepipe — verification of the regularised Bingham Stokes solver.
+#include <flow/BinghamStokes.h>
+#include <io/FlowScene.h>
+#include <io/Scene.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+
+using namespace liquepipe;
+
+namespace
+{
+const std::string demos = LIQUEPIPE_SOURCE_DIR "/demos/drag/";
+
+struct Setup
+{
+  io::DomainSpec domain;
+  FlowParameters flow;
+  io::FluidSpec fluid;
+  double speed;
+  std::vector<double> bingham;
+};
+
+Setup read(const std::string& file)
+{
+  io::Scene s = io::Scene::from_file(demos + file);
+  Setup r;
+  r.domain = io::read_domain(s);
+  r.flow = io::read_flow_parameters(s);
+  r.fluid = io::read_fluid(s);
+  r.speed = s.numbers("drag.speeds", std::nullopt, io::Range{})[0];
+  r.bingham = s.numbers("drag.bingham_numbers", std::vector<double>{}, io::Range{});
+  return r;
+}
+
+/// Exact Newtonian drag per unit length of a cylinder (radius a) translating
+/// at U inside a fixed concentric cylinder (radius b).
+double annulus_drag(double mu, double U, double a, double b)
+{
+  return 4 * std::numbers::pi * mu * U
+         / (std::log(b / a) - (b * b - a * a) / (b * b + a * a));
+}
+} // namespace
+
+TEST_CASE("Hydrostatics: the force on a pipe at rest is Archimedes' buoyancy",
+          "[flow][hydrostatics]")
+{
+  Setup s = read("hydrostatics.toml");
+  meshing::Domain d = io::build_domain(MPI_COMM_SELF, s.domain);
+  BinghamStokes flow(d, s.flow);
+  flow.set_uniform_rheology(s.fluid.viscosity, s.fluid.yield_stress);
+  flow.set_pipe_velocity({0, 0});
+  REQUIRE(flow.solve().converged);
+  const PipeForce f = flow.pipe_force();
+  const double D = s.domain.pipe_diameter();
+  const double exact = s.flow.density * 9.81 * std::numbers::pi * D * D / 4;
+  std::printf("hydrostatics: F_y = %.9g N/m (reaction), %.9g (traction), exact "
+              "%.9g: relative errors %.2e, %.2e (tol 1e-6 for the reaction); "
+              "F_x = %.2e N/m\n",
+              f.reaction[1], f.traction[1], exact, f.reaction[1] / exact - 1,
+              f.traction[1] / exact - 1, f.reaction[0]);
+  CHECK(std::abs(f.reaction[1] / exact - 1) <= 1e-6);
+  CHECK(std::abs(f.reaction[0]) <= 1e-6 * exact);
+}
+
+TEST_CASE("Newtonian drag in a concentric annulus matches the exact Stokes "
+          "solution",
+          "[flow][annulus]")
+{
+  for (const char* file : {"annulus_newtonian.toml", "annulus_newtonian_01.toml"})
+  {
+    Setup s = read(file);
+    const double a = s.domain.annulus.inner_radius, b = s.domain.annulus.outer_radius;
+    const double exact = annulus_drag(s.fluid.viscosity, s.speed, a, b);
+    std::vector<double> errors;
+    const std::vector<int> refinements = {16, 32, s.domain.annulus.inner_segments};
+    for (int n : refinements)
+    {
+      io::DomainSpec spec = s.domain;
+      const double f = double(n) / s.domain.annulus.inner_segments;
+      spec.annulus.inner_segments = n;
+      spec.annulus.outer_size = s.domain.annulus.outer_size / f;
+      meshing::Domain d = io::build_domain(MPI_COMM_SELF, spec);
+      BinghamStokes flow(d, s.flow);
+      flow.set_uniform_rheology(s.fluid.viscosity, 0.0);
+      flow.set_pipe_velocity({s.speed, 0});
+      REQUIRE(flow.solve().converged);
+      const PipeForce F = flow.pipe_force();
+      const double err = std::abs(-F.reaction[0] / exact - 1);
+      const double err_t = std::abs(-F.traction[0] / exact - 1);
+      std::printf("%s a/b = %.2f, %3d pipe edges, %6lld unknowns: F = %.7g "
+                  "(exact %.7g), error %.2e (traction %.2e)",
+                  file, a / b, n, (long long)flow.num_dofs(), -F.reaction[0],
+                  exact, err, err_t);
+      if (!errors.empty())
+        std::printf(", observed order %.2f", std::log(errors.back() / err) / std::log(2.0));
+      std::printf("\n");
+      errors.push_back(err);
+    }
+    CHECK(errors.back() <= 0.005);
+    CHECK(errors[1] < errors[0]);
+  }
+}
+
+TEST_CASE("Plastic limit: rough pipe at high Bingham number approaches "
+          "Randolph & Houlsby (1984)",
+          "[flow][plastic]")
+{
+  // The shipped scene (40k unknowns) in CI; ctest -L full refines it twice
+  // (256 edges on the pipe, far size halved: 155k unknowns).
+  Setup s = read("plastic_limit.toml");
+  const bool full = std::getenv("LIQUEPIPE_FULL") != nullptr;
+  if (full)
+  {
+    s.domain.tank.pipe_segments *= 2;
+    s.domain.tank.far_size /= 2;
+  }
+  meshing::Domain d = io::build_domain(MPI_COMM_SELF, s.domain);
+  BinghamStokes flow(d, s.flow);
+  const double D = s.domain.pipe_diameter(), U = s.speed, eta = s.fluid.viscosity;
+  const double Bi = s.bingham.at(0);
+  REQUIRE(Bi >= 1000);
+  const double tau_y = Bi * eta * U / D;
+  flow.set_uniform_rheology(eta, tau_y);
+  flow.set_pipe_velocity({U, 0});
+  const FlowSolveStats st = flow.solve(); // cold start: continuation
+  REQUIRE(st.converged);
+  const PipeForce F = flow.pipe_force();
+  const double N = -F.reaction[0] / (tau_y * D);
+  const double limit = 2 * std::numbers::pi + 4 * std::sqrt(2.0);
+  std::printf("plastic limit (%s mesh, %lld unknowns, Bi = %g, m = %g s): "
+              "F/(tau_y D) = %.4f (traction %.4f), Randolph & Houlsby %.4f, "
+              "difference %+.2f %% (tol 3 %%); %d Newton iterations in %d "
+              "stages, %.1f s\n",
+              full ? "refined" : "shipped", (long long)flow.num_dofs(), Bi,
+              s.flow.regularization_parameter, N,
+              -F.traction[0] / (tau_y * D), limit, 100 * (N / limit - 1),
+              st.newton_iterations, st.stages, st.seconds);
+  CHECK(std::abs(N / limit - 1) <= 0.03);
+  // Work balance: the drag power equals the dissipation.
+  CHECK(flow.dissipation() == Approx(-F.reaction[0] * U).epsilon(1e-6));
+}
