@@ -41,6 +41,7 @@ set_tests_properties(consolidation.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THRE
 add_test(NAME flow.hydrostatics COMMAND test_flow "[hydrostatics]")
 add_test(NAME flow.annulus COMMAND test_flow "[annulus]")
 add_test(NAME flow.plastic_limit COMMAND test_flow "[plastic]")
+add_test(NAME flow.continuation COMMAND test_flow "[continuation]")
 add_test(NAME flow.plastic_limit_full COMMAND test_flow "[plastic]")
 set_tests_properties(flow.plastic_limit_full PROPERTIES LABELS full
   ENVIRONMENT "LIQUEPIPE_FULL=1")

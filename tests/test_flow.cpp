@@ -143,3 +143,35 @@ TEST_CASE("Plastic limit: rough pipe at high Bingham number approaches "
   // Work balance: the drag power equals the dissipation.
   CHECK(flow.dissipation() == Approx(-F.reaction[0] * U).epsilon(1e-6));
 }
+
+TEST_CASE("Continuation in the regularisation converges from a cold start",
+          "[flow][continuation]")
+{
+  // The fallback path on its own (direct Newton disabled), on a reduced
+  // plastic-limit mesh: it must reach the target and agree with the direct
+  // solve.
+  Setup s = read("plastic_limit.toml");
+  s.domain.tank.pipe_segments = 48;
+  s.domain.tank.far_size = 4.0;
+  meshing::Domain d = io::build_domain(MPI_COMM_SELF, s.domain);
+  const double D = s.domain.pipe_diameter(), U = s.speed, eta = s.fluid.viscosity;
+  const double tau_y = 1000 * eta * U / D;
+  double N[2];
+  for (int direct = 0; direct < 2; ++direct)
+  {
+    FlowParameters p = s.flow;
+    p.direct_first = direct == 1;
+    BinghamStokes flow(d, p);
+    flow.set_uniform_rheology(eta, tau_y);
+    flow.set_pipe_velocity({U, 0});
+    const FlowSolveStats st = flow.solve();
+    REQUIRE(st.converged);
+    CHECK(st.final_parameter == Approx(s.flow.regularization_parameter));
+    N[direct] = -flow.pipe_force().reaction[0] / (tau_y * D);
+    std::printf("%s: F/(tau_y D) = %.6f, %d Newton iterations, %d stages (%d "
+                "rejected), %.2f s\n",
+                direct ? "direct damped Newton" : "continuation only", N[direct],
+                st.newton_iterations, st.stages, st.rejected_stages, st.seconds);
+  }
+  CHECK(N[0] == Approx(N[1]).epsilon(1e-6));
+}

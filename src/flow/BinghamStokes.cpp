@@ -415,7 +415,7 @@ void BinghamStokes::assemble_residual()
   VecGhostUpdateEnd(_b, ADD_VALUES, SCATTER_REVERSE);
 }
 
-int BinghamStokes::newton(double rtol, std::string& why)
+int BinghamStokes::newton(double rtol, std::string& why, int patience)
 {
   std::span<T> x = _w->x()->mutable_array();
   const std::int32_t n_owned = _W->dofmap()->index_map->size_local();
@@ -541,7 +541,7 @@ int BinghamStokes::newton(double rtol, std::string& why)
     r = r_new;
     // A stage that has not reached quadratic convergence after many damped
     // steps is abandoned early: a smaller continuation step is cheaper.
-    if (it >= _p.newton_patience and a < 1.0)
+    if (it >= patience and a < 1.0)
     {
       why = "damped Newton steps after " + std::to_string(it) + " iterations";
       return -it;
@@ -582,13 +582,21 @@ FlowSolveStats BinghamStokes::solve()
   };
 
   save();
-  // Warm start (or no continuation): straight to the target.
-  if (_has_solution or !_p.continuation)
+  // A Newtonian fluid (tau_y = 0 everywhere) needs no continuation.
+  double tau_max = 0;
+  for (double t : _yield_stress->x()->array())
+    tau_max = std::max(tau_max, t);
+  MPI_Allreduce(MPI_IN_PLACE, &tau_max, 1, MPI_DOUBLE, MPI_MAX, _comm);
+  // Straight to the target first (cold or warm start).
+  if (_p.direct_first or !_p.continuation or tau_max == 0)
   {
     set_sharpness(s_target);
     initialize_plastic_stress();
     std::string why;
-    const int its = newton(_p.newton_rtol, why);
+    // Damped Newton straight at the target converges from a cold start in a
+    // few dozen iterations for the scenes measured (demos/drag/README.md),
+    // fewer than any continuation path tried; continuation is the fallback.
+    const int its = newton(_p.newton_rtol, why, _p.newton_max_iterations);
     stats.stages = 1;
     stats.newton_iterations += std::abs(its);
     if (its > 0)
@@ -598,10 +606,12 @@ FlowSolveStats BinghamStokes::solve()
     }
     stats.message = "direct solve at the target: " + why;
     restore();
-    if (!_p.continuation)
+    if (!_p.continuation or tau_max == 0)
       return finish(false);
   }
   const bool warm = _has_solution;
+  if (!warm)
+    reset(); // the failed direct attempt is no guide: continue from rest
 
   // Continuation: from an almost Newtonian state (s0 * gamma_ref small)
   // towards the target, growing the step after easy stages and halving
@@ -634,7 +644,8 @@ FlowSolveStats BinghamStokes::solve()
     initialize_plastic_stress();
     const bool last = s >= s_target;
     std::string why;
-    const int its = newton(last ? _p.newton_rtol : _p.stage_rtol, why);
+    const int its = newton(last ? _p.newton_rtol : _p.stage_rtol, why,
+                           _p.newton_patience);
     stats.newton_iterations += std::abs(its);
     if (its > 0)
     {

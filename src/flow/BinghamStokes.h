@@ -62,7 +62,7 @@ struct FlowParameters
   double strain_rate_floor = 1e-12;
 
   // Newton (per solve)
-  int newton_max_iterations = 30;   ///< per continuation stage
+  int newton_max_iterations = 60;   ///< per solve attempt / continuation stage
   /// A continuation stage still taking damped steps after this many
   /// iterations is abandoned for a smaller step.
   int newton_patience = 10;
@@ -74,6 +74,8 @@ struct FlowParameters
 
   // Continuation in the regularisation (sharpness s = m or 1/epsilon)
   bool continuation = true;
+  /// Try damped Newton at the target before any continuation.
+  bool direct_first = true;
   /// Sharpness of the first stage as s0 * gamma_ref (gamma_ref = |U|/D, the
   /// nominal shear rate): 0.01 means m gamma_ref = 0.01 (almost Newtonian).
   double continuation_start = 0.01;
@@ -155,8 +157,9 @@ public:
   /// @brief Target regularisation parameter (m [s] or epsilon [1/s]).
   void set_regularization_parameter(double value);
 
-  /// @brief Solve from the current state (warm start). A cold or failing
-  /// start uses continuation in the regularisation, if enabled.
+  /// @brief Solve from the current state (warm or cold start): damped
+  /// Newton at the target regularisation; if that fails, continuation in the
+  /// regularisation (if enabled) from the last good state.
   FlowSolveStats solve();
 
   /// @brief Force on the pipe from the last solve (collective).
@@ -186,7 +189,7 @@ public:
 private:
   /// Newton at the current constants; returns iterations, or minus the
   /// iterations spent on failure.
-  int newton(double rtol, std::string& why);
+  int newton(double rtol, std::string& why, int patience);
   void assemble_residual();
   void set_sharpness(double s);
   double sharpness_of(double parameter) const;

@@ -101,12 +101,15 @@ FlowParameters read_flow_parameters(Scene& s)
                       : Formulation::primal;
   p.newton_max_iterations = int(s.integer(
       "solver.newton_max_iterations", p.newton_max_iterations, Range::between(1, 1000)));
+  p.newton_patience = int(s.integer("solver.newton_patience", p.newton_patience,
+                                    Range::between(1, 1000)));
   p.newton_rtol = s.number("solver.newton_rtol", p.newton_rtol,
                            Range{0.0, 0.1, false, true, ""});
   p.stage_rtol = s.number("solver.stage_rtol", p.stage_rtol,
                           Range{0.0, 0.5, false, true, ""});
   p.line_search = s.flag("solver.line_search", p.line_search);
   p.continuation = s.flag("solver.continuation", p.continuation);
+  p.direct_first = s.flag("solver.direct_first", p.direct_first);
   p.continuation_start = s.number("solver.continuation_start",
                                   p.continuation_start, Range::positive());
   p.continuation_factor = s.number("solver.continuation_factor",
