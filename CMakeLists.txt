@@ -33,6 +33,7 @@ endforeach()
 
 # --- the library
 add_library(liquepipe_core
+  src/common/NewtonSystem.cpp
   src/consolidation/Reconsolidation1D.cpp
   src/io/Scene.cpp
   src/io/ConsolidationScene.cpp

@@ -33,9 +33,7 @@ int consolidate(MPI_Comm comm, const CommonOptions& options)
 
   // Read and validate everything before touching the results directory.
   io::Scene scene = io::Scene::from_file(options.scene_file);
-  const std::string name = scene.text("scene.name", std::nullopt);
-  scene.text("scene.description", "");
-  scene.text("scene.source", "");
+  const std::string name = io::read_scene_name(scene);
   ConsolidationParameters params = io::read_consolidation_parameters(scene);
   io::ConsolidationOutput out = io::read_consolidation_output(scene, params);
   scene.check_no_unknown_keys();

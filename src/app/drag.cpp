@@ -25,9 +25,7 @@ int drag(MPI_Comm comm, const CommonOptions& options)
 
   // Read and validate everything before meshing or touching the results.
   io::Scene scene = io::Scene::from_file(options.scene_file);
-  const std::string name = scene.text("scene.name", std::nullopt);
-  scene.text("scene.description", "");
-  scene.text("scene.source", "");
+  const std::string name = io::read_scene_name(scene);
   const io::DomainSpec domain_spec = io::read_domain(scene);
   FlowParameters params = io::read_flow_parameters(scene);
   const io::FluidSpec fluid = io::read_fluid(scene);

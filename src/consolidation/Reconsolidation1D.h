@@ -1,6 +1,8 @@
 // liquepipe — 1D nonlinear post-liquefaction re-consolidation (Eqs. 10–14).
 #pragma once
 
+#include "../common/dolfinx_fwd.h"
+
 #include <memory>
 #include <span>
 #include <string>
@@ -9,31 +11,10 @@
 #include <mpi.h>
 #include <petscksp.h>
 
-namespace dolfinx::fem
-{
-template <typename T>
-class Function;
-template <typename T>
-class Form;
-template <typename T>
-class Constant;
-template <typename T>
-class Expression;
-template <typename T>
-class DirichletBC;
-class FunctionSpace;
-} // namespace dolfinx::fem
-namespace dolfinx::mesh
-{
-class Mesh;
-}
-namespace dolfinx::la::petsc
-{
-class Matrix;
-}
 
 namespace liquepipe
 {
+class NewtonSystem;
 
 /// Permeability laws k(e, sigma'_v).
 enum class PermeabilityLaw
@@ -222,7 +203,6 @@ private:
   /// number of Newton iterations, or -1 on failure (state restored).
   int try_step(double dt, double& max_change, double& error_estimate);
   void update_diagnostics(double dt_step);
-  void assemble_residual();
   void gather_nodal_values();
   /// Owned values of a P1 function on all ranks, ordered by depth.
   std::vector<double> gather(const dolfinx::fem::Function<double>& f) const;
@@ -241,11 +221,7 @@ private:
       _settlement_small_form, _u_integral_form;
   std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> _bcs;
   std::vector<std::int32_t> _top_dofs; // owned top (drained) dofs on this rank
-  std::unique_ptr<dolfinx::la::petsc::Matrix> _A;
-  Vec _b = nullptr;
-  Vec _dx = nullptr;
-  KSP _ksp = nullptr;
-  std::vector<double> _residual; // ghosted residual array backing _b
+  std::unique_ptr<NewtonSystem> _system;
 
   double _time = 0;
   double _next_dt;

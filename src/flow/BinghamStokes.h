@@ -2,6 +2,8 @@
 // Eqs. 1–3, 8 without inertia), Taylor–Hood P2/P1, Newton with continuation.
 #pragma once
 
+#include "../common/dolfinx_fwd.h"
+
 #include "../../meshing/PipeMeshes.h"
 
 #include <array>
@@ -12,27 +14,10 @@
 #include <mpi.h>
 #include <petscksp.h>
 
-namespace dolfinx::fem
-{
-template <typename T>
-class Function;
-template <typename T>
-class Form;
-template <typename T>
-class Constant;
-template <typename T>
-class Expression;
-template <typename T>
-class DirichletBC;
-class FunctionSpace;
-} // namespace dolfinx::fem
-namespace dolfinx::la::petsc
-{
-class Matrix;
-}
 
 namespace liquepipe
 {
+class NewtonSystem;
 
 /// Regularisations of the singular tau_y/gamma_dot term of Eq. (3).
 enum class Regularization
@@ -190,7 +175,6 @@ private:
   /// Newton at the current constants; returns iterations, or minus the
   /// iterations spent on failure.
   int newton(double rtol, std::string& why, int patience);
-  void assemble_residual();
   void set_sharpness(double s);
   double sharpness_of(double parameter) const;
   double parameter_of(double sharpness) const;
@@ -214,10 +198,8 @@ private:
   std::vector<std::int32_t> _L_map;                // L dofs -> W dofs
   std::shared_ptr<dolfinx::fem::Expression<double>> _stress_of_velocity;
   void initialize_plastic_stress();
-  std::unique_ptr<dolfinx::la::petsc::Matrix> _A;
-  Vec _b = nullptr, _dx = nullptr;
-  KSP _ksp = nullptr;
-  std::vector<double> _residual;
+  std::unique_ptr<NewtonSystem> _system;
+  KSP _ksp = nullptr; // owned by _system
   bool _half = false;
   bool _factorized = false;
   int _last_krylov_iterations = 0, _krylov_iterations = 0, _factorizations = 0;

@@ -374,4 +374,15 @@ std::string Scene::resolved_text() const
   return s.str();
 }
 
+std::string read_scene_name(Scene& scene)
+{
+  std::string name = scene.text("scene.name", std::nullopt);
+  if (name.empty() or name.find('/') != std::string::npos)
+    scene.fail("scene.name", "must be a non-empty name without '/' (it names "
+                             "the results directory)");
+  scene.text("scene.description", "");
+  scene.text("scene.source", "");
+  return name;
+}
+
 } // namespace liquepipe::io

@@ -126,4 +126,8 @@ private:
   std::set<std::string> _used;
 };
 
+/// @brief Read the [scene] table every scene has (name required, description
+/// and source optional) and return the name.
+std::string read_scene_name(Scene& scene);
+
 } // namespace liquepipe::io

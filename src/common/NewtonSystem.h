@@ -1,0 +1,77 @@
+// liquepipe — the linear algebra of a Newton iteration on dolfinx forms.
+#pragma once
+
+#include "dolfinx_fwd.h"
+
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <petscksp.h>
+
+
+namespace liquepipe
+{
+
+/// @brief Residual vector, Jacobian matrix and linear solver of a Newton
+/// iteration `J dx = F(x)`, `x <- x - dx`, on a residual form F and its
+/// Jacobian J (shared by the consolidation and flow solvers).
+///
+/// The residual lives in a ghosted array (owned values first) wrapped by a
+/// PETSc Vec; the matrix keeps its sparsity, so the factorisation's symbolic
+/// analysis is reused from one solve to the next. The KSP is created with
+/// the given options prefix and LU; its owner may reconfigure it (ksp()).
+class NewtonSystem
+{
+public:
+  /// @param[in] F residual form (rank 1)
+  /// @param[in] J Jacobian form (rank 2)
+  /// @param[in] bcs Dirichlet conditions of the unknown
+  /// @param[in] increment function receiving dx (same space as the unknown)
+  /// @param[in] prefix PETSc options prefix of the KSP (e.g. "flow_")
+  /// @param[in] lu_package LU package (e.g. "mumps", "petsc")
+  NewtonSystem(std::shared_ptr<const dolfinx::fem::Form<double>> F,
+               std::shared_ptr<const dolfinx::fem::Form<double>> J,
+               std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> bcs,
+               std::shared_ptr<dolfinx::fem::Function<double>> increment,
+               const std::string& prefix, const std::string& lu_package);
+  ~NewtonSystem();
+  NewtonSystem(const NewtonSystem&) = delete;
+  NewtonSystem& operator=(const NewtonSystem&) = delete;
+
+  /// @brief Assemble F at the current coefficients, ghost contributions
+  /// summed into their owners; no boundary conditions. Collective.
+  void assemble_residual();
+
+  /// @brief Set the Dirichlet rows of the residual to x - g, so that
+  /// x <- x - dx imposes the boundary values.
+  /// @param[in] x the current iterate (owned and ghost values)
+  void apply_boundary_conditions(std::span<const double> x);
+
+  /// @brief Assemble J with identity rows/columns at the Dirichlet dofs.
+  void assemble_jacobian();
+
+  /// @brief Solve J dx = residual into the increment function.
+  /// @return the KSP's converged reason (negative on failure)
+  KSPConvergedReason solve();
+
+  /// The residual values (owned first, then ghosts).
+  std::span<double> residual() { return _residual; }
+  /// Number of owned entries of the residual.
+  std::int32_t num_owned() const { return _num_owned; }
+  /// The linear solver (to reconfigure, e.g. GMRES with lagged factors).
+  KSP ksp() const { return _ksp; }
+
+private:
+  std::shared_ptr<const dolfinx::fem::Form<double>> _F, _J;
+  std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> _bcs;
+  std::shared_ptr<dolfinx::fem::Function<double>> _increment;
+  std::vector<double> _residual;
+  std::int32_t _num_owned;
+  std::unique_ptr<dolfinx::la::petsc::Matrix> _A;
+  Vec _b = nullptr, _dx = nullptr;
+  KSP _ksp = nullptr;
+};
+
+} // namespace liquepipe
