@@ -35,6 +35,7 @@ endforeach()
 add_library(liquepipe_core
   src/common/NewtonSystem.cpp
   src/consolidation/Reconsolidation1D.cpp
+  src/rheology/EnhancedBingham.cpp
   src/io/Scene.cpp
   src/io/ConsolidationScene.cpp
   src/io/Results.cpp

@@ -42,6 +42,7 @@ add_test(NAME flow.hydrostatics COMMAND test_flow "[hydrostatics]")
 add_test(NAME flow.annulus COMMAND test_flow "[annulus]")
 add_test(NAME flow.plastic_limit COMMAND test_flow "[plastic]")
 add_test(NAME flow.continuation COMMAND test_flow "[continuation]")
+add_test(NAME rheology.fields COMMAND test_flow "[rheology]")
 add_test(NAME flow.plastic_limit_full COMMAND test_flow "[plastic]")
 set_tests_properties(flow.plastic_limit_full PROPERTIES LABELS full
   ENVIRONMENT "LIQUEPIPE_FULL=1")

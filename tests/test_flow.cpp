@@ -1,9 +1,14 @@
 // liquepipe — verification of the regularised Bingham Stokes solver.
+#include <consolidation/Reconsolidation1D.h>
 #include <flow/BinghamStokes.h>
+#include <io/ConsolidationScene.h>
+#include <rheology/EnhancedBingham.h>
 #include <io/FlowScene.h>
 #include <io/Scene.h>
 
 #include <catch2/catch.hpp>
+#include <dolfinx/fem/Function.h>
+#include <dolfinx/fem/FunctionSpace.h>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -174,4 +179,49 @@ TEST_CASE("Continuation in the regularisation converges from a cold start",
                 st.newton_iterations, st.stages, st.rejected_stages, st.seconds);
   }
   CHECK(N[0] == Approx(N[1]).epsilon(1e-6));
+}
+
+TEST_CASE("Eqs. (4)-(7): rheology fields on the 2D mesh follow p'(z) of the "
+          "consolidation",
+          "[rheology]")
+{
+  // Horsten's layer (Table 2 set 1) at t = 300 s, mapped onto a 2.0 x 1.2 m
+  // tank whose free surface is the top of the layer.
+  io::Scene scene = io::Scene::from_file(
+      LIQUEPIPE_SOURCE_DIR "/demos/consolidation/horsten2016_sample2.toml");
+  Reconsolidation1D c(MPI_COMM_SELF, io::read_consolidation_parameters(scene));
+  c.advance_to(300.0);
+  EnhancedBinghamParameters rp; // Table 3, flotation
+  CHECK(rp.yield_stress_gain == Approx(1.2 / std::sqrt(3.0)).epsilon(1e-4));
+  EnhancedBingham rheology(rp);
+
+  Setup s = read("hydrostatics.toml"); // 2.0 x 1.2 m tank, D = 0.2 m
+  meshing::Domain d = io::build_domain(MPI_COMM_SELF, s.domain);
+  BinghamStokes flow(d, s.flow);
+  const double surface = s.domain.tank.height;
+  rheology.fill(c, surface, flow.viscosity(), flow.yield_stress());
+
+  const auto x = flow.viscosity().function_space()->tabulate_dof_coordinates(false);
+  std::span<const double> eta = flow.viscosity().x()->array();
+  std::span<const double> tau = flow.yield_stress().x()->array();
+  double worst = 0, p_max = 0;
+  for (std::size_t i = 0; i < eta.size(); ++i)
+  {
+    const double z = surface - x[3 * i + 1];
+    const double p = c.mean_effective_stress(z);
+    p_max = std::max(p_max, p);
+    worst = std::max({worst, std::abs(eta[i] - (2200 + 20 * p)),
+                      std::abs(tau[i] - 0.6928 * p)});
+  }
+  std::printf("rheology at t = 300 s: p' up to %.1f Pa, eta up to %.0f Pa s; "
+              "largest deviation from Eqs. (4)-(7) %.2e\n",
+              p_max, 2200 + 20 * p_max, worst);
+  CHECK(p_max > 1000); // the front has passed most of the layer by 300 s
+  CHECK(worst <= 1e-9 * (2200 + 20 * p_max));
+  // p' from Eq. (10) at a node depth equals the 1D solution there.
+  const auto& zn = c.node_depths();
+  const auto& un = c.nodal_excess_pore_pressure();
+  const double gb = c.parameters().buoyant_unit_weight();
+  for (std::size_t i = 0; i < zn.size(); i += 20)
+    CHECK(c.mean_effective_stress(zn[i]) == Approx(gb * zn[i] - un[i]).margin(1e-9));
 }
