@@ -30,18 +30,16 @@ double scene_end_time(const std::string& file)
   return io::read_consolidation_output(scene, p).end_time;
 }
 
-/// L2 norm of (u_h - u_exact) over the layer, 5-point Gauss per cell.
-double l2_error_terzaghi(const Reconsolidation1D& s, double Tv)
+/// L2 norm of (u_h - u_exact) over the layer for nodal values `u` at the
+/// depths `z` (P1 interpolation), 5-point Gauss per cell.
+double l2_error_terzaghi(const std::vector<double>& z, const std::vector<double>& u,
+                         double Tv, double H, double gamma_b)
 {
   static const double gx[5] = {-0.9061798459386640, -0.5384693101056831, 0.0,
                                0.5384693101056831, 0.9061798459386640};
   static const double gw[5] = {0.2369268850561891, 0.4786286704993665,
                                0.5688888888888889, 0.4786286704993665,
                                0.2369268850561891};
-  const auto& z = s.node_depths();
-  const auto& u = s.nodal_excess_pore_pressure();
-  const double H = s.parameters().layer_thickness;
-  const double gb = s.parameters().buoyant_unit_weight();
   double sum = 0;
   for (std::size_t i = 0; i + 1 < z.size(); ++i)
   {
@@ -51,7 +49,7 @@ double l2_error_terzaghi(const Reconsolidation1D& s, double Tv)
       const double w = 0.5 * (gx[q] + 1);
       const double zq = z[i] + w * h;
       const double uh = (1 - w) * u[i] + w * u[i + 1];
-      const double d = uh - reference::terzaghi_triangular(zq, Tv, H, gb);
+      const double d = uh - reference::terzaghi_triangular(zq, Tv, H, gamma_b);
       sum += 0.5 * h * gw[q] * d * d;
     }
   }
@@ -130,26 +128,8 @@ TEST_CASE("P1 converges at second order in space (Terzaghi, time error "
     std::vector<double> extrapolated(u1.size());
     for (std::size_t i = 0; i < u1.size(); ++i)
       extrapolated[i] = 2 * u2[i] - u1[i];
-    // Evaluate the L2 error of the extrapolated nodal values.
-    const auto& z = holder.node_depths();
-    static const double gx[5] = {-0.9061798459386640, -0.5384693101056831, 0.0,
-                                 0.5384693101056831, 0.9061798459386640};
-    static const double gw[5] = {0.2369268850561891, 0.4786286704993665,
-                                 0.5688888888888889, 0.4786286704993665,
-                                 0.2369268850561891};
-    double sum = 0;
-    for (std::size_t i = 0; i + 1 < z.size(); ++i)
-    {
-      const double h = z[i + 1] - z[i];
-      for (int k = 0; k < 5; ++k)
-      {
-        const double w = 0.5 * (gx[k] + 1), zq = z[i] + w * h;
-        const double d = (1 - w) * extrapolated[i] + w * extrapolated[i + 1]
-                         - reference::terzaghi_triangular(zq, Tv, H, gb);
-        sum += 0.5 * h * gw[k] * d * d;
-      }
-    }
-    errors.push_back(std::sqrt(sum) / (gb * H * std::sqrt(H)));
+    errors.push_back(l2_error_terzaghi(holder.node_depths(), extrapolated, Tv, H, gb)
+                     / (gb * H * std::sqrt(H)));
   }
   for (std::size_t i = 0; i < errors.size(); ++i)
   {

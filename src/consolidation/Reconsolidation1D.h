@@ -9,8 +9,6 @@
 #include <vector>
 
 #include <mpi.h>
-#include <petscksp.h>
-
 
 namespace liquepipe
 {
