@@ -18,7 +18,7 @@ find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 
 # --- UFL forms -> C (ffcx), one file per physics, generated into the build tree
 find_program(FFCX ffcx REQUIRED)
-set(LIQUEPIPE_FORMS consolidation bingham_stokes)
+set(LIQUEPIPE_FORMS consolidation bingham_stokes mesh_motion)
 set(LIQUEPIPE_FORM_SOURCES "")
 foreach(form ${LIQUEPIPE_FORMS})
   add_custom_command(
@@ -41,6 +41,12 @@ add_library(liquepipe_core
   src/io/Results.cpp
   src/io/FlowScene.cpp
   src/flow/BinghamStokes.cpp
+  src/consolidation/ConsolidationHistory.cpp
+  src/pipe/RigidPipe.cpp
+  src/pipe/PipeSoilInteraction.cpp
+  src/ale/MeshMotion.cpp
+  src/io/RunScene.cpp
+  src/app/run.cpp
   meshing/PipeMeshes.cpp
   src/app/consolidate.cpp
   src/app/drag.cpp

@@ -15,9 +15,9 @@
 # (U < 0.1 m/s, D < 0.2 m, eta > 300 Pa s), see demos/drag/README.md.
 from ufl import (Coefficient, Constant, FacetNormal, FiniteElement,
                  FunctionSpace, Identity, Measure, Mesh, MixedElement,
-                 TestFunctions, TrialFunction, VectorElement, as_tensor,
-                 conditional, derivative, div, eq, exp, grad, gt, inner, split,
-                 sqrt, sym, triangle)
+                 TestFunction, TestFunctions, TrialFunction, VectorElement,
+                 action, as_tensor, conditional, derivative, div, eq, exp,
+                 grad, gt, inner, replace, split, sqrt, sym, triangle)
 
 coordinate_element = VectorElement("Lagrange", triangle, 2)
 mesh = Mesh(coordinate_element)
@@ -30,7 +30,8 @@ W = FunctionSpace(mesh, TH)
 S = FunctionSpace(mesh, P1)
 w = Coefficient(W)           # (u [m/s], p [Pa]) at the current Newton iterate
 u, p = split(w)
-v, q = TestFunctions(W)
+w_test = TestFunction(W)
+v, q = split(w_test)
 dw = TrialFunction(W)
 
 viscosity = Coefficient(S)      # eta(x) [Pa s], Eq. (5)
@@ -76,6 +77,16 @@ dxq = Measure("dx", domain=mesh, metadata={"quadrature_degree": 4})
 F = (inner(deviatoric_stress, strain_rate(v)) - p * div(v) - q * div(u)
      - density * inner(gravity, v)) * dxq
 J = derivative(F, w, dw)
+
+# Rigid-body coupling (the pipe velocity as an unknown of Newton, see
+# BinghamStokes::solve_coupled): rigid_mode is the W-function equal to a unit
+# translation e_i at the pipe's velocity dofs and zero elsewhere, so that
+#   rigid_column = J rigid_mode    (Jacobian column of the pipe velocity U_i)
+#   rigid_row    = J^T rigid_mode  (derivative of the reaction F(w; rigid_mode),
+#                                   i.e. of the fluid force on the pipe)
+rigid_mode = Coefficient(W)
+rigid_column = action(J, rigid_mode)
+rigid_row = derivative(replace(F, {w_test: rigid_mode}), w, w_test)
 
 # Force on the pipe by the fluid as a traction integral: F = -int sigma n ds
 # with n the outward normal of the fluid (pointing into the pipe); the pipe
@@ -143,7 +154,7 @@ plastic_stress_of_velocity = as_tensor([2.0 * eL[0, 0] * h_law / g_law,
                                         2.0 * eL[1, 1] * h_law / g_law])
 dg1_points = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
 
-forms = [F, J, traction_x, traction_y, dissipation,
+forms = [F, J, traction_x, traction_y, dissipation, rigid_column, rigid_row,
          F_mixed, J_mixed, traction_mixed_x, traction_mixed_y, dissipation_mixed]
 expressions = [(gamma_dot, midpoint), (effective_viscosity, midpoint),
                (yielded, midpoint),

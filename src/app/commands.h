@@ -28,4 +28,10 @@ int consolidate(MPI_Comm comm, const CommonOptions& options);
 /// @return 0, or 2 if a case did not converge (its row is still written)
 int drag(MPI_Comm comm, const CommonOptions& options);
 
+/// @brief `liquepipe run SCENE.toml`: coupled pipe flotation / motion in
+/// re-consolidating liquefied sand; pipe.csv, fields.xdmf, plots.
+/// @return 0; 2 if a step failed, 3 if the staggered coupling diverged (the
+/// steps done are written either way)
+int run(MPI_Comm comm, const CommonOptions& options);
+
 } // namespace liquepipe::app

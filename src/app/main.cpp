@@ -31,6 +31,10 @@ int main(int argc, char* argv[])
   auto* drag = cli.add_subcommand(
       "drag", "steady Bingham flow around a pipe moving at prescribed speeds");
   add_common(drag);
+  auto* run = cli.add_subcommand(
+      "run", "coupled pipe flotation in re-consolidating liquefied sand "
+             "(rigid pipe, Bingham flow, ALE mesh)");
+  add_common(run);
 
   try
   {
@@ -59,6 +63,8 @@ int main(int argc, char* argv[])
         code = liquepipe::app::consolidate(comm, opts);
       else if (*drag)
         code = liquepipe::app::drag(comm, opts);
+      else if (*run)
+        code = liquepipe::app::run(comm, opts);
     }
     catch (const std::exception& e)
     {

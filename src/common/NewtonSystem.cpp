@@ -93,4 +93,17 @@ KSPConvergedReason NewtonSystem::solve()
   return reason;
 }
 
+KSPConvergedReason NewtonSystem::solve_again(dolfinx::fem::Function<double>& b,
+                                             dolfinx::fem::Function<double>& x)
+{
+  Vec bv = dolfinx::la::petsc::create_vector_wrap(*b.x());
+  Vec xv = dolfinx::la::petsc::create_vector_wrap(*x.x());
+  KSPSolve(_ksp, bv, xv);
+  VecDestroy(&bv);
+  VecDestroy(&xv);
+  KSPConvergedReason reason;
+  KSPGetConvergedReason(_ksp, &reason);
+  return reason;
+}
+
 } // namespace liquepipe

@@ -56,6 +56,12 @@ public:
   /// @return the KSP's converged reason (negative on failure)
   KSPConvergedReason solve();
 
+  /// @brief Solve J x = b with the operator (and factorisation) of the last
+  /// solve() for another right-hand side (owned values are used).
+  /// @pre solve() was called after the last assemble_jacobian()
+  KSPConvergedReason solve_again(dolfinx::fem::Function<double>& b,
+                                 dolfinx::fem::Function<double>& x);
+
   /// The residual values (owned first, then ghosts).
   std::span<double> residual() { return _residual; }
   /// Number of owned entries of the residual.

@@ -6,7 +6,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
+#include <functional>
 #include <sstream>
 #include <stdexcept>
 
@@ -143,6 +146,14 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
   _yield_stress = std::make_shared<Function<T>>(_S);
   _yield_stress->name = "tau_y";
   _pipe_velocity = std::make_shared<Function<T>>(_V);
+  _rigid_mode = std::make_shared<Function<T>>(_W);
+  _checkpoint_w = std::make_shared<Function<T>>(_W);
+  for (int i = 0; i < 2; ++i)
+  {
+    _column[i] = std::make_shared<Function<T>>(_W);
+    _row[i] = std::make_shared<Function<T>>(_W);
+    _column_solution[i] = std::make_shared<Function<T>>(_W);
+  }
 
   auto c = [](double v) { return std::make_shared<Constant<T>>(v); };
   _m = c(1.0);
@@ -157,7 +168,10 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
          {"epsilon", _epsilon},
          {"strain_rate_floor", c(_p.strain_rate_floor)}};
   const std::map<std::string, std::shared_ptr<const Function<T>>> coefficients
-      = {{state, _w}, {"viscosity", _viscosity}, {"yield_stress", _yield_stress}};
+      = {{state, _w},
+         {"viscosity", _viscosity},
+         {"yield_stress", _yield_stress},
+         {"rigid_mode", _rigid_mode}};
   auto tdim = _mesh->topology().dim();
   _mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
   const std::map<dolfinx::fem::IntegralType,
@@ -185,6 +199,8 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
     _traction_x = make_form(form_bingham_stokes_traction_x, {});
     _traction_y = make_form(form_bingham_stokes_traction_y, {});
     _dissipation = make_form(form_bingham_stokes_dissipation, {});
+    _rigid_column = make_form(form_bingham_stokes_rigid_column, {_W});
+    _rigid_row = make_form(form_bingham_stokes_rigid_row, {_W});
   }
   const std::vector<ufcx_expression*> cell_exprs
       = mixed ? std::vector{expression_bingham_stokes_gamma_dot_mixed,
@@ -243,6 +259,7 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
     auto Wi = _W->sub({0})->sub({i});
     auto dofs = dolfinx::fem::locate_dofs_topological(
         *Wi, tdim - 1, std::span<const std::int32_t>(pipe_facets));
+    _pipe_dofs_local[i] = dofs;
     for (auto d : dofs)
       if (d < n_owned)
         _pipe_dofs[i].push_back(d);
@@ -292,6 +309,12 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
     _bcs.push_back(
         std::make_shared<const dolfinx::fem::DirichletBC<T>>(zero_pressure,
                                                              std::move(pin), W1));
+  }
+
+  for (auto& bc : _bcs)
+  {
+    auto [dofs, n] = bc->dof_indices();
+    _bc_dofs.insert(_bc_dofs.end(), dofs.begin(), dofs.end());
   }
 
   // Owned dofs of each block (convergence checks).
@@ -390,9 +413,22 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
 {
   std::span<T> x = _w->x()->mutable_array();
   const std::int32_t n_owned = _W->dofmap()->index_map->size_local();
+  // Residual of the pipe velocity law (coupled solves), Eq. (9) discrete.
+  std::array<double, 2> R = {0, 0};
   auto residual_norm = [&]()
   {
     _system->assemble_residual();
+    double pipe_part = 0;
+    if (_law)
+    {
+      const std::array<double, 2> F = reaction_of_residual();
+      for (int i = 0; i < 2; ++i)
+        if (_law->free[i])
+        {
+          R[i] = _law->stiffness[i] * _U[i] - F[i] - _law->load[i];
+          pipe_part += R[i] * R[i];
+        }
+    }
     _system->apply_boundary_conditions(std::span<const T>(x.data(), x.size()));
     std::span<const T> res = _system->residual();
     double local = 0;
@@ -400,7 +436,7 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       local += res[i] * res[i];
     double global;
     MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_SUM, _comm);
-    return std::sqrt(global);
+    return std::sqrt(global + pipe_part);
   };
 
   // Impose the boundary values on the initial guess: the Jacobian has its
@@ -439,6 +475,9 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       _krylov_iterations += n;
     }
     _factorized = reason >= 0;
+    std::array<double, 2> dU = {0, 0};
+    if (_law and reason >= 0)
+      dU = bordered_increment(R);
     if (reason < 0)
     {
       // A failed factorisation leaves the PC in a failed state: start afresh
@@ -481,6 +520,7 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
     // Backtracking line search on the residual norm (x <- x - a dx); a
     // converged step is taken in full.
     std::vector<T> x0(x.begin(), x.end());
+    const std::array<double, 2> U0 = _U;
     double a = 1.0, r_new = r;
 
     const int max_ls = (_p.line_search and !converged) ? 8 : 1;
@@ -489,6 +529,8 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       for (std::int32_t i = 0; i < n_owned; ++i)
         x[i] = x0[i] - a * dx[i];
       _w->x()->scatter_fwd();
+      if (_law)
+        set_pipe_velocity({U0[0] - a * dU[0], U0[1] - a * dU[1]});
       if (converged)
         return it;
       r_new = residual_norm();
@@ -497,6 +539,8 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       a *= 0.5;
     }
     r = r_new;
+    if (std::getenv("LIQUEPIPE_DEBUG_NEWTON"))
+      std::fprintf(stderr, "newton it %d r %.3e a %.3g dU %.3e U %.4e\n", it, r, a, dU[1], _U[1]);
     // A stage that has not reached quadratic convergence after many damped
     // steps is abandoned early: a smaller continuation step is cheaper.
     if (it >= patience and a < 1.0)
@@ -516,15 +560,19 @@ FlowSolveStats BinghamStokes::solve()
   const auto t0 = clock::now();
   FlowSolveStats stats;
   const double s_target = sharpness_of(_target);
+  std::array<double, 2> U_saved = _U;
   auto save = [&]()
   {
     std::copy(_w->x()->array().begin(), _w->x()->array().end(),
               _w_saved->x()->mutable_array().begin());
+    U_saved = _U;
   };
   auto restore = [&]()
   {
     std::copy(_w_saved->x()->array().begin(), _w_saved->x()->array().end(),
               _w->x()->mutable_array().begin());
+    if (_law)
+      set_pipe_velocity(U_saved);
   };
   _factorizations = 0;
   _krylov_iterations = 0;
@@ -669,24 +717,187 @@ void BinghamStokes::reset()
 PipeForce BinghamStokes::pipe_force()
 {
   PipeForce f;
-  // Reaction: the fluid's force on the pipe is minus the momentum residual
-  // tested with the rigid translation e_i of the pipe boundary nodes.
   _system->assemble_residual();
+  f.reaction = reaction_of_residual();
+  double local[2] = {dolfinx::fem::assemble_scalar(*_traction_x),
+                     dolfinx::fem::assemble_scalar(*_traction_y)};
+  double global[2];
+  MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, _comm);
+  const double mirror = _half ? 2.0 : 1.0;
+  f.traction = {_half ? 0.0 : global[0], mirror * global[1]};
+  return f;
+}
+
+std::array<double, 2> BinghamStokes::reaction_of_residual()
+{
+  // Reaction: the fluid's force on the pipe is minus the momentum residual
+  // (as assembled, before boundary conditions) tested with the rigid
+  // translation e_i of the pipe boundary nodes.
   std::span<const T> res = _system->residual();
-  double local[4] = {0, 0, 0, 0};
+  double local[2] = {0, 0};
   for (int i = 0; i < 2; ++i)
     for (auto d : _pipe_dofs[i])
       local[i] -= res[d];
-  local[2] = dolfinx::fem::assemble_scalar(*_traction_x);
-  local[3] = dolfinx::fem::assemble_scalar(*_traction_y);
-  double global[4];
-  MPI_Allreduce(local, global, 4, MPI_DOUBLE, MPI_SUM, _comm);
+  double global[2];
+  MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, _comm);
   // Half domain: the mirror half carries the same vertical force and the
   // opposite horizontal one.
   const double mirror = _half ? 2.0 : 1.0;
-  f.reaction = {_half ? 0.0 : global[0], mirror * global[1]};
-  f.traction = {_half ? 0.0 : global[2], mirror * global[3]};
-  return f;
+  return {_half ? 0.0 : global[0], mirror * global[1]};
+}
+
+std::array<double, 2>
+BinghamStokes::bordered_increment(const std::array<double, 2>& R)
+{
+  // Newton on (x, U) with x <- x - dx, U <- U - dU. With g_i the rigid mode
+  // of component i, J the Jacobian without boundary conditions and J_bc the
+  // factorised one (identity at the Dirichlet dofs), a = J_bc^{-1} res is in
+  // _dw and the flow rows give dx = a - sum_j z_j dU_j, z_j = J_bc^{-1} (J g_j).
+  // Linearising the pipe law R_i = G_i U_i - F_i - load_i, with
+  // F_i = -mirror g_i^T res, gives the small system
+  //   sum_j [G_i delta_ij + mirror (g_j^T J^T g_i - c_i . z_j)] dU_j
+  //       = R_i - mirror c_i . a,      c_i = J^T g_i off the Dirichlet dofs.
+  const std::int32_t n_owned = _W->dofmap()->index_map->size_local();
+  const double mirror = _half ? 2.0 : 1.0;
+  std::vector<int> comps;
+  for (int i = 0; i < 2; ++i)
+    if (_law->free[i])
+      comps.push_back(i);
+  const int n = comps.size();
+  for (int i : comps)
+  {
+    std::span<T> g = _rigid_mode->x()->mutable_array();
+    std::fill(g.begin(), g.end(), 0.0);
+    for (auto d : _pipe_dofs_local[i])
+      g[d] = 1.0;
+    for (auto [form, f] : {std::pair{_rigid_column, _column[i]},
+                           std::pair{_rigid_row, _row[i]}})
+    {
+      std::span<T> b = f->x()->mutable_array();
+      std::fill(b.begin(), b.end(), 0.0);
+      dolfinx::fem::assemble_vector<T>(b, *form);
+      f->x()->scatter_rev(std::plus<T>());
+    }
+    std::span<T> b = _column[i]->x()->mutable_array();
+    for (auto d : _bc_dofs)
+      b[d] = 0.0;
+    _system->solve_again(*_column[i], *_column_solution[i]);
+  }
+  // Local sums: d_ij, c_i . z_j, c_i . a over owned dofs (c_i: row_i with
+  // the Dirichlet entries removed).
+  std::vector<double> local(2 * n * n + n, 0.0), global(local.size());
+  std::span<const T> a = _dw->x()->array();
+  std::vector<char> is_bc(_W->dofmap()->index_map->size_local()
+                              + _W->dofmap()->index_map->num_ghosts(),
+                          0);
+  for (auto d : _bc_dofs)
+    is_bc[d] = 1;
+  for (int ii = 0; ii < n; ++ii)
+  {
+    std::span<const T> row = _row[comps[ii]]->x()->array();
+    for (int jj = 0; jj < n; ++jj)
+    {
+      double d = 0, cz = 0;
+      for (auto k : _pipe_dofs[comps[jj]])
+        d += row[k];
+      std::span<const T> z = _column_solution[comps[jj]]->x()->array();
+      for (std::int32_t k = 0; k < n_owned; ++k)
+        if (!is_bc[k])
+          cz += row[k] * z[k];
+      local[ii * n + jj] = d;
+      local[n * n + ii * n + jj] = cz;
+    }
+    double ca = 0;
+    for (std::int32_t k = 0; k < n_owned; ++k)
+      if (!is_bc[k])
+        ca += row[k] * a[k];
+    local[2 * n * n + ii] = ca;
+  }
+  MPI_Allreduce(local.data(), global.data(), local.size(), MPI_DOUBLE, MPI_SUM,
+                _comm);
+  std::array<double, 4> M = {0, 0, 0, 0};
+  std::array<double, 2> rhs = {0, 0};
+  for (int ii = 0; ii < n; ++ii)
+  {
+    for (int jj = 0; jj < n; ++jj)
+      M[ii * n + jj] = (ii == jj ? _law->stiffness[comps[ii]] : 0.0)
+                       + mirror * (global[ii * n + jj] - global[n * n + ii * n + jj]);
+    rhs[ii] = R[comps[ii]] - mirror * global[2 * n * n + ii];
+  }
+  std::array<double, 2> dU_c = {0, 0};
+  if (n == 1)
+    dU_c[0] = rhs[0] / M[0];
+  else if (n == 2)
+  {
+    const double det = M[0] * M[3] - M[1] * M[2];
+    dU_c[0] = (M[3] * rhs[0] - M[1] * rhs[1]) / det;
+    dU_c[1] = (M[0] * rhs[1] - M[2] * rhs[0]) / det;
+  }
+  std::array<double, 2> dU = {0, 0};
+  std::span<T> dx = _dw->x()->mutable_array();
+  for (int jj = 0; jj < n; ++jj)
+  {
+    const int j = comps[jj];
+    dU[j] = dU_c[jj];
+    std::span<const T> z = _column_solution[j]->x()->array();
+    for (std::int32_t k = 0; k < n_owned; ++k)
+      dx[k] -= z[k] * dU[j];
+    for (auto k : _pipe_dofs[j])
+      dx[k] = dU[j];
+  }
+  return dU;
+}
+
+FlowSolveStats BinghamStokes::solve_coupled(const PipeVelocityLaw& law)
+{
+  if (_p.formulation != Formulation::primal)
+    throw std::invalid_argument(
+        "coupled pipe solves need the primal formulation");
+  if (_half and law.free[0])
+    throw std::invalid_argument(
+        "the half tank only allows vertical pipe motion (U_x is not free)");
+  for (int i = 0; i < 2; ++i)
+    if (law.free[i] and !(law.stiffness[i] >= 0 and std::isfinite(law.load[i])))
+      throw std::invalid_argument("pipe velocity law: stiffness must be >= 0 "
+                                  "and the load finite");
+  _law = law;
+  FlowSolveStats stats;
+  try
+  {
+    stats = solve();
+  }
+  catch (...)
+  {
+    _law.reset();
+    throw;
+  }
+  _law.reset();
+  return stats;
+}
+
+void BinghamStokes::scale_velocity(double factor)
+{
+  std::span<T> x = _w->x()->mutable_array();
+  for (auto d : _velocity_dofs)
+    x[d] *= factor;
+  _w->x()->scatter_fwd();
+  set_pipe_velocity({_U[0] * factor, _U[1] * factor});
+}
+
+void BinghamStokes::checkpoint()
+{
+  std::copy(_w->x()->array().begin(), _w->x()->array().end(),
+            _checkpoint_w->x()->mutable_array().begin());
+  _checkpoint_U = _U;
+  _checkpoint_has_solution = _has_solution;
+}
+
+void BinghamStokes::restore_checkpoint()
+{
+  std::copy(_checkpoint_w->x()->array().begin(),
+            _checkpoint_w->x()->array().end(), _w->x()->mutable_array().begin());
+  set_pipe_velocity(_checkpoint_U);
+  _has_solution = _checkpoint_has_solution;
 }
 
 double BinghamStokes::dissipation()

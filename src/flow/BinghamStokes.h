@@ -8,6 +8,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -94,6 +95,21 @@ struct PipeForce
   std::array<double, 2> traction = {0, 0};
 };
 
+/// @brief A linear law for the rigid pipe velocity U, solved together with
+/// the flow (BinghamStokes::solve_coupled): for each free component i,
+///     stiffness_i U_i - F_fluid_i(u, p) = load_i      [N/m],
+/// with F_fluid the reaction force of the fluid on the (full) pipe. This is
+/// the time-discrete Eq. (9): e.g. backward Euler with mass M, spring K and
+/// weight W_i gives stiffness = M/dt + K dt and
+/// load = M U^n/dt + W_i - K w^n. A component that is not free keeps the
+/// velocity set by set_pipe_velocity().
+struct PipeVelocityLaw
+{
+  std::array<bool, 2> free = {false, false};
+  std::array<double, 2> stiffness = {0, 0}; ///< [N s/m^2], >= 0
+  std::array<double, 2> load = {0, 0};      ///< [N/m]
+};
+
 /// Statistics of one BinghamStokes::solve().
 struct FlowSolveStats
 {
@@ -147,6 +163,27 @@ public:
   /// regularisation (if enabled) from the last good state.
   FlowSolveStats solve();
 
+  /// @brief Solve the flow and the pipe velocity together: Newton on
+  /// (u, p, U) with the pipe velocity law bordering the flow Jacobian (one
+  /// LU factorisation and two back-substitutions per iteration per free
+  /// component), so the coupling is implicit and stable for any pipe mass,
+  /// including zero. Same fallback (continuation) as solve().
+  /// @pre primal formulation; on the half tank only U_y may be free.
+  FlowSolveStats solve_coupled(const PipeVelocityLaw& law);
+
+  /// Pipe velocity (U_x, U_y) of the current state [m/s].
+  std::array<double, 2> pipe_velocity() const { return _U; }
+
+  /// @brief Multiply the velocity field (and the pipe velocity) by `factor`:
+  /// an initial guess for a new pipe velocity when the flow pattern changes
+  /// slowly (Stokes flow is linear in the velocity for a Newtonian fluid).
+  void scale_velocity(double factor);
+
+  /// @brief Keep a copy of the current state (flow and pipe velocity).
+  void checkpoint();
+  /// @brief Return to the last checkpoint().
+  void restore_checkpoint();
+
   /// @brief Force on the pipe from the last solve (collective).
   PipeForce pipe_force();
 
@@ -198,6 +235,21 @@ private:
   std::vector<std::int32_t> _L_map;                // L dofs -> W dofs
   std::shared_ptr<dolfinx::fem::Expression<double>> _stress_of_velocity;
   void initialize_plastic_stress();
+  /// Newton update of the bordered (flow + pipe velocity) system; returns
+  /// the pipe-velocity increments (x <- x - dx, U <- U - dU).
+  std::array<double, 2> bordered_increment(const std::array<double, 2>& R);
+  /// Reaction force of the current residual (full pipe) [N/m].
+  std::array<double, 2> reaction_of_residual();
+  std::optional<PipeVelocityLaw> _law;
+  std::shared_ptr<dolfinx::fem::Function<double>> _rigid_mode, _checkpoint_w;
+  std::array<double, 2> _checkpoint_U = {0, 0};
+  bool _checkpoint_has_solution = false;
+  std::shared_ptr<dolfinx::fem::Form<double>> _rigid_column, _rigid_row;
+  std::array<std::vector<std::int32_t>, 2> _pipe_dofs_local; // owned + ghosts
+  std::vector<std::int32_t> _bc_dofs;                        // all Dirichlet dofs (local)
+  // per free component: J g_i, J^T g_i and J_bc^{-1} (J g_i)
+  std::array<std::shared_ptr<dolfinx::fem::Function<double>>, 2> _column, _row,
+      _column_solution;
   std::unique_ptr<NewtonSystem> _system;
   KSP _ksp = nullptr; // owned by _system
   bool _half = false;

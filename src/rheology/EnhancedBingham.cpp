@@ -56,12 +56,23 @@ void EnhancedBingham::fill(const Reconsolidation1D& consolidation,
                            dolfinx::fem::Function<double>& viscosity_field,
                            dolfinx::fem::Function<double>& yield_stress_field) const
 {
+  fill([&](double z) { return consolidation.mean_effective_stress(z); },
+       surface_elevation, viscosity_field, yield_stress_field);
+}
+
+void EnhancedBingham::fill(const std::function<double(double)>& p_eff_at_depth,
+                           double surface_elevation,
+                           dolfinx::fem::Function<double>& viscosity_field,
+                           dolfinx::fem::Function<double>& yield_stress_field,
+                           dolfinx::fem::Function<double>* p_eff_field) const
+{
   auto V = viscosity_field.function_space();
-  if (V != yield_stress_field.function_space())
-    throw std::invalid_argument("EnhancedBingham::fill: eta and tau_y must "
+  if (V != yield_stress_field.function_space()
+      or (p_eff_field and p_eff_field->function_space() != V))
+    throw std::invalid_argument("EnhancedBingham::fill: eta, tau_y and p' must "
                                 "share one function space");
-  // Dof coordinates (owned and ghosts: every value is set locally, so no
-  // ghost update is needed).
+  // Dof coordinates of the current (possibly moved) mesh, owned and ghosts:
+  // every value is set locally, so no ghost update is needed.
   const std::vector<double> x = V->tabulate_dof_coordinates(false);
   std::span<double> eta = viscosity_field.x()->mutable_array();
   std::span<double> tau = yield_stress_field.x()->mutable_array();
@@ -69,9 +80,11 @@ void EnhancedBingham::fill(const Reconsolidation1D& consolidation,
   for (std::size_t i = 0; i < eta.size(); ++i)
   {
     const double z = depth_below_surface(x[3 * i + 1], surface_elevation);
-    const double p = consolidation.mean_effective_stress(z);
+    const double p = p_eff_at_depth(z);
     eta[i] = viscosity(p);
     tau[i] = yield_stress(p);
+    if (p_eff_field)
+      p_eff_field->x()->mutable_array()[i] = p;
   }
 }
 

@@ -4,6 +4,7 @@
 
 #include "../common/dolfinx_fwd.h"
 
+#include <functional>
 #include <string>
 
 namespace liquepipe
@@ -44,6 +45,14 @@ public:
   void fill(const Reconsolidation1D& consolidation, double surface_elevation,
             dolfinx::fem::Function<double>& viscosity,
             dolfinx::fem::Function<double>& yield_stress) const;
+
+  /// @brief As above with p' given as a function of depth z [m] -> [Pa]
+  /// (e.g. a ConsolidationHistory at one time); optionally also writes p'
+  /// itself into `p_eff` (same space).
+  void fill(const std::function<double(double)>& p_eff_at_depth,
+            double surface_elevation, dolfinx::fem::Function<double>& viscosity,
+            dolfinx::fem::Function<double>& yield_stress,
+            dolfinx::fem::Function<double>* p_eff = nullptr) const;
 
   const EnhancedBinghamParameters& parameters() const { return _p; }
 

@@ -1,0 +1,207 @@
+#include "commands.h"
+
+#include "../io/Results.h"
+#include "../io/RunScene.h"
+#include "../io/Scene.h"
+#include "../pipe/PipeSoilInteraction.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include <dolfinx/fem/Function.h>
+#include <dolfinx/fem/FunctionSpace.h>
+#include <dolfinx/io/XDMFFile.h>
+#include <dolfinx/mesh/Mesh.h>
+
+namespace liquepipe::app
+{
+
+int run(MPI_Comm comm, const CommonOptions& options)
+{
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  auto log = io::logger();
+  auto seconds_since = [](clock::time_point t)
+  { return std::chrono::duration<double>(clock::now() - t).count(); };
+
+  // Read and validate everything before meshing or touching the results.
+  io::Scene scene = io::Scene::from_file(options.scene_file);
+  const std::string name = io::read_scene_name(scene);
+  io::RunSpec spec = io::read_run(scene);
+  scene.check_no_unknown_keys();
+  const std::filesystem::path dir
+      = options.out_dir ? *options.out_dir : std::filesystem::path("results") / name;
+
+  log->info("liquepipe run: scene '{}' from {}", name, options.scene_file.string());
+  log->info("{}", spec.flow.describe());
+  log->info("{}", spec.pipe.describe());
+  log->info("{}", spec.rheology.describe());
+  if (spec.consolidation)
+    log->info("{}", spec.consolidation->describe());
+  log->info("{}", spec.interaction.describe());
+
+  const auto t_setup = clock::now();
+  PipeSoilInteraction sim(comm, spec.tank, spec.flow, spec.rheology, spec.pipe,
+                          spec.consolidation, spec.motion, spec.interaction);
+  const auto w_eq = sim.no_soil_equilibrium();
+  const double K = spec.pipe.structural_stiffness();
+  log->info("{} mesh: D = {} m, pipe centre at {:.4f} m, {} unknowns (P2/P1); "
+            "set up in {:.2f} s",
+            spec.tank.half ? "half-tank" : "tank", spec.tank.pipe_diameter,
+            sim.pipe_centre()[1], sim.flow().num_dofs(), seconds_since(t_setup));
+  log->info("net upward force without soil strength: buoyancy {:.2f} - weight "
+            "{:.2f} = {:.2f} N/m; K = {:.1f} N/m2 -> no-soil equilibrium "
+            "w = {:.2f} mm",
+            sim.buoyancy()[1], -spec.pipe.weight()[1],
+            sim.buoyancy()[1] + spec.pipe.weight()[1], K, 1e3 * w_eq[1]);
+
+  io::ResultsDirectory results(comm, dir);
+  io::write_text(comm, results.staged("scene.toml"), scene.resolved_text());
+  io::CsvWriter table(
+      comm, results.staged("pipe.csv"),
+      {"t", "w_x", "w_y", "v_x", "v_y", "F_fluid_x", "F_fluid_y", "F_struct_x",
+       "F_struct_y", "p_eff_pipe", "tau_y_pipe", "eta_pipe", "newton_iterations",
+       "dt", "coupling_iterations", "rejected", "remeshed", "mesh_quality",
+       "error_estimate", "arrested", "wall_time"});
+  std::unique_ptr<dolfinx::io::XDMFFile> file;
+  if (spec.output.xdmf)
+    file = std::make_unique<dolfinx::io::XDMFFile>(
+        comm, results.staged("fields.xdmf"), "w");
+  int outputs = 0;
+  double next_output = 0;
+  auto write_fields = [&](double t)
+  {
+    if (!file)
+      return;
+    // A moving (or regenerated) mesh: a new mesh grid per output time, each
+    // function attached to it (see ../shared notes; ParaView plays it with
+    // the right geometry at every time).
+    auto mesh = sim.flow().mesh();
+    const std::string mesh_name = "mesh_" + std::to_string(outputs++);
+    mesh->name = mesh_name;
+    file->write_mesh(*mesh);
+    const std::string xpath = "/Xdmf/Domain/Grid[@Name='" + mesh_name + "']";
+    for (auto& f : sim.flow().output_fields())
+      file->write_function(*f, t, xpath);
+    dolfinx::fem::Function<double> p(sim.flow().output_fields()[1]->function_space());
+    p.interpolate(*sim.p_eff_field());
+    p.name = "p_eff";
+    file->write_function(p, t, xpath);
+  };
+
+  double t_flow = 0, t_output = 0;
+  double max_speed = 0;
+  int steps = 0, rejected = 0, remeshes = 0;
+  auto last_progress = clock::now();
+  const auto t_loop = clock::now();
+  std::string failure;
+  int code = 0;
+  StepRecord rec;
+  try
+  {
+    while (!sim.finished())
+    {
+      rec = sim.step();
+      ++steps;
+      rejected += rec.rejected;
+      remeshes += rec.remeshed;
+      t_flow += rec.wall_time;
+      max_speed = std::max(max_speed, std::hypot(rec.v[0], rec.v[1]));
+      const auto t_out0 = clock::now();
+      table.row({rec.t, rec.w[0], rec.w[1], rec.v[0], rec.v[1], rec.F_fluid[0],
+                 rec.F_fluid[1], rec.F_struct[0], rec.F_struct[1], rec.p_eff_pipe,
+                 rec.tau_y_pipe, rec.eta_pipe, double(rec.newton_iterations), rec.dt,
+                 double(rec.coupling_iterations), double(rec.rejected),
+                 double(rec.remeshed), rec.mesh_quality, rec.error_estimate,
+                 double(rec.arrested), rec.wall_time});
+      if (rec.t >= next_output - 1e-12 or sim.finished())
+      {
+        write_fields(rec.t);
+        while (next_output <= rec.t + 1e-12)
+          next_output += spec.output.interval;
+      }
+      t_output += seconds_since(t_out0);
+      if (rec.remeshed)
+        log->info("t = {:.4g} s: mesh regenerated around the pipe (mesh {})",
+                  rec.t, sim.meshes());
+      if (seconds_since(last_progress) >= spec.output.progress_interval
+          or sim.finished())
+      {
+        last_progress = clock::now();
+        const double elapsed = seconds_since(t_loop);
+        const double eta = rec.t > 0 ? elapsed / rec.t * (spec.interaction.end_time - rec.t) : 0;
+        log->info("t = {:7.3f} s ({:3.0f} %)  w = {:8.3f} mm  v = {:9.3e} m/s  "
+                  "step {:.3g} s  Newton {:2d}  steps {}  ETA {:.0f} s{}",
+                  rec.t, 100 * rec.t / spec.interaction.end_time, 1e3 * rec.w[1],
+                  rec.v[1], rec.dt, rec.newton_iterations, steps,
+                  sim.finished() ? 0.0 : eta, rec.arrested ? "  (arrested)" : "");
+      }
+    }
+  }
+  catch (const StepFailure& e)
+  {
+    failure = e.what();
+    code = dynamic_cast<const CouplingDivergence*>(&e) ? 3 : 2;
+  }
+  if (file)
+    file->close();
+
+  const double wall = seconds_since(t_start);
+  std::ostringstream summary;
+  summary << "# liquepipe run summary (SI units)\n"
+          << "scene = \"" << name << "\"\n"
+          << "status = \"" << (failure.empty() ? "completed" : "failed") << "\"\n";
+  if (!failure.empty())
+  {
+    std::string f = failure;
+    for (auto& c : f)
+      if (c == '"')
+        c = '\'';
+    summary << "failure = \"" << f << "\"\n";
+  }
+  summary << fmt::format("end_time = {:.9g}\nfinal_displacement = {:.9g}\n"
+                         "final_velocity = {:.9g}\nmax_speed = {:.9g}\n"
+                         "no_soil_equilibrium = {:.9g}\narrest_time = {:.9g}\n"
+                         "arrest_speed = {:.9g}\nsteps = {}\nrejected_steps = {}\n"
+                         "newton_iterations = {}\nmeshes = {}\n"
+                         "consolidation_steps = {}\nunknowns = {}\n"
+                         "wall_time = {:.4g}\nwall_time_steps = {:.4g}\n"
+                         "wall_time_output = {:.4g}\n",
+                         rec.t, rec.w[1], rec.v[1], max_speed, w_eq[1],
+                         sim.arrest_time(), spec.interaction.arrest_speed, steps,
+                         rejected, sim.total_newton_iterations(), sim.meshes(),
+                         sim.consolidation_steps(), sim.flow().num_dofs(), wall,
+                         t_flow, t_output);
+  io::write_text(comm, results.staged("summary.toml"), summary.str());
+  // Results already written are kept, also when the run failed.
+  results.commit();
+
+  if (!failure.empty())
+  {
+    log->error("run stopped at t = {:.6g} s: {}", rec.t, failure);
+    log->error("the {} step(s) done are in {}/pipe.csv (summary.toml: status = "
+               "\"failed\")",
+               steps, dir.string());
+  }
+  else
+  {
+    if (sim.arrest_time() >= 0)
+      log->info("pipe arrested (|v| < {:.1e} m/s) from t = {:.3f} s", 
+                spec.interaction.arrest_speed, sim.arrest_time());
+    else
+      log->info("pipe still moving at t = {:.3f} s (v = {:.3e} m/s)", rec.t, rec.v[1]);
+    log->info("final displacement {:.3f} mm (no-soil equilibrium {:.3f} mm); "
+              "{} steps ({} rejected), {} Newton iterations, {} mesh(es); "
+              "wall {:.2f} s (steps {:.2f} s, output {:.2f} s)",
+              1e3 * rec.w[1], 1e3 * w_eq[1], steps, rejected,
+              sim.total_newton_iterations(), sim.meshes(), wall, t_flow, t_output);
+  }
+  if (spec.output.plots and options.plots)
+    io::run_plot_script(comm, "plot_flotation.py", dir, options.quiet);
+  return code;
+}
+
+} // namespace liquepipe::app

@@ -1,0 +1,80 @@
+#include "ConsolidationHistory.h"
+
+#include <algorithm>
+#include <cassert>
+#include <stdexcept>
+#include <string>
+
+namespace liquepipe
+{
+
+ConsolidationHistory::ConsolidationHistory(MPI_Comm comm,
+                                           const ConsolidationParameters& parameters,
+                                           double start_time)
+    : _solver(std::make_unique<Reconsolidation1D>(comm, parameters)),
+      _start(start_time)
+{
+  if (!(start_time >= 0))
+    throw std::invalid_argument("consolidation start time must be >= 0 s");
+  if (start_time > 0)
+    _solver->advance_to(start_time);
+  _z = _solver->node_depths();
+  record();
+}
+
+void ConsolidationHistory::record()
+{
+  std::vector<double> p(_z.size());
+  _solver->mean_effective_stress(std::span<const double>(_z), p);
+  _snapshots.push_back({_solver->time() - _start, std::move(p)});
+}
+
+void ConsolidationHistory::advance_to(double t)
+{
+  const double target = _start + t;
+  while (_solver->time() < target * (1 - 1e-14))
+  {
+    _solver->advance_one_step(target);
+    ++_steps;
+    record();
+  }
+}
+
+double ConsolidationHistory::mean_effective_stress(double z, double t) const
+{
+  // Bracketing snapshots in time.
+  auto it = std::lower_bound(_snapshots.begin(), _snapshots.end(), t,
+                             [](const Snapshot& s, double t) { return s.t < t; });
+  if (it == _snapshots.end())
+  {
+    if (t > _snapshots.back().t * (1 + 1e-12) + 1e-12)
+      throw std::logic_error("ConsolidationHistory: time " + std::to_string(t)
+                             + " s not reached yet");
+    it = _snapshots.end() - 1;
+  }
+  auto at_depth = [&](const std::vector<double>& p)
+  {
+    if (z <= _z.front())
+      return p.front();
+    if (z >= _z.back())
+      return p.back();
+    auto k = std::distance(_z.begin(), std::upper_bound(_z.begin(), _z.end(), z));
+    const double s = (z - _z[k - 1]) / (_z[k] - _z[k - 1]);
+    return (1 - s) * p[k - 1] + s * p[k];
+  };
+  if (it == _snapshots.begin() or it->t == t)
+    return at_depth(it->p_eff);
+  auto prev = it - 1;
+  const double s = (t - prev->t) / (it->t - prev->t);
+  return (1 - s) * at_depth(prev->p_eff) + s * at_depth(it->p_eff);
+}
+
+void ConsolidationHistory::discard_before(double t)
+{
+  auto it = std::lower_bound(_snapshots.begin(), _snapshots.end(), t,
+                             [](const Snapshot& s, double t) { return s.t < t; });
+  if (it != _snapshots.begin())
+    _snapshots.erase(_snapshots.begin(), it - 1);
+}
+
+} // namespace liquepipe

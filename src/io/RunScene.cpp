@@ -1,0 +1,154 @@
+#include "RunScene.h"
+
+#include "ConsolidationScene.h"
+#include "FlowScene.h"
+
+#include <cmath>
+
+namespace liquepipe::io
+{
+
+RunSpec read_run(Scene& s)
+{
+  RunSpec r;
+  const DomainSpec d = read_domain(s);
+  if (d.kind == "annulus")
+    s.fail("domain.kind", "a coupled run needs a tank or half_tank");
+  r.tank = d.tank;
+  r.flow = read_flow_parameters(s);
+  if (r.flow.formulation != Formulation::primal)
+    s.fail("solver.formulation", "coupled runs need \"primal\"");
+
+  // [rheology]: Eqs. (4)-(7), defaults Table 3 (pipe flotation).
+  auto& h = r.rheology;
+  h.yield_stress_liquefied = s.number("rheology.yield_stress_liquefied",
+                                      h.yield_stress_liquefied,
+                                      Range::at_least(0.0, "Pa"));
+  h.viscosity_liquefied = s.number("rheology.viscosity_liquefied",
+                                   h.viscosity_liquefied, Range::positive("Pa s"));
+  h.yield_stress_gain = s.number("rheology.yield_stress_gain", h.yield_stress_gain,
+                                 Range::between(0.0, 10.0));
+  h.viscosity_gain = s.number("rheology.viscosity_gain", h.viscosity_gain,
+                              Range::between(0.0, 1e6, "Pa s/Pa"));
+
+  // [pipe]: Table 1.
+  auto& p = r.pipe;
+  p.outer_diameter = r.tank.pipe_diameter;
+  p.wall_area = s.number("pipe.wall_area", std::nullopt,
+                         Range{0.0, M_PI * p.outer_diameter * p.outer_diameter / 4,
+                               false, true, "m^2 (<= pi D^2/4)"});
+  p.density = s.number("pipe.density", p.density, Range::at_least(0.0, "kg/m^3"));
+  p.contents_density = s.number("pipe.contents_density", p.contents_density,
+                                Range::at_least(0.0, "kg/m^3"));
+  p.stiffness = s.has("pipe.no_soil_equilibrium")
+                    ? 0.0
+                    : s.number("pipe.stiffness", 0.0,
+                               Range::at_least(0.0, "N/m^2 (0: from E, I, L)"));
+  p.youngs_modulus = s.number("pipe.youngs_modulus", p.youngs_modulus,
+                              Range::positive("Pa"));
+  p.second_moment = s.number("pipe.second_moment", p.second_moment,
+                             Range::positive("m^4"));
+  p.length = s.number("pipe.length", p.length, Range::positive("m"));
+  p.mass_factor = s.number("pipe.mass_factor", p.mass_factor,
+                           Range::between(0.0, 1e6));
+  p.gravity = r.flow.gravity;
+  // Or K from a prescribed no-soil equilibrium (the paper's Figs. 7-9 give
+  // one per pipe that Table 1 does not reproduce, see demos/flotation/README).
+  if (s.has("pipe.no_soil_equilibrium"))
+  {
+    if (s.has("pipe.stiffness"))
+      s.fail("pipe.no_soil_equilibrium",
+             "give either pipe.stiffness or pipe.no_soil_equilibrium, not both");
+    const double w_eq = s.number("pipe.no_soil_equilibrium", std::nullopt,
+                                 Range{0.0, 10.0, false, true, "m"});
+    const double buoyancy = -r.flow.density * M_PI * p.outer_diameter
+                            * p.outer_diameter / 4 * r.flow.gravity[1];
+    const double net = buoyancy + p.weight()[1];
+    if (!(net > 0))
+      s.fail("pipe.no_soil_equilibrium",
+             "needs a buoyant pipe (buoyancy > weight); here the net upward "
+             "force is " + std::to_string(net) + " N/m");
+    p.stiffness = net / w_eq;
+  }
+
+  // [consolidation] and the re-consolidation tables.
+  auto& it = r.interaction;
+  if (s.flag("consolidation.enabled", true))
+  {
+    r.consolidation = read_consolidation_parameters(s);
+    if (std::abs(r.consolidation->layer_thickness - r.tank.height)
+        > 1e-9 * r.tank.height)
+      s.fail("soil.layer_thickness",
+             "must equal domain.height = " + std::to_string(r.tank.height)
+                 + " m (the flow domain is the liquefied layer)");
+    it.consolidation_start = s.number("consolidation.start_time", 0.0,
+                                      Range::at_least(0.0, "s"));
+  }
+
+  // [initial]: Appendix II's corrected start is not known in detail.
+  auto vec2 = [&](const std::string& key, std::array<double, 2> fallback)
+  {
+    auto v = s.numbers(key, std::vector<double>{fallback[0], fallback[1]},
+                       Range{-10.0, 10.0, true, true, "m or m/s"});
+    if (v.size() != 2)
+      s.fail(key, "must have 2 components [x, y]");
+    if (r.tank.half and v[0] != 0)
+      s.fail(key, "the x component must be 0 on a half_tank (vertical motion only)");
+    return std::array<double, 2>{v[0], v[1]};
+  };
+  it.initial_displacement = vec2("initial.displacement", {0, 0});
+  it.initial_velocity = vec2("initial.velocity", {0, 0});
+  it.initial_elevation_shift = s.number("initial.elevation_shift", 0.0,
+                                        Range{-1.0, 1.0, true, true, "m"});
+
+  // [time]
+  it.end_time = s.number("time.end_time", it.end_time, Range::positive("s"));
+  it.initial_step = s.number("time.initial_step", it.initial_step,
+                             Range::positive("s"));
+  it.max_step = s.number("time.max_step", it.max_step,
+                         Range::at_least(it.initial_step, "s (>= initial_step)"));
+  it.min_step = s.number("time.min_step", std::min(it.min_step, it.initial_step),
+                         Range{0.0, it.initial_step, false, true, "s (<= initial_step)"});
+  it.fixed_step = s.number("time.fixed_step", 0.0,
+                           Range::at_least(0.0, "s (0 = adaptive)"));
+  it.displacement_tolerance = s.number("time.displacement_tolerance",
+                                       it.displacement_tolerance,
+                                       Range::positive("m"));
+  it.time_order = int(s.integer("time.order", it.time_order, Range::between(1, 2)));
+  it.arrest_speed = s.number("time.arrest_speed", it.arrest_speed,
+                             Range::positive("m/s"));
+  it.max_step_failures = int(s.integer("time.max_step_failures",
+                                       it.max_step_failures, Range::between(1, 100)));
+
+  // [coupling]
+  it.coupling = s.choice("coupling.scheme", "implicit", {"implicit", "staggered"})
+                        == "implicit"
+                    ? CouplingScheme::implicit
+                    : CouplingScheme::staggered;
+  it.staggered_max_iterations = int(s.integer(
+      "coupling.max_iterations", it.staggered_max_iterations, Range::between(1, 10000)));
+  it.staggered_tolerance = s.number("coupling.tolerance", it.staggered_tolerance,
+                                    Range{0.0, 1.0, false, false, ""});
+  it.staggered_relaxation = s.number("coupling.relaxation", it.staggered_relaxation,
+                                     Range{0.0, 1.0, false, true, ""});
+
+  // [mesh_motion]
+  r.motion.stiffening = s.number("mesh_motion.stiffening", r.motion.stiffening,
+                                 Range::between(0.0, 10.0));
+  r.motion.min_quality = s.number("mesh_motion.min_quality", r.motion.min_quality,
+                                  Range{0.0, 1.0, true, false, ""});
+  it.remesh_every = int(s.integer("mesh_motion.remesh_every", 0,
+                                  Range::between(0, 1e9)));
+
+  // [output]
+  r.output.xdmf = s.flag("output.xdmf", true);
+  r.output.interval = s.number("output.interval", r.output.interval,
+                               Range::positive("s"));
+  r.output.plots = s.flag("output.plots", true);
+  r.output.progress_interval = s.number("output.progress_interval",
+                                        r.output.progress_interval,
+                                        Range::at_least(0.0, "s"));
+  return r;
+}
+
+} // namespace liquepipe::io

@@ -1,0 +1,190 @@
+// liquepipe — one coupled run: rigid pipe (Eq. 9) in a regularised Bingham
+// fluid (Eqs. 1-3, 8) whose yield stress and viscosity follow p'(z, t) of the
+// 1D re-consolidation (Eqs. 4-7, 10-14), on a mesh that follows the pipe.
+#pragma once
+
+#include "../../meshing/PipeMeshes.h"
+#include "../ale/MeshMotion.h"
+#include "../consolidation/ConsolidationHistory.h"
+#include "../flow/BinghamStokes.h"
+#include "../rheology/EnhancedBingham.h"
+#include "RigidPipe.h"
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace liquepipe
+{
+
+/// How the pipe and the fluid are coupled within a time step.
+enum class CouplingScheme
+{
+  /// Newton on (u, p, U) with the pipe law bordering the flow Jacobian:
+  /// stable for any pipe mass, including zero.
+  implicit,
+  /// The paper's staggered Dirichlet-Neumann fixed point: prescribe U, solve
+  /// the flow, update U from Eq. (9); converges only if the pipe's discrete
+  /// stiffness M/dt + K dt exceeds the fluid's drag coefficient dF/dU.
+  staggered
+};
+
+/// @brief Time stepping and coupling of a run, SI units.
+struct InteractionParameters
+{
+  double end_time = 30;           ///< [s]
+  double initial_step = 1e-2;     ///< [s]
+  double min_step = 1e-6;         ///< [s]; below it the run gives up
+  double max_step = 2.0;          ///< [s]
+  /// > 0: constant steps of this size, no error control [s]
+  double fixed_step = 0;
+  /// Local time-discretisation error allowed per step on the pipe
+  /// displacement [m] (the step size follows it).
+  double displacement_tolerance = 2e-5;
+  int time_order = 2;             ///< 1 = backward Euler, 2 = BDF2
+  double max_step_growth = 2.0;   ///< per accepted step
+  int max_step_failures = 10;     ///< consecutive failed attempts before giving up
+  /// The pipe counts as arrested while |v| is below this [m/s].
+  double arrest_speed = 1e-6;
+
+  CouplingScheme coupling = CouplingScheme::implicit;
+  int staggered_max_iterations = 30;
+  double staggered_tolerance = 1e-8; ///< on |dU| relative to max(|U|, arrest_speed)
+  double staggered_relaxation = 1.0; ///< 1 = the plain scheme of the paper
+
+  /// Regenerate the mesh every this many steps regardless of its quality
+  /// (0 = only when the quality requires it; tests of the remeshing).
+  int remesh_every = 0;
+
+  /// Initial pipe state: spring displacement [m] and velocity [m/s].
+  std::array<double, 2> initial_displacement = {0, 0};
+  std::array<double, 2> initial_velocity = {0, 0};
+  /// Extra initial elevation of the pipe that does not load the spring [m]
+  /// (the clamp rotation of paper Appendix II).
+  double initial_elevation_shift = 0;
+  /// Consolidation time at t = 0 [s] (sand already partly re-consolidated).
+  double consolidation_start = 0;
+
+  void validate() const;
+  std::string describe() const;
+};
+
+/// @brief A time step that could not be completed (the message says when
+/// and why).
+class StepFailure : public std::runtime_error
+{
+public:
+  using std::runtime_error::runtime_error;
+};
+
+/// @brief The staggered scheme diverged (an instability of the scheme, not
+/// of the physics: the message gives the amplification estimate).
+class CouplingDivergence : public StepFailure
+{
+public:
+  using StepFailure::StepFailure;
+};
+
+/// What happened in one accepted time step (SI).
+struct StepRecord
+{
+  int step = 0;
+  double t = 0, dt = 0;
+  std::array<double, 2> w = {0, 0}, v = {0, 0};
+  std::array<double, 2> F_fluid = {0, 0}, F_struct = {0, 0};
+  double p_eff_pipe = 0, tau_y_pipe = 0, eta_pipe = 0; ///< at the pipe centre depth
+  int newton_iterations = 0;   ///< flow Newton iterations, accepted attempt
+  int total_newton_iterations = 0; ///< including rejected attempts
+  int coupling_iterations = 0; ///< staggered iterations (1 for implicit)
+  int rejected = 0;            ///< rejected attempts before this step
+  bool remeshed = false;
+  double mesh_quality = 1;     ///< MeshQuality::worst() of the accepted mesh
+  double error_estimate = 0;   ///< [m]
+  bool arrested = false;       ///< |v| < arrest_speed
+  double wall_time = 0;        ///< [s] for this step
+};
+
+/// @brief The coupled pipe-soil simulation: owns the mesh (regenerated when
+/// needed), the flow solver, the mesh motion, the pipe and the consolidation.
+///
+/// One step: predict the pipe position and move the mesh there (or
+/// regenerate it) -> advance the consolidation and fill tau_y, eta at every
+/// mesh node from p' at its current depth -> solve flow and pipe velocity
+/// (implicit or staggered) -> estimate the time error, accept or retry.
+/// The flow is quasi-static (no inertia), so it has no state of its own
+/// across steps apart from Newton's initial guess: after a remesh only the
+/// pipe and the consolidation states carry over.
+class PipeSoilInteraction
+{
+public:
+  /// @param[in] consolidation if empty, p' = 0 (constant tau_y^0, eta^0)
+  PipeSoilInteraction(MPI_Comm comm, const meshing::TankGeometry& tank,
+                      const FlowParameters& flow,
+                      const EnhancedBinghamParameters& rheology,
+                      const RigidPipeParameters& pipe,
+                      std::optional<ConsolidationParameters> consolidation,
+                      const MeshMotionParameters& motion,
+                      const InteractionParameters& parameters);
+  ~PipeSoilInteraction();
+
+  /// @brief Take one accepted time step. Collective.
+  /// @throws StepFailure (or CouplingDivergence) with the reason.
+  StepRecord step();
+
+  /// @brief True once end_time is reached.
+  bool finished() const { return _t >= _p.end_time * (1 - 1e-12); }
+
+  double time() const { return _t; }
+  const RigidPipe& pipe() const { return *_pipe; }
+  BinghamStokes& flow() { return *_flow; }
+  /// p' on the flow mesh (P1, same space as eta and tau_y) [Pa].
+  std::shared_ptr<dolfinx::fem::Function<double>> p_eff_field() { return _p_eff; }
+  /// Number of mesh generations so far (1 = the initial mesh).
+  int meshes() const { return _meshes; }
+  /// Time at which the pipe first stayed below the arrest speed (or < 0).
+  double arrest_time() const { return _arrest_time; }
+  /// Upward buoyancy of the full pipe, rho g pi D^2/4 (Archimedes) [N/m].
+  std::array<double, 2> buoyancy() const;
+  /// The no-soil equilibrium: weight + buoyancy against the spring [m].
+  std::array<double, 2> no_soil_equilibrium() const;
+  /// Solve the steady flow with the pipe at its current position and a
+  /// prescribed velocity; returns the reaction (e.g. the drag coefficient
+  /// of the Newtonian test).
+  PipeForce steady_force(std::array<double, 2> velocity);
+  /// Pipe centre now [m].
+  std::array<double, 2> pipe_centre() const;
+  const InteractionParameters& parameters() const { return _p; }
+  /// Total flow Newton iterations so far.
+  long total_newton_iterations() const { return _total_newton; }
+  /// Consolidation steps so far.
+  int consolidation_steps() const { return _consolidation ? _consolidation->steps() : 0; }
+
+private:
+  void build_mesh();                 // at the current pipe position
+  void fill_rheology(double t);      // on the current node positions
+  FlowSolveStats solve_staggered(const PipeVelocityLaw& law, int& iterations);
+  double p_eff_at(double z, double t) const;
+
+  MPI_Comm _comm;
+  meshing::TankGeometry _tank;
+  FlowParameters _flow_parameters;
+  EnhancedBingham _rheology;
+  MeshMotionParameters _motion_parameters;
+  InteractionParameters _p;
+  std::unique_ptr<RigidPipe> _pipe;
+  std::unique_ptr<ConsolidationHistory> _consolidation;
+  meshing::Domain _domain;
+  std::unique_ptr<BinghamStokes> _flow;
+  std::unique_ptr<MeshMotion> _motion;
+  std::shared_ptr<dolfinx::fem::Function<double>> _p_eff;
+  std::array<double, 2> _w_mesh = {0, 0}; // pipe displacement at mesh generation
+  double _t = 0, _dt;
+  int _step = 0, _meshes = 0, _steps_on_mesh = 0;
+  double _arrest_time = -1;
+  long _total_newton = 0;
+  bool _just_remeshed = false;
+};
+
+} // namespace liquepipe
