@@ -10,6 +10,9 @@ target_link_libraries(test_flow PRIVATE liquepipe_core Catch2::Catch2)
 target_compile_definitions(test_flow PRIVATE
   LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+add_executable(test_flotation test_main.cpp test_flotation.cpp)
+target_link_libraries(test_flotation PRIVATE liquepipe_core Catch2::Catch2)
+
 set(PY /usr/bin/python3)
 # Open MPI refuses to run as root (CI runs as root) and to place 2 ranks on a
 # machine it counts as 1 slot without these flags.
@@ -59,3 +62,35 @@ add_test(NAME cli.bad_drag_scenes
           --liquepipe $<TARGET_FILE:liquepipe> --command drag
           --good ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/bad_drag_scenes)
+
+# Coupled flotation (paper Eq. 9 with Eqs. 1-8)
+add_test(NAME flotation.newtonian COMMAND test_flotation "[newtonian]")
+add_test(NAME flotation.yield COMMAND test_flotation "[yield]")
+add_test(NAME flotation.mass COMMAND test_flotation "[mass]")
+add_test(NAME flotation.remesh COMMAND test_flotation "[remesh]")
+add_test(NAME flotation.pipe3
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_run.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/run_pipe3 --set output.xdmf=false
+          --arrest-before 30 --below-no-soil)
+add_test(NAME flotation.staggered_cli
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_run.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/run_staggered
+          --set coupling.scheme=\"staggered\" --set output.xdmf=false
+          --expect-exit 3 --expect-status failed --message "staggered coupling diverged")
+add_test(NAME flotation.mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_flotation --rtol 1e-6
+          --columns t,w_y,v_y,F_fluid_y,F_struct_y,p_eff_pipe
+          run pipe.csv)
+set_tests_properties(flotation.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+add_test(NAME cli.bad_run_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe> --command run
+          --good ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/bad_run_scenes)

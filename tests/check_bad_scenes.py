@@ -71,7 +71,28 @@ def main():
         ("non_numeric", mutate(good, "chi", 'chi = "seven hundred"'),
          ["stiffness.chi", '"seven hundred"', "not a number"]),
     ]
-    cases = (drag_cases() if a.command == "drag" else consolidate_cases()) + generic
+    run_cases = lambda: [
+        ("missing_key", mutate(good, "wall_area", ""),
+         ["pipe.wall_area", "missing"]),
+        ("misspelt_key", mutate(good, "viscosity_gain", "viscosty_gain = 20.0"),
+         ["rheology.viscosty_gain", "did you mean 'rheology.viscosity_gain'"]),
+        ("layer_mismatch", mutate(good, "layer_thickness", "layer_thickness = 1.0"),
+         ["soil.layer_thickness", "1", "domain.height"]),
+        ("negative_wall_area", mutate(good, "wall_area", "wall_area = -0.01"),
+         ["pipe.wall_area", "-0.01", "0 < wall_area"]),
+        ("two_stiffnesses", mutate(good, "no_soil_equilibrium",
+                                   "no_soil_equilibrium = 0.0217\nstiffness = 100.0"),
+         ["pipe.no_soil_equilibrium", "either"]),
+        ("unknown_scheme", good + '\n[coupling]\nscheme = "monolithic"\n',
+         ["coupling.scheme", '"monolithic"', '"implicit"', '"staggered"']),
+        ("bad_order", mutate(good, "end_time", "end_time = 30.0\norder = 3"),
+         ["time.order", "3"]),
+        ("sideways_on_half_tank", mutate(good, "displacement", "displacement = [0.01, 0.0]"),
+         ["initial.displacement", "x component"]),
+        ("negative_viscosity", mutate(good, "viscosity_liquefied", "viscosity_liquefied = -1.0"),
+         ["rheology.viscosity_liquefied", "-1", "> 0"]),
+    ]
+    cases = {"drag": drag_cases, "run": run_cases}.get(a.command, consolidate_cases)() + generic
     out_dir = os.path.join(a.work, "existing_results")
     os.makedirs(out_dir)
     marker = os.path.join(out_dir, "earlier_result.csv")

@@ -48,10 +48,13 @@ int run(MPI_Comm comm, const CommonOptions& options)
                           spec.consolidation, spec.motion, spec.interaction);
   const auto w_eq = sim.no_soil_equilibrium();
   const double K = spec.pipe.structural_stiffness();
-  log->info("{} mesh: D = {} m, pipe centre at {:.4f} m, {} unknowns (P2/P1); "
-            "set up in {:.2f} s",
+  int ranks;
+  MPI_Comm_size(comm, &ranks);
+  log->info("{} mesh: D = {} m, pipe centre at {:.4f} m, {} unknowns (P2/P1) on "
+            "{} MPI rank(s); set up in {:.2f} s",
             spec.tank.half ? "half-tank" : "tank", spec.tank.pipe_diameter,
-            sim.pipe_centre()[1], sim.flow().num_dofs(), seconds_since(t_setup));
+            sim.pipe_centre()[1], sim.flow().num_dofs(), ranks,
+            seconds_since(t_setup));
   log->info("net upward force without soil strength: buoyancy {:.2f} - weight "
             "{:.2f} = {:.2f} N/m; K = {:.1f} N/m2 -> no-soil equilibrium "
             "w = {:.2f} mm",

@@ -40,10 +40,9 @@ RunSpec read_run(Scene& s)
   p.density = s.number("pipe.density", p.density, Range::at_least(0.0, "kg/m^3"));
   p.contents_density = s.number("pipe.contents_density", p.contents_density,
                                 Range::at_least(0.0, "kg/m^3"));
-  p.stiffness = s.has("pipe.no_soil_equilibrium")
-                    ? 0.0
-                    : s.number("pipe.stiffness", 0.0,
-                               Range::at_least(0.0, "N/m^2 (0: from E, I, L)"));
+  if (s.has("pipe.stiffness") and !s.has("pipe.no_soil_equilibrium"))
+    p.stiffness = s.number("pipe.stiffness", std::nullopt,
+                           Range::at_least(0.0, "N/m^2 (omit it: from E, I, L)"));
   p.youngs_modulus = s.number("pipe.youngs_modulus", p.youngs_modulus,
                               Range::positive("Pa"));
   p.second_moment = s.number("pipe.second_moment", p.second_moment,

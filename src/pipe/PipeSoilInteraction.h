@@ -35,7 +35,7 @@ enum class CouplingScheme
 struct InteractionParameters
 {
   double end_time = 30;           ///< [s]
-  double initial_step = 1e-2;     ///< [s]
+  double initial_step = 1e-3;     ///< [s]
   double min_step = 1e-6;         ///< [s]; below it the run gives up
   double max_step = 2.0;          ///< [s]
   /// > 0: constant steps of this size, no error control [s]

@@ -10,7 +10,7 @@ namespace liquepipe
 
 double RigidPipeParameters::structural_stiffness() const
 {
-  if (stiffness > 0)
+  if (!std::isnan(stiffness))
     return stiffness;
   // Mid-span deflection of a cantilever of length L under a uniform load q:
   // w = 17 q L^4 / (384 E I), so K = q / w (paper: K^-1 = (17/384) L^4/(E I)).
@@ -41,8 +41,9 @@ void RigidPipeParameters::validate() const
               and wall_area <= std::numbers::pi * outer_diameter * outer_diameter / 4,
           "wall area must be in (0, pi D^2/4]");
   require(density >= 0 and contents_density >= 0, "densities must be >= 0");
-  require(stiffness > 0 or (youngs_modulus > 0 and second_moment > 0 and length > 0),
-          "give a stiffness > 0 or E, I and L > 0");
+  require(std::isnan(stiffness) ? (youngs_modulus > 0 and second_moment > 0 and length > 0)
+                                 : stiffness >= 0,
+          "give a stiffness >= 0 or E, I and L > 0");
   require(mass_factor >= 0, "mass factor must be >= 0");
 }
 
@@ -54,7 +55,7 @@ std::string RigidPipeParameters::describe() const
     << " m2, rho_p = " << density << " kg/m3, contents " << contents_density
     << " kg/m3 -> mass " << mass() << " kg/m, weight " << -weight()[1] << " N/m\n"
     << "  K_struct = " << structural_stiffness() << " N/m2"
-    << (stiffness > 0 ? " (given)" : " (= 384 E I/(17 L^4), cantilever mid-section)")
+    << (!std::isnan(stiffness) ? " (given)" : " (= 384 E I/(17 L^4), cantilever mid-section)")
     << ", inertial mass factor " << mass_factor;
   return s.str();
 }

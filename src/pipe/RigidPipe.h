@@ -5,6 +5,7 @@
 #include "../flow/BinghamStokes.h"
 
 #include <array>
+#include <limits>
 #include <string>
 
 namespace liquepipe
@@ -20,9 +21,9 @@ struct RigidPipeParameters
   /// Density of what fills the bore, pi D^2/4 - A_p [kg/m^3]: 0 = empty (air),
   /// 1000 = water-filled.
   double contents_density = 0;
-  /// K_struct [N/m^2]; if <= 0 it follows from the cantilever,
-  /// K = 384 E I / (17 L^4) (mid-section under uniform load).
-  double stiffness = 0;
+  /// K_struct [N/m^2], >= 0 (0: no spring); NaN (default): from the
+  /// cantilever, K = 384 E I / (17 L^4) (mid-section under uniform load).
+  double stiffness = std::numeric_limits<double>::quiet_NaN();
   double youngs_modulus = 1.1e9; ///< E_p [Pa]
   double second_moment = 2.3e-5; ///< I_p [m^4]
   double length = 3;             ///< L_p [m]
