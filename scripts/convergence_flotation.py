@@ -1,0 +1,114 @@
+#!/usr/bin/env python3
+"""Mesh and time-step convergence of a flotation scene (liquepipe run).
+
+Usage: convergence_flotation.py SCENE [--liquepipe build/liquepipe]
+           [--work DIR] [--mesh 32 64 128] [--tolerance 8e-5 2e-5 5e-6]
+           [--reference-mesh 128] [--reference-tolerance 1.25e-6] [--np 1]
+           [--set TABLE.KEY=VALUE ...]
+
+Runs the scene with the pipe's mesh resolution (domain.pipe_segments; the
+far-field size and grading scale with it) and the per-step displacement
+tolerance (time.displacement_tolerance) varied one at a time around the
+scene's values, plus a reference with both refined, and prints a Markdown
+table of w(t_end), the arrest time, steps, Newton iterations, unknowns and
+wall time, with errors against the reference. Wall times are as measured
+(run it on an otherwise idle machine).
+"""
+import argparse
+import os
+import re
+import shlex
+import subprocess
+import sys
+import tomllib
+
+
+def override(text, key, value):
+    table, name = key.rsplit(".", 1)
+    out, in_table, done = [], False, False
+    for line in text.splitlines():
+        s = line.strip()
+        if s.startswith("["):
+            if in_table and not done:
+                out.append(f"{name} = {value}")
+                done = True
+            in_table = s.split("#")[0].strip() == f"[{table}]"
+        if in_table and not done and re.match(rf"{re.escape(name)}\s*=", s):
+            out.append(f"{name} = {value}")
+            done = True
+            continue
+        out.append(line)
+    if not done:
+        if in_table:
+            out.append(f"{name} = {value}")
+        else:
+            out += [f"[{table}]", f"{name} = {value}"]
+    return "\n".join(out) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("scene")
+    ap.add_argument("--liquepipe", default="build/liquepipe")
+    ap.add_argument("--work", default="results/convergence")
+    ap.add_argument("--mesh", type=int, nargs="*", default=[32, 64, 128])
+    ap.add_argument("--tolerance", type=float, nargs="*", default=[8e-5, 2e-5, 5e-6])
+    ap.add_argument("--reference-mesh", type=int, default=128)
+    ap.add_argument("--reference-tolerance", type=float, default=1.25e-6)
+    ap.add_argument("--np", type=int, default=1)
+    ap.add_argument("--set", action="append", default=[])
+    a = ap.parse_args()
+    base = open(a.scene).read()
+    for item in a.set:
+        k, v = item.split("=", 1)
+        base = override(base, k, v)
+    scene = tomllib.loads(base)
+    n0 = scene["domain"]["pipe_segments"]
+    far0 = scene["domain"]["far_size"]
+    grading0 = scene["domain"].get("grading_distance", 0.0)
+    tol0 = scene.get("time", {}).get("displacement_tolerance", 2e-5)
+    os.makedirs(a.work, exist_ok=True)
+
+    def run(n, tol):
+        text = override(base, "domain.pipe_segments", n)
+        text = override(text, "domain.far_size", far0 * n0 / n)
+        text = override(text, "time.displacement_tolerance", tol)
+        text = override(text, "output.xdmf", "false")
+        tag = f"n{n}_tol{tol:g}"
+        path = os.path.join(a.work, tag + ".toml")
+        open(path, "w").write(text)
+        out = os.path.join(a.work, tag)
+        cmd = [a.liquepipe, "run", path, "--out", out, "--quiet", "--no-plots"]
+        if a.np > 1:
+            cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(a.np)] + cmd
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+        subprocess.run(cmd, check=True, env=env)
+        s = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
+        print(f"  {tag}: w = {1e3 * s['final_displacement']:.4f} mm, arrest {s['arrest_time']:.2f} s, "
+              f"{s['steps']} steps, {s['newton_iterations']} Newton, {s['wall_time']:.1f} s",
+              file=sys.stderr, flush=True)
+        return s
+
+    runs = []
+    for n in a.mesh:
+        runs.append(("mesh", n, tol0, run(n, tol0)))
+    for tol in a.tolerance:
+        if tol != tol0:
+            runs.append(("time", n0, tol, run(n0, tol)))
+    ref = run(a.reference_mesh, a.reference_tolerance)
+    wr, tr = ref["final_displacement"], ref["arrest_time"]
+    print(f"Reference: pipe_segments = {a.reference_mesh}, displacement tolerance "
+          f"{a.reference_tolerance:g} m: w(t_end) = {1e3 * wr:.4f} mm, arrest at {tr:.2f} s, "
+          f"{ref['unknowns']} unknowns, {ref['steps']} steps, {ref['wall_time']:.1f} s\n")
+    print("| varied | pipe edges (half) | step tolerance [m] | unknowns | steps | Newton its | "
+          "w(t_end) [mm] | error | arrest [s] | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for kind, n, tol, s in runs:
+        w = s["final_displacement"]
+        print(f"| {kind} | {n} ({(n + 1) // 2}) | {tol:g} | {s['unknowns']} | {s['steps']} | "
+              f"{s['newton_iterations']} | {1e3 * w:.4f} | {100 * (w / wr - 1):+.2f} % | "
+              f"{s['arrest_time']:.2f} | {s['wall_time']:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
