@@ -57,6 +57,12 @@ def main():
     ap.add_argument("--reference-tolerance", type=float, default=1.25e-6)
     ap.add_argument("--np", type=int, default=1)
     ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--check", action="store_true",
+                    help="exit 1 unless successive differences shrink under mesh and "
+                         "time refinement and the scene's own settings are within "
+                         "--max-error of the reference")
+    ap.add_argument("--max-error", type=float, default=0.01)
+    ap.add_argument("--no-reference", action="store_true")
     a = ap.parse_args()
     base = open(a.scene).read()
     for item in a.set:
@@ -93,8 +99,27 @@ def main():
     for n in a.mesh:
         runs.append(("mesh", n, tol0, run(n, tol0)))
     for tol in a.tolerance:
-        if tol != tol0:
+        if tol != tol0 or n0 not in a.mesh:
             runs.append(("time", n0, tol, run(n0, tol)))
+    problems = []
+    if a.check:
+        for kind in ("mesh", "time"):
+            ws = [r[3]["final_displacement"] for r in runs if r[0] == kind or
+                  (kind == "time" and r[0] == "mesh" and r[1] == n0)]
+            if kind == "time":  # order by tolerance, coarse first
+                pairs = sorted(((r[2], r[3]["final_displacement"]) for r in runs
+                                if r[1] == n0 and (r[0] == "time" or r[2] == tol0)),
+                               reverse=True)
+                ws = [w for _, w in pairs]
+            diffs = [abs(b - c) for b, c in zip(ws, ws[1:])]
+            print(f"{kind} refinement: successive differences of w(t_end) "
+                  + ", ".join(f"{1e3 * d:.4f}" for d in diffs) + " mm", file=sys.stderr)
+            if any(d2 >= d1 for d1, d2 in zip(diffs, diffs[1:])):
+                problems.append(f"{kind}: differences do not shrink")
+    if a.no_reference:
+        for pr in problems:
+            print("FAIL:", pr)
+        sys.exit(1 if problems else 0)
     ref = run(a.reference_mesh, a.reference_tolerance)
     wr, tr = ref["final_displacement"], ref["arrest_time"]
     print(f"Reference: pipe_segments = {a.reference_mesh}, displacement tolerance "
@@ -108,6 +133,16 @@ def main():
         print(f"| {kind} | {n} ({(n + 1) // 2}) | {tol:g} | {s['unknowns']} | {s['steps']} | "
               f"{s['newton_iterations']} | {1e3 * w:.4f} | {100 * (w / wr - 1):+.2f} % | "
               f"{s['arrest_time']:.2f} | {s['wall_time']:.1f} |")
+    if a.check:
+        own = [r[3] for r in runs if r[0] == "mesh" and r[1] == n0][0]
+        e = abs(own["final_displacement"] / wr - 1)
+        print(f"scene settings: error {100 * e:.2f} % (limit {100 * a.max_error:g} %)",
+              file=sys.stderr)
+        if e > a.max_error:
+            problems.append(f"scene settings error {e:.3%}")
+        for pr in problems:
+            print("FAIL:", pr)
+        sys.exit(1 if problems else 0)
 
 
 if __name__ == "__main__":

@@ -94,3 +94,18 @@ add_test(NAME cli.bad_run_scenes
           --liquepipe $<TARGET_FILE:liquepipe> --command run
           --good ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/bad_run_scenes)
+# Mesh and time-step refinement of pipe 3 (about 4 minutes: label full).
+add_test(NAME flotation.refinement_full
+  COMMAND ${PY} ${PROJECT_SOURCE_DIR}/scripts/convergence_flotation.py
+          ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
+          --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/refinement
+          --mesh 24 48 96 --tolerance 8e-5 2e-5 5e-6 --check --max-error 0.01)
+set_tests_properties(flotation.refinement_full PROPERTIES LABELS full)
+# A reduced refinement check for CI: pipe 3 to 10 s, coarse meshes.
+add_test(NAME flotation.refinement
+  COMMAND ${PY} ${PROJECT_SOURCE_DIR}/scripts/convergence_flotation.py
+          ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
+          --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/refinement_ci
+          --set time.end_time=10.0 --mesh 16 32 64 --tolerance 3.2e-4 8e-5 2e-5
+          --check --no-reference)
+add_test(NAME flotation.history COMMAND test_flotation "[history]")

@@ -317,3 +317,37 @@ TEST_CASE("Mesh motion: the ALE run and a run remeshed every few steps agree "
   CHECK(ale->meshes() == 1);
   CHECK(worst < 1e-2);
 }
+
+TEST_CASE("ConsolidationHistory: p'(z, t) between the solver's steps matches a "
+          "solver advanced to t",
+          "[flotation][history]")
+{
+  ConsolidationParameters p; // Table 2 set 1
+  p.sigma_v_eff_floor = 200;
+  ConsolidationHistory history(MPI_COMM_SELF, p, 0.0);
+  double worst = 0;
+  double reached = 0, step = 1e-3;
+  for (double t : {0.5, 0.87, 2.0, 3.3, 7.0, 15.0, 30.0})
+  {
+    // Driven like a coupled run: many small, growing steps, past t (t is
+    // then read between stored states).
+    while (reached < t + 1.0)
+    {
+      reached += step;
+      step *= 1.3;
+      history.advance_to(reached);
+    }
+    Reconsolidation1D direct(MPI_COMM_SELF, p);
+    direct.advance_to(t);
+    for (double z : {0.1, 0.41, 0.7, 1.1})
+    {
+      const double a = history.mean_effective_stress(z, t);
+      const double b = direct.mean_effective_stress(z);
+      worst = std::max(worst, std::abs(a - b));
+    }
+  }
+  std::printf("history: max |p'_history - p'_direct| = %.3e Pa (tolerance 1 Pa, "
+              "gamma' H = %.0f Pa)\n", worst, p.buoyant_unit_weight() * p.layer_thickness);
+  CHECK(worst < 1.0);
+}
+

@@ -6,8 +6,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <functional>
 #include <sstream>
@@ -539,8 +537,6 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       a *= 0.5;
     }
     r = r_new;
-    if (std::getenv("LIQUEPIPE_DEBUG_NEWTON"))
-      std::fprintf(stderr, "newton it %d r %.3e a %.3g dU %.3e U %.4e\n", it, r, a, dU[1], _U[1]);
     // A stage that has not reached quadratic convergence after many damped
     // steps is abandoned early: a smaller continuation step is cheaper.
     if (it >= patience and a < 1.0)

@@ -229,6 +229,8 @@ StepRecord PipeSoilInteraction::step()
 {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
+  if (finished())
+    throw std::logic_error("PipeSoilInteraction::step() called after end_time");
   StepRecord rec;
   const bool fixed = _p.fixed_step > 0;
   const int order_exponent = _pipe->order() + 1;
