@@ -9,7 +9,8 @@ Usage: bench_flotation.py [--liquepipe build/liquepipe] [--repeat 3]
 For each scene: best-of-N process wall time, the program's own split (set-up,
 time steps, output) from summary.toml, steps, Newton iterations, and, from one
 extra run with PETSc's -log_view, the time in LU factorisations and
-back-substitutions. Plots and XDMF are off (timing the solver).
+back-substitutions (that run is not timed). Plots and XDMF are off (timing
+the solver); 'steps [s]' and 'output [s]' are from the last timed run.
 """
 import argparse
 import os
@@ -55,6 +56,7 @@ def main():
             subprocess.run(cmd, check=True, env=env)
             best = min(best, time.perf_counter() - t0)
         s = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
+        cmd[cmd.index(out)] = out + "_log_view"  # keep the timed run's summary
         log = subprocess.run(cmd, check=True, env=dict(env, PETSC_OPTIONS="-log_view"),
                              capture_output=True, text=True).stdout
 
