@@ -109,3 +109,4 @@ add_test(NAME flotation.refinement
           --set time.end_time=10.0 --mesh 16 32 64 --tolerance 3.2e-4 8e-5 2e-5
           --check --no-reference)
 add_test(NAME flotation.history COMMAND test_flotation "[history]")
+add_test(NAME flotation.full_tank COMMAND test_flotation "[full_tank]")

@@ -351,3 +351,36 @@ TEST_CASE("ConsolidationHistory: p'(z, t) between the solver's steps matches a "
   CHECK(worst < 1.0);
 }
 
+
+TEST_CASE("Full tank with both pipe velocity components free reproduces the "
+          "half tank (mirror symmetry), with no sideways motion",
+          "[flotation][full_tank]")
+{
+  Case c;
+  c.pipe.stiffness = 19337;
+  c.rheology.yield_stress_liquefied = 5;
+  c.run.end_time = 1.0;
+  auto half = c.make();
+  Trajectory h = run(*half);
+  c.tank.half = false;
+  auto full = c.make();
+  double max_wx = 0;
+  Trajectory f;
+  while (!full->finished())
+  {
+    StepRecord r = full->step();
+    f.t.push_back(r.t);
+    f.w.push_back(r.w[1]);
+    f.v.push_back(r.v[1]);
+    max_wx = std::max(max_wx, std::abs(r.w[0]));
+  }
+  double worst = 0;
+  for (double t = 0.1; t <= 1.0 + 1e-12; t += 0.1)
+    worst = std::max(worst, std::abs(f.at(t) - h.at(t)) / h.at(t));
+  std::printf("full tank: w(1 s) = %.6e m (half tank %.6e m), max relative "
+              "difference %.3e (tolerance 1e-2), max |w_x| = %.2e m (tolerance "
+              "1e-4 w_y: the unstructured mesh is not exactly symmetric)\n",
+              f.w.back(), h.w.back(), worst, max_wx);
+  CHECK(worst < 1e-2);
+  CHECK(max_wx < 1e-4 * f.w.back());
+}

@@ -87,9 +87,10 @@ int run(MPI_Comm comm, const CommonOptions& options)
     mesh->name = mesh_name;
     file->write_mesh(*mesh);
     const std::string xpath = "/Xdmf/Domain/Grid[@Name='" + mesh_name + "']";
-    for (auto& f : sim.flow().output_fields())
+    const auto fields = sim.flow().output_fields();
+    for (auto& f : fields)
       file->write_function(*f, t, xpath);
-    dolfinx::fem::Function<double> p(sim.flow().output_fields()[1]->function_space());
+    dolfinx::fem::Function<double> p(fields[1]->function_space()); // P2, as the geometry
     p.interpolate(*sim.p_eff_field());
     p.name = "p_eff";
     file->write_function(p, t, xpath);
@@ -107,7 +108,10 @@ int run(MPI_Comm comm, const CommonOptions& options)
   {
     while (!sim.finished())
     {
-      rec = sim.step();
+      // Into a fresh record first: `rec` must keep the last completed step
+      // if this one throws (GCC may build a returned aggregate in place).
+      const StepRecord completed = sim.step();
+      rec = completed;
       ++steps;
       rejected += rec.rejected;
       remeshes += rec.remeshed;
@@ -148,6 +152,13 @@ int run(MPI_Comm comm, const CommonOptions& options)
   {
     failure = e.what();
     code = dynamic_cast<const CouplingDivergence*>(&e) ? 3 : 2;
+  }
+  catch (const std::exception& e)
+  {
+    // E.g. a regenerated mesh that gmsh cannot build (the pipe reached the
+    // surface): still a failed run whose steps so far are kept.
+    failure = e.what();
+    code = 2;
   }
   if (file)
     file->close();
