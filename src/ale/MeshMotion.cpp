@@ -147,7 +147,7 @@ MeshMotion::MeshMotion(const meshing::Domain& domain,
   if (mismatch > 1e-9 * (1 + domain.pipe_radius))
     throw std::runtime_error("MeshMotion: P2 dof layout differs from the "
                              "geometry's (internal error)");
-  cell_metrics(_det0, _shape0);
+  cell_metrics(_det0, _bernstein0, _shape0);
   for (double d : _det0)
     if (!(d > 0))
       throw std::runtime_error("MeshMotion: the generated mesh has an inverted "
@@ -155,12 +155,14 @@ MeshMotion::MeshMotion(const meshing::Domain& domain,
 }
 
 void MeshMotion::cell_metrics(std::vector<double>& det,
+                              std::vector<double>& bernstein,
                               std::vector<double>& shape) const
 {
   std::span<const double> x = _mesh->geometry().x();
   const auto& xdofs = _mesh->geometry().dofmap();
   const std::int32_t num_cells = xdofs.num_nodes();
   det.resize(6 * num_cells);
+  bernstein.resize(num_cells);
   shape.resize(num_cells);
   double g[6][2];
   for (std::int32_t c = 0; c < num_cells; ++c)
@@ -176,6 +178,14 @@ void MeshMotion::cell_metrics(std::vector<double>& det,
             J[i][j] += x[3 * nodes[a] + i] * g[a][j];
       det[6 * c + k] = J[0][0] * J[1][1] - J[0][1] * J[1][0];
     }
+    // det J of a P2 map is quadratic: its Bernstein coefficients are the
+    // vertex values and 2 f_mid - (f_a + f_b)/2 per edge, and their minimum
+    // bounds det J from below over the whole cell (nodal values alone can
+    // miss a sign change between nodes).
+    const double* f = &det[6 * c];
+    bernstein[c] = std::min({f[0], f[1], f[2], 2 * f[3] - 0.5 * (f[1] + f[2]),
+                             2 * f[4] - 0.5 * (f[0] + f[2]),
+                             2 * f[5] - 0.5 * (f[0] + f[1])});
     auto P = [&](int a, int i) { return x[3 * nodes[a] + i]; };
     const double area = 0.5
                         * ((P(1, 0) - P(0, 0)) * (P(2, 1) - P(0, 1))
@@ -189,8 +199,8 @@ void MeshMotion::cell_metrics(std::vector<double>& det,
 
 MeshQuality MeshMotion::quality() const
 {
-  std::vector<double> det, shape;
-  cell_metrics(det, shape);
+  std::vector<double> det, bernstein, shape;
+  cell_metrics(det, bernstein, shape);
   double local[3] = {1.0, 1.0, 0.0};
   for (std::size_t i = 0; i < det.size(); ++i)
   {
@@ -198,6 +208,10 @@ MeshQuality MeshMotion::quality() const
     if (!(det[i] > 0))
       local[2] = 1;
   }
+  // Cells certified positive as generated must stay certified.
+  for (std::size_t c = 0; c < bernstein.size(); ++c)
+    if (_bernstein0[c] > 0 and !(bernstein[c] > 0))
+      local[2] = 1;
   for (std::size_t c = 0; c < shape.size(); ++c)
     local[1] = std::min(local[1], shape[c] / _shape0[c]);
   double global[3];

@@ -73,7 +73,12 @@ private:
   std::vector<double> _det0;   // generated det J, 6 per cell
   std::vector<double> _shape0; // generated vertex-triangle quality per cell
   std::array<double, 2> _d = {0, 0};
-  void cell_metrics(std::vector<double>& det, std::vector<double>& shape) const;
+  std::vector<double> _bernstein0; // generated lower bound of det J per cell
+  /// det J at the 6 nodes, a guaranteed lower bound of det J over the cell
+  /// (least Bernstein coefficient of the quadratic det J) and the
+  /// vertex-triangle shape quality, per cell.
+  void cell_metrics(std::vector<double>& det, std::vector<double>& bernstein,
+                    std::vector<double>& shape) const;
 };
 
 } // namespace liquepipe

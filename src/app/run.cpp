@@ -61,6 +61,7 @@ int run(MPI_Comm comm, const CommonOptions& options)
             sim.buoyancy()[1], -spec.pipe.weight()[1],
             sim.buoyancy()[1] + spec.pipe.weight()[1], K, 1e3 * w_eq[1]);
 
+  const std::int64_t unknowns = sim.flow().num_dofs();
   io::ResultsDirectory results(comm, dir);
   io::write_text(comm, results.staged("scene.toml"), scene.resolved_text());
   io::CsvWriter table(
@@ -184,10 +185,11 @@ int run(MPI_Comm comm, const CommonOptions& options)
                          "consolidation_steps = {}\nunknowns = {}\n"
                          "wall_time = {:.4g}\nwall_time_steps = {:.4g}\n"
                          "wall_time_output = {:.4g}\n",
-                         rec.t, rec.w[1], rec.v[1], max_speed, w_eq[1],
+                         sim.time(), sim.pipe().displacement()[1],
+                         sim.pipe().velocity()[1], max_speed, w_eq[1],
                          sim.arrest_time(), spec.interaction.arrest_speed, steps,
                          rejected, sim.total_newton_iterations(), sim.meshes(),
-                         sim.consolidation_steps(), sim.flow().num_dofs(), wall,
+                         sim.consolidation_steps(), unknowns, wall,
                          t_flow, t_output);
   io::write_text(comm, results.staged("summary.toml"), summary.str());
   // Results already written are kept, also when the run failed.
@@ -195,7 +197,7 @@ int run(MPI_Comm comm, const CommonOptions& options)
 
   if (!failure.empty())
   {
-    log->error("run stopped at t = {:.6g} s: {}", rec.t, failure);
+    log->error("run stopped at t = {:.6g} s: {}", sim.time(), failure);
     log->error("the {} step(s) done are in {}/pipe.csv (summary.toml: status = "
                "\"failed\")",
                steps, dir.string());

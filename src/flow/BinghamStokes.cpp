@@ -475,7 +475,17 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
     _factorized = reason >= 0;
     std::array<double, 2> dU = {0, 0};
     if (_law and reason >= 0)
-      dU = bordered_increment(R);
+    {
+      auto increment = bordered_increment(R);
+      if (!increment)
+      {
+        KSPReset(_ksp);
+        _factorized = false;
+        why = "linear solve for the pipe-velocity column failed";
+        return -it;
+      }
+      dU = *increment;
+    }
     if (reason < 0)
     {
       // A failed factorisation leaves the PC in a failed state: start afresh
@@ -742,7 +752,7 @@ std::array<double, 2> BinghamStokes::reaction_of_residual()
   return {_half ? 0.0 : global[0], mirror * global[1]};
 }
 
-std::array<double, 2>
+std::optional<std::array<double, 2>>
 BinghamStokes::bordered_increment(const std::array<double, 2>& R)
 {
   // Newton on (x, U) with x <- x - dx, U <- U - dU. With g_i the rigid mode
@@ -777,7 +787,8 @@ BinghamStokes::bordered_increment(const std::array<double, 2>& R)
     std::span<T> b = _column[i]->x()->mutable_array();
     for (auto d : _bc_dofs)
       b[d] = 0.0;
-    _system->solve_again(*_column[i], *_column_solution[i]);
+    if (_system->solve_again(*_column[i], *_column_solution[i]) < 0)
+      return std::nullopt; // e.g. lagged factors too poor for this column
   }
   // Local sums: d_ij, c_i . z_j, c_i . a over owned dofs (c_i: row_i with
   // the Dirichlet entries removed).

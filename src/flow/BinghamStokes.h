@@ -237,7 +237,9 @@ private:
   void initialize_plastic_stress();
   /// Newton update of the bordered (flow + pipe velocity) system; returns
   /// the pipe-velocity increments (x <- x - dx, U <- U - dU).
-  std::array<double, 2> bordered_increment(const std::array<double, 2>& R);
+  /// (empty if a linear solve failed).
+  std::optional<std::array<double, 2>>
+  bordered_increment(const std::array<double, 2>& R);
   /// Reaction force of the current residual (full pipe) [N/m].
   std::array<double, 2> reaction_of_residual();
   std::optional<PipeVelocityLaw> _law;

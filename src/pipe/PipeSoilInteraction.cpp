@@ -27,7 +27,9 @@ void InteractionParameters::validate() const
   require(fixed_step >= 0, "fixed_step must be >= 0 s");
   require(displacement_tolerance > 0, "displacement_tolerance must be > 0 m");
   require(time_order == 1 or time_order == 2, "order must be 1 or 2");
-  require(max_step_growth > 1, "max_step_growth must be > 1");
+  // Variable-step BDF2 is zero-stable for step ratios below 1 + sqrt(2).
+  require(max_step_growth > 1 and max_step_growth < 2.414,
+          "max_step_growth must be in (1, 2.414) (BDF2 stability)");
   require(max_step_failures >= 1, "max_step_failures must be >= 1");
   require(arrest_speed > 0, "arrest_speed must be > 0 m/s");
   require(staggered_max_iterations >= 1, "staggered max iterations must be >= 1");
@@ -101,15 +103,20 @@ void PipeSoilInteraction::build_mesh()
   const auto c = pipe_centre();
   g.pipe_x = c[0];
   g.pipe_y = c[1];
-  _flow.reset();
-  _motion.reset();
-  _domain = meshing::build_tank(_comm, g);
-  _flow = std::make_unique<BinghamStokes>(_domain, _flow_parameters);
-  _flow->set_pipe_velocity(_pipe->velocity());
-  _motion = std::make_unique<MeshMotion>(_domain, _motion_parameters);
-  _p_eff = std::make_shared<dolfinx::fem::Function<double>>(
-      _flow->viscosity().function_space());
-  _p_eff->name = "p_eff";
+  // Build everything first and swap it in only when all succeeded: a failed
+  // regeneration (e.g. the pipe reached the surface) leaves the last mesh,
+  // flow and motion intact for the caller's report.
+  meshing::Domain domain = meshing::build_tank(_comm, g);
+  auto flow = std::make_unique<BinghamStokes>(domain, _flow_parameters);
+  flow->set_pipe_velocity(_pipe->velocity());
+  auto motion = std::make_unique<MeshMotion>(domain, _motion_parameters);
+  auto p_eff = std::make_shared<dolfinx::fem::Function<double>>(
+      flow->viscosity().function_space());
+  p_eff->name = "p_eff";
+  _motion = std::move(motion);
+  _flow = std::move(flow);
+  _domain = std::move(domain);
+  _p_eff = p_eff;
   _w_mesh = _pipe->displacement();
   ++_meshes;
   _steps_on_mesh = 0;
@@ -235,6 +242,7 @@ StepRecord PipeSoilInteraction::step()
   const bool fixed = _p.fixed_step > 0;
   const int order_exponent = _pipe->order() + 1;
   int failures = 0, total_newton = 0;
+  bool remeshed_in_step = false;
   while (true)
   {
     double dt = fixed ? _p.fixed_step : _dt;
@@ -263,6 +271,7 @@ StepRecord PipeSoilInteraction::step()
       remeshed = true;
       q = _motion->move(d(w_pred));
     }
+    remeshed_in_step = remeshed_in_step or remeshed;
     if (q.inverted)
       throw StepFailure(fmt::format(
           "t = {:.6g} s: the mesh would invert even after regeneration (pipe "
@@ -312,7 +321,10 @@ StepRecord PipeSoilInteraction::step()
         = err > 0 ? 0.9 * std::pow(tol / err, 1.0 / order_exponent) : 1e300;
     if (!fixed and err > tol and dt > _p.min_step * 1.0001)
     {
-      _flow->restore_checkpoint();
+      // Retry from the last step's flow; on a fresh mesh that is rest, so
+      // keep this converged flow as the better guess.
+      if (!remeshed)
+        _flow->restore_checkpoint();
       ++rec.rejected;
       _dt = std::max(_p.min_step, dt * std::clamp(factor, 0.2, 0.9));
       continue;
@@ -323,11 +335,15 @@ StepRecord PipeSoilInteraction::step()
     _t += dt;
     ++_step;
     ++_steps_on_mesh;
+    // The force of the solve (on the mesh it was solved on), then the mesh
+    // to the accepted pipe position (for output and the next step; it moves
+    // by at most the step's error) with the rheology at the new node depths.
+    const auto F = _flow->pipe_force();
     q = _motion->move(d(_pipe->displacement()));
+    fill_rheology(_t);
     if (!fixed)
       _dt = std::min(_p.max_step,
                      dt * std::clamp(factor, 0.5, _p.max_step_growth));
-    const auto F = _flow->pipe_force();
     rec.step = _step;
     rec.t = _t;
     rec.dt = dt;
@@ -342,7 +358,7 @@ StepRecord PipeSoilInteraction::step()
     rec.newton_iterations = st.newton_iterations;
     rec.total_newton_iterations = total_newton;
     rec.coupling_iterations = coupling_its;
-    rec.remeshed = remeshed;
+    rec.remeshed = remeshed_in_step;
     rec.mesh_quality = q.worst();
     rec.error_estimate = err;
     const double speed = std::hypot(rec.v[0], rec.v[1]);

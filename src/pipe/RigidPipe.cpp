@@ -139,12 +139,14 @@ std::array<double, 2> RigidPipe::predicted_velocity(double dt) const
 
 double RigidPipe::error_estimate(double dt, std::array<double, 2> w_new) const
 {
-  // Milne's device with constant-step constants: for backward Euler against
-  // the explicit Euler predictor LTE ~ (w - w_pred)/2; for BDF2 (LTE =
-  // -2/9 h^3 w''') against the Taylor predictor above (error 5/12 h^3 w'''),
-  // LTE ~ 8/7 (w - w_pred).
+  // Milne's device with constant-step constants. Backward Euler: w - y =
+  // +h^2/2 y'' and the explicit Euler predictor w_pred - y = -h^2/2 y'', so
+  // the error is (w - w_pred)/2. BDF2: w - y = +2/9 h^3 y''' and the Taylor
+  // predictor above (acceleration from the last two velocities) w_pred - y =
+  // -5/12 h^3 y''', so w - w_pred = 23/36 h^3 y''' and the error is
+  // 8/23 (w - w_pred).
   const auto wp = predicted_displacement(dt);
-  const double c = order() == 1 ? 0.5 : 8.0 / 7.0;
+  const double c = order() == 1 ? 0.5 : 8.0 / 23.0;
   return c * std::hypot(w_new[0] - wp[0], w_new[1] - wp[1]);
 }
 
