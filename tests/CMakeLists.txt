@@ -110,3 +110,12 @@ add_test(NAME flotation.refinement
           --check --no-reference)
 add_test(NAME flotation.history COMMAND test_flotation "[history]")
 add_test(NAME flotation.full_tank COMMAND test_flotation "[full_tank]")
+# The moving-mesh XDMF read back by ParaView (only where Debian's paraview and
+# python3-paraview are installed; scripts/setup.sh does not install them).
+find_program(PVPYTHON pvpython)
+find_program(XVFB_RUN xvfb-run)
+if(PVPYTHON AND XVFB_RUN)
+  add_test(NAME flotation.paraview
+    COMMAND sh -c "rm -rf pv && $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml --out pv --quiet --no-plots && ${XVFB_RUN} -a ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_xdmf_paraview.py pv"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()
