@@ -119,3 +119,13 @@ if(PVPYTHON AND XVFB_RUN)
     COMMAND sh -c "rm -rf pv && $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml --out pv --quiet --no-plots && ${XVFB_RUN} -a ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_xdmf_paraview.py pv"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endif()
+# A flow solve that cannot converge: retried with smaller steps, then reported
+# (exit 2, summary status "failed", the steps done kept).
+add_test(NAME flotation.failed_solve
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_run.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/run_failed_solve
+          --set solver.newton_max_iterations=2 --set solver.continuation=false
+          --set output.xdmf=false
+          --expect-exit 2 --expect-status failed --message "the coupled solve failed")

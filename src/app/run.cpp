@@ -140,12 +140,18 @@ int run(MPI_Comm comm, const CommonOptions& options)
       {
         last_progress = clock::now();
         const double elapsed = seconds_since(t_loop);
-        const double eta = rec.t > 0 ? elapsed / rec.t * (spec.interaction.end_time - rec.t) : 0;
+        // Steps grow as the pipe slows down, so a rate-based estimate is
+        // pessimistic early on: show it once 5 % of the time is done.
+        const double done = rec.t / spec.interaction.end_time;
+        const std::string eta
+            = sim.finished() ? "0 s"
+              : done < 0.05  ? "?"
+                             : fmt::format("{:.0f} s", elapsed / done * (1 - done));
         log->info("t = {:7.3f} s ({:3.0f} %)  w = {:8.3f} mm  v = {:9.3e} m/s  "
-                  "step {:.3g} s  Newton {:2d}  steps {}  ETA {:.0f} s{}",
-                  rec.t, 100 * rec.t / spec.interaction.end_time, 1e3 * rec.w[1],
-                  rec.v[1], rec.dt, rec.newton_iterations, steps,
-                  sim.finished() ? 0.0 : eta, rec.arrested ? "  (arrested)" : "");
+                  "step {:.3g} s  Newton {:2d}  steps {}  ETA {}{}",
+                  rec.t, 100 * done, 1e3 * rec.w[1], rec.v[1], rec.dt,
+                  rec.newton_iterations, steps, eta,
+                  rec.arrested ? "  (arrested)" : "");
       }
     }
   }
