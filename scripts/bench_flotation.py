@@ -20,8 +20,8 @@ import sys
 import time
 import tomllib
 
-sys.path.insert(0, os.path.dirname(__file__))
-from convergence_flotation import override  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from scene_edit import apply_overrides, run_command  # noqa: E402
 
 
 def main():
@@ -39,17 +39,13 @@ def main():
           f"{a.repeat}) | steps [s] | output [s] | LU factor [s] | LU solve [s] | per Newton it [ms] |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for scene in a.scenes:
-        text = open(scene).read()
-        for item in a.set + ["output.xdmf=false", "output.plots=false"]:
-            k, v = item.split("=", 1)
-            text = override(text, k, v)
+        text = apply_overrides(open(scene).read(),
+                               a.set + ["output.xdmf=false", "output.plots=false"])
         name = os.path.splitext(os.path.basename(scene))[0]
         path = os.path.join(a.work, name + ".toml")
         open(path, "w").write(text)
         out = os.path.join(a.work, name)
-        cmd = [a.liquepipe, "run", path, "--out", out, "--quiet", "--no-plots"]
-        if a.np > 1:
-            cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(a.np)] + cmd
+        cmd = run_command(a.liquepipe, path, out, a.np)
         best = 1e300
         for _ in range(a.repeat):
             t0 = time.perf_counter()

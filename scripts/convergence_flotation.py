@@ -16,34 +16,12 @@ wall time, with errors against the reference. Wall times are as measured
 """
 import argparse
 import os
-import re
-import shlex
 import subprocess
 import sys
 import tomllib
 
-
-def override(text, key, value):
-    table, name = key.rsplit(".", 1)
-    out, in_table, done = [], False, False
-    for line in text.splitlines():
-        s = line.strip()
-        if s.startswith("["):
-            if in_table and not done:
-                out.append(f"{name} = {value}")
-                done = True
-            in_table = s.split("#")[0].strip() == f"[{table}]"
-        if in_table and not done and re.match(rf"{re.escape(name)}\s*=", s):
-            out.append(f"{name} = {value}")
-            done = True
-            continue
-        out.append(line)
-    if not done:
-        if in_table:
-            out.append(f"{name} = {value}")
-        else:
-            out += [f"[{table}]", f"{name} = {value}"]
-    return "\n".join(out) + "\n"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from scene_edit import apply_overrides, override, run_command  # noqa: E402
 
 
 def main():
@@ -64,10 +42,7 @@ def main():
     ap.add_argument("--max-error", type=float, default=0.01)
     ap.add_argument("--no-reference", action="store_true")
     a = ap.parse_args()
-    base = open(a.scene).read()
-    for item in a.set:
-        k, v = item.split("=", 1)
-        base = override(base, k, v)
+    base = apply_overrides(open(a.scene).read(), a.set)
     scene = tomllib.loads(base)
     n0 = scene["domain"]["pipe_segments"]
     far0 = scene["domain"]["far_size"]
@@ -84,11 +59,8 @@ def main():
         path = os.path.join(a.work, tag + ".toml")
         open(path, "w").write(text)
         out = os.path.join(a.work, tag)
-        cmd = [a.liquepipe, "run", path, "--out", out, "--quiet", "--no-plots"]
-        if a.np > 1:
-            cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(a.np)] + cmd
         env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-        subprocess.run(cmd, check=True, env=env)
+        subprocess.run(run_command(a.liquepipe, path, out, a.np), check=True, env=env)
         s = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
         print(f"  {tag}: w = {1e3 * s['final_displacement']:.4f} mm, arrest {s['arrest_time']:.2f} s, "
               f"{s['steps']} steps, {s['newton_iterations']} Newton, {s['wall_time']:.1f} s",

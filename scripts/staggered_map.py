@@ -9,13 +9,14 @@ Usage: staggered_map.py [--liquepipe build/liquepipe] [--scene demos/flotation/p
 Prints a Markdown table: converged (iterations) or diverged.
 """
 import argparse
+import csv
 import os
 import subprocess
 import sys
 import tomllib
 
-sys.path.insert(0, os.path.dirname(__file__))
-from convergence_flotation import override  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from scene_edit import override, run_command  # noqa: E402
 
 
 def main():
@@ -54,12 +55,11 @@ def main():
             path = os.path.join(a.work, tag + ".toml")
             open(path, "w").write(text)
             out = os.path.join(a.work, tag)
-            p = subprocess.run([a.liquepipe, "run", path, "--out", out, "--quiet", "--no-plots"],
-                               capture_output=True, text=True)
+            p = subprocess.run(run_command(a.liquepipe, path, out), capture_output=True,
+                               text=True)
             G = mf * mass / dt + K * dt
             amp = a.drag_coefficient / G
             if p.returncode == 0:
-                import csv
                 rows = list(csv.DictReader(open(os.path.join(out, "pipe.csv"))))
                 its = int(float(rows[-1]["coupling_iterations"]))
                 cells.append(f"converged ({its} its; c/G = {amp:.2g})")

@@ -9,6 +9,10 @@ import subprocess
 import sys
 import tomllib
 
+# The scene-editing helpers of the flotation scripts.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from scene_edit import apply_overrides, run_command  # noqa: E402
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -27,31 +31,12 @@ def main():
     shutil.rmtree(a.work, ignore_errors=True)
     os.makedirs(a.work)
     scene = open(a.scene).read()
-    # Overrides: replace KEY lines inside [TABLE] (or append the table).
-    for item in a.set:
-        key, value = item.split("=", 1)
-        table, name = key.rsplit(".", 1)
-        lines, out, in_table, done = scene.splitlines(), [], False, False
-        for line in lines:
-            s = line.strip()
-            if s.startswith("["):
-                in_table = s == f"[{table}]"
-            if in_table and not done and s.split("=")[0].strip() == name:
-                out.append(f"{name} = {value}")
-                done = True
-                continue
-            out.append(line)
-        if not done:
-            out += [f"[{table}]", f"{name} = {value}"] if f"[{table}]" not in scene else []
-            if f"[{table}]" in scene:
-                i = out.index(f"[{table}]")
-                out.insert(i + 1, f"{name} = {value}")
-        scene = "\n".join(out) + "\n"
+    scene = apply_overrides(scene, a.set)
     path = os.path.join(a.work, "scene.toml")
     with open(path, "w") as f:
         f.write(scene)
     out_dir = os.path.join(a.work, "results")
-    p = subprocess.run([a.liquepipe, "run", path, "--out", out_dir, "--no-plots"],
+    p = subprocess.run(run_command(a.liquepipe, path, out_dir, quiet=False),
                        capture_output=True, text=True)
     print(p.stdout[-3000:])
     print(p.stderr[-2000:], file=sys.stderr)

@@ -83,6 +83,7 @@ int run(MPI_Comm comm, const CommonOptions& options)
     // A moving (or regenerated) mesh: a new mesh grid per output time, each
     // function attached to it (see ../shared notes; ParaView plays it with
     // the right geometry at every time).
+    sim.prepare_output();
     auto mesh = sim.flow().mesh();
     const std::string mesh_name = "mesh_" + std::to_string(outputs++);
     mesh->name = mesh_name;

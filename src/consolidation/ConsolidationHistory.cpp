@@ -53,15 +53,7 @@ double ConsolidationHistory::mean_effective_stress(double z, double t) const
     it = _snapshots.end() - 1;
   }
   auto at_depth = [&](const std::vector<double>& p)
-  {
-    if (z <= _z.front())
-      return p.front();
-    if (z >= _z.back())
-      return p.back();
-    auto k = std::distance(_z.begin(), std::upper_bound(_z.begin(), _z.end(), z));
-    const double s = (z - _z[k - 1]) / (_z[k] - _z[k - 1]);
-    return (1 - s) * p[k - 1] + s * p[k];
-  };
+  { return interpolate_profile(_z, p, z); };
   if (it == _snapshots.begin() or it->t == t)
     return at_depth(it->p_eff);
   auto prev = it - 1;

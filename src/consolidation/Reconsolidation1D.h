@@ -89,6 +89,11 @@ struct ConsolidationParameters
   std::string describe() const;
 };
 
+/// @brief Piecewise-linear interpolation of nodal values at depth z [m],
+/// clamped to the nodes' range. @pre z_nodes sorted ascending, same size.
+double interpolate_profile(std::span<const double> z_nodes,
+                           std::span<const double> values, double z);
+
 /// Statistics of one call to Reconsolidation1D::advance_to().
 struct AdvanceStats
 {

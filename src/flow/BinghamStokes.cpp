@@ -309,10 +309,15 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
                                                              std::move(pin), W1));
   }
 
+  _is_bc.assign(_W->dofmap()->index_map->size_local()
+                    + _W->dofmap()->index_map->num_ghosts(),
+                0);
   for (auto& bc : _bcs)
   {
     auto [dofs, n] = bc->dof_indices();
     _bc_dofs.insert(_bc_dofs.end(), dofs.begin(), dofs.end());
+    for (auto d : dofs)
+      _is_bc[d] = 1;
   }
 
   // Owned dofs of each block (convergence checks).
@@ -794,11 +799,6 @@ BinghamStokes::bordered_increment(const std::array<double, 2>& R)
   // the Dirichlet entries removed).
   std::vector<double> local(2 * n * n + n, 0.0), global(local.size());
   std::span<const T> a = _dw->x()->array();
-  std::vector<char> is_bc(_W->dofmap()->index_map->size_local()
-                              + _W->dofmap()->index_map->num_ghosts(),
-                          0);
-  for (auto d : _bc_dofs)
-    is_bc[d] = 1;
   for (int ii = 0; ii < n; ++ii)
   {
     std::span<const T> row = _row[comps[ii]]->x()->array();
@@ -809,14 +809,14 @@ BinghamStokes::bordered_increment(const std::array<double, 2>& R)
         d += row[k];
       std::span<const T> z = _column_solution[comps[jj]]->x()->array();
       for (std::int32_t k = 0; k < n_owned; ++k)
-        if (!is_bc[k])
+        if (!_is_bc[k])
           cz += row[k] * z[k];
       local[ii * n + jj] = d;
       local[n * n + ii * n + jj] = cz;
     }
     double ca = 0;
     for (std::int32_t k = 0; k < n_owned; ++k)
-      if (!is_bc[k])
+      if (!_is_bc[k])
         ca += row[k] * a[k];
     local[2 * n * n + ii] = ca;
   }

@@ -249,6 +249,7 @@ private:
   std::shared_ptr<dolfinx::fem::Form<double>> _rigid_column, _rigid_row;
   std::array<std::vector<std::int32_t>, 2> _pipe_dofs_local; // owned + ghosts
   std::vector<std::int32_t> _bc_dofs;                        // all Dirichlet dofs (local)
+  std::vector<char> _is_bc;                                  // 1 at those dofs
   // per free component: J g_i, J^T g_i and J_bc^{-1} (J g_i)
   std::array<std::shared_ptr<dolfinx::fem::Function<double>>, 2> _column, _row,
       _column_solution;

@@ -123,6 +123,8 @@ void PipeSoilInteraction::build_mesh()
   _just_remeshed = true;
 }
 
+void PipeSoilInteraction::prepare_output() { fill_rheology(_t); }
+
 double PipeSoilInteraction::p_eff_at(double z, double t) const
 {
   return _consolidation ? _consolidation->mean_effective_stress(z, t) : 0.0;
@@ -337,10 +339,10 @@ StepRecord PipeSoilInteraction::step()
     ++_steps_on_mesh;
     // The force of the solve (on the mesh it was solved on), then the mesh
     // to the accepted pipe position (for output and the next step; it moves
-    // by at most the step's error) with the rheology at the new node depths.
+    // by at most the step's error). The rheology fields follow the nodes
+    // only when needed: the next step refills them, prepare_output() too.
     const auto F = _flow->pipe_force();
     q = _motion->move(d(_pipe->displacement()));
-    fill_rheology(_t);
     if (!fixed)
       _dt = std::min(_p.max_step,
                      dt * std::clamp(factor, 0.5, _p.max_step_growth));

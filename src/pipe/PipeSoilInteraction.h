@@ -139,6 +139,10 @@ public:
   double time() const { return _t; }
   const RigidPipe& pipe() const { return *_pipe; }
   BinghamStokes& flow() { return *_flow; }
+  /// @brief Set eta, tau_y and p' at the nodes' current depths (the mesh
+  /// moved to the accepted pipe position after the solve). Call before
+  /// writing fields.
+  void prepare_output();
   /// p' on the flow mesh (P1, same space as eta and tau_y) [Pa].
   std::shared_ptr<dolfinx::fem::Function<double>> p_eff_field() { return _p_eff; }
   /// Number of mesh generations so far (1 = the initial mesh).

@@ -1,0 +1,44 @@
+"""Helpers shared by the flotation scripts and tests: edit a scene's TOML
+text key by key (keeping its comments), and build a `liquepipe run` command."""
+import re
+
+
+def override(text, key, value):
+    """Set TABLE.NAME = value in TOML text: replace the line inside [TABLE],
+    or add it to the table, or append the table."""
+    table, name = key.rsplit(".", 1)
+    out, in_table, done = [], False, False
+    for line in text.splitlines():
+        s = line.strip()
+        if s.startswith("["):
+            if in_table and not done:
+                out.append(f"{name} = {value}")
+                done = True
+            in_table = s.split("#")[0].strip() == f"[{table}]"
+        if in_table and not done and re.match(rf"{re.escape(name)}\s*=", s):
+            out.append(f"{name} = {value}")
+            done = True
+            continue
+        out.append(line)
+    if not done:
+        if in_table:
+            out.append(f"{name} = {value}")
+        else:
+            out += [f"[{table}]", f"{name} = {value}"]
+    return "\n".join(out) + "\n"
+
+
+def apply_overrides(text, items):
+    """Apply 'TABLE.KEY=VALUE' strings in order."""
+    for item in items:
+        key, value = item.split("=", 1)
+        text = override(text, key, value)
+    return text
+
+
+def run_command(liquepipe, scene, out, np=1, quiet=True):
+    """`liquepipe run SCENE --out OUT --no-plots` (under mpirun for np > 1)."""
+    cmd = [liquepipe, "run", scene, "--out", out, "--no-plots"] + (["--quiet"] if quiet else [])
+    if np > 1:
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(np)] + cmd
+    return cmd
