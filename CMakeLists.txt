@@ -43,6 +43,9 @@ add_library(liquepipe_core
   src/flow/BinghamStokes.cpp
   src/consolidation/ConsolidationHistory.cpp
   src/pipe/RigidPipe.cpp
+  src/pipe/PipeMotion.cpp
+  src/ale/MeshPolicy.cpp
+  src/ale/StateTransfer.cpp
   src/pipe/PipeSoilInteraction.cpp
   src/ale/MeshMotion.cpp
   src/io/RunScene.cpp

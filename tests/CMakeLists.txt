@@ -13,6 +13,9 @@ target_compile_definitions(test_flow PRIVATE
 add_executable(test_flotation test_main.cpp test_flotation.cpp)
 target_link_libraries(test_flotation PRIVATE liquepipe_core Catch2::Catch2)
 
+add_executable(test_dragging test_main.cpp test_dragging.cpp)
+target_link_libraries(test_dragging PRIVATE liquepipe_core Catch2::Catch2)
+
 set(PY /usr/bin/python3)
 # Open MPI refuses to run as root (CI runs as root) and to place 2 ranks on a
 # machine it counts as 1 slot without these flags.
@@ -129,3 +132,37 @@ add_test(NAME flotation.failed_solve
           --set solver.newton_max_iterations=2 --set solver.continuation=false
           --set output.xdmf=false
           --expect-exit 2 --expect-status failed --message "the coupled solve failed")
+
+# Lateral dragging (paper Figs. 10-12): prescribed motion, ALE with remeshing,
+# the fixed-mesh reduced model (tests/check_dragging.py for the checks).
+add_test(NAME dragging.table COMMAND test_dragging "[table]")
+add_test(NAME dragging.transfer COMMAND test_dragging "[transfer]")
+add_test(NAME dragging.transfer_mpi
+  COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS}
+          $<TARGET_FILE:test_dragging> "[transfer]")
+foreach(check newtonian remeshing enhanced)
+  add_test(NAME dragging.${check}
+    COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_dragging.py ${check}
+            --liquepipe $<TARGET_FILE:liquepipe>
+            --work ${CMAKE_CURRENT_BINARY_DIR}/dragging_${check})
+endforeach()
+add_test(NAME dragging.remeshing_full
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_dragging.py remeshing --full
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --work ${CMAKE_CURRENT_BINARY_DIR}/dragging_remeshing_full)
+set_tests_properties(dragging.remeshing_full PROPERTIES LABELS full)
+add_test(NAME dragging.mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/dragging_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_dragging --rtol 1e-6
+          --columns t,w_x,F_fluid_x,F_fluid_y,F_drag,remesh_jump,mesh,u_e_pipe_top
+          run pipe.csv)
+set_tests_properties(dragging.mpi dragging.transfer_mpi dragging.newtonian
+  dragging.remeshing dragging.enhanced dragging.remeshing_full
+  PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+add_test(NAME cli.bad_dragging_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe> --command run --cases dragging
+          --good ${PROJECT_SOURCE_DIR}/demos/dragging/towhata_8mms.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/bad_dragging_scenes)

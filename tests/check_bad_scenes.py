@@ -23,6 +23,7 @@ def main():
     ap.add_argument("--good", required=True)
     ap.add_argument("--work", required=True)
     ap.add_argument("--command", default="consolidate")
+    ap.add_argument("--cases", default="", help="case list (default: the command's)")
     a = ap.parse_args()
     good = open(a.good).read()
     shutil.rmtree(a.work, ignore_errors=True)
@@ -92,7 +93,30 @@ def main():
         ("negative_viscosity", mutate(good, "viscosity_liquefied", "viscosity_liquefied = -1.0"),
          ["rheology.viscosity_liquefied", "-1", "> 0"]),
     ]
-    cases = {"drag": drag_cases, "run": run_cases}.get(a.command, consolidate_cases)() + generic
+    dragging_cases = lambda: [
+        ("unknown_motion_policy", mutate(good, "x", 'x = "dragged"'),
+         ["motion.x", '"dragged"', '"free"', '"prescribed"']),
+        ("unknown_frame", mutate(good, "frame", 'frame = "moving"'),
+         ["motion.frame", '"moving"', '"ale"', '"fixed_mesh"']),
+        ("time_not_increasing", mutate(good, "time", "time = [0.0, 4.0, 4.0]"),
+         ["motion.time", "strictly increasing"]),
+        ("time_not_from_zero", mutate(good, "time", "time = [1.0, 4.0, 4.1]"),
+         ["motion.time", "t = 0"]),
+        ("table_lengths", mutate(good, "velocity_x", "velocity_x = [0.0, 0.008]"),
+         ["motion.velocity_x", "one velocity per entry of motion.time"]),
+        ("spring_on_prescribed", mutate(good, "density", "density = 1804.3\n[pipe]\nstiffness = 1000.0"),
+         ["pipe.stiffness", "prescribed", "no spring"]),
+        ("leaves_the_tank", mutate(mutate(good, "frame", 'frame = "ale"'), "velocity_x",
+                                   "velocity_x = [0.0, 0.0, 0.08]"),
+         ["motion.velocity_x", "time.end_time", "out of the tank", "pipe_x"]),
+        ("fixed_mesh_depth_changes", mutate(good, "y", 'y = "free"'),
+         ["motion.frame", '"fixed_mesh"', "constant depth"]),
+        ("prescribed_initial_velocity", good.replace("[time]", "[initial]\nvelocity = [0.01, 0.0]\n\n[time]"),
+         ["initial.velocity", "prescribed"]),
+    ]
+    lists = {"drag": drag_cases, "run": run_cases, "dragging": dragging_cases,
+             "consolidate": consolidate_cases}
+    cases = lists[a.cases or a.command]() + generic
     out_dir = os.path.join(a.work, "existing_results")
     os.makedirs(out_dir)
     marker = os.path.join(out_dir, "earlier_result.csv")

@@ -304,7 +304,7 @@ TEST_CASE("Mesh motion: the ALE run and a run remeshed every few steps agree "
   c.run.end_time = 3.0;
   auto ale = c.make();
   Trajectory a = run(*ale);
-  c.run.remesh_every = 3;
+  c.run.mesh_policy.remesh_every = 3;
   auto remeshed = c.make();
   Trajectory r = run(*remeshed);
   double worst = 0;

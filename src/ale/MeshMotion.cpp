@@ -28,8 +28,6 @@ void MeshMotionParameters::validate() const
 {
   if (!(stiffening >= 0 and stiffening <= 10))
     throw std::invalid_argument("mesh motion: stiffening must be in [0, 10]");
-  if (!(min_quality >= 0 and min_quality < 1))
-    throw std::invalid_argument("mesh motion: min_quality must be in [0, 1)");
 }
 
 namespace

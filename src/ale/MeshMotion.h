@@ -19,8 +19,6 @@ struct MeshMotionParameters
   /// Exponent s of the stiffness (R/r)^s of the extension problem: larger
   /// values keep the elements near the pipe more rigid.
   double stiffening = 2.0;
-  /// Regenerate the mesh when the quality (MeshQuality::worst) falls below this.
-  double min_quality = 0.3;
   void validate() const;
 };
 
@@ -57,12 +55,6 @@ public:
 
   /// Current pipe displacement from the generated position [m].
   std::array<double, 2> displacement() const { return _d; }
-
-  /// True if a mesh of this quality should be regenerated.
-  bool needs_remesh(const MeshQuality& q) const
-  {
-    return q.inverted or q.worst() < _p.min_quality;
-  }
 
 private:
   MeshMotionParameters _p;

@@ -55,11 +55,21 @@ int run(MPI_Comm comm, const CommonOptions& options)
             spec.tank.half ? "half-tank" : "tank", spec.tank.pipe_diameter,
             sim.pipe_centre()[1], sim.flow().num_dofs(), ranks,
             seconds_since(t_setup));
-  log->info("net upward force without soil strength: buoyancy {:.2f} - weight "
-            "{:.2f} = {:.2f} N/m; K = {:.1f} N/m2 -> no-soil equilibrium "
-            "w = {:.2f} mm",
-            sim.buoyancy()[1], -spec.pipe.weight()[1],
-            sim.buoyancy()[1] + spec.pipe.weight()[1], K, 1e3 * w_eq[1]);
+  const PipeMotionParameters& motion = sim.pipe().motion();
+  // Dragging-style output (force along the motion) when the motion is
+  // prescribed; flotation-style (vertical displacement) otherwise.
+  const bool dragging = motion.prescribed_motion();
+  const auto e = sim.drag_direction();
+  if (motion.any_free())
+    log->info("net upward force without soil strength: buoyancy {:.2f} - weight "
+              "{:.2f} = {:.2f} N/m; K = {:.1f} N/m2 -> no-soil equilibrium "
+              "w = {:.2f} mm",
+              sim.buoyancy()[1], -spec.pipe.weight()[1],
+              sim.buoyancy()[1] + spec.pipe.weight()[1], K, 1e3 * w_eq[1]);
+  if (dragging)
+    log->info("drag force F_drag = -(F_fluid - buoyancy) . ({:.3g}, {:.3g}) per "
+              "unit length [N/m]; pipe element size {:.3g} mm",
+              e[0], e[1], 1e3 * sim.pipe_element_size());
 
   const std::int64_t unknowns = sim.flow().num_dofs();
   io::ResultsDirectory results(comm, dir);
@@ -69,25 +79,31 @@ int run(MPI_Comm comm, const CommonOptions& options)
       {"t", "w_x", "w_y", "v_x", "v_y", "F_fluid_x", "F_fluid_y", "F_struct_x",
        "F_struct_y", "p_eff_pipe", "tau_y_pipe", "eta_pipe", "newton_iterations",
        "dt", "coupling_iterations", "rejected", "remeshed", "mesh_quality",
-       "error_estimate", "arrested", "wall_time"});
+       "error_estimate", "arrested", "wall_time", "F_drag", "remesh_reason",
+       "remesh_jump", "u_e_pipe_top", "mesh", "travel"});
   std::unique_ptr<dolfinx::io::XDMFFile> file;
   if (spec.output.xdmf)
     file = std::make_unique<dolfinx::io::XDMFFile>(
         comm, results.staged("fields.xdmf"), "w");
   int outputs = 0;
   double next_output = 0;
+  std::string mesh_name;
   auto write_fields = [&](double t)
   {
     if (!file)
       return;
     // A moving (or regenerated) mesh: a new mesh grid per output time, each
     // function attached to it (see ../shared notes; ParaView plays it with
-    // the right geometry at every time).
+    // the right geometry at every time). A mesh that has not changed since
+    // the last output (fixed mesh) is written once.
     sim.prepare_output();
     auto mesh = sim.flow().mesh();
-    const std::string mesh_name = "mesh_" + std::to_string(outputs++);
-    mesh->name = mesh_name;
-    file->write_mesh(*mesh);
+    if (sim.mesh_changed() or mesh_name.empty())
+    {
+      mesh_name = "mesh_" + std::to_string(outputs++);
+      mesh->name = mesh_name;
+      file->write_mesh(*mesh);
+    }
     const std::string xpath = "/Xdmf/Domain/Grid[@Name='" + mesh_name + "']";
     const auto fields = sim.flow().output_fields();
     for (auto& f : fields)
@@ -101,6 +117,10 @@ int run(MPI_Comm comm, const CommonOptions& options)
   double t_flow = 0, t_output = 0;
   double max_speed = 0;
   int steps = 0, rejected = 0, remeshes = 0;
+  // Drag force statistics of a prescribed motion: at the first step at full
+  // speed, at the end, the largest; the largest force jump at a remesh.
+  const double full_speed = motion.max_prescribed_speed(0, spec.interaction.end_time);
+  double F_start = std::nan(""), F_max = 0, max_jump = 0;
   auto last_progress = clock::now();
   const auto t_loop = clock::now();
   std::string failure;
@@ -125,7 +145,18 @@ int run(MPI_Comm comm, const CommonOptions& options)
                  rec.tau_y_pipe, rec.eta_pipe, double(rec.newton_iterations), rec.dt,
                  double(rec.coupling_iterations), double(rec.rejected),
                  double(rec.remeshed), rec.mesh_quality, rec.error_estimate,
-                 double(rec.arrested), rec.wall_time});
+                 double(rec.arrested), rec.wall_time, rec.F_drag,
+                 double(int(rec.remesh_reason)), rec.remesh_jump, rec.u_e_pipe_top,
+                 double(rec.mesh), rec.travel});
+      if (dragging)
+      {
+        const auto v = motion.prescribed_velocity(rec.t);
+        if (std::isnan(F_start) and std::hypot(v[0], v[1]) >= full_speed * (1 - 1e-9))
+          F_start = rec.F_drag;
+        F_max = std::max(F_max, rec.F_drag);
+      }
+      if (std::isfinite(rec.remesh_jump))
+        max_jump = std::max(max_jump, rec.remesh_jump);
       if (rec.t >= next_output - 1e-12 or sim.finished())
       {
         write_fields(rec.t);
@@ -134,8 +165,14 @@ int run(MPI_Comm comm, const CommonOptions& options)
       }
       t_output += seconds_since(t_out0);
       if (rec.remeshed)
-        log->info("t = {:.4g} s: mesh regenerated around the pipe (mesh {})",
-                  rec.t, sim.meshes());
+        log->info("t = {:.4g} s: mesh {} generated around the pipe at x = {:.4f} m "
+                  "({}){}",
+                  rec.t, sim.meshes(), sim.pipe_centre()[0],
+                  to_string(rec.remesh_reason),
+                  std::isfinite(rec.remesh_jump)
+                      ? fmt::format("; force jump {:.2e} of the hydrodynamic force",
+                                    rec.remesh_jump)
+                      : "");
       if (seconds_since(last_progress) >= spec.output.progress_interval
           or sim.finished())
       {
@@ -148,11 +185,19 @@ int run(MPI_Comm comm, const CommonOptions& options)
             = sim.finished() ? "0 s"
               : done < 0.05  ? "?"
                              : fmt::format("{:.0f} s", elapsed / done * (1 - done));
-        log->info("t = {:7.3f} s ({:3.0f} %)  w = {:8.3f} mm  v = {:9.3e} m/s  "
-                  "step {:.3g} s  Newton {:2d}  steps {}  ETA {}{}",
-                  rec.t, 100 * done, 1e3 * rec.w[1], rec.v[1], rec.dt,
-                  rec.newton_iterations, steps, eta,
-                  rec.arrested ? "  (arrested)" : "");
+        if (dragging)
+          log->info("t = {:7.3f} s ({:3.0f} %)  x = {:8.2f} mm  v = {:7.3f} mm/s  "
+                    "F_drag = {:9.4g} N/m  step {:.3g} s  Newton {:2d}  mesh {}  "
+                    "steps {}  ETA {}",
+                    rec.t, 100 * done, 1e3 * (rec.w[0] * e[0] + rec.w[1] * e[1]),
+                    1e3 * (rec.v[0] * e[0] + rec.v[1] * e[1]), rec.F_drag, rec.dt,
+                    rec.newton_iterations, rec.mesh, steps, eta);
+        else
+          log->info("t = {:7.3f} s ({:3.0f} %)  w = {:8.3f} mm  v = {:9.3e} m/s  "
+                    "step {:.3g} s  Newton {:2d}  steps {}  ETA {}{}",
+                    rec.t, 100 * done, 1e3 * rec.w[1], rec.v[1], rec.dt,
+                    rec.newton_iterations, steps, eta,
+                    rec.arrested ? "  (arrested)" : "");
       }
     }
   }
@@ -198,6 +243,25 @@ int run(MPI_Comm comm, const CommonOptions& options)
                          rejected, sim.total_newton_iterations(), sim.meshes(),
                          sim.consolidation_steps(), unknowns, wall,
                          t_flow, t_output);
+  const LoopTimings& tm = sim.timings();
+  summary << fmt::format(
+      "wall_time_flow = {:.4g}\nwall_time_remesh = {:.4g}\n"
+      "wall_time_transfer = {:.4g}\nwall_time_remesh_jump = {:.4g}\n"
+      "wall_time_consolidation = {:.4g}\n"
+      "wall_time_rheology = {:.4g}\nwall_time_mesh_motion = {:.4g}\n"
+      "frame = \"{}\"\nmax_remesh_jump = {:.6g}\nfinal_displacement_x = {:.9g}\n",
+      tm.flow, tm.remesh, tm.transfer, tm.jump, tm.consolidation, tm.rheology,
+      tm.motion,
+      spec.interaction.mesh_policy.frame == MeshFrame::ale ? "ale" : "fixed_mesh",
+      max_jump, sim.pipe().displacement()[0]);
+  if (dragging)
+    summary << fmt::format("drag_direction = [{:.9g}, {:.9g}]\n"
+                           "drag_force_at_full_speed = {:.9g}\n"
+                           "drag_force_final = {:.9g}\ndrag_force_max = {:.9g}\n"
+                           "travel = {:.9g}\n",
+                           e[0], e[1], F_start, rec.F_drag, F_max,
+                           sim.pipe().displacement()[0] * e[0]
+                               + sim.pipe().displacement()[1] * e[1]);
   io::write_text(comm, results.staged("summary.toml"), summary.str());
   // Results already written are kept, also when the run failed.
   results.commit();
@@ -209,6 +273,18 @@ int run(MPI_Comm comm, const CommonOptions& options)
                "\"failed\")",
                steps, dir.string());
   }
+  else if (dragging)
+    log->info("drag force {:.4g} N/m at full speed, {:.4g} N/m at the end (max "
+              "{:.4g}); travel {:.1f} mm; {} steps ({} rejected), {} Newton "
+              "iterations, {} mesh(es){}; wall {:.2f} s (steps {:.2f} s, output "
+              "{:.2f} s)",
+              F_start, rec.F_drag, F_max,
+              1e3 * (rec.w[0] * e[0] + rec.w[1] * e[1]), steps, rejected,
+              sim.total_newton_iterations(), sim.meshes(),
+              remeshes > 0 ? fmt::format(", largest force jump at a remesh {:.2e}",
+                                         max_jump)
+                           : "",
+              wall, t_flow, t_output);
   else
   {
     if (sim.arrest_time() >= 0)
@@ -223,7 +299,8 @@ int run(MPI_Comm comm, const CommonOptions& options)
               sim.total_newton_iterations(), sim.meshes(), wall, t_flow, t_output);
   }
   if (spec.output.plots and options.plots)
-    io::run_plot_script(comm, "plot_flotation.py", dir, options.quiet);
+    io::run_plot_script(comm, dragging ? "plot_dragging.py" : "plot_flotation.py",
+                        dir, options.quiet);
   return code;
 }
 

@@ -26,7 +26,8 @@ void ConsolidationHistory::record()
 {
   std::vector<double> p(_z.size());
   _solver->mean_effective_stress(std::span<const double>(_z), p);
-  _snapshots.push_back({_solver->time() - _start, std::move(p)});
+  _snapshots.push_back(
+      {_solver->time() - _start, std::move(p), _solver->nodal_excess_pore_pressure()});
 }
 
 void ConsolidationHistory::advance_to(double t)
@@ -42,6 +43,17 @@ void ConsolidationHistory::advance_to(double t)
 
 double ConsolidationHistory::mean_effective_stress(double z, double t) const
 {
+  return at(z, t, &Snapshot::p_eff);
+}
+
+double ConsolidationHistory::excess_pore_pressure(double z, double t) const
+{
+  return at(z, t, &Snapshot::u_e);
+}
+
+double ConsolidationHistory::at(double z, double t,
+                                std::vector<double> Snapshot::*field) const
+{
   // Bracketing snapshots in time.
   auto it = std::lower_bound(_snapshots.begin(), _snapshots.end(), t,
                              [](const Snapshot& s, double t) { return s.t < t; });
@@ -55,10 +67,10 @@ double ConsolidationHistory::mean_effective_stress(double z, double t) const
   auto at_depth = [&](const std::vector<double>& p)
   { return interpolate_profile(_z, p, z); };
   if (it == _snapshots.begin() or it->t == t)
-    return at_depth(it->p_eff);
+    return at_depth((*it).*field);
   auto prev = it - 1;
   const double s = (t - prev->t) / (it->t - prev->t);
-  return (1 - s) * at_depth(prev->p_eff) + s * at_depth(it->p_eff);
+  return (1 - s) * at_depth((*prev).*field) + s * at_depth((*it).*field);
 }
 
 void ConsolidationHistory::discard_before(double t)

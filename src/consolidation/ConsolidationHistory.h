@@ -32,6 +32,10 @@ public:
   /// @pre t within the times reached (advance_to)
   double mean_effective_stress(double z, double t) const;
 
+  /// @brief Excess pore pressure u_e(z, t) [Pa].
+  /// @pre t within the times reached (advance_to)
+  double excess_pore_pressure(double z, double t) const;
+
   /// @brief Forget the states before t (memory; t stays available).
   void discard_before(double t);
 
@@ -47,6 +51,7 @@ private:
   {
     double t;                   // simulation time
     std::vector<double> p_eff;  // at the nodes
+    std::vector<double> u_e;    // at the nodes
   };
   std::unique_ptr<Reconsolidation1D> _solver;
   double _start;
@@ -54,6 +59,8 @@ private:
   std::vector<Snapshot> _snapshots;
   int _steps = 0;
   void record();
+  /// Linear in time between the bracketing snapshots of `field`.
+  double at(double z, double t, std::vector<double> Snapshot::*field) const;
 };
 
 } // namespace liquepipe

@@ -193,6 +193,23 @@ public:
   /// @brief Forget the solution (next solve is a cold start).
   void reset();
 
+  /// @brief Set the exact solution of a fluid at rest around a pipe at rest:
+  /// u = 0 and the hydrostatic pressure p = rho g (surface_elevation - y),
+  /// which solves Eqs. (1)-(3), (8) for any yield stress and viscosity (the
+  /// discrete equations too: p is linear, P1 holds it exactly).
+  /// @pre gravity vertical; pipe velocity 0; a free surface at y = surface_elevation
+  void set_rest_state(double surface_elevation);
+
+  /// True once a solve converged (or a state was carried over) and the
+  /// state was not reset since.
+  bool has_solution() const { return _has_solution; }
+
+  /// @brief Initial guess from the state of a solver on another mesh of the
+  /// same domain (a regenerated mesh): u and p evaluated at this mesh's dof
+  /// coordinates (StateTransfer), pipe velocity and regularisation copied.
+  /// Collective. @pre same formulation
+  void initial_guess_from(const BinghamStokes& other);
+
   /// @brief Output fields of the current state (collective): velocity (P2),
   /// pressure (P2 interpolation of P1, matching the geometry for XDMF),
   /// and cell fields shear rate, effective viscosity, yielded indicator.

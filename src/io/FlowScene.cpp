@@ -5,9 +5,6 @@
 namespace liquepipe::io
 {
 
-namespace
-{
-// Geometry messages name struct fields; name the scene keys instead.
 std::string scene_keys(std::string m)
 {
   for (const std::string from : {"TankGeometry.", "AnnulusGeometry."})
@@ -15,7 +12,6 @@ std::string scene_keys(std::string m)
       m.replace(at, from.size(), "domain.");
   return m;
 }
-} // namespace
 
 DomainSpec read_domain(Scene& s)
 {

@@ -41,6 +41,10 @@ FlowParameters read_flow_parameters(Scene& scene);
 /// @brief Read the uniform viscosity and yield stress of [fluid].
 FluidSpec read_fluid(Scene& scene);
 
+/// @brief A geometry validation message with the struct fields
+/// (TankGeometry.pipe_x) renamed to the scene keys (domain.pipe_x).
+std::string scene_keys(std::string message);
+
 /// @brief Build the mesh of a domain spec (collective).
 meshing::Domain build_domain(MPI_Comm comm, const DomainSpec& spec);
 

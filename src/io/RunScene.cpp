@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
+
 namespace liquepipe::io
 {
 
@@ -31,25 +33,96 @@ RunSpec read_run(Scene& s)
   h.viscosity_gain = s.number("rheology.viscosity_gain", h.viscosity_gain,
                               Range::between(0.0, 1e6, "Pa s/Pa"));
 
-  // [pipe]: Table 1.
+  // [motion]: free (Eq. 9) or prescribed (a velocity table) per component.
+  auto& it = r.interaction;
+  auto& m = it.pipe_motion;
+  {
+    const char* names[] = {"x", "y"};
+    for (int i = 0; i < 2; ++i)
+    {
+      const std::string key = std::string("motion.") + names[i];
+      const bool held = i == 0 and r.tank.half;
+      m.policy[i] = s.choice(key, held ? "prescribed" : "free", {"free", "prescribed"})
+                            == "free"
+                        ? MotionPolicy::free
+                        : MotionPolicy::prescribed;
+      if (held and !m.prescribed(0))
+        s.fail(key, "a half_tank allows vertical motion only: x must be "
+                    "\"prescribed\" (at rest); use domain.kind = \"tank\"");
+    }
+    // (A half tank's x is held at rest without a table.)
+    if (m.prescribed(1) or (m.prescribed(0) and !r.tank.half) or s.has("motion.time"))
+    {
+      VelocityHistory h;
+      h.time = s.numbers("motion.time", std::vector<double>{0.0},
+                         Range::at_least(0.0, "s"));
+      try
+      {
+        VelocityHistory probe{h.time, std::vector<double>(h.time.size(), 0.0)};
+        probe.validate();
+      }
+      catch (const std::invalid_argument& e)
+      {
+        s.fail("motion.time", e.what());
+      }
+      for (int i = 0; i < 2; ++i)
+      {
+        if (!m.prescribed(i))
+          continue;
+        const std::string key = std::string("motion.velocity_") + names[i];
+        h.velocity = s.numbers(key, std::vector<double>(h.time.size(), 0.0),
+                               Range::between(-10.0, 10.0, "m/s"));
+        if (h.velocity.size() != h.time.size())
+          s.fail(key, "needs one velocity per entry of motion.time ("
+                          + std::to_string(h.time.size()) + ")");
+        if (i == 0 and r.tank.half and !h.is_rest())
+          s.fail(key, "must be 0 on a half_tank (vertical motion only)");
+        m.velocity[i] = h;
+      }
+    }
+    const std::string frame = s.choice("motion.frame", "ale", {"ale", "fixed_mesh"});
+    it.mesh_policy.frame = frame == "ale" ? MeshFrame::ale : MeshFrame::fixed_mesh;
+    if (it.mesh_policy.frame == MeshFrame::fixed_mesh
+        and !(m.prescribed(1) and m.velocity[1].is_rest()))
+      s.fail("motion.frame",
+             "\"fixed_mesh\" needs the pipe at constant depth (the rheology "
+             "varies with depth): set motion.y = \"prescribed\" with zero "
+             "velocity, or use \"ale\"");
+  }
+
+  // [pipe]: Table 1 (mass and spring enter only free components).
   auto& p = r.pipe;
   p.outer_diameter = r.tank.pipe_diameter;
-  p.wall_area = s.number("pipe.wall_area", std::nullopt,
-                         Range{0.0, M_PI * p.outer_diameter * p.outer_diameter / 4,
-                               false, true, "m^2 (<= pi D^2/4)"});
-  p.density = s.number("pipe.density", p.density, Range::at_least(0.0, "kg/m^3"));
-  p.contents_density = s.number("pipe.contents_density", p.contents_density,
-                                Range::at_least(0.0, "kg/m^3"));
+  const double full_section = M_PI * p.outer_diameter * p.outer_diameter / 4;
+  if (m.any_free() or s.has("pipe.wall_area"))
+    p.wall_area = s.number("pipe.wall_area", std::nullopt,
+                           Range{0.0, full_section, false, true, "m^2 (<= pi D^2/4)"});
+  else
+    p.wall_area = full_section; // not used: every component is prescribed
+  if (!m.any_free())
+    for (const char* key : {"pipe.stiffness", "pipe.no_soil_equilibrium"})
+      if (s.has(key))
+        s.fail(key, "the pipe motion is prescribed in x and y (motion.x, "
+                    "motion.y): a prescribed component takes no spring (its "
+                    "fluid force is the result); remove this key or make a "
+                    "component \"free\"");
+  // Mass and structure matter for free components only; with every
+  // component prescribed they are read only where the scene gives them.
+  auto pipe_number = [&](const std::string& key, double fallback, const Range& range)
+  { return m.any_free() or s.has(key) ? s.number(key, fallback, range) : fallback; };
+  p.density = pipe_number("pipe.density", p.density, Range::at_least(0.0, "kg/m^3"));
+  p.contents_density = pipe_number("pipe.contents_density", p.contents_density,
+                                   Range::at_least(0.0, "kg/m^3"));
   if (s.has("pipe.stiffness") and !s.has("pipe.no_soil_equilibrium"))
     p.stiffness = s.number("pipe.stiffness", std::nullopt,
                            Range::at_least(0.0, "N/m^2 (omit it: from E, I, L)"));
-  p.youngs_modulus = s.number("pipe.youngs_modulus", p.youngs_modulus,
-                              Range::positive("Pa"));
-  p.second_moment = s.number("pipe.second_moment", p.second_moment,
-                             Range::positive("m^4"));
-  p.length = s.number("pipe.length", p.length, Range::positive("m"));
-  p.mass_factor = s.number("pipe.mass_factor", p.mass_factor,
-                           Range::between(0.0, 1e6));
+  p.youngs_modulus = pipe_number("pipe.youngs_modulus", p.youngs_modulus,
+                                 Range::positive("Pa"));
+  p.second_moment = pipe_number("pipe.second_moment", p.second_moment,
+                                Range::positive("m^4"));
+  p.length = pipe_number("pipe.length", p.length, Range::positive("m"));
+  p.mass_factor = pipe_number("pipe.mass_factor", p.mass_factor,
+                              Range::between(0.0, 1e6));
   p.gravity = r.flow.gravity;
   // Or K from a prescribed no-soil equilibrium (the paper's Figs. 7-9 give
   // one per pipe that Table 1 does not reproduce, see demos/flotation/README).
@@ -71,7 +144,6 @@ RunSpec read_run(Scene& s)
   }
 
   // [consolidation] and the re-consolidation tables.
-  auto& it = r.interaction;
   if (s.flag("consolidation.enabled", true))
   {
     r.consolidation = read_consolidation_parameters(s);
@@ -97,6 +169,12 @@ RunSpec read_run(Scene& s)
   };
   it.initial_displacement = vec2("initial.displacement", {0, 0});
   it.initial_velocity = vec2("initial.velocity", {0, 0});
+  for (int i = 0; i < 2; ++i)
+    if (m.prescribed(i) and it.initial_velocity[i] != m.velocity[i].at(0))
+      s.fail("initial.velocity", std::string("component ") + (i ? "y" : "x")
+                                     + " is prescribed: its initial velocity is "
+                                       "the first entry of motion.velocity_"
+                                     + (i ? "y" : "x"));
   it.initial_elevation_shift = s.number("initial.elevation_shift", 0.0,
                                         Range{-1.0, 1.0, true, true, "m"});
 
@@ -118,6 +196,42 @@ RunSpec read_run(Scene& s)
                              Range::positive("m/s"));
   it.max_step_failures = int(s.integer("time.max_step_failures",
                                        it.max_step_failures, Range::between(1, 100)));
+  if (m.prescribed_motion())
+  {
+    it.rheology_change = s.number("time.rheology_change", it.rheology_change,
+                                  Range{0.0, 1.0, false, true, ""});
+    if (it.mesh_policy.frame == MeshFrame::ale)
+      it.travel_per_step = s.number("time.travel_per_step", it.travel_per_step,
+                                    Range{0.0, 100.0, false, true,
+                                          "pipe element sizes"});
+  }
+
+  // A prescribed motion must keep the pipe inside the tank (a moving mesh;
+  // on a fixed mesh the tank is a window that travels with the pipe).
+  if (it.mesh_policy.frame == MeshFrame::ale)
+    for (int i = 0; i < 2; ++i)
+    {
+      if (!m.prescribed(i) or m.velocity[i].is_rest())
+        continue;
+      const auto range = m.velocity[i].travel_range(it.end_time);
+      for (double w : range)
+      {
+        meshing::TankGeometry g = r.tank;
+        (i ? g.pipe_y : g.pipe_x)
+            += w + it.initial_displacement[i] + (i ? it.initial_elevation_shift : 0.0);
+        try
+        {
+          meshing::validate(g);
+        }
+        catch (const std::invalid_argument& e)
+        {
+          s.fail(std::string("motion.velocity_") + (i ? "y" : "x"),
+                 fmt::format("moves the pipe by {:g} m by t = {:g} s "
+                             "(time.end_time), out of the tank: {}",
+                             w, it.end_time, scene_keys(e.what())));
+        }
+      }
+    }
 
   // [coupling]
   it.coupling = s.choice("coupling.scheme", "implicit", {"implicit", "staggered"})
@@ -131,13 +245,21 @@ RunSpec read_run(Scene& s)
   it.staggered_relaxation = s.number("coupling.relaxation", it.staggered_relaxation,
                                      Range{0.0, 1.0, false, true, ""});
 
-  // [mesh_motion]
-  r.motion.stiffening = s.number("mesh_motion.stiffening", r.motion.stiffening,
-                                 Range::between(0.0, 10.0));
-  r.motion.min_quality = s.number("mesh_motion.min_quality", r.motion.min_quality,
-                                  Range{0.0, 1.0, true, false, ""});
-  it.remesh_every = int(s.integer("mesh_motion.remesh_every", 0,
-                                  Range::between(0, 1e9)));
+  // [mesh_motion]: the ALE extension and the remeshing policy.
+  auto& mp = it.mesh_policy;
+  if (mp.frame == MeshFrame::ale)
+  {
+    r.motion.stiffening = s.number("mesh_motion.stiffening", r.motion.stiffening,
+                                   Range::between(0.0, 10.0));
+    mp.min_quality = s.number("mesh_motion.min_quality", mp.min_quality,
+                              Range{0.0, 1.0, true, false, ""});
+    mp.remesh_every = int(s.integer("mesh_motion.remesh_every", 0,
+                                    Range::between(0, 1e9)));
+    mp.max_travel = s.number("mesh_motion.max_travel", 0.0,
+                             Range::between(0.0, 1e3, "m (0: quality only)"));
+    mp.transfer_state = s.flag("mesh_motion.transfer_state", mp.transfer_state);
+    mp.measure_jump = s.flag("mesh_motion.measure_jump", mp.measure_jump);
+  }
 
   // [output]
   r.output.xdmf = s.flag("output.xdmf", true);

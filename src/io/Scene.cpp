@@ -154,6 +154,14 @@ std::string Scene::value_text(const std::string& key) const
     s << '"' << str->get() << '"';
   else if (auto d = node.as_floating_point())
     s << format_number(d->get());
+  else if (auto arr = node.as_array(); arr and arr->is_homogeneous<double>())
+  {
+    // Lists of numbers as the user wrote them, not at full precision.
+    s << "[";
+    for (std::size_t i = 0; i < arr->size(); ++i)
+      s << (i ? ", " : "") << format_number(*arr->get(i)->value<double>());
+    s << "]";
+  }
   else
     node.visit([&s](auto&& n) { s << n; });
   return s.str();

@@ -36,8 +36,15 @@ void InteractionParameters::validate() const
   require(staggered_tolerance > 0, "staggered tolerance must be > 0");
   require(staggered_relaxation > 0 and staggered_relaxation <= 1,
           "staggered relaxation must be in (0, 1]");
-  require(remesh_every >= 0, "remesh_every must be >= 0");
   require(consolidation_start >= 0, "consolidation start must be >= 0 s");
+  require(travel_per_step > 0, "travel_per_step must be > 0 (pipe element sizes)");
+  require(rheology_change > 0, "rheology_change must be > 0");
+  pipe_motion.validate();
+  mesh_policy.validate();
+  if (mesh_policy.frame == MeshFrame::fixed_mesh
+      and !(pipe_motion.prescribed(1) and pipe_motion.velocity[1].is_rest()))
+    require(false, "a fixed mesh needs a pipe at constant depth (y prescribed at "
+                   "rest): the rheology varies with depth");
 }
 
 std::string InteractionParameters::describe() const
@@ -60,8 +67,15 @@ std::string InteractionParameters::describe() const
     << initial_velocity[0] << ", " << initial_velocity[1]
     << ") m/s, elevation shift " << initial_elevation_shift
     << " m, consolidation time at t = 0: " << consolidation_start << " s";
-  if (remesh_every > 0)
-    s << "\n  remesh forced every " << remesh_every << " steps";
+  if (pipe_motion.prescribed_motion())
+    s << "\n  prescribed motion: steps land on the velocity table's times; the "
+         "stress scale tau_y + eta U/D at the pipe changes by <= "
+      << 100 * rheology_change << " % per step"
+      << (mesh_policy.frame == MeshFrame::ale
+              ? "; the pipe moves <= " + fmt::format("{:g}", travel_per_step)
+                    + " pipe element size(s) per step"
+              : "");
+  s << "\n" << pipe_motion.describe() << "\n" << mesh_policy.describe();
   return s.str();
 }
 
@@ -73,18 +87,38 @@ PipeSoilInteraction::PipeSoilInteraction(
     : _comm(comm), _tank(tank), _flow_parameters(flow), _rheology(rheology),
       _motion_parameters(motion), _p(parameters), _dt(parameters.initial_step)
 {
+  // A half tank allows vertical motion only: x is held at rest.
+  if (tank.half)
+  {
+    if (_p.pipe_motion.prescribed(0) and !_p.pipe_motion.velocity[0].is_rest())
+      throw std::invalid_argument("a half tank allows vertical pipe motion only");
+    _p.pipe_motion.policy[0] = MotionPolicy::prescribed;
+    _p.pipe_motion.velocity[0] = VelocityHistory::rest();
+  }
   _p.validate();
   _motion_parameters.validate();
   rheology.validate();
   if (std::abs(pipe.outer_diameter - tank.pipe_diameter) > 1e-12)
     throw std::invalid_argument("the pipe diameter differs from the mesh's");
-  _pipe = std::make_unique<RigidPipe>(
-      pipe, std::array<bool, 2>{!tank.half, true}, _p.initial_displacement,
-      _p.initial_velocity);
+  _pipe = std::make_unique<RigidPipe>(pipe, _p.pipe_motion, _p.initial_displacement,
+                                      _p.initial_velocity);
   _pipe->set_max_order(_p.time_order);
   if (consolidation)
     _consolidation = std::make_unique<ConsolidationHistory>(
         MPI_COMM_SELF, *consolidation, _p.consolidation_start);
+  // F_drag is measured along the prescribed motion, else against the net
+  // load that drives a free pipe (up for a buoyant one).
+  _drag_direction = _p.pipe_motion.prescribed_direction();
+  if (_drag_direction == std::array<double, 2>{0, 0})
+  {
+    const auto W = pipe.weight();
+    const auto B = buoyancy();
+    std::array<double, 2> net = {_pipe->free()[0] ? W[0] + B[0] : 0.0,
+                                 _pipe->free()[1] ? W[1] + B[1] : 0.0};
+    const double n = std::hypot(net[0], net[1]);
+    _drag_direction = n > 0 ? std::array<double, 2>{net[0] / n, net[1] / n}
+                            : std::array<double, 2>{0, 1};
+  }
   build_mesh();
   fill_rheology(0.0);
 }
@@ -95,6 +129,18 @@ std::array<double, 2> PipeSoilInteraction::pipe_centre() const
 {
   const auto& w = _pipe->displacement();
   return {_tank.pipe_x + w[0], _tank.pipe_y + _p.initial_elevation_shift + w[1]};
+}
+
+double PipeSoilInteraction::pipe_element_size() const
+{
+  return std::numbers::pi * _tank.pipe_diameter / _tank.pipe_segments;
+}
+
+bool PipeSoilInteraction::mesh_changed()
+{
+  const bool changed = _mesh_changed;
+  _mesh_changed = false;
+  return changed;
 }
 
 void PipeSoilInteraction::build_mesh()
@@ -109,7 +155,9 @@ void PipeSoilInteraction::build_mesh()
   meshing::Domain domain = meshing::build_tank(_comm, g);
   auto flow = std::make_unique<BinghamStokes>(domain, _flow_parameters);
   flow->set_pipe_velocity(_pipe->velocity());
-  auto motion = std::make_unique<MeshMotion>(domain, _motion_parameters);
+  std::unique_ptr<MeshMotion> motion;
+  if (_p.mesh_policy.frame == MeshFrame::ale)
+    motion = std::make_unique<MeshMotion>(domain, _motion_parameters);
   auto p_eff = std::make_shared<dolfinx::fem::Function<double>>(
       flow->viscosity().function_space());
   p_eff->name = "p_eff";
@@ -120,7 +168,59 @@ void PipeSoilInteraction::build_mesh()
   _w_mesh = _pipe->displacement();
   ++_meshes;
   _steps_on_mesh = 0;
-  _just_remeshed = true;
+  _mesh_changed = true;
+}
+
+double PipeSoilInteraction::regenerate()
+{
+  using clock = std::chrono::steady_clock;
+  auto seconds = [](clock::time_point t)
+  { return std::chrono::duration<double>(clock::now() - t).count(); };
+  auto t0 = clock::now();
+  // The old mesh back at the accepted pipe position, where the new one is
+  // generated, so that both describe the same domain for the transfer.
+  _motion->move({_pipe->displacement()[0] - _w_mesh[0],
+                 _pipe->displacement()[1] - _w_mesh[1]});
+  std::unique_ptr<BinghamStokes> old = std::move(_flow);
+  try
+  {
+    build_mesh();
+  }
+  catch (...)
+  {
+    _flow = std::move(old);
+    throw;
+  }
+  _timings.remesh += seconds(t0);
+  if (!_p.mesh_policy.transfer_state or !old->has_solution())
+    return std::numeric_limits<double>::quiet_NaN();
+  t0 = clock::now();
+  _flow->initial_guess_from(*old);
+  _timings.transfer += seconds(t0);
+  old.reset();
+  if (!_p.mesh_policy.measure_jump or _step == 0)
+    return std::numeric_limits<double>::quiet_NaN();
+
+  // The same state (time, position, velocity, rheology) on the new mesh:
+  // the change of the force is the discretisation difference of the meshes.
+  if (at_rest(0.0))
+    return std::numeric_limits<double>::quiet_NaN();
+  t0 = clock::now();
+  fill_rheology(_t);
+  _flow->set_pipe_velocity(_pipe->velocity());
+  FlowSolveStats st = _flow->solve();
+  _total_newton += st.newton_iterations;
+  double jump = std::numeric_limits<double>::quiet_NaN();
+  if (st.converged)
+  {
+    const auto F = _flow->pipe_force().reaction;
+    const auto B = buoyancy();
+    const double scale = std::hypot(_last_force[0] - B[0], _last_force[1] - B[1]);
+    if (scale > 0)
+      jump = std::hypot(F[0] - _last_force[0], F[1] - _last_force[1]) / scale;
+  }
+  _timings.jump += seconds(t0);
+  return jump;
 }
 
 void PipeSoilInteraction::prepare_output() { fill_rheology(_t); }
@@ -130,12 +230,24 @@ double PipeSoilInteraction::p_eff_at(double z, double t) const
   return _consolidation ? _consolidation->mean_effective_stress(z, t) : 0.0;
 }
 
+void PipeSoilInteraction::advance_consolidation(double t)
+{
+  if (!_consolidation)
+    return;
+  const auto t0 = std::chrono::steady_clock::now();
+  _consolidation->advance_to(t);
+  _timings.consolidation
+      += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 void PipeSoilInteraction::fill_rheology(double t)
 {
-  if (_consolidation)
-    _consolidation->advance_to(t);
+  advance_consolidation(t);
+  const auto t0 = std::chrono::steady_clock::now();
   _rheology.fill([&](double z) { return p_eff_at(z, t); }, _tank.height,
                  _flow->viscosity(), _flow->yield_stress(), _p_eff.get());
+  _timings.rheology
+      += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 std::array<double, 2> PipeSoilInteraction::buoyancy() const
@@ -234,77 +346,165 @@ FlowSolveStats PipeSoilInteraction::solve_staggered(const PipeVelocityLaw& law,
   return total;
 }
 
+bool PipeSoilInteraction::at_rest(double dt) const
+{
+  const PipeMotionParameters& m = _pipe->motion();
+  return !m.any_free() and m.max_prescribed_speed(_t, _t + dt) == 0
+         and _flow_parameters.gravity[0] == 0;
+}
+
+double PipeSoilInteraction::land_on(double dt, double remaining, bool adaptive)
+{
+  // Land on a target time exactly without a sliver of a last step.
+  if (dt >= remaining)
+    return remaining;
+  if (adaptive and dt > 0.7 * remaining)
+    return 0.5 * remaining;
+  return dt;
+}
+
+double PipeSoilInteraction::stress_scale(double t, double speed)
+{
+  const double z = _tank.height - pipe_centre()[1];
+  advance_consolidation(t);
+  const double p = p_eff_at(z, t);
+  return _rheology.yield_stress(p) + _rheology.viscosity(p) * speed / _tank.pipe_diameter;
+}
+
+double PipeSoilInteraction::limit_prescribed_step(double dt)
+{
+  const PipeMotionParameters& m = _p.pipe_motion;
+  // Travel per step on a moving mesh: the mesh follows the pipe and its
+  // quality is checked at most this far apart.
+  if (_p.mesh_policy.frame == MeshFrame::ale)
+  {
+    const double h = _p.travel_per_step * pipe_element_size();
+    for (int k = 0; k < 30; ++k)
+    {
+      const double speed = m.max_prescribed_speed(_t, _t + dt);
+      if (speed * dt <= h * (1 + 1e-12))
+        break;
+      dt = std::max(_p.min_step, 0.99 * h / speed);
+    }
+  }
+  // The rheology at the pipe: the force of a prescribed motion follows the
+  // stress scale tau_y + eta U/D; sample it finely enough (also while the
+  // pipe rests: the steps are cheap then, and the u_e history is recorded).
+  const double speed = m.max_prescribed_speed(_t, _t + dt);
+  if (_consolidation)
+  {
+    const double U = std::max(speed, m.max_prescribed_speed(0, _p.end_time));
+    const double s0 = stress_scale(_t, U);
+    for (int k = 0; k < 30; ++k)
+    {
+      const double change = std::abs(stress_scale(_t + dt, U) - s0);
+      if (change <= _p.rheology_change * s0 or dt <= _p.min_step)
+        break;
+      dt = std::max(_p.min_step,
+                    dt * std::clamp(0.9 * _p.rheology_change * s0 / change, 0.1, 0.9));
+    }
+  }
+  return dt;
+}
+
 StepRecord PipeSoilInteraction::step()
 {
   using clock = std::chrono::steady_clock;
+  auto seconds = [](clock::time_point t)
+  { return std::chrono::duration<double>(clock::now() - t).count(); };
   const auto t0 = clock::now();
   if (finished())
     throw std::logic_error("PipeSoilInteraction::step() called after end_time");
   StepRecord rec;
   const bool fixed = _p.fixed_step > 0;
+  const bool ale = _p.mesh_policy.frame == MeshFrame::ale;
+  const PipeMotionParameters& motion = _pipe->motion();
+  const bool any_free = motion.any_free();
+  // Free components: the displacement-error estimate sets the step; fully
+  // prescribed motion has none (its displacement is exact).
+  const bool error_control = !fixed and any_free;
   const int order_exponent = _pipe->order() + 1;
   int failures = 0, total_newton = 0;
-  bool remeshed_in_step = false;
+  RemeshReason remesh = RemeshReason::none;
+  auto d = [&](const std::array<double, 2>& w)
+  { return std::array<double, 2>{w[0] - _w_mesh[0], w[1] - _w_mesh[1]}; };
   while (true)
   {
     double dt = fixed ? _p.fixed_step : _dt;
-    // Land on end_time exactly without a sliver of a last step.
-    const double remaining = _p.end_time - _t;
-    if (dt >= remaining)
-      dt = remaining;
-    else if (!fixed and dt > 0.7 * remaining)
-      dt = 0.5 * remaining;
+    if (!fixed and motion.prescribed_motion())
+    {
+      dt = limit_prescribed_step(dt);
+      dt = land_on(dt, motion.next_breakpoint(_t) - _t, true);
+    }
+    dt = land_on(dt, _p.end_time - _t, !fixed);
     _dt = dt;
 
-    // Geometry at the predicted position (regenerated when it degrades).
+    // Geometry at the predicted position; regenerated around the pipe (at
+    // most once per step) when the mesh policy says so.
     const auto w_pred = _pipe->predicted_displacement(dt);
-    bool remeshed = false;
-    if (_p.remesh_every > 0 and _steps_on_mesh >= _p.remesh_every)
+    MeshQuality q;
+    if (ale)
     {
-      build_mesh();
-      remeshed = true;
-    }
-    auto d = [&](const std::array<double, 2>& w)
-    { return std::array<double, 2>{w[0] - _w_mesh[0], w[1] - _w_mesh[1]}; };
-    MeshQuality q = _motion->move(d(w_pred));
-    if (_motion->needs_remesh(q) and !remeshed)
-    {
-      build_mesh();
-      remeshed = true;
+      auto tm = clock::now();
       q = _motion->move(d(w_pred));
+      _timings.motion += seconds(tm);
+      if (remesh == RemeshReason::none)
+      {
+        const auto dw = d(w_pred);
+        const RemeshReason why = _p.mesh_policy.reason(
+            _steps_on_mesh, std::hypot(dw[0], dw[1]), q);
+        if (why != RemeshReason::none)
+        {
+          rec.remesh_jump = regenerate();
+          remesh = why;
+          tm = clock::now();
+          q = _motion->move(d(w_pred));
+          _timings.motion += seconds(tm);
+        }
+      }
+      if (q.inverted)
+        throw StepFailure(fmt::format(
+            "t = {:.6g} s: the mesh would invert even after regeneration (pipe "
+            "displacement step {:.3g} m); the pipe may be leaving the soil",
+            _t, std::hypot(w_pred[0] - _pipe->displacement()[0],
+                           w_pred[1] - _pipe->displacement()[1])));
     }
-    remeshed_in_step = remeshed_in_step or remeshed;
-    if (q.inverted)
-      throw StepFailure(fmt::format(
-          "t = {:.6g} s: the mesh would invert even after regeneration (pipe "
-          "displacement step {:.3g} m); the pipe may be leaving the soil",
-          _t, std::hypot(w_pred[0] - _pipe->displacement()[0],
-                         w_pred[1] - _pipe->displacement()[1])));
     fill_rheology(_t + dt);
 
     const PipeVelocityLaw law = _pipe->velocity_law(dt);
     _flow->checkpoint();
-    // Initial guess: the last flow scaled to the predicted pipe speed.
+    // Initial guess: the last flow scaled to the predicted pipe speed, the
+    // prescribed components at their exact values.
     {
       const auto v = _pipe->velocity();
       const auto vp = _pipe->predicted_velocity(dt);
       const double s0 = std::hypot(v[0], v[1]), s1 = std::hypot(vp[0], vp[1]);
-      if (s0 > 0 and s1 > 0 and !_just_remeshed)
+      if (s0 > 0 and s1 > 0 and _flow->has_solution())
         _flow->scale_velocity(std::clamp(s1 / s0, 0.2, 5.0));
+      auto U = _flow->pipe_velocity();
+      for (int i = 0; i < 2; ++i)
+        if (!law.free[i])
+          U[i] = vp[i];
+      _flow->set_pipe_velocity(U);
     }
-    _just_remeshed = false;
     FlowSolveStats st;
     int coupling_its = 1;
-    if (_p.coupling == CouplingScheme::implicit)
+    const auto t_flow = clock::now();
+    if (at_rest(dt))
+    {
+      // A pipe held at rest: the fluid is hydrostatic whatever its rheology.
+      _flow->set_rest_state(_tank.height);
+      st.converged = true;
+    }
+    else if (_p.coupling == CouplingScheme::implicit)
       st = _flow->solve_coupled(law);
     else
       st = solve_staggered(law, coupling_its);
+    _timings.flow += seconds(t_flow);
     total_newton += st.newton_iterations;
     if (!st.converged)
     {
       _flow->restore_checkpoint();
-      if (remeshed)
-        _flow->reset();
       ++failures;
       ++rec.rejected;
       if (fixed or failures >= _p.max_step_failures or dt / 4 < _p.min_step)
@@ -317,15 +517,15 @@ StepRecord PipeSoilInteraction::step()
     }
     const auto v_new = _flow->pipe_velocity();
     const auto w_new = _pipe->displacement_after(dt, v_new);
-    const double err = _pipe->error_estimate(dt, w_new);
+    const double err = any_free ? _pipe->error_estimate(dt, w_new) : 0.0;
     const double tol = _p.displacement_tolerance;
     const double factor
         = err > 0 ? 0.9 * std::pow(tol / err, 1.0 / order_exponent) : 1e300;
-    if (!fixed and err > tol and dt > _p.min_step * 1.0001)
+    if (error_control and err > tol and dt > _p.min_step * 1.0001)
     {
       // Retry from the last step's flow; on a fresh mesh that is rest, so
       // keep this converged flow as the better guess.
-      if (!remeshed)
+      if (remesh == RemeshReason::none)
         _flow->restore_checkpoint();
       ++rec.rejected;
       _dt = std::max(_p.min_step, dt * std::clamp(factor, 0.2, 0.9));
@@ -342,7 +542,13 @@ StepRecord PipeSoilInteraction::step()
     // by at most the step's error). The rheology fields follow the nodes
     // only when needed: the next step refills them, prepare_output() too.
     const auto F = _flow->pipe_force();
-    q = _motion->move(d(_pipe->displacement()));
+    if (ale)
+    {
+      const auto tm = clock::now();
+      q = _motion->move(d(_pipe->displacement()));
+      _timings.motion += seconds(tm);
+      _mesh_changed = true;
+    }
     if (!fixed)
       _dt = std::min(_p.max_step,
                      dt * std::clamp(factor, 0.5, _p.max_step_growth));
@@ -353,26 +559,42 @@ StepRecord PipeSoilInteraction::step()
     rec.v = _pipe->velocity();
     rec.F_fluid = F.reaction;
     rec.F_struct = _pipe->structural_force();
+    const auto B = buoyancy();
+    rec.F_drag = -((F.reaction[0] - B[0]) * _drag_direction[0]
+                   + (F.reaction[1] - B[1]) * _drag_direction[1]);
     const double z_pipe = _tank.height - pipe_centre()[1];
     rec.p_eff_pipe = p_eff_at(z_pipe, _t);
     rec.tau_y_pipe = _rheology.yield_stress(rec.p_eff_pipe);
     rec.eta_pipe = _rheology.viscosity(rec.p_eff_pipe);
+    rec.u_e_pipe_top = _consolidation ? _consolidation->excess_pore_pressure(
+                                            z_pipe - 0.5 * _tank.pipe_diameter, _t)
+                                      : 0.0;
     rec.newton_iterations = st.newton_iterations;
     rec.total_newton_iterations = total_newton;
     rec.coupling_iterations = coupling_its;
-    rec.remeshed = remeshed_in_step;
+    rec.remeshed = remesh != RemeshReason::none;
+    rec.remesh_reason = remesh;
     rec.mesh_quality = q.worst();
     rec.error_estimate = err;
-    const double speed = std::hypot(rec.v[0], rec.v[1]);
-    rec.arrested = speed < _p.arrest_speed;
+    rec.mesh = _meshes;
+    {
+      const auto dw = d(_pipe->displacement());
+      rec.travel = std::hypot(dw[0], dw[1]);
+    }
+    double speed = 0;
+    for (int i = 0; i < 2; ++i)
+      if (_pipe->free()[i])
+        speed = std::hypot(speed, rec.v[i]);
+    rec.arrested = any_free and speed < _p.arrest_speed;
     if (rec.arrested and _arrest_time < 0)
       _arrest_time = _t;
     else if (!rec.arrested)
       _arrest_time = -1;
     _total_newton += total_newton;
+    _last_force = F.reaction;
     if (_consolidation)
       _consolidation->discard_before(_t);
-    rec.wall_time = std::chrono::duration<double>(clock::now() - t0).count();
+    rec.wall_time = seconds(t0);
     return rec;
   }
 }

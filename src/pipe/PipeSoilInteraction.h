@@ -5,12 +5,15 @@
 
 #include "../../meshing/PipeMeshes.h"
 #include "../ale/MeshMotion.h"
+#include "../ale/MeshPolicy.h"
 #include "../consolidation/ConsolidationHistory.h"
 #include "../flow/BinghamStokes.h"
 #include "../rheology/EnhancedBingham.h"
+#include "PipeMotion.h"
 #include "RigidPipe.h"
 
 #include <array>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -31,7 +34,7 @@ enum class CouplingScheme
   staggered
 };
 
-/// @brief Time stepping and coupling of a run, SI units.
+/// @brief Time stepping, coupling, motion and mesh policies of a run, SI units.
 struct InteractionParameters
 {
   double end_time = 30;           ///< [s]
@@ -54,9 +57,18 @@ struct InteractionParameters
   double staggered_tolerance = 1e-8; ///< on |dU| relative to max(|U|, arrest_speed)
   double staggered_relaxation = 1.0; ///< 1 = the plain scheme of the paper
 
-  /// Regenerate the mesh every this many steps regardless of its quality
-  /// (0 = only when the quality requires it; tests of the remeshing).
-  int remesh_every = 0;
+  /// Free or prescribed motion of each pipe velocity component.
+  PipeMotionParameters pipe_motion;
+  /// ALE or fixed mesh, and when to regenerate the mesh.
+  MeshPolicyParameters mesh_policy;
+  /// Prescribed motion on an ALE mesh: the pipe moves at most this many
+  /// pipe-boundary element sizes (pi D/pipe_segments) per step.
+  double travel_per_step = 1.0;
+  /// Prescribed motion: the stress scale at the pipe, tau_y + eta U/D
+  /// (Eqs. 4-7 at the pipe centre's depth, U the prescribed speed), changes
+  /// by at most this fraction per step. With the pipe at rest the flow is
+  /// hydrostatic and such a step costs no flow solve.
+  double rheology_change = 0.05;
 
   /// Initial pipe state: spring displacement [m] and velocity [m/s].
   std::array<double, 2> initial_displacement = {0, 0};
@@ -100,22 +112,47 @@ struct StepRecord
   int coupling_iterations = 0; ///< staggered iterations (1 for implicit)
   int rejected = 0;            ///< rejected attempts before this step
   bool remeshed = false;
+  RemeshReason remesh_reason = RemeshReason::none;
+  /// |F_new - F_old| / |F_old - buoyancy| at a regeneration, both at the
+  /// last accepted time and position (NaN if not remeshed or not measured).
+  double remesh_jump = std::numeric_limits<double>::quiet_NaN();
   double mesh_quality = 1;     ///< MeshQuality::worst() of the accepted mesh
   double error_estimate = 0;   ///< [m]
-  bool arrested = false;       ///< |v| < arrest_speed
+  bool arrested = false;       ///< |v| of the free components < arrest_speed
   double wall_time = 0;        ///< [s] for this step
+  /// Hydrodynamic resistance along the direction of motion,
+  /// -(F_fluid - buoyancy) . e [N/m] (e: PipeSoilInteraction::drag_direction).
+  double F_drag = 0;
+  double u_e_pipe_top = 0;     ///< excess pore pressure at the pipe crown [Pa] (paper Fig. 10)
+  int mesh = 1;                ///< index of the mesh generation used
+  double travel = 0;           ///< distance from where the mesh was generated [m]
 };
 
-/// @brief The coupled pipe-soil simulation: owns the mesh (regenerated when
-/// needed), the flow solver, the mesh motion, the pipe and the consolidation.
+/// Wall time of a run by activity [s].
+struct LoopTimings
+{
+  double remesh = 0;    ///< gmsh, spaces, forms, mesh-motion set-up
+  double transfer = 0;  ///< flow state onto a regenerated mesh
+  double jump = 0;      ///< re-solves measuring the remesh jump
+  double flow = 0;      ///< coupled flow solves (Newton)
+  double consolidation = 0; ///< the 1D re-consolidation solver
+  double rheology = 0;  ///< tau_y, eta from p' at every mesh node
+  double motion = 0;    ///< ALE moves and quality checks
+};
+
+/// @brief The time loop of a coupled run (flotation, dragging, any mix of
+/// free and prescribed pipe motion): owns the mesh (regenerated when needed),
+/// the flow solver, the mesh motion, the pipe and the consolidation.
 ///
-/// One step: predict the pipe position and move the mesh there (or
-/// regenerate it) -> advance the consolidation and fill tau_y, eta at every
-/// mesh node from p' at its current depth -> solve flow and pipe velocity
-/// (implicit or staggered) -> estimate the time error, accept or retry.
-/// The flow is quasi-static (no inertia), so it has no state of its own
-/// across steps apart from Newton's initial guess: after a remesh only the
-/// pipe and the consolidation states carry over.
+/// One step: choose dt (displacement-error control for free components;
+/// travel per step, rheology change and the velocity table's breakpoints for
+/// prescribed ones) -> predict the pipe position and move the mesh there, or
+/// regenerate it around the pipe (MeshPolicyParameters; the flow state is
+/// carried over) -> advance the consolidation and fill tau_y, eta at every
+/// mesh node from p' at its current depth -> solve flow and free pipe
+/// velocities (implicit or staggered) -> estimate the time error, accept or
+/// retry. The flow is quasi-static (no inertia), so it has no state of its
+/// own across steps apart from Newton's initial guess.
 class PipeSoilInteraction
 {
 public:
@@ -137,6 +174,8 @@ public:
   bool finished() const { return _t >= _p.end_time * (1 - 1e-12); }
 
   double time() const { return _t; }
+  /// Accepted steps so far.
+  int steps() const { return _step; }
   const RigidPipe& pipe() const { return *_pipe; }
   BinghamStokes& flow() { return *_flow; }
   /// @brief Set eta, tau_y and p' at the nodes' current depths (the mesh
@@ -164,12 +203,34 @@ public:
   long total_newton_iterations() const { return _total_newton; }
   /// Consolidation steps so far.
   int consolidation_steps() const { return _consolidation ? _consolidation->steps() : 0; }
+  /// Unit vector along which F_drag is measured: the prescribed motion's
+  /// direction, or (free motion) that of the net no-soil load W + buoyancy.
+  std::array<double, 2> drag_direction() const { return _drag_direction; }
+  /// Wall time by activity so far.
+  const LoopTimings& timings() const { return _timings; }
+  /// Pipe-boundary element size pi D / pipe_segments [m].
+  double pipe_element_size() const;
+  /// True if the mesh moved or was regenerated since the last call.
+  bool mesh_changed();
 
 private:
   void build_mesh();                 // at the current pipe position
+  /// Regenerate around the current pipe position, carry the flow over and
+  /// (optionally) measure the force jump; returns the jump (or NaN).
+  double regenerate();
   void fill_rheology(double t);      // on the current node positions
+  void advance_consolidation(double t);
   FlowSolveStats solve_staggered(const PipeVelocityLaw& law, int& iterations);
   double p_eff_at(double z, double t) const;
+  /// Step limits of prescribed motion (travel, rheology change) from dt.
+  double limit_prescribed_step(double dt);
+  /// tau_y + eta U/D at the pipe centre's depth at time t [Pa].
+  double stress_scale(double t, double speed);
+  /// True if the pipe is held at rest over [t, t + dt] (no free component):
+  /// the flow is then the hydrostatic rest state, no solve needed.
+  bool at_rest(double dt) const;
+  /// Land on `target` without a sliver of a step (as for end_time).
+  static double land_on(double dt, double remaining, bool adaptive);
 
   MPI_Comm _comm;
   meshing::TankGeometry _tank;
@@ -188,7 +249,10 @@ private:
   int _step = 0, _meshes = 0, _steps_on_mesh = 0;
   double _arrest_time = -1;
   long _total_newton = 0;
-  bool _just_remeshed = false;
+  std::array<double, 2> _last_force = {0, 0}; // F_fluid of the last accepted step
+  std::array<double, 2> _drag_direction = {0, 1};
+  LoopTimings _timings;
+  bool _mesh_changed = true;
 };
 
 } // namespace liquepipe

@@ -61,14 +61,19 @@ std::string RigidPipeParameters::describe() const
 }
 
 RigidPipe::RigidPipe(const RigidPipeParameters& parameters,
-                     std::array<bool, 2> free, std::array<double, 2> displacement,
+                     const PipeMotionParameters& motion,
+                     std::array<double, 2> displacement,
                      std::array<double, 2> velocity)
-    : _p(parameters), _free(free), _w(displacement), _v(velocity)
+    : _p(parameters), _motion(motion),
+      _free({!motion.prescribed(0), !motion.prescribed(1)}), _w(displacement),
+      _v(velocity)
 {
   _p.validate();
+  _motion.validate();
+  const auto v0 = _motion.prescribed_velocity(0.0);
   for (int i = 0; i < 2; ++i)
     if (!_free[i])
-      _v[i] = 0;
+      _v[i] = v0[i];
 }
 
 RigidPipe::Coefficients RigidPipe::coefficients(double dt) const
@@ -111,8 +116,14 @@ std::array<double, 2> RigidPipe::displacement_after(double dt,
   const auto [a1, a2, b] = coefficients(dt);
   std::array<double, 2> w;
   for (int i = 0; i < 2; ++i)
-    w[i] = _free[i] ? a1 * _w[i] - a2 * _w_prev[i] + b * dt * v[i] : _w[i];
+    w[i] = _free[i] ? a1 * _w[i] - a2 * _w_prev[i] + b * dt * v[i]
+                    : _w[i] + _motion.velocity[i].travel(_t, _t + dt);
   return w;
+}
+
+std::array<double, 2> RigidPipe::prescribed_velocity(double dt) const
+{
+  return _motion.prescribed_velocity(_t + dt);
 }
 
 std::array<double, 2> RigidPipe::predicted_displacement(double dt) const
@@ -123,7 +134,8 @@ std::array<double, 2> RigidPipe::predicted_displacement(double dt) const
     double acc = _has_previous ? (_v[i] - _v_prev[i]) / _dt_prev : 0.0;
     if (order() == 1)
       acc = 0;
-    w[i] = _free[i] ? _w[i] + dt * _v[i] + 0.5 * dt * dt * acc : _w[i];
+    w[i] = _free[i] ? _w[i] + dt * _v[i] + 0.5 * dt * dt * acc
+                    : _w[i] + _motion.velocity[i].travel(_t, _t + dt);
   }
   return w;
 }
@@ -134,6 +146,10 @@ std::array<double, 2> RigidPipe::predicted_velocity(double dt) const
   if (_has_previous)
     for (int i = 0; i < 2; ++i)
       v[i] += dt * (_v[i] - _v_prev[i]) / _dt_prev;
+  const auto vp = prescribed_velocity(dt);
+  for (int i = 0; i < 2; ++i)
+    if (!_free[i])
+      v[i] = vp[i];
   return v;
 }
 
@@ -156,8 +172,10 @@ void RigidPipe::accept(double dt, std::array<double, 2> v_new)
   _w_prev = _w;
   _v_prev = _v;
   _w = w_new;
+  const auto vp = prescribed_velocity(dt);
   for (int i = 0; i < 2; ++i)
-    _v[i] = _free[i] ? v_new[i] : 0.0;
+    _v[i] = _free[i] ? v_new[i] : vp[i];
+  _t += dt;
   _dt_prev = dt;
   _has_previous = true;
 }
@@ -165,7 +183,7 @@ void RigidPipe::accept(double dt, std::array<double, 2> v_new)
 std::array<double, 2> RigidPipe::structural_force() const
 {
   const double K = _p.structural_stiffness();
-  return {-K * _w[0], -K * _w[1]};
+  return {_free[0] ? -K * _w[0] : 0.0, _free[1] ? -K * _w[1] : 0.0};
 }
 
 std::array<double, 2>

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "../flow/BinghamStokes.h"
+#include "PipeMotion.h"
 
 #include <array>
 #include <limits>
@@ -45,17 +46,24 @@ struct RigidPipeParameters
   std::string describe() const;
 };
 
-/// @brief State and time discretisation of the rigid pipe, Eq. (9):
+/// @brief State and time discretisation of the rigid pipe. A free component
+/// follows Eq. (9):
 ///     M dv/dt = W + F_fluid - K w,   dw/dt = v,
-/// with backward Euler (first step, or order 1) or variable-step BDF2.
+/// with backward Euler (first step, or order 1) or variable-step BDF2; a
+/// prescribed component follows its velocity table exactly (its
+/// displacement is the exact integral of the piecewise-linear v(t)), and
+/// takes no spring: its fluid force is an output.
 /// The pipe does not solve anything itself: it hands the flow solver the
 /// linear law relating its new velocity to the fluid force
 /// (PipeVelocityLaw) and updates its state from the velocity found.
 class RigidPipe
 {
 public:
-  /// @param[in] free which components move (vertical only on a half tank)
-  RigidPipe(const RigidPipeParameters& parameters, std::array<bool, 2> free,
+  /// @param[in] motion policy per component (a half tank prescribes x at rest)
+  /// @param[in] displacement, velocity initial state (prescribed components
+  /// take their table's velocity at t = 0)
+  RigidPipe(const RigidPipeParameters& parameters,
+            const PipeMotionParameters& motion,
             std::array<double, 2> displacement, std::array<double, 2> velocity);
 
   /// @brief The law G v_new - F_fluid = load of a step of size dt.
@@ -63,9 +71,12 @@ public:
   /// @brief Displacement at the end of a step of size dt with velocity v_new.
   std::array<double, 2> displacement_after(double dt,
                                            std::array<double, 2> v_new) const;
+  /// @brief Velocity after dt of the prescribed components (0 for free ones).
+  std::array<double, 2> prescribed_velocity(double dt) const;
   /// @brief Explicit prediction of the displacement after dt (Taylor
-  /// extrapolation of the last steps; the mesh is moved there and the step's
-  /// error estimate is the distance of the implicit result to it).
+  /// extrapolation of the last steps for free components, exact for
+  /// prescribed ones; the mesh is moved there and the step's error estimate
+  /// is the distance of the implicit result to it).
   std::array<double, 2> predicted_displacement(double dt) const;
   /// @brief Explicit prediction of the velocity after dt (linear
   /// extrapolation of the last two velocities).
@@ -82,12 +93,16 @@ public:
 
   const std::array<double, 2>& displacement() const { return _w; }
   const std::array<double, 2>& velocity() const { return _v; }
-  /// F_struct = -K w [N/m].
+  /// Time of the state [s].
+  double time() const { return _t; }
+  /// F_struct = -K w [N/m] on free components (0 on prescribed ones).
   std::array<double, 2> structural_force() const;
   /// Equilibrium displacement under weight and a constant force F_other
   /// (e.g. buoyancy) only: w = (W + F_other)/K ('no-soil equilibrium') [m].
   std::array<double, 2> static_equilibrium(std::array<double, 2> F_other) const;
   const RigidPipeParameters& parameters() const { return _p; }
+  const PipeMotionParameters& motion() const { return _motion; }
+  /// Components that follow Eq. (9).
   std::array<bool, 2> free() const { return _free; }
 
 private:
@@ -97,9 +112,10 @@ private:
   };
   Coefficients coefficients(double dt) const;
   RigidPipeParameters _p;
+  PipeMotionParameters _motion;
   std::array<bool, 2> _free;
   std::array<double, 2> _w, _v, _w_prev = {0, 0}, _v_prev = {0, 0};
-  double _dt_prev = 0;
+  double _t = 0, _dt_prev = 0;
   bool _has_previous = false;
   int _max_order = 2;
 };

@@ -1,0 +1,65 @@
+// liquepipe — values of finite-element functions of one mesh at points of
+// another (dolfinx 0.5.2 cannot interpolate between non-matching meshes):
+// the flow state carried across a regenerated mesh as Newton's initial guess.
+#pragma once
+
+#include "../common/dolfinx_fwd.h"
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <mpi.h>
+
+namespace liquepipe
+{
+
+/// @brief Evaluates functions of a source mesh at a fixed set of points,
+/// whatever the partitions of the source mesh and of the points.
+///
+/// Each rank's points are sent to the ranks whose local cells' bounding box
+/// may hold them, located there with a bounding-box tree and the GJK test
+/// (geometry::compute_colliding_cells), and evaluated with
+/// fem::Function::eval; the values come back to the rank that asked. A point
+/// no cell holds (on a curved boundary the two meshes approximate the exact
+/// circle differently, by O(h^3)) takes the value extrapolated from the
+/// closest cell of any rank. Collective on the source mesh's communicator.
+class PointEvaluator
+{
+public:
+  /// @param[in] source mesh the functions live on
+  /// @param[in] points this rank's points, row-major (n, 3)
+  PointEvaluator(const dolfinx::mesh::Mesh& source, std::span<const double> points);
+
+  /// @brief Values of `f` (a function on the source mesh, not a mixed one)
+  /// at the points, row-major (n, value_size). Collective.
+  std::vector<double> evaluate(const dolfinx::fem::Function<double>& f) const;
+
+  /// Number of this rank's points.
+  std::size_t size() const { return _n; }
+  /// Points (over all ranks) found in no cell, extrapolated from the closest.
+  std::int64_t extrapolated() const { return _extrapolated; }
+  /// Largest distance of an extrapolated point to its cell [m].
+  double max_distance() const { return _max_distance; }
+
+private:
+  MPI_Comm _comm;
+  std::size_t _n;
+  // Points received from each rank (in rank order) and their cells here.
+  std::vector<int> _recv_counts, _recv_offsets, _send_counts, _send_offsets;
+  std::vector<double> _recv_points;  // (m, 3)
+  std::vector<std::int32_t> _cells;  // per received point
+  // For each of this rank's points: position of the chosen answer in the
+  // buffer returned by evaluate()'s exchange.
+  std::vector<std::int64_t> _choice;
+  std::int64_t _extrapolated = 0;
+  double _max_distance = 0;
+};
+
+/// @brief Set `target` (a collapsed or scalar/vector Lagrange function on
+/// another mesh) to `source` at its dof coordinates. Collective.
+void transfer(const dolfinx::fem::Function<double>& source,
+              dolfinx::fem::Function<double>& target);
+
+} // namespace liquepipe

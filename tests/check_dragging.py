@@ -1,0 +1,222 @@
+#!/usr/bin/env python3
+"""CTest: lateral pipe dragging (paper Figs. 10-12) through the CLI, on
+reduced versions of the shipped scenes in demos/dragging/ (coarser mesh,
+1 s of rest instead of 4, 10 s of dragging). Every check compares numbers and
+fails outside its stated tolerance.
+
+  check_dragging.py newtonian   Newtonian fluid: the force is constant in time
+                                (ALE, the mesh moving and regenerated), linear
+                                in the velocity (4, 8, 12 mm/s) and equal to a
+                                steady `liquepipe drag` solve at the same place
+  check_dragging.py remeshing   enhanced rheology, 8 mm/s: ALE with the default
+                                remeshing vs >= 3x more regenerations, and vs
+                                the fixed-mesh reduced model; force jumps at
+                                remeshes; no inverted element
+  check_dragging.py enhanced    the force grows monotonically while the sand
+                                re-consolidates, and A_eta = 0 stays below
+                                A_eta = 13 (Fig. 11b)
+With --full the shipped scenes run at full size (the `full` CTest label).
+"""
+import argparse
+import bisect
+import csv
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tomllib
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from scene_edit import apply_overrides, run_command  # noqa: E402
+
+DEMOS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "demos", "dragging")
+# Reduced for CI: coarse mesh, 1 s of rest, 10 s of dragging at full speed.
+REDUCED = ["domain.pipe_segments=16", "domain.far_size=0.08", "domain.grading_distance=0.2",
+           "motion.time=[0.0,1.0,1.1]", "time.end_time=11.1",
+           "consolidation_time.time_tolerance=1e-5", "output.xdmf=false"]
+T_FULL = 1.1  # full speed from here [s]
+
+
+class Checks:
+    def __init__(self):
+        self.failed = 0
+
+    def check(self, ok, text):
+        print(("ok   " if ok else "FAIL ") + text)
+        self.failed += not ok
+
+
+def run(a, scene, name, sets, command="run", np=1):
+    """Run a shipped scene with overrides; return (rows, summary)."""
+    text = apply_overrides(open(os.path.join(DEMOS, scene + ".toml")).read(), sets)
+    path = os.path.join(a.work, name + ".toml")
+    with open(path, "w") as f:
+        f.write(text)
+    out = os.path.join(a.work, name)
+    cmd = run_command(a.liquepipe, path, out, np=np)
+    if command != "run":
+        cmd[1] = command
+    p = subprocess.run(cmd, capture_output=True, text=True,
+                       env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+    if p.returncode != 0:
+        print(p.stdout[-3000:], p.stderr[-3000:])
+        raise SystemExit(f"{name}: exit code {p.returncode}")
+    table = "drag.csv" if command == "drag" else "pipe.csv"
+    rows = list(csv.DictReader(open(os.path.join(out, table))))
+    rows = [{k: float(v) for k, v in r.items()} for r in rows]
+    summary = {}
+    if os.path.exists(os.path.join(out, "summary.toml")):
+        summary = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
+    return rows, summary
+
+
+def history(rows, t_from=T_FULL):
+    rows = [r for r in rows if r["t"] >= t_from - 1e-9]
+    return [r["t"] for r in rows], [r["F_drag"] for r in rows]
+
+
+def at(t, F, x):
+    i = bisect.bisect_left(t, x)
+    if i == 0:
+        return F[0]
+    if i >= len(t):
+        return F[-1]
+    return F[i - 1] + (F[i] - F[i - 1]) * (x - t[i - 1]) / (t[i] - t[i - 1])
+
+
+def max_difference(a, b):
+    """max over a's times of |F_a - F_b|/|F_b| (b interpolated linearly)."""
+    (ta, Fa), (tb, Fb) = a, b
+    return max(abs(f / at(tb, Fb, t) - 1) for t, f in zip(ta, Fa))
+
+
+def newtonian(a, c):
+    ale = ["motion.frame=\"ale\"", "domain.width=2.5", "domain.pipe_x=1.2"]
+    F_mean = {}
+    for U in (4, 8, 12):
+        rows, s = run(a, "towhata_8mms_newtonian", f"newtonian_{U}mms",
+                      REDUCED + ale + [f"motion.velocity_x=[0.0,0.0,{U / 1000}]"])
+        t, F = history(rows)
+        spread = (max(F) - min(F)) / min(F)
+        travel = rows[-1]["w_x"]
+        c.check(spread < 0.01, f"Newtonian {U} mm/s (ALE, {s['meshes']} mesh(es), travel "
+                f"{1e3 * travel:.0f} mm, min mesh quality "
+                f"{min(r['mesh_quality'] for r in rows):.2f}): force constant in time, "
+                f"(max - min)/min = {spread:.2e} (tolerance 1e-2)")
+        F_mean[U] = sum(F) / len(F)
+    ratios = [F_mean[U] / U for U in (4, 8, 12)]
+    lin = max(ratios) / min(ratios) - 1
+    c.check(lin < 0.01, "Newtonian: linear in velocity, F/U = "
+            + ", ".join(f"{r * 1e3:.4f}" for r in ratios)
+            + f" N s/m^2 for 4, 8, 12 mm/s: spread {lin:.2e} (tolerance 1e-2)")
+    # The steady drag command on the same geometry (pipe where the run starts).
+    text = open(os.path.join(DEMOS, "towhata_8mms_newtonian.toml")).read()
+    drag_scene = "\n".join(
+        ["[scene]", 'name = "newtonian_steady"', "[domain]", 'kind = "tank"',
+         "width = 2.5", "height = 0.4", "pipe_diameter = 0.03", "pipe_x = 1.2",
+         "pipe_y = 0.1", "pipe_segments = 16", "far_size = 0.08", "grading_distance = 0.2",
+         "[fluid]", f"density = {tomllib.loads(text)['fluid']['density']}",
+         f"viscosity = {tomllib.loads(text)['rheology']['viscosity_liquefied']}",
+         "[drag]", "speeds = [0.008]", "[output]", "xdmf = false", "plots = false"]) + "\n"
+    path = os.path.join(a.work, "newtonian_steady_src.toml")
+    with open(path, "w") as f:
+        f.write(drag_scene)
+    p = subprocess.run([a.liquepipe, "drag", path, "--out",
+                        os.path.join(a.work, "newtonian_steady"), "--quiet", "--no-plots"],
+                       capture_output=True, text=True)
+    if p.returncode != 0:
+        raise SystemExit("steady drag failed: " + p.stderr)
+    steady = float(next(csv.DictReader(open(os.path.join(a.work, "newtonian_steady",
+                                                         "drag.csv"))))["F_drag"])
+    d = abs(F_mean[8] / steady - 1)
+    c.check(d < 0.005, f"Newtonian 8 mm/s: mean drag force {F_mean[8]:.5f} N/m vs steady "
+            f"`liquepipe drag` {steady:.5f} N/m: {d:.2e} (tolerance 5e-3)")
+    # The fixed-mesh reduced model: the same mesh as the steady solve.
+    rows, _ = run(a, "towhata_8mms_newtonian", "newtonian_fixed",
+                  REDUCED + ["domain.width=2.5", "domain.pipe_x=1.2"])
+    t, F = history(rows)
+    d = max(abs(f / steady - 1) for f in F)
+    c.check(d < 1e-6, f"Newtonian 8 mm/s, fixed mesh: force = steady drag solve within "
+            f"{d:.1e} at every step (tolerance 1e-6: the same problem)")
+
+
+def remeshing(a, c):
+    if a.full:
+        # The shipped scenes: towhata_8mms_ale regenerates below quality 0.3.
+        quality = "0.3"
+        base_rows, base = run(a, "towhata_8mms_ale", "enhanced_ale", REDUCED)
+        fine_rows, fine = run(a, "towhata_8mms_ale", "enhanced_ale_remesh",
+                              REDUCED + ["mesh_motion.max_travel=0.01"])
+    else:
+        ale = ["motion.frame=\"ale\"", "domain.width=2.5", "domain.pipe_x=1.2",
+               "time.travel_per_step=2.0"]
+        # Regenerated below quality 0.5 (the shipped 0.3 is not reached in
+        # 80 mm) vs after every 10 mm of travel.
+        quality = "0.5"
+        base_rows, base = run(a, "towhata_8mms", "enhanced_ale",
+                              REDUCED + ale + ["mesh_motion.min_quality=0.5"])
+        fine_rows, fine = run(a, "towhata_8mms", "enhanced_ale_remesh",
+                              REDUCED + ale + ["mesh_motion.max_travel=0.01"])
+    fixed_rows, _ = run(a, "towhata_8mms", "enhanced_fixed", REDUCED)
+    r0, r1 = base["meshes"] - 1, fine["meshes"] - 1
+    c.check(r0 >= 1 and r1 >= 3 * r0, f"remeshes: {r0} below quality {quality}, {r1} "
+            f"with max_travel = 10 mm (need >= 1 and >= 3x)")
+    d = max_difference(history(fine_rows), history(base_rows))
+    c.check(d < 0.01, f"ALE, {r1} vs {r0} remeshes: same force history within {d:.2e} "
+            f"(tolerance 1e-2)")
+    for name, rows, s in (("quality", base_rows, base), ("frequent", fine_rows, fine)):
+        q = min(r["mesh_quality"] for r in rows)
+        jumps = [r["remesh_jump"] for r in rows if r["remeshed"] > 0]
+        measured = [j for j in jumps if math.isfinite(j)]
+        worst = max(measured) if measured else float("nan")
+        c.check(q > 0, f"{name} remeshing: no inverted element (lowest mesh quality "
+                f"{q:.3f} > 0)")
+        c.check(len(measured) == len(jumps) and worst < 0.005,
+                f"{name} remeshing: largest force jump at a remesh {worst:.2e} of the "
+                f"hydrodynamic force over {len(measured)} remesh(es) (tolerance 5e-3)")
+    d = max_difference(history(base_rows), history(fixed_rows))
+    c.check(d < 0.01, f"fixed mesh vs ALE + remeshing (enhanced, 8 mm/s, pipe 1.2 m from "
+            f"the walls): same force history within {d:.2e} (tolerance 1e-2)")
+    with open(os.path.join(a.work, "fixed_vs_ale.txt"), "w") as f:
+        f.write(f"{d}\n")
+
+
+def enhanced(a, c):
+    rows13, _ = run(a, "towhata_8mms", "enhanced_fixed", REDUCED)
+    rows0, _ = run(a, "towhata_8mms_aeta0", "enhanced_aeta0", REDUCED)
+    t, F = history(rows13)
+    steps = [F[i + 1] - F[i] for i in range(len(F) - 1)]
+    c.check(min(steps) > 0, f"A_eta = 13: the force grows at every step while dragging "
+            f"({F[0]:.2f} -> {F[-1]:.2f} N/m over {len(F)} steps, smallest increase "
+            f"{min(steps):.3g} N/m)")
+    t0, F0 = history(rows0)
+    steps0 = [F0[i + 1] - F0[i] for i in range(len(F0) - 1)]
+    c.check(min(steps0) > 0, f"A_eta = 0: the force grows at every step too (yield "
+            f"stress regain only), {F0[0]:.2f} -> {F0[-1]:.2f} N/m")
+    ratio = max(f0 / at(t, F, x) for x, f0 in zip(t0, F0))
+    c.check(ratio < 1, f"A_eta = 0 below A_eta = 13 at every time while dragging (largest "
+            f"ratio {ratio:.3f} < 1; paper Fig. 11b)")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("check", choices=["newtonian", "remeshing", "enhanced"])
+    ap.add_argument("--liquepipe", required=True)
+    ap.add_argument("--work", required=True)
+    ap.add_argument("--full", action="store_true",
+                    help="the shipped scenes at full size (ctest -L full)")
+    a = ap.parse_args()
+    global REDUCED, T_FULL
+    if a.full:
+        REDUCED, T_FULL = ["output.xdmf=false"], 4.1
+    shutil.rmtree(a.work, ignore_errors=True)
+    os.makedirs(a.work)
+    c = Checks()
+    {"newtonian": newtonian, "remeshing": remeshing, "enhanced": enhanced}[a.check](a, c)
+    print(f"{c.failed} check(s) failed" if c.failed else "all checks passed")
+    sys.exit(1 if c.failed else 0)
+
+
+if __name__ == "__main__":
+    main()
