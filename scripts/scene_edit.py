@@ -42,3 +42,34 @@ def run_command(liquepipe, scene, out, np=1, quiet=True):
     if np > 1:
         cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(np)] + cmd
     return cmd
+
+
+def run_scene(liquepipe, scene, work, name, sets=(), np=1, command="run", check=True):
+    """Write SCENE with the overrides SETS to WORK/NAME.toml, run it into
+    WORK/NAME and return (rows of its CSV table as floats, summary.toml as a
+    dict, process wall time [s]). Raises SystemExit if the run fails."""
+    import csv
+    import os
+    import subprocess
+    import time
+    import tomllib
+    text = apply_overrides(open(scene).read(), list(sets))
+    path = os.path.join(work, name + ".toml")
+    with open(path, "w") as f:
+        f.write(text)
+    out = os.path.join(work, name)
+    cmd = run_command(liquepipe, path, out, np=np)
+    cmd[cmd.index("run")] = command
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True,
+                       env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+    wall = time.perf_counter() - t0
+    if check and p.returncode != 0:
+        print(p.stdout[-3000:], p.stderr[-3000:])
+        raise SystemExit(f"{name}: exit code {p.returncode}")
+    table = os.path.join(out, "drag.csv" if command == "drag" else "pipe.csv")
+    rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(open(table))]
+    summary = {}
+    if os.path.exists(os.path.join(out, "summary.toml")):
+        summary = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
+    return rows, summary, wall

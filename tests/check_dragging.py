@@ -19,16 +19,14 @@ With --full the shipped scenes run at full size (the `full` CTest label).
 """
 import argparse
 import bisect
-import csv
 import math
 import os
 import shutil
-import subprocess
 import sys
 import tomllib
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
-from scene_edit import apply_overrides, run_command  # noqa: E402
+from scene_edit import run_scene  # noqa: E402
 
 DEMOS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "demos", "dragging")
 # Reduced for CI: coarse mesh, 1 s of rest, 10 s of dragging at full speed.
@@ -47,27 +45,10 @@ class Checks:
         self.failed += not ok
 
 
-def run(a, scene, name, sets, command="run", np=1):
+def run(a, scene, name, sets):
     """Run a shipped scene with overrides; return (rows, summary)."""
-    text = apply_overrides(open(os.path.join(DEMOS, scene + ".toml")).read(), sets)
-    path = os.path.join(a.work, name + ".toml")
-    with open(path, "w") as f:
-        f.write(text)
-    out = os.path.join(a.work, name)
-    cmd = run_command(a.liquepipe, path, out, np=np)
-    if command != "run":
-        cmd[1] = command
-    p = subprocess.run(cmd, capture_output=True, text=True,
-                       env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
-    if p.returncode != 0:
-        print(p.stdout[-3000:], p.stderr[-3000:])
-        raise SystemExit(f"{name}: exit code {p.returncode}")
-    table = "drag.csv" if command == "drag" else "pipe.csv"
-    rows = list(csv.DictReader(open(os.path.join(out, table))))
-    rows = [{k: float(v) for k, v in r.items()} for r in rows]
-    summary = {}
-    if os.path.exists(os.path.join(out, "summary.toml")):
-        summary = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
+    rows, summary, _ = run_scene(a.liquepipe, os.path.join(DEMOS, scene + ".toml"),
+                                 a.work, name, sets)
     return rows, summary
 
 
@@ -122,13 +103,8 @@ def newtonian(a, c):
     path = os.path.join(a.work, "newtonian_steady_src.toml")
     with open(path, "w") as f:
         f.write(drag_scene)
-    p = subprocess.run([a.liquepipe, "drag", path, "--out",
-                        os.path.join(a.work, "newtonian_steady"), "--quiet", "--no-plots"],
-                       capture_output=True, text=True)
-    if p.returncode != 0:
-        raise SystemExit("steady drag failed: " + p.stderr)
-    steady = float(next(csv.DictReader(open(os.path.join(a.work, "newtonian_steady",
-                                                         "drag.csv"))))["F_drag"])
+    rows, _, _ = run_scene(a.liquepipe, path, a.work, "newtonian_steady", command="drag")
+    steady = rows[0]["F_drag"]
     d = abs(F_mean[8] / steady - 1)
     c.check(d < 0.005, f"Newtonian 8 mm/s: mean drag force {F_mean[8]:.5f} N/m vs steady "
             f"`liquepipe drag` {steady:.5f} N/m: {d:.2e} (tolerance 5e-3)")

@@ -5,7 +5,7 @@
 #include <io/ConsolidationScene.h>
 #include <io/Scene.h>
 
-#include <catch2/catch.hpp>
+#include "catch_dolfinx.h"
 #include <cmath>
 #include <cstdio>
 #include <string>

@@ -5,7 +5,7 @@
 #include <pipe/PipeMotion.h>
 #include <pipe/PipeSoilInteraction.h>
 
-#include <catch2/catch.hpp>
+#include "catch_dolfinx.h"
 #include <dolfinx/fem/Function.h>
 #include <dolfinx/fem/FunctionSpace.h>
 #include <dolfinx/fem/utils.h>

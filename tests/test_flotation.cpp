@@ -3,7 +3,7 @@
 // threshold, inertia, the staggered scheme's instability and remeshing.
 #include <pipe/PipeSoilInteraction.h>
 
-#include <catch2/catch.hpp>
+#include "catch_dolfinx.h"
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

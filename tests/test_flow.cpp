@@ -6,7 +6,7 @@
 #include <io/FlowScene.h>
 #include <io/Scene.h>
 
-#include <catch2/catch.hpp>
+#include "catch_dolfinx.h"
 #include <dolfinx/fem/Function.h>
 #include <dolfinx/fem/FunctionSpace.h>
 #include <cmath>
