@@ -137,6 +137,7 @@ add_test(NAME flotation.failed_solve
 # the fixed-mesh reduced model (tests/check_dragging.py for the checks).
 add_test(NAME dragging.table COMMAND test_dragging "[table]")
 add_test(NAME dragging.transfer COMMAND test_dragging "[transfer]")
+add_test(NAME dragging.rigid_lid COMMAND test_dragging "[rigid_lid]")
 add_test(NAME dragging.transfer_mpi
   COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS}
           $<TARGET_FILE:test_dragging> "[transfer]")
@@ -161,6 +162,11 @@ add_test(NAME dragging.mpi
 set_tests_properties(dragging.mpi dragging.transfer_mpi dragging.newtonian
   dragging.remeshing dragging.enhanced dragging.remeshing_full
   PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+if(PVPYTHON AND XVFB_RUN)
+  add_test(NAME dragging.paraview
+    COMMAND sh -c "rm -rf pv_dragging && $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/dragging_mpi.toml --out pv_dragging --quiet --no-plots && ${XVFB_RUN} -a ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_xdmf_paraview.py pv_dragging"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()
 add_test(NAME cli.bad_dragging_scenes
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
           --liquepipe $<TARGET_FILE:liquepipe> --command run --cases dragging

@@ -92,13 +92,14 @@ def newtonian(a, c):
             + ", ".join(f"{r * 1e3:.4f}" for r in ratios)
             + f" N s/m^2 for 4, 8, 12 mm/s: spread {lin:.2e} (tolerance 1e-2)")
     # The steady drag command on the same geometry (pipe where the run starts).
-    text = open(os.path.join(DEMOS, "towhata_8mms_newtonian.toml")).read()
+    fluid = tomllib.load(open(os.path.join(DEMOS, "towhata_8mms_newtonian.toml"), "rb"))
     drag_scene = "\n".join(
         ["[scene]", 'name = "newtonian_steady"', "[domain]", 'kind = "tank"',
          "width = 2.5", "height = 0.4", "pipe_diameter = 0.03", "pipe_x = 1.2",
          "pipe_y = 0.1", "pipe_segments = 16", "far_size = 0.08", "grading_distance = 0.2",
-         "[fluid]", f"density = {tomllib.loads(text)['fluid']['density']}",
-         f"viscosity = {tomllib.loads(text)['rheology']['viscosity_liquefied']}",
+         "[fluid]", f"density = {fluid['fluid']['density']}",
+         f"surface = \"{fluid['fluid'].get('surface', 'traction_free')}\"",
+         f"viscosity = {fluid['rheology']['viscosity_liquefied']}",
          "[drag]", "speeds = [0.008]", "[output]", "xdmf = false", "plots = false"]) + "\n"
     path = os.path.join(a.work, "newtonian_steady_src.toml")
     with open(path, "w") as f:

@@ -3,6 +3,7 @@
 // meshes of one domain (serial and MPI), and the prescribed-motion time loop.
 #include <ale/StateTransfer.h>
 #include <pipe/PipeMotion.h>
+#include <flow/BinghamStokes.h>
 #include <pipe/PipeSoilInteraction.h>
 
 #include "catch_dolfinx.h"
@@ -120,4 +121,58 @@ TEST_CASE("State transfer: a quadratic field carried to another mesh of the "
               ranks, worst, worst_far);
   CHECK(worst_far < 1e-11);
   CHECK(worst < 1e-5);
+}
+
+TEST_CASE("Rigid lid: hydrostatics give Archimedes' buoyancy, the exact rest "
+          "state is a solution, and no fluid crosses the surface",
+          "[dragging][rigid_lid]")
+{
+  auto domain = meshing::build_tank(MPI_COMM_WORLD, towhata_tank(0.4, 24, 0.06));
+  FlowParameters p;
+  p.density = 1804.3;
+  p.surface = SurfaceCondition::rigid_lid;
+  p.regularization_parameter = 3000;
+  BinghamStokes flow(domain, p);
+  flow.set_uniform_rheology(300, 100);
+  const double archimedes = p.density * 9.81 * M_PI * 0.03 * 0.03 / 4;
+  // The hydrostatic rest state set directly is within O(h^3) of the discrete
+  // solution (P1 pressure on curved cells): Newton from it converges in a
+  // few iterations, to Archimedes' buoyancy. (flow.hydrostatics: 2.3e-7 on
+  // a 128-edge pipe; this pipe has 24 edges and a yield stress.)
+  flow.set_pipe_velocity({0, 0});
+  flow.set_rest_state(0.4);
+  const double F_rest = flow.pipe_force().reaction[1];
+  FlowSolveStats st = flow.solve();
+  const double F_solved = flow.pipe_force().reaction[1];
+  std::printf("rigid lid: buoyancy from the rest state as set %.9g N/m, after a "
+              "solve %.9g N/m (%d Newton iteration(s)), Archimedes %.9g N/m: "
+              "relative differences %.2e, %.2e (tolerances 1e-2, 1e-4)\n",
+              F_rest, F_solved, st.newton_iterations, archimedes,
+              F_rest / archimedes - 1, F_solved / archimedes - 1);
+  CHECK(st.converged);
+  CHECK(st.newton_iterations <= 4);
+  CHECK(std::abs(F_rest / archimedes - 1) < 1e-2);
+  CHECK(std::abs(F_solved / archimedes - 1) < 1e-4);
+  // Dragged: u_y = 0 on the surface, and the force is finite and resists.
+  flow.set_pipe_velocity({0.008, 0});
+  REQUIRE(flow.solve().converged);
+  const PipeForce F = flow.pipe_force();
+  auto fields = flow.output_fields();
+  const auto& u = *fields[0];
+  auto x = u.function_space()->tabulate_dof_coordinates(false);
+  double worst = 0, largest = 0;
+  std::span<const double> uv = u.x()->array();
+  for (std::size_t n = 0; n < x.size() / 3; ++n)
+  {
+    largest = std::max(largest, std::abs(uv[2 * n]));
+    if (std::abs(x[3 * n + 1] - 0.4) < 1e-12)
+      worst = std::max(worst, std::abs(uv[2 * n + 1]));
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &worst, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, &largest, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  std::printf("rigid lid, dragged at 8 mm/s: F_x = %.6g N/m, max |u_y| on the "
+              "surface %.1e m/s (max |u_x| %.3g m/s)\n",
+              F.reaction[0], worst, largest);
+  CHECK(worst == 0);
+  CHECK(F.reaction[0] < 0);
 }

@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <dolfinx/common/log.h>
 #include <petscsys.h>
 
@@ -43,6 +44,18 @@ int main(int argc, char* argv[])
   catch (const CLI::ParseError& e)
   {
     return cli.exit(e);
+  }
+
+  // Open MPI 4.1's singleton start (a process not launched by mpirun) costs
+  // about 0.36 s; isolated, with the shared-memory transports only, it takes
+  // 0.05 s (measured here). Only for singletons: mpirun launches, and
+  // multi-node runs that need other transports, keep their settings, and so
+  // does anything the user sets.
+  if (!std::getenv("OMPI_COMM_WORLD_SIZE") and !std::getenv("PMIX_RANK"))
+  {
+    setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
+    setenv("OMPI_MCA_pml", "ob1", 0);
+    setenv("OMPI_MCA_btl", "self,vader", 0);
   }
 
   // dolfinx's own logging (loguru) stays at warnings; PETSc gets no options

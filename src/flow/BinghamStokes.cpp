@@ -81,7 +81,10 @@ std::string FlowParameters::describe() const
   s << "Bingham flow parameters (SI):\n"
     << "  rho = " << density << " kg/m3, g = (" << gravity[0] << ", "
     << gravity[1] << ") m/s2\n"
-    << "  formulation: "
+    << "  surface: "
+    << (surface == SurfaceCondition::rigid_lid ? "rigid lid (u_y = 0, shear-free)"
+                                                : "traction-free")
+    << "\n  formulation: "
     << (formulation == Formulation::mixed ? "mixed (u, p, plastic stress)"
                                           : "primal (u, p)")
     << "\n  regularisation: " << name_of(regularization) << ", "
@@ -275,14 +278,29 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
         std::make_shared<const Constant<T>>(0.0), dofs, W00));
   }
 
-  // Without a free surface the pressure is defined up to a constant: fix it
-  // at one point of the outer boundary.
-  if (count(BoundaryTag::free_surface) == 0)
+  // A rigid lid: the surface stays flat (u_y = 0) and shear-free.
+  const bool lid = _p.surface == SurfaceCondition::rigid_lid
+                   and count(BoundaryTag::free_surface) > 0;
+  if (lid)
+  {
+    auto W01 = _W->sub({0})->sub({1});
+    auto f = facets(BoundaryTag::free_surface);
+    auto dofs = dolfinx::fem::locate_dofs_topological(
+        *W01, tdim - 1, std::span<const std::int32_t>(f));
+    _bcs.push_back(std::make_shared<const dolfinx::fem::DirichletBC<T>>(
+        std::make_shared<const Constant<T>>(0.0), dofs, W01));
+  }
+
+  // Without a traction-free surface the pressure is defined up to a
+  // constant: fix it at one point of the surface (p = 0 there, as on a
+  // traction-free one; the hydrostatic datum is unchanged) or of the outer
+  // boundary.
+  if (count(BoundaryTag::free_surface) == 0 or lid)
   {
     auto W1 = _W->sub({1});
     auto [Q, map] = W1->collapse();
-    auto f = facets(BoundaryTag::outer_wall);
-    if (count(BoundaryTag::outer_wall) == 0)
+    auto f = facets(lid ? BoundaryTag::free_surface : BoundaryTag::outer_wall);
+    if (!lid and count(BoundaryTag::outer_wall) == 0)
       f = facets(BoundaryTag::side_wall);
     auto Qs = std::make_shared<FunctionSpace>(std::move(Q));
     auto dofs = dolfinx::fem::locate_dofs_topological(

@@ -35,11 +35,24 @@ enum class Formulation
   mixed   ///< velocity-pressure-plastic stress (Aposporidis et al. 2011)
 };
 
+/// The condition on the tank's top surface (facet tag free_surface).
+enum class SurfaceCondition
+{
+  /// sigma n = 0 on the surface as meshed: fluid may cross it (the surface
+  /// would rise or fall; its elevation change is not modelled).
+  traction_free,
+  /// u_y = 0, no shear stress: a flat surface held by gravity. Accurate
+  /// when gravity flattens surface bulges much faster than the flow raises
+  /// them (rho g h >> the flow's stresses for bulges h << the depth).
+  rigid_lid
+};
+
 /// @brief Parameters of the Bingham flow solver, SI units.
 struct FlowParameters
 {
   double density = 1876;                      ///< rho [kg/m^3] (18.4 kN/m^3 / g)
   std::array<double, 2> gravity = {0, -9.81}; ///< [m/s^2]
+  SurfaceCondition surface = SurfaceCondition::traction_free;
   Regularization regularization = Regularization::papanastasiou;
   /// Target sharpness: m [s] (Papanastasiou) or epsilon [1/s] (simple, sqrt).
   double regularization_parameter = 1e3;
@@ -193,11 +206,13 @@ public:
   /// @brief Forget the solution (next solve is a cold start).
   void reset();
 
-  /// @brief Set the exact solution of a fluid at rest around a pipe at rest:
-  /// u = 0 and the hydrostatic pressure p = rho g (surface_elevation - y),
-  /// which solves Eqs. (1)-(3), (8) for any yield stress and viscosity (the
-  /// discrete equations too: p is linear, P1 holds it exactly).
-  /// @pre gravity vertical; pipe velocity 0; a free surface at y = surface_elevation
+  /// @brief Set the state of a fluid at rest around a pipe at rest: u = 0
+  /// and the hydrostatic pressure p = rho g (surface_elevation - y), the
+  /// exact solution of Eqs. (1)-(3), (8) for any yield stress and viscosity.
+  /// The discrete solution differs by O(h^3) on curved cells (the P1
+  /// pressure is linear in the reference cell, not in x), so this is an
+  /// initial guess; the force at rest is Archimedes' buoyancy.
+  /// @pre gravity vertical; pipe velocity 0; the surface at y = surface_elevation
   void set_rest_state(double surface_elevation);
 
   /// True once a solve converged (or a state was carried over) and the

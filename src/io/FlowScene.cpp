@@ -72,6 +72,10 @@ FlowParameters read_flow_parameters(Scene& s)
   if (g.size() != 2)
     s.fail("fluid.gravity", "must have 2 components [g_x, g_y]");
   p.gravity = {g[0], g[1]};
+  p.surface = s.choice("fluid.surface", "traction_free", {"traction_free", "rigid_lid"})
+                      == "rigid_lid"
+                  ? SurfaceCondition::rigid_lid
+                  : SurfaceCondition::traction_free;
 
   const std::string law = s.choice("regularization.law", "papanastasiou",
                                    {"papanastasiou", "simple", "sqrt"});

@@ -490,7 +490,8 @@ StepRecord PipeSoilInteraction::step()
     FlowSolveStats st;
     int coupling_its = 1;
     const auto t_flow = clock::now();
-    if (at_rest(dt))
+    const bool rest = at_rest(dt);
+    if (rest)
     {
       // A pipe held at rest: the fluid is hydrostatic whatever its rheology.
       _flow->set_rest_state(_tank.height);
@@ -541,7 +542,14 @@ StepRecord PipeSoilInteraction::step()
     // to the accepted pipe position (for output and the next step; it moves
     // by at most the step's error). The rheology fields follow the nodes
     // only when needed: the next step refills them, prepare_output() too.
-    const auto F = _flow->pipe_force();
+    // At rest the fluid force is Archimedes' buoyancy exactly (the discrete
+    // rest state is only Newton's next initial guess: P1 pressure on curved
+    // cells holds the hydrostatic field to O(h^3) only).
+    PipeForce F;
+    if (rest)
+      F.reaction = F.traction = buoyancy();
+    else
+      F = _flow->pipe_force();
     if (ale)
     {
       const auto tm = clock::now();
