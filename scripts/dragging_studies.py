@@ -9,8 +9,9 @@ accuracy. Every run goes through the CLI (`liquepipe run`), into --work.
                                    regularisation m, consolidation tolerance
   dragging_studies.py bench        wall time of the 8 mm/s scene, fixed mesh
                                    and ALE (best of --repeat), where it goes;
-                                   force error vs wall time for three meshes
+                                   force error vs wall time for four meshes
                                    (speed_accuracy.csv / .png)
+  dragging_studies.py replot       redraw speed_accuracy.png from the CSV
 
 Errors are the largest relative difference of F_drag over the dragging
 (t >= 4.1 s, at the run's own times; the reference interpolated linearly).
@@ -149,10 +150,10 @@ def choices(a):
 
     walls = lambda W: [f"domain.width={W}", f"domain.pipe_x={W / 2}"]
     study("end walls (window width; enhanced rheology)",
-          [(f"width_{W}", walls(W)) for W in (1.2, 1.6, 2.4, 3.2)], ("width_4.8", walls(4.8)))
+          [(f"width_{W}", walls(W)) for W in (0.6, 0.8, 1.2, 2.4)], ("width_4.8", walls(4.8)))
     newt = lambda W: walls(W) + ["rheology.yield_stress_gain=0.0", "rheology.viscosity_gain=0.0"]
     study("end walls (Newtonian, eta = 300 Pa s)",
-          [(f"newtonian_width_{W}", newt(W)) for W in (1.6, 2.4, 3.2)],
+          [(f"newtonian_width_{W}", newt(W)) for W in (0.6, 0.8, 1.2, 2.4)],
           ("newtonian_width_4.8", newt(4.8)))
     study("regularisation m [s]",
           [(f"m_{m:g}", [f"regularization.m={m}"]) for m in (300.0, 1000.0, 3000.0)],
@@ -162,7 +163,8 @@ def choices(a):
           ("ctol_1e-7", ["consolidation_time.time_tolerance=1e-7"]))
 
 
-MESHES = [("coarse", 16, 0.08, 0.2), ("shipped", 24, 0.06, 0.3), ("fine", 48, 0.03, 0.3)]
+MESHES = [("coarse", 16, 0.08, 0.2), ("medium", 16, 0.08, 0.3), ("shipped", 24, 0.06, 0.3),
+          ("fine", 48, 0.03, 0.3)]
 
 
 def mesh_sets(segments, far, grading):
@@ -221,6 +223,11 @@ def bench(a):
               f"{r['newton_iterations']} | {r['meshes']} | {r['error']:.2e} | "
               f"{r['wall']:.2f} | {r['flow']:.2f} | {r['remesh']:.2f} | "
               f"{r['consolidation']:.2f} | {r['max_jump']:.1e} |")
+    plot_speed_accuracy(results, os.path.join(a.figures, "speed_accuracy.png"))
+
+
+def plot_speed_accuracy(results, path):
+    """Error against process wall time, one curve per frame, log-log."""
     p = plt()
     fig, ax = p.subplots(figsize=(6.5, 4.4))
     for frame, marker in (("fixed_mesh", "o-"), ("ale", "s--")):
@@ -232,18 +239,31 @@ def bench(a):
                         textcoords="offset points", xytext=(5, 4), fontsize=7)
     ax.axhline(0.01, color="k", lw=0.8, ls=":", label="1 % target")
     ax.axvline(10, color="0.5", lw=0.8, ls=":", label="10 s target (fixed mesh)")
+    from matplotlib.ticker import FixedLocator, ScalarFormatter
+    ax.xaxis.set_major_locator(FixedLocator([1, 2, 5, 10, 20, 50, 100]))
+    ax.xaxis.set_major_formatter(ScalarFormatter())
     ax.set_xlabel("process wall time [s] (this machine, serial)")
     ax.set_ylabel("max relative error of F_drag(t)")
     ax.set_title("Towhata 8 mm/s dragging: accuracy vs wall time")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    save(fig, os.path.join(a.figures, "speed_accuracy.png"))
+    save(fig, path)
+
+
+
+def replot(a):
+    """Redraw speed_accuracy.png from speed_accuracy.csv."""
+    rows = list(csv.DictReader(open(os.path.join(a.figures, "speed_accuracy.csv"))))
+    for r in rows:
+        for k in ("error", "wall"):
+            r[k] = float(r[k])
+    plot_speed_accuracy(rows, os.path.join(a.figures, "speed_accuracy.png"))
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("study", choices=["paper", "choices", "bench"])
+    ap.add_argument("study", choices=["paper", "choices", "bench", "replot"])
     ap.add_argument("--liquepipe", default=os.path.join(HERE, "..", "build", "liquepipe"))
     ap.add_argument("--work", default="results/dragging_studies")
     ap.add_argument("--figures", default=DEMOS, help="where PNG/CSV go")
@@ -251,7 +271,7 @@ def main():
     ap.add_argument("--reuse-reference", action="store_true")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
-    {"paper": paper, "choices": choices, "bench": bench}[a.study](a)
+    {"paper": paper, "choices": choices, "bench": bench, "replot": replot}[a.study](a)
 
 
 if __name__ == "__main__":

@@ -52,8 +52,9 @@ def run(a, scene, name, sets):
     return rows, summary
 
 
-def history(rows, t_from=T_FULL):
-    rows = [r for r in rows if r["t"] >= t_from - 1e-9]
+def history(rows):
+    """(t, F_drag) at full speed."""
+    rows = [r for r in rows if r["t"] >= T_FULL - 1e-9]
     return [r["t"] for r in rows], [r["F_drag"] for r in rows]
 
 
@@ -73,7 +74,7 @@ def max_difference(a, b):
 
 
 def newtonian(a, c):
-    ale = ["motion.frame=\"ale\"", "domain.width=2.5", "domain.pipe_x=1.2"]
+    ale = ["motion.frame=\"ale\"", "domain.width=1.4", "domain.pipe_x=0.62"]
     F_mean = {}
     for U in (4, 8, 12):
         rows, s = run(a, "towhata_8mms_newtonian", f"newtonian_{U}mms",
@@ -95,7 +96,7 @@ def newtonian(a, c):
     fluid = tomllib.load(open(os.path.join(DEMOS, "towhata_8mms_newtonian.toml"), "rb"))
     drag_scene = "\n".join(
         ["[scene]", 'name = "newtonian_steady"', "[domain]", 'kind = "tank"',
-         "width = 2.5", "height = 0.4", "pipe_diameter = 0.03", "pipe_x = 1.2",
+         "width = 1.4", "height = 0.4", "pipe_diameter = 0.03", "pipe_x = 0.62",
          "pipe_y = 0.1", "pipe_segments = 16", "far_size = 0.08", "grading_distance = 0.2",
          "[fluid]", f"density = {fluid['fluid']['density']}",
          f"surface = \"{fluid['fluid'].get('surface', 'traction_free')}\"",
@@ -111,7 +112,7 @@ def newtonian(a, c):
             f"`liquepipe drag` {steady:.5f} N/m: {d:.2e} (tolerance 5e-3)")
     # The fixed-mesh reduced model: the same mesh as the steady solve.
     rows, _ = run(a, "towhata_8mms_newtonian", "newtonian_fixed",
-                  REDUCED + ["domain.width=2.5", "domain.pipe_x=1.2"])
+                  REDUCED + ["domain.width=1.4", "domain.pipe_x=0.62"])
     t, F = history(rows)
     d = max(abs(f / steady - 1) for f in F)
     c.check(d < 1e-6, f"Newtonian 8 mm/s, fixed mesh: force = steady drag solve within "
@@ -126,7 +127,7 @@ def remeshing(a, c):
         fine_rows, fine = run(a, "towhata_8mms_ale", "enhanced_ale_remesh",
                               REDUCED + ["mesh_motion.max_travel=0.01"])
     else:
-        ale = ["motion.frame=\"ale\"", "domain.width=2.5", "domain.pipe_x=1.2",
+        ale = ["motion.frame=\"ale\"", "domain.width=1.4", "domain.pipe_x=0.62",
                "time.travel_per_step=2.0"]
         # Regenerated below quality 0.5 (the shipped 0.3 is not reached in
         # 80 mm) vs after every 10 mm of travel.
@@ -153,7 +154,7 @@ def remeshing(a, c):
                 f"{name} remeshing: largest force jump at a remesh {worst:.2e} of the "
                 f"hydrodynamic force over {len(measured)} remesh(es) (tolerance 5e-3)")
     d = max_difference(history(base_rows), history(fixed_rows))
-    c.check(d < 0.01, f"fixed mesh vs ALE + remeshing (enhanced, 8 mm/s, pipe 1.2 m from "
+    c.check(d < 0.01, f"fixed mesh vs ALE + remeshing (enhanced, 8 mm/s, pipe >= 0.6 m from "
             f"the walls): same force history within {d:.2e} (tolerance 1e-2)")
     with open(os.path.join(a.work, "fixed_vs_ale.txt"), "w") as f:
         f.write(f"{d}\n")
