@@ -110,6 +110,16 @@ def newtonian(a, c):
     d = abs(F_mean[8] / steady - 1)
     c.check(d < 0.005, f"Newtonian 8 mm/s: mean drag force {F_mean[8]:.5f} N/m vs steady "
             f"`liquepipe drag` {steady:.5f} N/m: {d:.2e} (tolerance 5e-3)")
+    # Steps land on the table's times exactly: 0.323 + 0.507 would end a
+    # rounding error short of 0.83 s and leave a 1e-16 s sliver step.
+    rows, _ = run(a, "towhata_8mms_newtonian", "landing",
+                  REDUCED + ["time.initial_step=0.323", "motion.time=[0.0,0.83,0.93]",
+                             "time.end_time=3.0"])
+    dts = [r["dt"] for r in rows]
+    on = [r["t"] for r in rows if r["t"] in (0.83, 0.93, 3.0)]
+    c.check(min(dts) >= 0.1 and len(on) == 3, f"steps land on the table's times "
+            f"0.83, 0.93 s and the end exactly ({len(on)} of 3), smallest step "
+            f"{min(dts):.3g} s (>= 0.1)")
     # The fixed-mesh reduced model: the same mesh as the steady solve.
     rows, _ = run(a, "towhata_8mms_newtonian", "newtonian_fixed",
                   REDUCED + ["domain.width=1.4", "domain.pipe_x=0.62"])

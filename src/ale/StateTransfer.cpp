@@ -5,6 +5,7 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 
 #include <dolfinx/common/IndexMap.h>
 #include <dolfinx/fem/FiniteElement.h>
@@ -166,21 +167,28 @@ PointEvaluator::PointEvaluator(const dolfinx::mesh::Mesh& source,
     if (answer[k] < best[i])
       best[i] = answer[k], _choice[i] = k;
   }
-  std::int64_t extrapolated = 0;
+  // Counted on every rank and thrown on every rank: a throw on one rank
+  // only would leave the others waiting in the next collective.
+  std::int64_t counts[2] = {0, 0}; // extrapolated, lost
   double max_distance = 0;
   for (std::size_t i = 0; i < _n; ++i)
   {
     if (_choice[i] < 0)
-      throw std::runtime_error("state transfer: a point lies in no cell of "
-                               "any rank (empty source mesh?)");
-    if (best[i] > 0)
+      ++counts[1];
+    else if (best[i] > 0)
     {
-      ++extrapolated;
+      ++counts[0];
       max_distance = std::max(max_distance, best[i]);
     }
   }
-  MPI_Allreduce(&extrapolated, &_extrapolated, 1, MPI_INT64_T, MPI_SUM, _comm);
+  std::int64_t total[2];
+  MPI_Allreduce(counts, total, 2, MPI_INT64_T, MPI_SUM, _comm);
   MPI_Allreduce(&max_distance, &_max_distance, 1, MPI_DOUBLE, MPI_MAX, _comm);
+  _extrapolated = total[0];
+  if (total[1] > 0)
+    throw std::runtime_error("state transfer: " + std::to_string(total[1])
+                             + " point(s) lie in no cell of any rank (empty "
+                               "source mesh?)");
 }
 
 std::vector<double>
@@ -191,8 +199,24 @@ PointEvaluator::evaluate(const dolfinx::fem::Function<double>& f) const
   const int vs = f.function_space()->element()->value_size();
   const std::size_t m = _cells.size();
   std::vector<double> values(m * vs, 0.0);
-  if (m > 0)
-    f.eval(_recv_points, {m, 3}, _cells, values, {m, std::size_t(vs)});
+  // eval can throw (a pull-back that does not converge for a point far
+  // outside a curved cell): agree on it before the exchange.
+  std::string error;
+  try
+  {
+    if (m > 0)
+      f.eval(_recv_points, {m, 3}, _cells, values, {m, std::size_t(vs)});
+  }
+  catch (const std::exception& e)
+  {
+    error = e.what();
+  }
+  int failed = !error.empty(), any = 0;
+  MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, _comm);
+  if (any)
+    throw std::runtime_error("state transfer: evaluating the old solution "
+                             "failed on a rank"
+                             + (error.empty() ? std::string() : ": " + error));
   std::vector<int> sc(size), so(size), rc(size), ro(size);
   for (int r = 0; r < size; ++r)
   {

@@ -48,10 +48,14 @@ int main(int argc, char* argv[])
 
   // Open MPI 4.1's singleton start (a process not launched by mpirun) costs
   // about 0.36 s; isolated, with the shared-memory transports only, it takes
-  // 0.05 s (measured here). Only for singletons: mpirun launches, and
-  // multi-node runs that need other transports, keep their settings, and so
-  // does anything the user sets.
-  if (!std::getenv("OMPI_COMM_WORLD_SIZE") and !std::getenv("PMIX_RANK"))
+  // 0.05 s (measured here). Only for singletons: processes started by
+  // mpirun, srun or another PMI launcher (multi-node runs need other
+  // transports) keep their settings, and so does anything the user sets.
+  bool launched = false;
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMIX_NAMESPACE",
+                        "PMI_RANK", "PMI_SIZE", "SLURM_PROCID"})
+    launched = launched or std::getenv(v);
+  if (!launched)
   {
     setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
     setenv("OMPI_MCA_pml", "ob1", 0);

@@ -120,7 +120,8 @@ int run(MPI_Comm comm, const CommonOptions& options)
   // Drag force statistics of a prescribed motion: at the first step at full
   // speed, at the end, the largest; the largest force jump at a remesh.
   const double full_speed = motion.max_prescribed_speed(0, spec.interaction.end_time);
-  double F_start = std::nan(""), F_max = 0, max_jump = 0;
+  // (NaN when nothing was measured.)
+  double F_start = std::nan(""), F_max = 0, max_jump = std::nan("");
   auto last_progress = clock::now();
   const auto t_loop = clock::now();
   std::string failure;
@@ -156,7 +157,8 @@ int run(MPI_Comm comm, const CommonOptions& options)
         F_max = std::max(F_max, rec.F_drag);
       }
       if (std::isfinite(rec.remesh_jump))
-        max_jump = std::max(max_jump, rec.remesh_jump);
+        max_jump = std::isnan(max_jump) ? rec.remesh_jump
+                                        : std::max(max_jump, rec.remesh_jump);
       if (rec.t >= next_output - 1e-12 or sim.finished())
       {
         write_fields(rec.t);
@@ -249,11 +251,16 @@ int run(MPI_Comm comm, const CommonOptions& options)
       "wall_time_transfer = {:.4g}\nwall_time_remesh_jump = {:.4g}\n"
       "wall_time_consolidation = {:.4g}\n"
       "wall_time_rheology = {:.4g}\nwall_time_mesh_motion = {:.4g}\n"
-      "frame = \"{}\"\nmax_remesh_jump = {:.6g}\nfinal_displacement_x = {:.9g}\n",
+      "frame = \"{}\"\nmax_remesh_jump = {:.6g}\nfinal_displacement_x = {:.9g}\n"
+      "transfer_failures = {}\n",
       tm.flow, tm.remesh, tm.transfer, tm.jump, tm.consolidation, tm.rheology,
       tm.motion,
       spec.interaction.mesh_policy.frame == MeshFrame::ale ? "ale" : "fixed_mesh",
-      max_jump, sim.pipe().displacement()[0]);
+      max_jump, sim.pipe().displacement()[0], sim.transfer_failures());
+  if (sim.transfer_failures() > 0)
+    log->warn("{} regeneration(s) could not carry the flow over and started "
+              "Newton from rest",
+              sim.transfer_failures());
   if (dragging)
     summary << fmt::format("drag_direction = [{:.9g}, {:.9g}]\n"
                            "drag_force_at_full_speed = {:.9g}\n"

@@ -81,7 +81,9 @@ double VelocityHistory::max_speed() const
 
 double VelocityHistory::next_breakpoint(double t) const
 {
-  auto it = std::upper_bound(time.begin(), time.end(), t);
+  // A clock a rounding error short of a table time has reached it.
+  auto it = std::upper_bound(time.begin(), time.end(),
+                             t + 1e-12 * std::max(1.0, std::abs(t)));
   return it == time.end() ? std::numeric_limits<double>::infinity() : *it;
 }
 
@@ -122,10 +124,20 @@ std::array<double, 2> PipeMotionParameters::prescribed_velocity(double t) const
 
 double PipeMotionParameters::max_prescribed_speed(double t0, double t1) const
 {
-  double m = 0;
+  // Both components are linear between the merged table times, so |v| is
+  // convex there: its maximum is at t0, t1 or a table time in between.
+  std::vector<double> times = {t0, t1};
   for (int i = 0; i < 2; ++i)
     if (prescribed(i))
-      m = std::max(m, velocity[i].max_speed(t0, t1));
+      for (double t : velocity[i].time)
+        if (t > t0 and t < t1)
+          times.push_back(t);
+  double m = 0;
+  for (double t : times)
+  {
+    const auto v = prescribed_velocity(t);
+    m = std::max(m, std::hypot(v[0], v[1]));
+  }
   return m;
 }
 

@@ -33,7 +33,7 @@ struct VelocityHistory
   double max_speed(double t0, double t1) const;
   /// max |v| over all times [m/s].
   double max_speed() const;
-  /// The first table time strictly after t, or +infinity.
+  /// The first table time after t (by more than 1e-12 relative), or +infinity.
   double next_breakpoint(double t) const;
   /// True if v = 0 at every time.
   bool is_rest() const;
@@ -70,7 +70,7 @@ struct PipeMotionParameters
   }
   /// The prescribed velocity at t (0 for free components) [m/s].
   std::array<double, 2> prescribed_velocity(double t) const;
-  /// max over prescribed components and [t0, t1] of |v| [m/s].
+  /// max over [t0, t1] of the speed |v| of the prescribed components [m/s].
   double max_prescribed_speed(double t0, double t1) const;
   /// The earliest table time of a prescribed component after t (or +inf).
   double next_breakpoint(double t) const;

@@ -192,11 +192,24 @@ double PipeSoilInteraction::regenerate()
     throw;
   }
   _timings.remesh += seconds(t0);
-  if (!_p.mesh_policy.transfer_state or !old->has_solution())
+  if (!old->has_solution())
     return std::numeric_limits<double>::quiet_NaN();
-  t0 = clock::now();
-  _flow->initial_guess_from(*old);
-  _timings.transfer += seconds(t0);
+  if (_p.mesh_policy.transfer_state)
+  {
+    t0 = clock::now();
+    try
+    {
+      _flow->initial_guess_from(*old);
+    }
+    catch (const std::runtime_error&)
+    {
+      // Thrown on every rank alike (StateTransfer agrees on failures):
+      // the new mesh then starts from rest, as without a transfer.
+      ++_transfer_failures;
+      _flow->reset();
+    }
+    _timings.transfer += seconds(t0);
+  }
   old.reset();
   if (!_p.mesh_policy.measure_jump or _step == 0)
     return std::numeric_limits<double>::quiet_NaN();
@@ -431,12 +444,25 @@ StepRecord PipeSoilInteraction::step()
   while (true)
   {
     double dt = fixed ? _p.fixed_step : _dt;
+    // A step that lands on a target time sets the clock to it exactly (no
+    // rounding sliver before a velocity-table time or the end).
+    double target = std::numeric_limits<double>::quiet_NaN();
+    auto land = [&](double t_target, bool adaptive)
+    {
+      const double remaining = t_target - _t;
+      const double d = land_on(dt, remaining, adaptive);
+      if (d == remaining)
+        target = t_target;
+      else if (d != dt) // shortened to half way: no target reached
+        target = std::numeric_limits<double>::quiet_NaN();
+      dt = d;
+    };
     if (!fixed and motion.prescribed_motion())
     {
       dt = limit_prescribed_step(dt);
-      dt = land_on(dt, motion.next_breakpoint(_t) - _t, true);
+      land(motion.next_breakpoint(_t), true);
     }
-    dt = land_on(dt, _p.end_time - _t, !fixed);
+    land(_p.end_time, !fixed);
     _dt = dt;
 
     // Geometry at the predicted position; regenerated around the pipe (at
@@ -534,8 +560,8 @@ StepRecord PipeSoilInteraction::step()
     }
 
     // Accept.
-    _pipe->accept(dt, v_new);
-    _t += dt;
+    _pipe->accept(dt, v_new, target);
+    _t = std::isnan(target) ? _t + dt : target;
     ++_step;
     ++_steps_on_mesh;
     // The force of the solve (on the mesh it was solved on), then the mesh

@@ -206,6 +206,8 @@ public:
   /// Unit vector along which F_drag is measured: the prescribed motion's
   /// direction, or (free motion) that of the net no-soil load W + buoyancy.
   std::array<double, 2> drag_direction() const { return _drag_direction; }
+  /// Regenerations whose flow could not be carried over (started from rest).
+  int transfer_failures() const { return _transfer_failures; }
   /// Wall time by activity so far.
   const LoopTimings& timings() const { return _timings; }
   /// Pipe-boundary element size pi D / pipe_segments [m].
@@ -253,6 +255,7 @@ private:
   std::array<double, 2> _drag_direction = {0, 1};
   LoopTimings _timings;
   bool _mesh_changed = true;
+  int _transfer_failures = 0;
 };
 
 } // namespace liquepipe

@@ -166,16 +166,16 @@ double RigidPipe::error_estimate(double dt, std::array<double, 2> w_new) const
   return c * std::hypot(w_new[0] - wp[0], w_new[1] - wp[1]);
 }
 
-void RigidPipe::accept(double dt, std::array<double, 2> v_new)
+void RigidPipe::accept(double dt, std::array<double, 2> v_new, double t_new)
 {
   const auto w_new = displacement_after(dt, v_new);
   _w_prev = _w;
   _v_prev = _v;
   _w = w_new;
-  const auto vp = prescribed_velocity(dt);
+  _t = std::isnan(t_new) ? _t + dt : t_new;
+  const auto vp = _motion.prescribed_velocity(_t);
   for (int i = 0; i < 2; ++i)
     _v[i] = _free[i] ? v_new[i] : vp[i];
-  _t += dt;
   _dt_prev = dt;
   _has_previous = true;
 }

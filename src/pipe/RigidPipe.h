@@ -84,7 +84,11 @@ public:
   /// @brief Estimated local time-discretisation error of a step [m].
   double error_estimate(double dt, std::array<double, 2> w_new) const;
   /// @brief Accept a step: w, v advance; history shifts.
-  void accept(double dt, std::array<double, 2> v_new);
+  /// @param[in] t_new the time reached, when it is a target the step landed
+  /// on (a velocity-table time, the end): the clock is set to it exactly
+  /// instead of accumulating t + dt (NaN: t + dt)
+  void accept(double dt, std::array<double, 2> v_new,
+              double t_new = std::numeric_limits<double>::quiet_NaN());
 
   /// Time-integration order used for the next step (1 until a history exists).
   int order() const { return (_max_order >= 2 and _has_previous) ? 2 : 1; }
