@@ -18,13 +18,12 @@ Errors are the largest relative difference of F_drag over the dragging
 Wall times are process wall times on this machine (start-up included).
 """
 import argparse
-import bisect
 import csv
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scene_edit import run_scene  # noqa: E402
+from scene_edit import interpolate as at, max_relative_difference, run_scene  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEMOS = os.path.join(HERE, "..", "demos", "dragging")
@@ -41,18 +40,8 @@ def history(rows, t_from=T_DRAG):
     return [r["t"] for r in rows], [r["F_drag"] for r in rows]
 
 
-def at(t, F, x):
-    i = bisect.bisect_left(t, x)
-    if i == 0:
-        return F[0]
-    if i >= len(t):
-        return F[-1]
-    return F[i - 1] + (F[i] - F[i - 1]) * (x - t[i - 1]) / (t[i] - t[i - 1])
-
-
 def error(rows, ref_rows, t_from=T_DRAG):
-    (t, F), (tr, Fr) = history(rows, t_from), history(ref_rows, t_from)
-    return max(abs(f / at(tr, Fr, x) - 1) for x, f in zip(t, F))
+    return max_relative_difference(history(rows, t_from), history(ref_rows, t_from))
 
 
 def plt():

@@ -1,5 +1,6 @@
-"""Helpers shared by the flotation scripts and tests: edit a scene's TOML
-text key by key (keeping its comments), and build a `liquepipe run` command."""
+"""Helpers shared by the scripts and tests: edit a scene's TOML text key by
+key (keeping its comments), build and run a `liquepipe` command on an edited
+scene, and compare sampled curves (force or displacement histories)."""
 import re
 
 
@@ -73,3 +74,21 @@ def run_scene(liquepipe, scene, work, name, sets=(), np=1, command="run", check=
     if os.path.exists(os.path.join(out, "summary.toml")):
         summary = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
     return rows, summary, wall
+
+
+def interpolate(t, F, x):
+    """F(x) from samples (t, F), linear, held constant outside."""
+    import bisect
+    i = bisect.bisect_left(t, x)
+    if i == 0:
+        return F[0]
+    if i >= len(t):
+        return F[-1]
+    return F[i - 1] + (F[i] - F[i - 1]) * (x - t[i - 1]) / (t[i] - t[i - 1])
+
+
+def max_relative_difference(a, b):
+    """max over a's samples of |F_a / F_b - 1|, for curves a, b = (t, F) with
+    b interpolated linearly at a's times."""
+    (ta, Fa), (tb, Fb) = a, b
+    return max(abs(f / interpolate(tb, Fb, t) - 1) for t, f in zip(ta, Fa))

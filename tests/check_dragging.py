@@ -18,7 +18,6 @@ fails outside its stated tolerance.
 With --full the shipped scenes run at full size (the `full` CTest label).
 """
 import argparse
-import bisect
 import math
 import os
 import shutil
@@ -26,7 +25,7 @@ import sys
 import tomllib
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
-from scene_edit import run_scene  # noqa: E402
+from scene_edit import interpolate as at, max_relative_difference as max_difference, run_scene  # noqa: E402,E501
 
 DEMOS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "demos", "dragging")
 # Reduced for CI: coarse mesh, 1 s of rest, 10 s of dragging at full speed.
@@ -56,21 +55,6 @@ def history(rows):
     """(t, F_drag) at full speed."""
     rows = [r for r in rows if r["t"] >= T_FULL - 1e-9]
     return [r["t"] for r in rows], [r["F_drag"] for r in rows]
-
-
-def at(t, F, x):
-    i = bisect.bisect_left(t, x)
-    if i == 0:
-        return F[0]
-    if i >= len(t):
-        return F[-1]
-    return F[i - 1] + (F[i] - F[i - 1]) * (x - t[i - 1]) / (t[i] - t[i - 1])
-
-
-def max_difference(a, b):
-    """max over a's times of |F_a - F_b|/|F_b| (b interpolated linearly)."""
-    (ta, Fa), (tb, Fb) = a, b
-    return max(abs(f / at(tb, Fb, t) - 1) for t, f in zip(ta, Fa))
 
 
 def newtonian(a, c):

@@ -38,7 +38,7 @@ TEST_CASE("Velocity table: values, exact travel, breakpoints, extremes",
   CHECK(h.travel(10, 3) == Approx(-h.travel(3, 10)).epsilon(1e-12));
   CHECK(h.next_breakpoint(4.0) == 4.1);
   CHECK(std::isinf(h.next_breakpoint(24.1)));
-  CHECK(h.max_speed(3, 4.05) == Approx(0.004).epsilon(1e-12));
+  CHECK(h.max_speed() == 0.008);
   auto r = h.travel_range(30);
   CHECK(r[0] == 0);
   CHECK(r[1] == Approx(total).epsilon(1e-12));

@@ -62,15 +62,6 @@ double VelocityHistory::travel(double t0, double t1) const
   return sum;
 }
 
-double VelocityHistory::max_speed(double t0, double t1) const
-{
-  double m = std::max(std::abs(at(t0)), std::abs(at(t1)));
-  for (std::size_t i = 0; i < time.size(); ++i)
-    if (time[i] > t0 and time[i] < t1)
-      m = std::max(m, std::abs(velocity[i]));
-  return m;
-}
-
 double VelocityHistory::max_speed() const
 {
   double m = 0;

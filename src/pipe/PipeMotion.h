@@ -29,8 +29,6 @@ struct VelocityHistory
   double at(double t) const;
   /// Exact displacement int_{t0}^{t1} v dt [m] (piecewise quadratic in t1).
   double travel(double t0, double t1) const;
-  /// max |v| over [t0, t1] [m/s] (at an end or a table time).
-  double max_speed(double t0, double t1) const;
   /// max |v| over all times [m/s].
   double max_speed() const;
   /// The first table time after t (by more than 1e-12 relative), or +infinity.
@@ -61,7 +59,6 @@ struct PipeMotionParameters
 
   bool prescribed(int i) const { return policy[i] == MotionPolicy::prescribed; }
   bool any_free() const { return !prescribed(0) or !prescribed(1); }
-  bool any_prescribed() const { return prescribed(0) or prescribed(1); }
   /// True if a prescribed component moves at some time (not only held at rest).
   bool prescribed_motion() const
   {
