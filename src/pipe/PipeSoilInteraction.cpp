@@ -450,12 +450,12 @@ StepRecord PipeSoilInteraction::step()
     auto land = [&](double t_target, bool adaptive)
     {
       const double remaining = t_target - _t;
-      const double d = land_on(dt, remaining, adaptive);
-      if (d == remaining)
+      const double landed = land_on(dt, remaining, adaptive);
+      if (landed == remaining)
         target = t_target;
-      else if (d != dt) // shortened to half way: no target reached
+      else if (landed != dt) // shortened to half way: no target reached
         target = std::numeric_limits<double>::quiet_NaN();
-      dt = d;
+      dt = landed;
     };
     if (!fixed and motion.prescribed_motion())
     {
@@ -550,8 +550,8 @@ StepRecord PipeSoilInteraction::step()
         = err > 0 ? 0.9 * std::pow(tol / err, 1.0 / order_exponent) : 1e300;
     if (error_control and err > tol and dt > _p.min_step * 1.0001)
     {
-      // Retry from the last step's flow; on a fresh mesh that is rest, so
-      // keep this converged flow as the better guess.
+      // Retry from the last step's flow; on a regenerated mesh keep this
+      // converged flow, the better guess.
       if (remesh == RemeshReason::none)
         _flow->restore_checkpoint();
       ++rec.rejected;
