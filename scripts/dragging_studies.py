@@ -23,6 +23,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plotting import plt, save  # noqa: E402  (Agg backend, atomic PNGs)
 from scene_edit import interpolate as at, max_relative_difference, run_scene  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -44,18 +45,6 @@ def error(rows, ref_rows, t_from=T_DRAG):
     return max_relative_difference(history(rows, t_from), history(ref_rows, t_from))
 
 
-def plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as p
-    return p
-
-
-def save(fig, path):
-    tmp = path + ".part.png"
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    os.replace(tmp, path)
-
 
 def paper(a):
     runs = {}
@@ -66,7 +55,7 @@ def paper(a):
         rows, s, wall = runs[name]
         print(f"{name}: F at full speed {s['drag_force_at_full_speed']:.2f} N/m, final "
               f"{s['drag_force_final']:.2f} N/m, {s['steps']} steps, {wall:.1f} s")
-    p = plt()
+    p = plt
     # Fig. 11b: the A_eta study, with the Newtonian run of Fig. 11a.
     fig, ax = p.subplots(figsize=(7, 4.2))
     ax.axvspan(4.0, 24.0, color="0.92", zorder=0, label="dragging at 8 mm/s")
@@ -217,7 +206,7 @@ def bench(a):
 
 def plot_speed_accuracy(results, path):
     """Error against process wall time, one curve per frame, log-log."""
-    p = plt()
+    p = plt
     fig, ax = p.subplots(figsize=(6.5, 4.4))
     for frame, marker in (("fixed_mesh", "o-"), ("ale", "s--")):
         rs = [r for r in results if r["frame"] == frame]

@@ -12,10 +12,7 @@ import csv
 import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from plotting import plt, save  # Agg backend, atomic PNGs
 
 
 def read_csv(path):
@@ -25,12 +22,6 @@ def read_csv(path):
     cols = {h: [float(r[i]) for r in data] for i, h in enumerate(header)}
     return header, cols
 
-
-def save(fig, path):
-    tmp = path + ".part.png"
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    os.replace(tmp, path)  # never leave a half-written PNG under its name
-    plt.close(fig)
 
 
 def isochrones_by_time(cols):

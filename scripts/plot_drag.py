@@ -16,20 +16,11 @@ import os
 import sys
 import tomllib
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from plotting import plt, save  # Agg backend, atomic PNGs
 import matplotlib.tri as mtri  # noqa: E402
 
 LIMIT = 2 * math.pi + 4 * math.sqrt(2)
 
-
-def save(fig, path):
-    tmp = path + ".part.png"
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    os.replace(tmp, path)
-    plt.close(fig)
 
 
 def main(d):
@@ -98,7 +89,7 @@ def main(d):
     ax.set_title(f"{scene['scene']['name']}, case {int(last) + 1}: yielded (red) / rigid (blue)\n"
                  "contours: |u| = 1 %, 10 %, 50 % of max")
     save(fig, os.path.join(d, "yielded.png"))
-    print(f"plots: {d}/drag.png, yielded.png")
+    print(f"plots: {d}/" + ("drag.png, " if len(rows) > 1 else "") + "yielded.png")
 
 
 if __name__ == "__main__":

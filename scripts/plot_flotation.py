@@ -17,17 +17,8 @@ import csv
 import os
 import tomllib
 
-import matplotlib
+from plotting import plt, save  # Agg backend, atomic PNGs
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-
-def save(fig, path):
-    tmp = path + ".part.png"
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    os.replace(tmp, path)  # never a half-written PNG under the final name
-    plt.close(fig)
 
 
 def load(d):
