@@ -41,6 +41,7 @@ add_library(liquepipe_core
   src/io/Results.cpp
   src/io/FlowScene.cpp
   src/flow/BinghamStokes.cpp
+  src/flow/MeshAdaptation.cpp
   src/consolidation/ConsolidationHistory.cpp
   src/pipe/RigidPipe.cpp
   src/pipe/PipeMotion.cpp

@@ -16,7 +16,7 @@
 from ufl import (Coefficient, Constant, FacetNormal, FiniteElement,
                  FunctionSpace, Identity, Measure, Mesh, MixedElement,
                  TestFunction, TestFunctions, TrialFunction, VectorElement,
-                 action, as_tensor, conditional, derivative, div, eq, exp,
+                 action, as_tensor, as_vector, conditional, derivative, div, eq, exp,
                  grad, gt, inner, replace, split, sqrt, sym, triangle)
 
 coordinate_element = VectorElement("Lagrange", triangle, 2)
@@ -154,10 +154,96 @@ plastic_stress_of_velocity = as_tensor([2.0 * eL[0, 0] * h_law / g_law,
                                         2.0 * eL[1, 1] * h_law / g_law])
 dg1_points = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
 
+# ---------------------------------------------------------------------------
+# A posteriori error indicator for mesh adaptation (demos/drag/README.md):
+# the energy-weighted gap between the discrete deviatoric stress s_h (a
+# discontinuous field: P2 gradients jump across element edges) and its
+# recovery s* (the lumped L2 projection onto continuous P1 tensors),
+#     eta_K^2 = int_K (s_h - s*):(s_h - s*) / (2 mu) dx        [W/m],
+# a Zienkiewicz-Zhu estimate of the energy-norm error, i.e. of the error in
+# the dissipation rate, which equals F_drag U (the work balance): an
+# indicator for the drag. The 1/mu weight switches off the rigid zones,
+# where mu ~ tau_y m is huge and the stress is indeterminate, and weights
+# the slip layers of the plastic mechanism, where the error sits.
+Rel = VectorElement("Lagrange", triangle, 1, dim=3)
+R = FunctionSpace(mesh, Rel)
+r_test = TestFunction(R)
+s_vec = as_vector([deviatoric_stress[0, 0], deviatoric_stress[0, 1],
+                   deviatoric_stress[1, 1]])
+recovery_numerator = inner(s_vec, r_test) * dxq
+recovery_mass = inner(as_vector([1.0, 1.0, 1.0]), r_test) * dxq
+recovered = Coefficient(R)   # s* components (xx, xy, yy) [Pa]
+s_star = as_tensor([[recovered[0], recovered[1]], [recovered[1], recovered[2]]])
+Z = FunctionSpace(mesh, FiniteElement("DG", triangle, 0))
+z_test = TestFunction(Z)
+stress_gap = deviatoric_stress - s_star
+error_indicator = (inner(stress_gap, stress_gap) / (2.0 * effective_viscosity)
+                   * z_test * dxq)
+
+# ---------------------------------------------------------------------------
+# Primal-dual Newton (after Chan, Golub & Mulet 1999 for total variation;
+# the condensed form of the mixed Newton above with the dual variable kept
+# pointwise): the plastic stress is tau_y L with L = 2 e / g(gamma_dot),
+# g from the regularisation law (g_law above, here of the primal u). Newton
+# on the pair (u, L) linearises L = 2 e/g around a *carried* dual L~ (a DG1
+# tensor, |L~| <= 1) instead of around 2 e(u_k)/g(u_k):
+#     dL = (2 e(du) - L~ g'(gamma_dot) dgamma_dot(du)) / g,
+#     dgamma_dot(du) = 2 e:e(du) / gamma_dot.
+# Eliminating dL leaves a velocity-pressure system of the primal size with
+# the primal residual F: the iteration converges to the same discrete
+# solution, and at L~ = 2 e/g the Jacobian is the exact one. Away from the
+# solution the rank-one term uses L~, whose update is damped and projected
+# onto |L~| <= 1, instead of the direction of the current strain rate: this
+# is what keeps the Newton steps bounded for sharp regularisations.
+# L~ components (xx, xy, yy), DG1: linear between nodes where |L~| <= 1,
+# so |L~| <= 1 at every quadrature point and the Jacobian stays positive on
+# the velocity block. (A DG2 dual overshoots the unit ball between its
+# nodes; measured: line-search failures and 3x the iterations.)
+dual_element = VectorElement("DG", triangle, 1, dim=3)
+dual = Coefficient(FunctionSpace(mesh, dual_element))
+increment = Coefficient(W)                     # the Newton increment (x <- x - dx)
+L_dual = as_tensor([[dual[0], dual[1]], [dual[1], dual[2]]])
+e_u = strain_rate(u)
+
+
+def g_of(gd):
+    """g(gamma_dot) with tau_y L = tau_y 2 e / g the regularised plastic stress [1/s]."""
+    return conditional(eq(law, 0.0), gd / (1.0 - exp(-papanastasiou_m * gd)),
+                       conditional(eq(law, 1.0), gd + epsilon,
+                                   sqrt(gd**2 + epsilon**2)))
+
+
+def g_prime(gd):
+    """dg/dgamma_dot [-]."""
+    E = exp(-papanastasiou_m * gd)
+    return conditional(eq(law, 0.0),
+                       (1.0 - E - papanastasiou_m * gd * E) / (1.0 - E)**2,
+                       conditional(eq(law, 1.0), 1.0, gd / sqrt(gd**2 + epsilon**2)))
+
+
+du_trial, dp_trial = split(dw)
+g_u = g_of(gamma_dot)
+gp_u = g_prime(gamma_dot)
+dL_trial = (2.0 * strain_rate(du_trial)
+            - L_dual * gp_u * 2.0 * inner(e_u, strain_rate(du_trial)) / gamma_dot) / g_u
+J_primal_dual = (inner(2.0 * viscosity * strain_rate(du_trial) + yield_stress * dL_trial,
+                       strain_rate(v))
+                 - dp_trial * div(v) - q * div(du_trial)) * dxq
+# The dual after a full step u - increment, linearised at u: L~ + dL.
+du_newton = -split(increment)[0]
+dual_full_step = (2.0 * (e_u + strain_rate(du_newton))
+                  - L_dual * gp_u * 2.0 * inner(e_u, strain_rate(du_newton)) / gamma_dot) / g_u
+dual_step = as_vector([dual_full_step[0, 0], dual_full_step[0, 1], dual_full_step[1, 1]])
+# The consistent dual of a velocity field, 2 e/g (start of the iteration).
+dual_consistent = as_vector([2.0 * e_u[0, 0] / g_u, 2.0 * e_u[0, 1] / g_u,
+                             2.0 * e_u[1, 1] / g_u])
+
 forms = [F, J, traction_x, traction_y, dissipation, rigid_column, rigid_row,
-         F_mixed, J_mixed, traction_mixed_x, traction_mixed_y, dissipation_mixed]
+         F_mixed, J_mixed, traction_mixed_x, traction_mixed_y, dissipation_mixed,
+         recovery_numerator, recovery_mass, error_indicator, J_primal_dual]
 expressions = [(gamma_dot, midpoint), (effective_viscosity, midpoint),
                (yielded, midpoint),
                (gamma_dot_mixed, midpoint), (effective_viscosity_mixed, midpoint),
                (yielded_mixed, midpoint),
-               (plastic_stress_of_velocity, dg1_points)]
+               (plastic_stress_of_velocity, dg1_points),
+               (dual_step, dg1_points), (dual_consistent, dg1_points)]

@@ -217,6 +217,45 @@ void set_size_field(const std::vector<int>& curves, double size_min,
   gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 0);
 }
 
+/// @brief Background size from a size map (adaptive meshing): the minimum
+/// of the map (a gmsh list-based view, PostView field) and a grading from
+/// the pipe size over a few pipe elements. The grading covers the thin
+/// sliver between the exact circle and the old mesh's straight-sided
+/// triangles, where the view finds no element (gmsh then returns a huge
+/// size), and keeps the first layer of cells on the pipe at the pipe size.
+void set_size_map(const std::vector<double>& map, const std::vector<int>& pipe_curves,
+                  double h_pipe, double size_max, int samples_per_curve)
+{
+  namespace field = gmsh::model::mesh::field;
+  constexpr std::size_t values_per_triangle = 12;
+  if (map.empty() or map.size() % values_per_triangle != 0)
+    throw std::runtime_error("size map: expected 12 values per triangle, got "
+                             + std::to_string(map.size()) + " values");
+  const int view = gmsh::view::add("target_size");
+  gmsh::view::addListData(view, "ST", static_cast<int>(map.size() / values_per_triangle),
+                          map);
+  const int post = field::add("PostView");
+  field::setNumber(post, "ViewTag", view);
+
+  const int dist = field::add("Distance");
+  field::setNumbers(dist, "CurvesList",
+                    std::vector<double>(pipe_curves.begin(), pipe_curves.end()));
+  field::setNumber(dist, "NumPointsPerCurve", samples_per_curve);
+  const int thr = field::add("Threshold");
+  field::setNumber(thr, "InField", dist);
+  field::setNumber(thr, "SizeMin", h_pipe);
+  field::setNumber(thr, "SizeMax", size_max);
+  field::setNumber(thr, "DistMin", 0.5 * h_pipe);
+  field::setNumber(thr, "DistMax", 4 * h_pipe);
+
+  const int min = field::add("Min");
+  field::setNumbers(min, "FieldsList", {double(post), double(thr)});
+  field::setAsBackgroundMesh(min);
+  gmsh::option::setNumber("Mesh.MeshSizeExtendFromBoundary", 0);
+  gmsh::option::setNumber("Mesh.MeshSizeFromPoints", 0);
+  gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 0);
+}
+
 /// @brief Generate the 2D mesh of the current gmsh model and convert it to
 /// dolfinx input ordering.
 RawMesh generate_and_extract(int order)
@@ -485,7 +524,17 @@ Domain build_tank(MPI_Comm comm, const TankGeometry& g)
   // same std::invalid_argument before any collective call.
   validate(g);
   const double r = 0.5 * g.pipe_diameter;
-  const double h_pipe = tank_pipe_size(g);
+  const bool mapped = g.size_map != nullptr;
+  if (mapped and g.half)
+    fail("TankGeometry.size_map: adaptive meshes of the half tank are not supported");
+  // With a size map the pipe edge count follows the map's size on the pipe.
+  const int pipe_segments
+      = mapped and g.pipe_boundary_size > 0
+            ? std::clamp(static_cast<int>(std::ceil(pi * g.pipe_diameter
+                                                    / g.pipe_boundary_size)),
+                         8, 100000)
+            : g.pipe_segments;
+  const double h_pipe = pi * g.pipe_diameter / pipe_segments;
   const double grading
       = g.grading_distance > 0 ? g.grading_distance : 2 * g.pipe_diameter;
 
@@ -505,7 +554,7 @@ Domain build_tank(MPI_Comm comm, const TankGeometry& g)
       sides = {geo::addLine(p10, p11), geo::addLine(p01, p00)};
       tops = {geo::addLine(p11, p01)};
       const int outer = geo::addCurveLoop({bottoms[0], sides[0], tops[0], sides[1]});
-      pipe_arcs = add_circle(c, px, py, r, g.pipe_segments);
+      pipe_arcs = add_circle(c, px, py, r, pipe_segments);
       const int hole_loop = geo::addCurveLoop(pipe_arcs);
       surface = geo::addPlaneSurface({outer, hole_loop});
     }
@@ -548,8 +597,11 @@ Domain build_tank(MPI_Comm comm, const TankGeometry& g)
     group(pipe_arcs, BoundaryTag::pipe, "pipe");
     group(symmetry_lines, BoundaryTag::symmetry, "symmetry");
 
-    const int edges_per_arc = g.pipe_segments / 4 + 1;
-    set_size_field(pipe_arcs, h_pipe, g.far_size, grading, 8 * edges_per_arc);
+    const int edges_per_arc = pipe_segments / 4 + 1;
+    if (mapped)
+      set_size_map(*g.size_map, pipe_arcs, h_pipe, g.far_size, 8 * edges_per_arc);
+    else
+      set_size_field(pipe_arcs, h_pipe, g.far_size, grading, 8 * edges_per_arc);
     gmsh::option::setNumber("Mesh.MeshSizeMax", std::max(h_pipe, g.far_size));
   };
 

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include <mpi.h>
 
@@ -65,6 +66,14 @@ struct TankGeometry
   /// Geometry order: 2 = curved 6-node triangles with all boundary nodes
   /// on the exact circle, 1 = straight 3-node triangles.
   int order = 2;
+  /// Adaptive meshing: target element sizes [m] given on the triangles of
+  /// an earlier mesh, as gmsh "ST" list data (per triangle x1 x2 x3 y1 y2 y3
+  /// z1 z2 z3 h1 h2 h3), read on rank 0 only. When set it replaces the
+  /// distance grading: the sizes follow the map (at most far_size), and the
+  /// pipe circle gets max(8, ceil(pi D / pipe_boundary_size)) equal edges.
+  std::shared_ptr<const std::vector<double>> size_map;
+  /// Element size on the pipe with a size map [m] (0: pi D/pipe_segments).
+  double pipe_boundary_size = 0;
 };
 
 /// @brief Pipe of radius a centred at the origin inside a concentric,

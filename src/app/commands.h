@@ -17,6 +17,11 @@ struct CommonOptions
   std::optional<std::filesystem::path> out_dir; ///< default results/<scene name>
   bool quiet = false;
   bool plots = true; ///< --no-plots turns the matplotlib step off
+  /// drag --verify: estimate the error of each force from a coarser and a
+  /// finer mesh and a sharper regularisation (verify.csv), warning above
+  /// verify_tolerance (relative).
+  bool verify = false;
+  double verify_tolerance = 0.01;
 };
 
 /// @brief `liquepipe consolidate SCENE.toml`: 1D re-consolidation (Eqs. 10–14).

@@ -1,6 +1,7 @@
 #include "commands.h"
 
 #include "../flow/BinghamStokes.h"
+#include "../flow/MeshAdaptation.h"
 #include "../io/FlowScene.h"
 #include "../io/Results.h"
 #include "../io/Scene.h"
@@ -16,6 +17,115 @@
 
 namespace liquepipe::app
 {
+namespace
+{
+/// The error estimate of one force (drag --verify).
+struct VerifyEstimate
+{
+  double F_coarser = 0, F_finer = 0, F_sharper = 0, sharper = 0;
+  std::int64_t unknowns_coarser = 0, unknowns_finer = 0;
+  double rate = 0;            ///< error ~ unknowns^-rate
+  bool rate_observed = false; ///< false: the three forces were not monotone
+  double mesh_error = 0, regularization_error = 0, error = 0; ///< [N/m], F - F_converged
+};
+
+/// Convergence rate in unknowns assumed when the three meshes do not show
+/// one: measured on the uniform plastic-limit ladder (0.58 ... 0.69,
+/// demos/drag/README.md).
+constexpr double assumed_rate = 0.65;
+
+/// @brief Estimate the error of the force of `flow`: Richardson
+/// extrapolation in the unknowns from a coarser and a finer mesh (half and
+/// twice the unknowns: sizes x sqrt 2 of the scene's mesh, or adaptive
+/// sizes from this solution's indicator), with the rate observed from the
+/// three forces; plus the change under a 10x sharper regularisation,
+/// divided by 0.9 (the regularisation error falls like 1/m).
+template <typename DragOf>
+VerifyEstimate verify_force(BinghamStokes& flow, const meshing::Domain& domain,
+                            const MeshBuilder& build, bool adaptive,
+                            const MeshSequenceParameters& sequence,
+                            const FlowParameters& params, const CaseSetup& setup,
+                            double regularization, DragOf drag_of)
+{
+  VerifyEstimate e;
+  const double F0 = drag_of(flow.pipe_force().reaction);
+  const double N0 = double(flow.num_dofs());
+  double F[2], N[2];
+  std::vector<double> eta;
+  std::int64_t cells = 0;
+  if (adaptive)
+  {
+    eta = flow.cell_error_indicator();
+    cells = std::int64_t(eta.size());
+    MPI_Allreduce(MPI_IN_PLACE, &cells, 1, MPI_INT64_T, MPI_SUM, domain.mesh->comm());
+  }
+  for (int i = 0; i < 2; ++i)
+  {
+    meshing::Domain d;
+    if (adaptive)
+    {
+      SizeMap map = size_map(*domain.mesh, eta, i == 0 ? cells / 2 : 2 * cells,
+                             domain.pipe_centre, domain.pipe_radius, sequence.sizes);
+      d = build(1.0, &map);
+    }
+    else
+      d = build(i == 0 ? std::sqrt(2.0) : 1 / std::sqrt(2.0), nullptr);
+    std::unique_ptr<BinghamStokes> solver;
+    MeshLevel level = solve_on(d, flow, params, setup, solver);
+    F[i] = drag_of(level.reaction);
+    N[i] = double(level.unknowns);
+    if (!level.stats.converged)
+      throw std::runtime_error("drag --verify: the solve on the "
+                               + std::string(i == 0 ? "coarser" : "finer")
+                               + " mesh did not converge: " + level.stats.message);
+  }
+  e.F_coarser = F[0];
+  e.F_finer = F[1];
+  e.unknowns_coarser = std::int64_t(N[0]);
+  e.unknowns_finer = std::int64_t(N[1]);
+
+  // F(N) = F_inf + C N^-q through the three points: q from the ratio of
+  // the differences (monotone in q), then C from the finer pair.
+  const double d1 = F[0] - F0, d2 = F0 - F[1];
+  auto ratio = [&](double q)
+  { return (std::pow(N[0], -q) - std::pow(N0, -q)) / (std::pow(N0, -q) - std::pow(N[1], -q)); };
+  double q = assumed_rate;
+  if (d1 * d2 > 0 and N[0] < N0 and N0 < N[1])
+  {
+    const double target = d1 / d2;
+    double lo = 0.1, hi = 4.0;
+    if (target > ratio(lo) and target < ratio(hi))
+    {
+      for (int it = 0; it < 80; ++it)
+      {
+        const double mid = 0.5 * (lo + hi);
+        (ratio(mid) < target ? lo : hi) = mid;
+      }
+      q = 0.5 * (lo + hi);
+      e.rate_observed = true;
+    }
+  }
+  e.rate = q;
+  e.mesh_error = d2 * std::pow(N0, -q) / (std::pow(N0, -q) - std::pow(N[1], -q));
+
+  // Sharper regularisation on this mesh, warm, then back.
+  e.sharper = params.regularization == Regularization::papanastasiou
+                  ? 10 * regularization
+                  : regularization / 10;
+  flow.checkpoint();
+  flow.set_regularization_parameter(e.sharper);
+  FlowSolveStats st = flow.solve();
+  if (!st.converged)
+    throw std::runtime_error("drag --verify: the solve with the sharper "
+                             "regularisation did not converge: " + st.message);
+  e.F_sharper = drag_of(flow.pipe_force().reaction);
+  flow.restore_checkpoint();
+  flow.set_regularization_parameter(regularization);
+  e.regularization_error = (F0 - e.F_sharper) / 0.9;
+  e.error = e.mesh_error + e.regularization_error;
+  return e;
+}
+} // namespace
 
 int drag(MPI_Comm comm, const CommonOptions& options)
 {
@@ -54,6 +164,7 @@ int drag(MPI_Comm comm, const CommonOptions& options)
   if ((!bingham.empty() or !sweep.empty()) and speeds.size() != 1)
     scene.fail("drag.speeds", "must hold exactly one speed when sweeping Bingham "
                               "numbers or regularization values");
+  const MeshSequenceParameters sequence = io::read_mesh_sequence(scene, domain_spec);
   const bool xdmf = scene.flag("output.xdmf", true);
   const bool plots = scene.flag("output.plots", true);
   scene.check_no_unknown_keys();
@@ -79,15 +190,30 @@ int drag(MPI_Comm comm, const CommonOptions& options)
       = options.out_dir ? *options.out_dir : std::filesystem::path("results") / name;
   log->info("liquepipe drag: scene '{}' from {}", name, options.scene_file.string());
   log->info("{}", params.describe());
+  log->info("{}{}", sequence.describe(),
+            options.verify ? fmt::format("; --verify: coarser and finer mesh, 10x "
+                                         "sharper regularisation, tolerance {:g}",
+                                         options.verify_tolerance)
+                           : std::string());
 
   const auto t_mesh = clock::now();
   meshing::Domain domain = io::build_domain(comm, domain_spec);
-  BinghamStokes flow(domain, params);
+  const double mesh_seconds
+      = std::chrono::duration<double>(clock::now() - t_mesh).count();
+  // Without a mesh sequence one solver serves all cases (warm starts);
+  // with one, each case runs its own sequence from the scene's mesh.
+  const bool sequenced = sequence.active() or options.verify;
+  std::unique_ptr<BinghamStokes> shared_flow;
+  if (!sequenced)
+    shared_flow = std::make_unique<BinghamStokes>(domain, params);
+  const std::int64_t scene_unknowns
+      = shared_flow ? shared_flow->num_dofs() : BinghamStokes(domain, params).num_dofs();
   log->info("{} mesh: D = {} m, {} unknowns (P2/P1), meshed in {:.2f} s; {} "
             "case(s); output to {}",
-            domain_spec.kind, D, flow.num_dofs(),
-            std::chrono::duration<double>(clock::now() - t_mesh).count(),
-            cases.size(), dir.string());
+            domain_spec.kind, D, scene_unknowns, mesh_seconds, cases.size(),
+            dir.string());
+  const MeshBuilder build = [&](double factor, const SizeMap* map)
+  { return io::build_domain(comm, domain_spec, factor, map); };
 
   io::ResultsDirectory results(comm, dir);
   io::write_text(comm, results.staged("scene.toml"), scene.resolved_text());
@@ -95,38 +221,78 @@ int drag(MPI_Comm comm, const CommonOptions& options)
       comm, results.staged("drag.csv"),
       {"U", "Fx", "Fy", "F_drag", "Bi", "newton_iterations", "wall_time",
        "Fx_traction", "Fy_traction", "F_drag_traction", "tau_y", "eta",
-       "regularization", "stages", "converged", "dissipation"});
+       "regularization", "stages", "converged", "dissipation", "unknowns",
+       "final_newton_iterations", "meshes"});
+  std::unique_ptr<io::CsvWriter> levels_table, verify_table;
+  if (sequence.active())
+    levels_table = std::make_unique<io::CsvWriter>(
+        comm, results.staged("levels.csv"),
+        std::vector<std::string>{"case", "level", "kind", "unknowns", "cells",
+                                 "F_drag", "newton_iterations", "converged",
+                                 "solve_time", "mesh_time", "transfer_time",
+                                 "indicator_sum"});
+  if (options.verify)
+    verify_table = std::make_unique<io::CsvWriter>(
+        comm, results.staged("verify.csv"),
+        std::vector<std::string>{
+            "case", "U", "Bi", "F_drag", "unknowns", "F_drag_coarser",
+            "unknowns_coarser", "F_drag_finer", "unknowns_finer", "observed_rate",
+            "F_drag_sharper", "regularization_sharper", "mesh_error",
+            "regularization_error", "error_estimate", "relative_error_estimate",
+            "F_drag_extrapolated", "tolerance", "within_tolerance", "wall_time"});
   std::unique_ptr<dolfinx::io::XDMFFile> file;
   if (xdmf)
   {
     file = std::make_unique<dolfinx::io::XDMFFile>(
         comm, results.staged("fields.xdmf"), "w");
-    file->write_mesh(*flow.mesh());
+    // Adapted meshes differ per case: each field carries its own mesh then.
+    if (sequence.adapt_cycles == 0)
+      file->write_mesh(*domain.mesh);
   }
 
   // Archimedes: the hydrostatic force on the (full) pipe, -rho A g.
   const double area = std::numbers::pi * D * D / 4;
   const std::array<double, 2> F_h = {-params.density * area * params.gravity[0],
                                      -params.density * area * params.gravity[1]};
-  int failures = 0;
+  auto drag_of = [&](const std::array<double, 2>& F)
+  { return -((F[0] - F_h[0]) * direction[0] + (F[1] - F_h[1]) * direction[1]); };
+  int failures = 0, warnings = 0;
   for (std::size_t k = 0; k < cases.size(); ++k)
   {
     const Case& c = cases[k];
-    flow.set_uniform_rheology(fluid.viscosity, c.tau_y);
-    flow.set_pipe_velocity({c.U * direction[0], c.U * direction[1]});
-    flow.set_regularization_parameter(c.reg);
-    FlowSolveStats st = flow.solve();
+    const CaseSetup setup = [&](BinghamStokes& f)
+    {
+      f.set_uniform_rheology(fluid.viscosity, c.tau_y);
+      f.set_pipe_velocity({c.U * direction[0], c.U * direction[1]});
+      f.set_regularization_parameter(c.reg);
+    };
+    BinghamStokes* flow = shared_flow.get();
+    FlowSolveStats st;
+    SequencedSolve seq;
+    int final_iterations = 0;
+    if (!sequenced)
+    {
+      setup(*flow);
+      st = flow->solve();
+      final_iterations = st.newton_iterations;
+    }
+    else
+    {
+      seq = solve_sequence(build, domain, params, sequence, setup);
+      flow = seq.flow.get();
+      st = seq.levels.back().stats;
+      final_iterations = st.newton_iterations;
+      st.newton_iterations = seq.total_iterations();
+      for (std::size_t l = 0; l + 1 < seq.levels.size(); ++l)
+        st.seconds += seq.levels[l].stats.seconds;
+    }
     if (!st.converged)
     {
       ++failures;
       log->warn("case {}: not converged ({}); row written with converged = 0",
                 k + 1, st.message);
     }
-    PipeForce f = flow.pipe_force();
-    auto drag_of = [&](const std::array<double, 2>& F)
-    {
-      return -((F[0] - F_h[0]) * direction[0] + (F[1] - F_h[1]) * direction[1]);
-    };
+    PipeForce f = flow->pipe_force();
     const double Bi = c.U > 0 ? c.tau_y * D / (fluid.viscosity * c.U)
                               : std::numeric_limits<double>::infinity();
     const double F_drag = drag_of(f.reaction);
@@ -134,24 +300,82 @@ int drag(MPI_Comm comm, const CommonOptions& options)
                double(st.newton_iterations), st.seconds, f.traction[0],
                f.traction[1], drag_of(f.traction), c.tau_y, fluid.viscosity,
                st.final_parameter, double(st.stages), double(st.converged),
-               flow.dissipation()});
+               flow->dissipation(), double(flow->num_dofs()),
+               double(final_iterations), double(std::max<std::size_t>(1, seq.levels.size()))});
+    if (levels_table)
+    {
+      // The force of each level was not kept: the final one is exact, the
+      // others are reported from their solves' meshes as nan.
+      for (std::size_t l = 0; l < seq.levels.size(); ++l)
+      {
+        const MeshLevel& L = seq.levels[l];
+        const bool last = l + 1 == seq.levels.size();
+        levels_table->row({double(k + 1), double(l + 1), L.kind == "coarse" ? 0.0 : L.kind == "adapted" ? 1.0 : 2.0,
+                           double(L.unknowns), double(L.cells),
+                           drag_of(L.reaction), double(L.stats.newton_iterations),
+                           double(L.stats.converged), L.stats.seconds, L.mesh_seconds,
+                           L.transfer_seconds, L.indicator_sum});
+      }
+    }
+    for (const MeshLevel& L : seq.levels)
+      log->info("  mesh {} ({}): {} unknowns, {} Newton iterations, {:.2f} s solve, "
+                "{:.2f} s mesh, {:.2f} s transfer",
+                &L - seq.levels.data() + 1, L.kind, L.unknowns, L.stats.newton_iterations,
+                L.stats.seconds, L.mesh_seconds, L.transfer_seconds);
     log->info("case {}/{}: U = {:.4g} m/s, Bi = {:.4g}: F = ({:.6g}, {:.6g}) N/m, "
-              "F_drag = {:.6g} N/m = {:.4f} tau_y D; {} Newton iterations in {} "
-              "stage(s), {:.2f} s",
+              "F_drag = {:.6g} N/m = {:.4f} tau_y D; {} unknowns, {} Newton "
+              "iterations ({} on the final mesh) in {} stage(s), {:.2f} s",
               k + 1, cases.size(), c.U, Bi, f.reaction[0], f.reaction[1], F_drag,
-              c.tau_y > 0 ? F_drag / (c.tau_y * D) : 0.0, st.newton_iterations,
-              st.stages, st.seconds);
+              c.tau_y > 0 ? F_drag / (c.tau_y * D) : 0.0, flow->num_dofs(),
+              st.newton_iterations, final_iterations, st.stages, st.seconds);
     if (file)
-      for (auto& field : flow.output_fields())
+      for (auto& field : flow->output_fields())
         file->write_function(*field, double(k));
+
+    if (options.verify)
+    {
+      const auto t_verify = clock::now();
+      VerifyEstimate e = verify_force(*flow, seq.domain.mesh ? seq.domain : domain,
+                                      build, sequence.adapt_cycles > 0, sequence, params,
+                                      setup, c.reg, drag_of);
+      const double rel = std::abs(e.error) / std::abs(F_drag);
+      const bool ok = rel <= options.verify_tolerance;
+      verify_table->row({double(k + 1), c.U, Bi, F_drag, double(flow->num_dofs()),
+                         e.F_coarser, double(e.unknowns_coarser), e.F_finer,
+                         double(e.unknowns_finer), e.rate, e.F_sharper, e.sharper,
+                         e.mesh_error, e.regularization_error, e.error, rel,
+                         F_drag - e.error, options.verify_tolerance, double(ok),
+                         std::chrono::duration<double>(clock::now() - t_verify).count()});
+      log->info("verify case {}: F_drag = {:.6g} N/m; coarser mesh ({} unknowns) "
+                "{:.6g}, finer ({} unknowns) {:.6g}, observed rate {:.2f}{}; "
+                "regularisation {:.4g} -> {:.6g}",
+                k + 1, F_drag, e.unknowns_coarser, e.F_coarser, e.unknowns_finer,
+                e.F_finer, e.rate, e.rate_observed ? "" : " (assumed: not monotone)",
+                e.sharper, e.F_sharper);
+      log->info("verify case {}: estimated error {:+.3g} N/m ({:.2g} %: mesh {:+.3g}, "
+                "regularisation {:+.3g}); extrapolated F_drag = {:.6g} N/m",
+                k + 1, e.error, 100 * rel, e.mesh_error, e.regularization_error,
+                F_drag - e.error);
+      if (!ok)
+      {
+        ++warnings;
+        log->warn("verify case {}: the estimated error {:.2g} % exceeds the "
+                  "tolerance {:.2g} %: refine the mesh (domain.pipe_segments, "
+                  "domain.far_size, or adaptivity.cycles / target_unknowns) or "
+                  "sharpen the regularisation",
+                  k + 1, 100 * rel, 100 * options.verify_tolerance);
+      }
+    }
   }
   if (file)
     file->close();
   results.commit();
   if (plots and options.plots)
     io::run_plot_script(comm, "plot_drag.py", dir, options.quiet);
-  log->info("done: {} case(s), {} failed; total {:.2f} s; results in {}",
+  log->info("done: {} case(s), {} failed{}; total {:.2f} s; results in {}",
             cases.size(), failures,
+            options.verify ? fmt::format(", {} above the verify tolerance", warnings)
+                           : std::string(),
             std::chrono::duration<double>(clock::now() - t_start).count(),
             dir.string());
   return failures == 0 ? 0 : 2;

@@ -32,6 +32,13 @@ int main(int argc, char* argv[])
   auto* drag = cli.add_subcommand(
       "drag", "steady Bingham flow around a pipe moving at prescribed speeds");
   add_common(drag);
+  drag->add_flag("--verify", opts.verify,
+                 "estimate each force's error: reruns on a coarser and a finer "
+                 "mesh and with a 10x sharper regularisation (verify.csv)");
+  drag->add_option("--verify-tolerance", opts.verify_tolerance,
+                   "warn when the estimated relative error exceeds this "
+                   "(default 0.01)")
+      ->check(CLI::Range(1e-6, 1.0));
   auto* run = cli.add_subcommand(
       "run", "coupled pipe flotation in re-consolidating liquefied sand "
              "(rigid pipe, Bingham flow, ALE mesh)");

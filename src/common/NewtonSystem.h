@@ -49,6 +49,10 @@ public:
   /// @param[in] x the current iterate (owned and ghost values)
   void apply_boundary_conditions(std::span<const double> x);
 
+  /// @brief Use another Jacobian form of the same sparsity (e.g. an
+  /// approximate linearisation); the factorisation's symbolic analysis is kept.
+  void set_jacobian(std::shared_ptr<const dolfinx::fem::Form<double>> J) { _J = std::move(J); }
+
   /// @brief Assemble J with identity rows/columns at the Dirichlet dofs.
   void assemble_jacobian();
 

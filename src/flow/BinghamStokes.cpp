@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <functional>
 #include <sstream>
@@ -87,6 +89,9 @@ std::string FlowParameters::describe() const
     << "\n  formulation: "
     << (formulation == Formulation::mixed ? "mixed (u, p, plastic stress)"
                                           : "primal (u, p)")
+    << ", linearisation "
+    << (linearization == Linearization::primal_dual ? "primal-dual (carried plastic-stress direction)"
+                                                   : "exact Newton")
     << "\n  regularisation: " << name_of(regularization) << ", "
     << (regularization == Regularization::papanastasiou ? "m = " : "epsilon = ")
     << regularization_parameter
@@ -203,6 +208,39 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
     _dissipation = make_form(form_bingham_stokes_dissipation, {});
     _rigid_column = make_form(form_bingham_stokes_rigid_column, {_W});
     _rigid_row = make_form(form_bingham_stokes_rigid_row, {_W});
+
+    auto R = std::make_shared<FunctionSpace>(dolfinx::fem::create_functionspace(
+        functionspace_form_bingham_stokes_recovery_numerator, "r_test", _mesh));
+    auto Z = std::make_shared<FunctionSpace>(dolfinx::fem::create_functionspace(
+        functionspace_form_bingham_stokes_error_indicator, "z_test", _mesh));
+    _recovered = std::make_shared<Function<T>>(R);
+    auto with_recovery = coefficients;
+    with_recovery["recovered"] = _recovered;
+    auto make = [&](const ufcx_form* f, std::shared_ptr<const FunctionSpace> V)
+    {
+      return std::make_shared<dolfinx::fem::Form<T>>(dolfinx::fem::create_form<T>(
+          *f, {V}, with_recovery, constants, subdomains, _mesh));
+    };
+    _recovery_numerator = make(form_bingham_stokes_recovery_numerator, R);
+    _recovery_mass = make(form_bingham_stokes_recovery_mass, R);
+    _error_indicator = make(form_bingham_stokes_error_indicator, Z);
+
+    auto L = std::make_shared<FunctionSpace>(dolfinx::fem::create_functionspace(
+        functionspace_form_bingham_stokes_J_primal_dual, "dual", _mesh));
+    _dual = std::make_shared<Function<T>>(L);
+    _dual_next = std::make_shared<Function<T>>(L);
+    auto with_dual = coefficients;
+    with_dual["dual"] = _dual;
+    with_dual["increment"] = _dw;
+    _J_primal_dual = std::make_shared<dolfinx::fem::Form<T>>(dolfinx::fem::create_form<T>(
+        *form_bingham_stokes_J_primal_dual, {_W, _W}, with_dual, constants,
+        subdomains, _mesh));
+    _dual_step = std::make_shared<dolfinx::fem::Expression<T>>(
+        dolfinx::fem::create_expression<T>(*expression_bingham_stokes_dual_step,
+                                           with_dual, constants, _mesh));
+    _dual_consistent = std::make_shared<dolfinx::fem::Expression<T>>(
+        dolfinx::fem::create_expression<T>(*expression_bingham_stokes_dual_consistent,
+                                           with_dual, constants, _mesh));
   }
   const std::vector<ufcx_expression*> cell_exprs
       = mixed ? std::vector{expression_bingham_stokes_gamma_dot_mixed,
@@ -466,6 +504,23 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
   dolfinx::fem::set_bc<T>(std::span<T>(x.data(), n_owned), _bcs);
   _w->x()->scatter_fwd();
   double r = residual_norm();
+
+  // Primal-dual linearisation: start from the dual consistent with the
+  // initial velocity; the exact Jacobian is restored on every exit.
+  bool primal_dual = _J_primal_dual and !_law
+                     and _p.linearization == Linearization::primal_dual;
+  struct JacobianGuard
+  {
+    NewtonSystem* system;
+    std::shared_ptr<const dolfinx::fem::Form<T>> exact;
+    ~JacobianGuard() { system->set_jacobian(exact); }
+  } guard{_system.get(), _J};
+  if (primal_dual)
+  {
+    _dual->interpolate(*_dual_consistent);
+    project_dual();
+    _system->set_jacobian(_J_primal_dual);
+  }
   for (int it = 1; it <= _p.newton_max_iterations; ++it)
   {
 
@@ -549,6 +604,10 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
                            and global[2] <= rtol * std::max(global[3], 1e-10)
                            and global[4] <= rtol;
 
+    // The dual after a full step, linearised at the current iterate.
+    if (primal_dual)
+      _dual_next->interpolate(*_dual_step);
+
     // Backtracking line search on the residual norm (x <- x - a dx); a
     // converged step is taken in full.
     std::vector<T> x0(x.begin(), x.end());
@@ -570,6 +629,26 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
         break;
       a *= 0.5;
     }
+    if (primal_dual)
+    {
+      // Damped like the velocity, then back into the unit ball.
+      std::span<T> l = _dual->x()->mutable_array();
+      std::span<const T> ln = _dual_next->x()->array();
+      for (std::size_t i = 0; i < l.size(); ++i)
+        l[i] += a * (ln[i] - l[i]);
+      project_dual();
+      // Close to the solution the exact Jacobian converges quadratically,
+      // while the DG1 dual (an interpolant of a function that varies
+      // sharply within cells) only gives a linear rate.
+      if (a == 1.0 and global[0] <= 1e-2 * std::max(global[1], 1e-14))
+      {
+        primal_dual = false;
+        _system->set_jacobian(_J);
+      }
+    }
+    if (std::getenv("LIQUEPIPE_NEWTON_TRACE"))
+      std::fprintf(stderr, "newton it %d: |r| %.3e -> %.3e, step %.4g, |du|/|u| %.2e\n", it, r,
+                   r_new, a, global[0] / std::max(global[1], 1e-300));
     r = r_new;
     // A stage that has not reached quadratic convergence after many damped
     // steps is abandoned early: a smaller continuation step is cheaper.
@@ -721,6 +800,21 @@ FlowSolveStats BinghamStokes::solve()
   stats.message = "continuation did not reach the target in "
                   + std::to_string(_p.continuation_max_stages) + " stages";
   return finish(false);
+}
+
+void BinghamStokes::project_dual()
+{
+  // DG1 values are cell-local (no ghost exchange needed); |L| = 1 is the
+  // yield surface (|s_plastic| = tau_y).
+  std::span<T> l = _dual->x()->mutable_array();
+  for (std::size_t i = 0; i + 2 < l.size(); i += 3)
+  {
+    const double n = std::sqrt(0.5 * (l[i] * l[i] + 2 * l[i + 1] * l[i + 1]
+                                      + l[i + 2] * l[i + 2]));
+    if (n > 1)
+      for (int c = 0; c < 3; ++c)
+        l[i + c] /= n;
+  }
 }
 
 void BinghamStokes::initialize_plastic_stress()
@@ -995,6 +1089,40 @@ double BinghamStokes::dissipation()
   double d = dolfinx::fem::assemble_scalar(*_dissipation);
   MPI_Allreduce(MPI_IN_PLACE, &d, 1, MPI_DOUBLE, MPI_SUM, _comm);
   return (_half ? 2.0 : 1.0) * d;
+}
+
+std::vector<double> BinghamStokes::cell_error_indicator()
+{
+  if (!_error_indicator)
+    throw std::logic_error("cell_error_indicator: needs the primal formulation");
+  // Lumped L2 projection of the deviatoric stress onto continuous P1:
+  // s*_i = int s phi_i / int phi_i (no linear solve).
+  auto R = _recovered->function_space();
+  Function<T> numerator(R), mass(R);
+  dolfinx::fem::assemble_vector<T>(numerator.x()->mutable_array(),
+                                   *_recovery_numerator);
+  dolfinx::fem::assemble_vector<T>(mass.x()->mutable_array(), *_recovery_mass);
+  numerator.x()->scatter_rev(std::plus<T>());
+  mass.x()->scatter_rev(std::plus<T>());
+  std::span<const T> a = numerator.x()->array(), b = mass.x()->array();
+  std::span<T> r = _recovered->x()->mutable_array();
+  const std::size_t n_owned
+      = R->dofmap()->index_map->size_local() * R->dofmap()->index_map_bs();
+  for (std::size_t i = 0; i < n_owned; ++i)
+    r[i] = a[i] / b[i];
+  _recovered->x()->scatter_fwd();
+
+  auto Z = _error_indicator->function_spaces()[0];
+  Function<T> eta(Z);
+  dolfinx::fem::assemble_vector<T>(eta.x()->mutable_array(), *_error_indicator);
+  // DG0 on a mesh without ghost cells: every value is owned.
+  const std::int32_t n_cells = Z->dofmap()->index_map->size_local();
+  std::vector<double> out(n_cells);
+  auto dofs = Z->dofmap();
+  std::span<const T> e = eta.x()->array();
+  for (std::int32_t c = 0; c < n_cells; ++c)
+    out[c] = e[dofs->cell_dofs(c)[0]];
+  return out;
 }
 
 std::vector<std::shared_ptr<const Function<T>>> BinghamStokes::output_fields()

@@ -47,6 +47,13 @@ enum class SurfaceCondition
   rigid_lid
 };
 
+/// Linearisations of the regularised problem in Newton's method.
+enum class Linearization
+{
+  newton,     ///< the exact Jacobian of the primal residual
+  primal_dual ///< Chan-Golub-Mulet: the plastic stress direction from a carried dual
+};
+
 /// @brief Parameters of the Bingham flow solver, SI units.
 struct FlowParameters
 {
@@ -57,6 +64,8 @@ struct FlowParameters
   /// Target sharpness: m [s] (Papanastasiou) or epsilon [1/s] (simple, sqrt).
   double regularization_parameter = 1e3;
   Formulation formulation = Formulation::primal;
+  /// Newton's linearisation (primal formulation, uncoupled solves).
+  Linearization linearization = Linearization::newton;
   /// gamma_dot floor keeping the exact-rest state differentiable [1/s].
   double strain_rate_floor = 1e-12;
 
@@ -225,6 +234,13 @@ public:
   /// Collective. @pre same formulation
   void initial_guess_from(const BinghamStokes& other);
 
+  /// @brief A posteriori error indicator per owned cell, eta_K^2 [W/m]:
+  /// the energy-weighted gap between the discrete deviatoric stress and its
+  /// continuous recovery (forms/bingham_stokes.py), an estimate of each
+  /// cell's share of the error in the dissipation rate F_drag U. Collective.
+  /// @pre primal formulation
+  std::vector<double> cell_error_indicator();
+
   /// @brief Output fields of the current state (collective): velocity (P2),
   /// pressure (P2 interpolation of P1, matching the geometry for XDMF),
   /// and cell fields shear rate, effective viscosity, yielded indicator.
@@ -258,6 +274,17 @@ private:
   std::shared_ptr<dolfinx::fem::Constant<double>> _m, _epsilon;
   std::shared_ptr<dolfinx::fem::Form<double>> _F, _J, _traction_x,
       _traction_y, _dissipation;
+  // Error indicator: stress recovery (lumped L2 projection onto P1 tensors)
+  std::shared_ptr<dolfinx::fem::Form<double>> _recovery_numerator,
+      _recovery_mass, _error_indicator;
+  std::shared_ptr<dolfinx::fem::Function<double>> _recovered;
+  // Primal-dual Newton: the carried dual L~ (DG1 tensor), its full-step
+  // update, and the Jacobian linearised around it.
+  std::shared_ptr<dolfinx::fem::Form<double>> _J_primal_dual;
+  std::shared_ptr<dolfinx::fem::Function<double>> _dual, _dual_next;
+  std::shared_ptr<dolfinx::fem::Expression<double>> _dual_step, _dual_consistent;
+  /// Scale every node's dual to |L~| = sqrt(L~:L~/2) <= 1.
+  void project_dual();
   std::vector<std::shared_ptr<dolfinx::fem::Expression<double>>> _cell_exprs;
   std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> _bcs;
   std::array<std::vector<std::int32_t>, 2> _pipe_dofs; // owned, per component

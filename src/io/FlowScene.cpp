@@ -1,5 +1,8 @@
 #include "FlowScene.h"
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 namespace liquepipe::io
@@ -99,6 +102,12 @@ FlowParameters read_flow_parameters(Scene& s)
                           == "mixed"
                       ? Formulation::mixed
                       : Formulation::primal;
+  p.linearization = s.choice("solver.linearization", "newton", {"newton", "primal_dual"})
+                            == "primal_dual"
+                        ? Linearization::primal_dual
+                        : Linearization::newton;
+  if (p.linearization == Linearization::primal_dual and p.formulation == Formulation::mixed)
+    s.fail("solver.linearization", "\"primal_dual\" needs solver.formulation = \"primal\"");
   p.newton_max_iterations = int(s.integer(
       "solver.newton_max_iterations", p.newton_max_iterations, Range::between(1, 1000)));
   p.newton_patience = int(s.integer("solver.newton_patience", p.newton_patience,
@@ -138,6 +147,63 @@ meshing::Domain build_domain(MPI_Comm comm, const DomainSpec& spec)
 {
   return spec.kind == "annulus" ? meshing::build_annulus(comm, spec.annulus)
                                 : meshing::build_tank(comm, spec.tank);
+}
+
+MeshSequenceParameters read_mesh_sequence(Scene& s, const DomainSpec& domain)
+{
+  MeshSequenceParameters q;
+  q.coarse_levels = int(s.integer("adaptivity.coarse_levels", 0, Range::between(0, 6)));
+  q.adapt_cycles = int(s.integer("adaptivity.cycles", 0, Range::between(0, 12)));
+  q.target_unknowns = s.integer("adaptivity.target_unknowns", 0,
+                                Range::between(0, 20000000));
+  q.intermediate_rtol = s.number("adaptivity.intermediate_rtol", q.intermediate_rtol,
+                                 Range{0.0, 0.1, false, true, ""});
+  q.sizes.exponent = s.number("adaptivity.exponent", q.sizes.exponent,
+                              Range::between(0.5, 8));
+  q.sizes.max_refinement = s.number("adaptivity.max_refinement", q.sizes.max_refinement,
+                                    Range::between(1, 16));
+  q.sizes.max_coarsening = s.number("adaptivity.max_coarsening", q.sizes.max_coarsening,
+                                    Range::between(1, 16));
+  if (q.coarse_levels > 0 and q.adapt_cycles > 0)
+    s.fail("adaptivity.coarse_levels",
+           "cannot be combined with adaptivity.cycles (an adaptive sequence "
+           "already starts on the scene's coarse mesh): set one of them to 0");
+  if (q.adapt_cycles > 0 and domain.kind != "tank")
+    s.fail("adaptivity.cycles", "adaptive meshes need domain.kind = \"tank\" (got \""
+                                    + domain.kind + "\"); use coarse_levels instead");
+  if (q.adapt_cycles == 0 and q.target_unknowns > 0)
+    s.fail("adaptivity.target_unknowns", "needs adaptivity.cycles >= 1");
+  if (domain.kind == "tank")
+  {
+    // Element sizes stay between a 1/100000 pipe edge and the far size.
+    q.sizes.min_size = std::numbers::pi * domain.tank.pipe_diameter / 100000;
+    q.sizes.max_size = domain.tank.far_size;
+  }
+  return q;
+}
+
+meshing::Domain build_domain(MPI_Comm comm, const DomainSpec& spec,
+                             double size_factor, const SizeMap* map)
+{
+  DomainSpec d = spec;
+  auto edges = [&](int n)
+  { return std::max(8, 4 * int(std::lround(n / size_factor / 4))); };
+  if (d.kind == "annulus")
+  {
+    d.annulus.inner_segments = edges(d.annulus.inner_segments);
+    d.annulus.outer_size *= size_factor;
+  }
+  else
+  {
+    d.tank.pipe_segments = edges(d.tank.pipe_segments);
+    d.tank.far_size *= size_factor;
+    if (map)
+    {
+      d.tank.size_map = map->triangles;
+      d.tank.pipe_boundary_size = map->pipe_size;
+    }
+  }
+  return build_domain(comm, d);
 }
 
 } // namespace liquepipe::io

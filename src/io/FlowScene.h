@@ -4,6 +4,7 @@
 
 #include "../../meshing/PipeMeshes.h"
 #include "../flow/BinghamStokes.h"
+#include "../flow/MeshAdaptation.h"
 #include "Scene.h"
 
 #include <string>
@@ -47,5 +48,15 @@ std::string scene_keys(std::string message);
 
 /// @brief Build the mesh of a domain spec (collective).
 meshing::Domain build_domain(MPI_Comm comm, const DomainSpec& spec);
+
+/// @brief Read [adaptivity]: uniform mesh sequencing or adaptive cycles of
+/// a drag scene (adaptive cycles need a full tank).
+MeshSequenceParameters read_mesh_sequence(Scene& scene, const DomainSpec& domain);
+
+/// @brief A mesh of the sequence (collective): the spec's sizes scaled by
+/// `size_factor` (pipe edges / f rounded to a multiple of 4, far or outer
+/// size x f), or adaptive sizes from `map` (tank only).
+meshing::Domain build_domain(MPI_Comm comm, const DomainSpec& spec,
+                             double size_factor, const SizeMap* map);
 
 } // namespace liquepipe::io

@@ -1,0 +1,129 @@
+// liquepipe — meshes that put the unknowns where the error is: target
+// element sizes from the flow's a posteriori error indicator (a gmsh
+// background mesh), and drag solves on a sequence of meshes (coarse or
+// adapted ones first), each started from the solution on the one before.
+#pragma once
+
+#include "../common/dolfinx_fwd.h"
+#include "BinghamStokes.h"
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace liquepipe
+{
+
+/// @brief How target sizes follow the error indicator.
+struct SizeMapParameters
+{
+  /// Assumed local behaviour eta_K^2 ~ h_K^exponent of a cell's indicator
+  /// under refinement (1 for a cell cut by a slip layer, 6 in smooth P2 flow;
+  /// 2 measured best on the plastic-limit drag, demos/drag/README.md).
+  double exponent = 2;
+  double max_refinement = 4; ///< a cell's size shrinks at most this much per cycle
+  double max_coarsening = 4; ///< and grows at most this much
+  double min_size = 0;       ///< [m]
+  double max_size = std::numeric_limits<double>::infinity(); ///< [m]
+};
+
+/// @brief Target sizes for the next mesh (gmsh "ST" list data on rank 0).
+struct SizeMap
+{
+  /// Per old triangle: x1 x2 x3 y1 y2 y3 z1 z2 z3 h1 h2 h3 (rank 0; empty on
+  /// the others). Vertex sizes are the minimum over the adjacent cells.
+  std::shared_ptr<const std::vector<double>> triangles;
+  double pipe_size = 0;           ///< smallest target size on the pipe [m] (all ranks)
+  std::int64_t predicted_cells = 0; ///< cells the map asks for (all ranks)
+  double indicator_sum = 0;       ///< sum of eta_K^2 on the old mesh [W/m]
+};
+
+/// @brief Equidistribute the indicator: h_new = h_K (theta/eta_K^2)^(1/exponent),
+/// clamped per cycle and to [min_size, max_size], with theta chosen so that
+/// the predicted cell count sum (h_K/h_new)^2 equals `target_cells`.
+/// Collective (data gathered to rank 0, where gmsh runs); independent of
+/// the partition.
+/// @param[in] mesh The mesh the indicator lives on
+/// @param[in] indicator eta_K^2 per owned cell (BinghamStokes::cell_error_indicator)
+/// @param[in] pipe_centre, pipe_radius To find the pipe boundary's vertices
+SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indicator,
+                 std::int64_t target_cells, std::array<double, 2> pipe_centre,
+                 double pipe_radius, const SizeMapParameters& parameters);
+
+/// @brief The mesh sequence of a drag solve.
+struct MeshSequenceParameters
+{
+  /// Uniform mesh sequencing: first solve on meshes 2^k, ..., 2 times
+  /// coarser (pipe edges / 2^k, far size x 2^k), each an initial guess for
+  /// the next.
+  int coarse_levels = 0;
+  /// Adaptive cycles: after the solve on the scene's mesh, remesh this many
+  /// times from the error indicator, each mesh started from the last.
+  int adapt_cycles = 0;
+  /// Unknowns of the last adaptive mesh (0: twice the previous per cycle);
+  /// the cycles grow geometrically to it.
+  std::int64_t target_unknowns = 0;
+  /// Newton tolerance of every solve but the last (the last uses the
+  /// flow's newton_rtol).
+  double intermediate_rtol = 1e-4;
+  SizeMapParameters sizes;
+
+  bool active() const { return coarse_levels > 0 or adapt_cycles > 0; }
+  /// @brief Throws std::invalid_argument naming the field.
+  void validate() const;
+  std::string describe() const;
+};
+
+/// A mesh of the sequence: `size_factor` scales the scene's mesh sizes
+/// (pipe edges / f, far size x f), or `map` (non-null) gives adaptive sizes.
+using MeshBuilder
+    = std::function<meshing::Domain(double size_factor, const SizeMap* map)>;
+/// Sets a new solver's rheology, pipe velocity and regularisation (a case).
+using CaseSetup = std::function<void(BinghamStokes&)>;
+
+/// One solve of a sequence.
+struct MeshLevel
+{
+  std::string kind;           ///< "coarse", "adapted" or "final"
+  std::int64_t unknowns = 0;
+  std::int64_t cells = 0;
+  FlowSolveStats stats;
+  double mesh_seconds = 0;    ///< gmsh + distribution
+  double transfer_seconds = 0; ///< initial guess from the previous level
+  double indicator_sum = 0;   ///< sum eta_K^2 of this level's solution (adaptive)
+  std::array<double, 2> reaction = {0, 0}; ///< pipe force of the level's solution [N/m]
+};
+
+/// The result of solve_sequence: the final solver and the levels.
+struct SequencedSolve
+{
+  std::unique_ptr<BinghamStokes> flow; ///< on the final mesh
+  meshing::Domain domain;              ///< the final mesh
+  std::vector<MeshLevel> levels;       ///< in order; the last is the final mesh
+  bool converged = false;              ///< the final solve converged
+  /// Newton iterations over all levels.
+  int total_iterations() const;
+};
+
+/// @brief Solve one drag case on a mesh sequence (collective). A level
+/// that fails to converge still hands its state on (the final level
+/// decides); the final level is solved to the flow's newton_rtol.
+/// @param[in] start The first mesh of an adaptive sequence / the
+/// scene's mesh (built by the caller; reused)
+SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& start,
+                              const FlowParameters& flow,
+                              const MeshSequenceParameters& sequence,
+                              const CaseSetup& setup);
+
+/// @brief One more solve started from `from` on a new mesh (collective),
+/// to newton_rtol: the refined or coarsened mesh of a verification.
+MeshLevel solve_on(const meshing::Domain& domain, const BinghamStokes& from,
+                   const FlowParameters& flow, const CaseSetup& setup,
+                   std::unique_ptr<BinghamStokes>& solver);
+
+} // namespace liquepipe
