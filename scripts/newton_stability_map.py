@@ -219,7 +219,7 @@ def plot(rows, png, title):
         ax.set_visible(False)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     cb = fig.colorbar(sm, ax=axes, shrink=0.85, pad=0.02)
-    cb.set_label("Newton iterations to convergence (from rest)")
+    cb.set_label("Newton iterations to convergence from rest\n(continuation: total over its stages)")
     ticks = [t for t in (2, 3, 5, 10, 20, 30, 50, 100, 200, 300, 500, 1000)
              if norm.vmin <= t <= norm.vmax]
     cb.set_ticks(ticks)

@@ -109,8 +109,6 @@ def plot(rows, png, hdpe_mass):
     ax.text(xl, yl * 4, "stable: c/G < 1", fontsize=8, color="0.25", ha="center")
     ax.text(xl * 1.3, yl / 5, "unstable:\nc/G > 1", fontsize=8, color="C3", ha="center")
     ax.axhline(hdpe_mass, color="0.5", lw=0.8, ls=":")
-    ax.text(x0 * 1.1, hdpe_mass * 1.12, f"HDPE pipe 3: {hdpe_mass:.2f} kg/m", fontsize=8,
-            color="0.35")
     for r in rows:
         x, y = float(r["dt"]), float(r["M"])
         if r["staggered"] == "converged":
@@ -145,11 +143,14 @@ def plot(rows, png, hdpe_mass):
                       label="staggered diverged (exit 3)"),
                Line2D([], [], color="k", ls="--",
                       label=f"predicted c/G = 1: M = dt (c - K dt)\n"
-                            f"(c = {c:.0f} N s/m², K = {K:.0f} N/m²; shaded: c/G > 1)")]
+                            f"(c = {c:.0f} N s/m², K = {K:.0f} N/m²; shaded: c/G > 1)"),
+               Line2D([], [], color="0.5", lw=0.8, ls=":",
+                      label=f"the real HDPE pipe 3: M = {hdpe_mass:.2f} kg/m")]
     if any(r["staggered"] not in ("converged", "diverged") for r in rows):
         handles.insert(2, Line2D([], [], marker="^", color="C1", mec="k", ls="none", ms=9,
                                  label="staggered failed otherwise"))
-    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
+              fontsize=8, frameon=False)
     imp = [r for r in rows if r["implicit"]]
     if imp:
         ok = [r for r in imp if r["implicit"] == "converged"]

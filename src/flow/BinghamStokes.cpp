@@ -640,7 +640,7 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       // Close to the solution the exact Jacobian converges quadratically,
       // while the DG1 dual (an interpolant of a function that varies
       // sharply within cells) only gives a linear rate.
-      if (a == 1.0 and global[0] <= 1e-2 * std::max(global[1], 1e-14))
+      if (a == 1.0 and global[0] <= _p.primal_dual_switch * std::max(global[1], 1e-14))
       {
         primal_dual = false;
         _system->set_jacobian(_J);

@@ -66,6 +66,9 @@ struct FlowParameters
   Formulation formulation = Formulation::primal;
   /// Newton's linearisation (primal formulation, uncoupled solves).
   Linearization linearization = Linearization::newton;
+  /// Primal-dual: switch to the exact Jacobian after a full step with
+  /// max|delta u| <= this max|u|.
+  double primal_dual_switch = 1e-2;
   /// gamma_dot floor keeping the exact-rest state differentiable [1/s].
   double strain_rate_floor = 1e-12;
 

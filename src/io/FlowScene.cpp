@@ -108,6 +108,8 @@ FlowParameters read_flow_parameters(Scene& s)
                         : Linearization::newton;
   if (p.linearization == Linearization::primal_dual and p.formulation == Formulation::mixed)
     s.fail("solver.linearization", "\"primal_dual\" needs solver.formulation = \"primal\"");
+  p.primal_dual_switch = s.number("solver.primal_dual_switch", p.primal_dual_switch,
+                                  Range{0.0, 1.0, true, true, ""});
   p.newton_max_iterations = int(s.integer(
       "solver.newton_max_iterations", p.newton_max_iterations, Range::between(1, 1000)));
   p.newton_patience = int(s.integer("solver.newton_patience", p.newton_patience,
