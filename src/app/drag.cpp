@@ -278,7 +278,16 @@ int drag(MPI_Comm comm, const CommonOptions& options)
     }
     else
     {
-      seq = solve_sequence(build, domain, params, sequence, setup);
+      auto progress = [&](const MeshLevel& L)
+      {
+        log->info("  case {}, {} mesh: {} unknowns, F_drag = {:.6g} N/m, {} "
+                  "Newton iterations{}, {:.2f} s solve, {:.2f} s mesh, {:.2f} s "
+                  "transfer",
+                  k + 1, L.kind, L.unknowns, drag_of(L.reaction), L.stats.newton_iterations,
+                  L.stats.converged ? "" : " (not converged)", L.stats.seconds,
+                  L.mesh_seconds, L.transfer_seconds);
+      };
+      seq = solve_sequence(build, domain, params, sequence, setup, progress);
       flow = seq.flow.get();
       st = seq.levels.back().stats;
       final_iterations = st.newton_iterations;
@@ -317,11 +326,6 @@ int drag(MPI_Comm comm, const CommonOptions& options)
                            L.transfer_seconds, L.indicator_sum});
       }
     }
-    for (const MeshLevel& L : seq.levels)
-      log->info("  mesh {} ({}): {} unknowns, {} Newton iterations, {:.2f} s solve, "
-                "{:.2f} s mesh, {:.2f} s transfer",
-                &L - seq.levels.data() + 1, L.kind, L.unknowns, L.stats.newton_iterations,
-                L.stats.seconds, L.mesh_seconds, L.transfer_seconds);
     log->info("case {}/{}: U = {:.4g} m/s, Bi = {:.4g}: F = ({:.6g}, {:.6g}) N/m, "
               "F_drag = {:.6g} N/m = {:.4f} tau_y D; {} unknowns, {} Newton "
               "iterations ({} on the final mesh) in {} stage(s), {:.2f} s",

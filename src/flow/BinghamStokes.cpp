@@ -90,8 +90,11 @@ std::string FlowParameters::describe() const
     << (formulation == Formulation::mixed ? "mixed (u, p, plastic stress)"
                                           : "primal (u, p)")
     << ", linearisation "
-    << (linearization == Linearization::primal_dual ? "primal-dual (carried plastic-stress direction)"
-                                                   : "exact Newton")
+    << (linearization == Linearization::primal_dual
+            ? "primal-dual (carried plastic-stress direction)"
+        : linearization == Linearization::automatic
+            ? "auto (primal-dual after a mesh change, else exact Newton)"
+            : "exact Newton")
     << "\n  regularisation: " << name_of(regularization) << ", "
     << (regularization == Regularization::papanastasiou ? "m = " : "epsilon = ")
     << regularization_parameter
@@ -507,20 +510,36 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
 
   // Primal-dual linearisation: start from the dual consistent with the
   // initial velocity; the exact Jacobian is restored on every exit.
-  bool primal_dual = _J_primal_dual and !_law
-                     and _p.linearization == Linearization::primal_dual;
+  // `dual_active`: the dual is carried (updated every iteration);
+  // `primal_dual`: this iteration's Jacobian is the primal-dual one.
+  const bool dual_active = _J_primal_dual and !_law
+                           and (_p.linearization == Linearization::primal_dual
+                                or (_p.linearization == Linearization::automatic
+                                    and _transferred));
+  bool primal_dual = dual_active;
   struct JacobianGuard
   {
     NewtonSystem* system;
     std::shared_ptr<const dolfinx::fem::Form<T>> exact;
     ~JacobianGuard() { system->set_jacobian(exact); }
   } guard{_system.get(), _J};
-  if (primal_dual)
+  if (dual_active)
   {
-    _dual->interpolate(*_dual_consistent);
-    project_dual();
+    // From rest the consistent dual; on a state carried over from another
+    // mesh zero, which makes the first step a Picard (secant viscosity)
+    // step: the exact linearisation at an interpolated state with
+    // coarse-mesh slip layers takes steps as large as the solution (measured:
+    // 17 instead of 23 fine-level iterations on the plastic limit).
+    if (_transferred)
+      std::fill(_dual->x()->mutable_array().begin(), _dual->x()->mutable_array().end(), 0.0);
+    else
+    {
+      _dual->interpolate(*_dual_consistent);
+      project_dual();
+    }
     _system->set_jacobian(_J_primal_dual);
   }
+  _transferred = false;
   for (int it = 1; it <= _p.newton_max_iterations; ++it)
   {
 
@@ -605,7 +624,7 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
                            and global[4] <= rtol;
 
     // The dual after a full step, linearised at the current iterate.
-    if (primal_dual)
+    if (dual_active)
       _dual_next->interpolate(*_dual_step);
 
     // Backtracking line search on the residual norm (x <- x - a dx); a
@@ -629,7 +648,7 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
         break;
       a *= 0.5;
     }
-    if (primal_dual)
+    if (dual_active)
     {
       // Damped like the velocity, then back into the unit ball.
       std::span<T> l = _dual->x()->mutable_array();
@@ -639,8 +658,10 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       project_dual();
       // Close to the solution the exact Jacobian converges quadratically,
       // while the DG1 dual (an interpolant of a function that varies
-      // sharply within cells) only gives a linear rate.
-      if (a == 1.0 and global[0] <= _p.primal_dual_switch * std::max(global[1], 1e-14))
+      // sharply within cells) only gives a linear rate. (Going back to the
+      // primal-dual Jacobian after a damped exact step measured worse.)
+      if (primal_dual and a == 1.0
+          and global[0] <= _p.primal_dual_switch * std::max(global[1], 1e-14))
       {
         primal_dual = false;
         _system->set_jacobian(_J);
@@ -900,6 +921,7 @@ void BinghamStokes::initial_guess_from(const BinghamStokes& other)
   _target = other._target;
   _current = other._current;
   _has_solution = other._has_solution;
+  _transferred = true;
 }
 
 PipeForce BinghamStokes::pipe_force()

@@ -50,8 +50,12 @@ enum class SurfaceCondition
 /// Linearisations of the regularised problem in Newton's method.
 enum class Linearization
 {
-  newton,     ///< the exact Jacobian of the primal residual
-  primal_dual ///< Chan-Golub-Mulet: the plastic stress direction from a carried dual
+  newton,      ///< the exact Jacobian of the primal residual
+  primal_dual, ///< Chan-Golub-Mulet: the plastic stress direction from a carried dual
+  /// primal-dual on a state carried over from another mesh (mesh sequences,
+  /// adaptive cycles), exact Newton otherwise (from rest it converges in
+  /// fewer iterations: demos/drag/README.md)
+  automatic
 };
 
 /// @brief Parameters of the Bingham flow solver, SI units.
@@ -286,6 +290,7 @@ private:
   std::shared_ptr<dolfinx::fem::Form<double>> _J_primal_dual;
   std::shared_ptr<dolfinx::fem::Function<double>> _dual, _dual_next;
   std::shared_ptr<dolfinx::fem::Expression<double>> _dual_step, _dual_consistent;
+  bool _transferred = false; // the state came from another mesh
   /// Scale every node's dual to |L~| = sqrt(L~:L~/2) <= 1.
   void project_dual();
   std::vector<std::shared_ptr<dolfinx::fem::Expression<double>>> _cell_exprs;

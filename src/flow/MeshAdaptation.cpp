@@ -247,7 +247,8 @@ MeshLevel solve_on(const meshing::Domain& domain, const BinghamStokes& from,
 SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& start,
                               const FlowParameters& flow,
                               const MeshSequenceParameters& seq,
-                              const CaseSetup& setup)
+                              const CaseSetup& setup,
+                              const std::function<void(const MeshLevel&)>& on_level)
 {
   seq.validate();
   SequencedSolve result;
@@ -281,6 +282,8 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
     level.mesh_seconds = mesh_seconds;
     result.levels.push_back(level);
     previous = std::move(solver);
+    if (on_level)
+      on_level(result.levels.back());
   };
 
   if (seq.adapt_cycles == 0)
@@ -311,12 +314,15 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
       MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_DOUBLE, MPI_SUM, domain.mesh->comm());
       result.levels.back().indicator_sum = sum;
       // Unknowns grow geometrically from the first mesh to the target.
+      // With `repeat_final`, the last cycles stay at the target size: the
+      // mesh is re-placed from a solution that resolves its own layers.
+      const int growing = std::max(1, seq.adapt_cycles - seq.repeat_final);
       const double growth
           = seq.target_unknowns > 0
-                ? std::pow(double(seq.target_unknowns) / n0, 1.0 / seq.adapt_cycles)
+                ? std::pow(double(seq.target_unknowns) / n0, 1.0 / growing)
                 : 2.0;
       const double unknowns_per_cell = double(n0) / double(c0);
-      const double target_unknowns = n0 * std::pow(growth, cycle);
+      const double target_unknowns = n0 * std::pow(growth, std::min(cycle, growing));
       // gmsh makes more or fewer cells than the size map predicts; the
       // ratio seen on the last cycle corrects the next request.
       const auto target_cells = std::max<std::int64_t>(

@@ -68,6 +68,9 @@ struct MeshSequenceParameters
   /// Unknowns of the last adaptive mesh (0: twice the previous per cycle);
   /// the cycles grow geometrically to it.
   std::int64_t target_unknowns = 0;
+  /// Of the adaptive cycles, this many last ones remesh at the target size
+  /// (re-placing the unknowns from a solution on a mesh of that size).
+  int repeat_final = 0;
   /// Newton tolerance of every solve but the last (the last uses the
   /// flow's newton_rtol).
   double intermediate_rtol = 1e-4;
@@ -115,10 +118,12 @@ struct SequencedSolve
 /// decides); the final level is solved to the flow's newton_rtol.
 /// @param[in] start The first mesh of an adaptive sequence / the
 /// scene's mesh (built by the caller; reused)
+/// @param[in] on_level Called after each level's solve (progress lines)
 SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& start,
                               const FlowParameters& flow,
                               const MeshSequenceParameters& sequence,
-                              const CaseSetup& setup);
+                              const CaseSetup& setup,
+                              const std::function<void(const MeshLevel&)>& on_level = {});
 
 /// @brief One more solve started from `from` on a new mesh (collective),
 /// to newton_rtol: the refined or coarsened mesh of a verification.

@@ -102,12 +102,13 @@ FlowParameters read_flow_parameters(Scene& s)
                           == "mixed"
                       ? Formulation::mixed
                       : Formulation::primal;
-  p.linearization = s.choice("solver.linearization", "newton", {"newton", "primal_dual"})
-                            == "primal_dual"
-                        ? Linearization::primal_dual
-                        : Linearization::newton;
-  if (p.linearization == Linearization::primal_dual and p.formulation == Formulation::mixed)
-    s.fail("solver.linearization", "\"primal_dual\" needs solver.formulation = \"primal\"");
+  const std::string lin = s.choice("solver.linearization", "newton",
+                                   {"newton", "primal_dual", "auto"});
+  p.linearization = lin == "primal_dual" ? Linearization::primal_dual
+                    : lin == "auto"      ? Linearization::automatic
+                                         : Linearization::newton;
+  if (lin != "newton" and p.formulation == Formulation::mixed)
+    s.fail("solver.linearization", "\"" + lin + "\" needs solver.formulation = \"primal\"");
   p.primal_dual_switch = s.number("solver.primal_dual_switch", p.primal_dual_switch,
                                   Range{0.0, 1.0, true, true, ""});
   p.newton_max_iterations = int(s.integer(
@@ -158,6 +159,7 @@ MeshSequenceParameters read_mesh_sequence(Scene& s, const DomainSpec& domain)
   q.adapt_cycles = int(s.integer("adaptivity.cycles", 0, Range::between(0, 12)));
   q.target_unknowns = s.integer("adaptivity.target_unknowns", 0,
                                 Range::between(0, 20000000));
+  q.repeat_final = int(s.integer("adaptivity.repeat_final", 0, Range::between(0, 12)));
   q.intermediate_rtol = s.number("adaptivity.intermediate_rtol", q.intermediate_rtol,
                                  Range{0.0, 0.1, false, true, ""});
   q.sizes.exponent = s.number("adaptivity.exponent", q.sizes.exponent,
@@ -173,6 +175,9 @@ MeshSequenceParameters read_mesh_sequence(Scene& s, const DomainSpec& domain)
   if (q.adapt_cycles > 0 and domain.kind != "tank")
     s.fail("adaptivity.cycles", "adaptive meshes need domain.kind = \"tank\" (got \""
                                     + domain.kind + "\"); use coarse_levels instead");
+  if (q.repeat_final >= std::max(q.adapt_cycles, 1))
+    s.fail("adaptivity.repeat_final", "must be smaller than adaptivity.cycles = "
+                                          + std::to_string(q.adapt_cycles));
   if (q.adapt_cycles == 0 and q.target_unknowns > 0)
     s.fail("adaptivity.target_unknowns", "needs adaptivity.cycles >= 1");
   if (domain.kind == "tank")
