@@ -13,6 +13,11 @@ target_compile_definitions(test_flow PRIVATE
 add_executable(test_flotation test_main.cpp test_flotation.cpp)
 target_link_libraries(test_flotation PRIVATE liquepipe_core Catch2::Catch2)
 
+add_executable(test_adaptivity test_main.cpp test_adaptivity.cpp)
+target_link_libraries(test_adaptivity PRIVATE liquepipe_core Catch2::Catch2)
+target_compile_definitions(test_adaptivity PRIVATE
+  LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 add_executable(test_dragging test_main.cpp test_dragging.cpp)
 target_link_libraries(test_dragging PRIVATE liquepipe_core Catch2::Catch2)
 
@@ -52,6 +57,14 @@ add_test(NAME rheology.fields COMMAND test_flow "[rheology]")
 add_test(NAME flow.plastic_limit_full COMMAND test_flow "[plastic]")
 set_tests_properties(flow.plastic_limit_full PROPERTIES LABELS full
   ENVIRONMENT "LIQUEPIPE_FULL=1")
+# Meshes where the error is, Newton that starts close (issue 9)
+add_test(NAME flow.adaptivity COMMAND test_adaptivity "[adaptivity]")
+add_test(NAME flow.verify
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_verify.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/drag/plastic_limit.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/verify)
+set_tests_properties(flow.verify PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME flow.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"

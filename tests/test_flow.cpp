@@ -1,6 +1,7 @@
 // liquepipe — verification of the regularised Bingham Stokes solver.
 #include <consolidation/Reconsolidation1D.h>
 #include <flow/BinghamStokes.h>
+#include <flow/MeshAdaptation.h>
 #include <io/ConsolidationScene.h>
 #include <rheology/EnhancedBingham.h>
 #include <io/FlowScene.h>
@@ -114,37 +115,56 @@ TEST_CASE("Plastic limit: rough pipe at high Bingham number approaches "
           "Randolph & Houlsby (1984)",
           "[flow][plastic]")
 {
-  // The shipped scene (40k unknowns) in CI; ctest -L full refines it twice
-  // (256 edges on the pipe, far size halved: 155k unknowns).
-  Setup s = read("plastic_limit.toml");
+  // The shipped scene as `drag` runs it (an adaptive mesh sequence to about
+  // 20 k unknowns) in CI; ctest -L full asks the sequence for 4x the
+  // unknowns.
+  io::Scene scene = io::Scene::from_file(demos + "plastic_limit.toml");
+  Setup s;
+  s.domain = io::read_domain(scene);
+  s.flow = io::read_flow_parameters(scene);
+  s.fluid = io::read_fluid(scene);
+  s.speed = scene.numbers("drag.speeds", std::nullopt, io::Range{})[0];
+  s.bingham = scene.numbers("drag.bingham_numbers", std::vector<double>{}, io::Range{});
+  MeshSequenceParameters sequence = io::read_mesh_sequence(scene, s.domain);
   const bool full = std::getenv("LIQUEPIPE_FULL") != nullptr;
   if (full)
   {
-    s.domain.tank.pipe_segments *= 2;
-    s.domain.tank.far_size /= 2;
+    sequence.adapt_cycles += 2;
+    sequence.target_unknowns *= 4;
   }
-  meshing::Domain d = io::build_domain(MPI_COMM_SELF, s.domain);
-  BinghamStokes flow(d, s.flow);
   const double D = s.domain.pipe_diameter(), U = s.speed, eta = s.fluid.viscosity;
   const double Bi = s.bingham.at(0);
   REQUIRE(Bi >= 1000);
   const double tau_y = Bi * eta * U / D;
-  flow.set_uniform_rheology(eta, tau_y);
-  flow.set_pipe_velocity({U, 0});
-  const FlowSolveStats st = flow.solve(); // cold start: continuation
-  REQUIRE(st.converged);
+  const CaseSetup setup = [&](BinghamStokes& f)
+  {
+    f.set_uniform_rheology(eta, tau_y);
+    f.set_pipe_velocity({U, 0});
+    f.set_regularization_parameter(s.flow.regularization_parameter);
+  };
+  const MeshBuilder build = [&](double factor, const SizeMap* map)
+  { return io::build_domain(MPI_COMM_SELF, s.domain, factor, map); };
+  SequencedSolve result = solve_sequence(
+      build, io::build_domain(MPI_COMM_SELF, s.domain), s.flow, sequence, setup);
+  REQUIRE(result.converged);
+  BinghamStokes& flow = *result.flow;
   const PipeForce F = flow.pipe_force();
   const double N = -F.reaction[0] / (tau_y * D);
   const double limit = 2 * std::numbers::pi + 4 * std::sqrt(2.0);
-  std::printf("plastic limit (%s mesh, %lld unknowns, Bi = %g, m = %g s): "
-              "F/(tau_y D) = %.4f (traction %.4f), Randolph & Houlsby %.4f, "
-              "difference %+.2f %% (tol 3 %%); %d Newton iterations in %d "
-              "stages, %.1f s\n",
-              full ? "refined" : "shipped", (long long)flow.num_dofs(), Bi,
-              s.flow.regularization_parameter, N,
-              -F.traction[0] / (tau_y * D), limit, 100 * (N / limit - 1),
-              st.newton_iterations, st.stages, st.seconds);
-  CHECK(std::abs(N / limit - 1) <= 0.03);
+  // The drag converged in the mesh at m U/D = 100, Bi = 1e4 (test_adaptivity.cpp).
+  const double converged = 12.02;
+  std::printf("plastic limit (%s sequence, %zu meshes, %lld unknowns, Bi = %g, "
+              "m = %g s): F/(tau_y D) = %.4f (traction %.4f), Randolph & "
+              "Houlsby %.4f, difference %+.2f %% (tol 1 %%); vs the converged "
+              "%.2f %+.2f %%%s; %d Newton iterations, %d on the final mesh\n",
+              full ? "refined" : "shipped", result.levels.size(),
+              (long long)flow.num_dofs(), Bi, s.flow.regularization_parameter, N,
+              -F.traction[0] / (tau_y * D), limit, 100 * (N / limit - 1), converged,
+              100 * (N / converged - 1), full ? " (tol 0.3 %)" : "",
+              result.total_iterations(), result.levels.back().stats.newton_iterations);
+  CHECK(std::abs(N / limit - 1) <= 0.01);
+  if (full)
+    CHECK(std::abs(N / converged - 1) <= 0.003);
   // Work balance: the drag power equals the dissipation.
   CHECK(flow.dissipation() == Approx(-F.reaction[0] * U).epsilon(1e-6));
 }

@@ -29,43 +29,52 @@ struct VerifyEstimate
   double mesh_error = 0, regularization_error = 0, error = 0; ///< [N/m], F - F_converged
 };
 
-/// Convergence rate in unknowns assumed when the three meshes do not show
-/// one: measured on the uniform plastic-limit ladder (0.58 ... 0.69,
-/// demos/drag/README.md).
-constexpr double assumed_rate = 0.65;
+/// Convergence rates in unknowns assumed when the three meshes do not show
+/// one: measured on the plastic-limit drag (demos/drag/README.md), uniform
+/// meshes 0.58 ... 0.69, adaptive sequences about 1.7.
+constexpr double assumed_rate_uniform = 0.65;
+constexpr double assumed_rate_adaptive = 1.7;
+/// drag --verify sharpens the regularisation by this factor; its error is
+/// taken to fall like 1/m (Papanastasiou) or epsilon.
+constexpr double sharpening = 3;
 
-/// @brief Estimate the error of the force of `flow`: Richardson
-/// extrapolation in the unknowns from a coarser and a finer mesh (half and
-/// twice the unknowns: sizes x sqrt 2 of the scene's mesh, or adaptive
-/// sizes from this solution's indicator), with the rate observed from the
-/// three forces; plus the change under a 10x sharper regularisation,
-/// divided by 0.9 (the regularisation error falls like 1/m).
-template <typename DragOf>
+/// @brief Estimate the error of the force of `flow` (drag --verify):
+/// Richardson extrapolation in the unknowns through three meshes, with the
+/// rate they show (or the assumed one where they are not monotone), plus
+/// the change under a 3x sharper regularisation divided by 2/3 (the
+/// regularisation error falls like 1/m). Uniform meshes: the scene's
+/// sizes x sqrt 2 and / sqrt 2 (half and twice the unknowns). Adaptive
+/// sequences: the level before the final one, and one more adaptive cycle
+/// at twice the final unknowns.
+template <typename DragOf, typename Log>
 VerifyEstimate verify_force(BinghamStokes& flow, const meshing::Domain& domain,
-                            const MeshBuilder& build, bool adaptive,
+                            const MeshBuilder& build, const SequencedSolve& seq,
                             const MeshSequenceParameters& sequence,
                             const FlowParameters& params, const CaseSetup& setup,
-                            double regularization, DragOf drag_of)
+                            double regularization, DragOf drag_of, Log log)
 {
   VerifyEstimate e;
+  const bool adaptive = sequence.adapt_cycles > 0;
   const double F0 = drag_of(flow.pipe_force().reaction);
   const double N0 = double(flow.num_dofs());
   double F[2], N[2];
-  std::vector<double> eta;
-  std::int64_t cells = 0;
-  if (adaptive)
-  {
-    eta = flow.cell_error_indicator();
-    cells = std::int64_t(eta.size());
-    MPI_Allreduce(MPI_IN_PLACE, &cells, 1, MPI_INT64_T, MPI_SUM, domain.mesh->comm());
-  }
   for (int i = 0; i < 2; ++i)
   {
+    if (adaptive and i == 0)
+    {
+      const MeshLevel& before = seq.levels.at(seq.levels.size() - 2);
+      F[0] = drag_of(before.reaction);
+      N[0] = double(before.unknowns);
+      continue;
+    }
     meshing::Domain d;
     if (adaptive)
     {
-      SizeMap map = size_map(*domain.mesh, eta, i == 0 ? cells / 2 : 2 * cells,
-                             domain.pipe_centre, domain.pipe_radius, sequence.sizes);
+      std::vector<double> eta = flow.cell_error_indicator();
+      std::int64_t cells = std::int64_t(eta.size());
+      MPI_Allreduce(MPI_IN_PLACE, &cells, 1, MPI_INT64_T, MPI_SUM, domain.mesh->comm());
+      SizeMap map = size_map(*domain.mesh, eta, 2 * cells, domain.pipe_centre,
+                             domain.pipe_radius, sequence.sizes);
       d = build(1.0, &map);
     }
     else
@@ -78,6 +87,10 @@ VerifyEstimate verify_force(BinghamStokes& flow, const meshing::Domain& domain,
       throw std::runtime_error("drag --verify: the solve on the "
                                + std::string(i == 0 ? "coarser" : "finer")
                                + " mesh did not converge: " + level.stats.message);
+    log(fmt::format("verify: {} mesh, {} unknowns: F_drag = {:.6g} N/m ({} Newton "
+                    "iterations, {:.2f} s)",
+                    i == 0 ? "coarser" : "finer", level.unknowns, F[i],
+                    level.stats.newton_iterations, level.stats.seconds));
   }
   e.F_coarser = F[0];
   e.F_finer = F[1];
@@ -89,7 +102,7 @@ VerifyEstimate verify_force(BinghamStokes& flow, const meshing::Domain& domain,
   const double d1 = F[0] - F0, d2 = F0 - F[1];
   auto ratio = [&](double q)
   { return (std::pow(N[0], -q) - std::pow(N0, -q)) / (std::pow(N0, -q) - std::pow(N[1], -q)); };
-  double q = assumed_rate;
+  double q = adaptive ? assumed_rate_adaptive : assumed_rate_uniform;
   if (d1 * d2 > 0 and N[0] < N0 and N0 < N[1])
   {
     const double target = d1 / d2;
@@ -109,9 +122,11 @@ VerifyEstimate verify_force(BinghamStokes& flow, const meshing::Domain& domain,
   e.mesh_error = d2 * std::pow(N0, -q) / (std::pow(N0, -q) - std::pow(N[1], -q));
 
   // Sharper regularisation on this mesh, warm, then back.
+  // 3x: a warm Newton solve takes it in one step (10x needs continuation:
+  // measured 138 iterations on the plastic limit, against 12 for 3x).
   e.sharper = params.regularization == Regularization::papanastasiou
-                  ? 10 * regularization
-                  : regularization / 10;
+                  ? sharpening * regularization
+                  : regularization / sharpening;
   flow.checkpoint();
   flow.set_regularization_parameter(e.sharper);
   FlowSolveStats st = flow.solve();
@@ -119,9 +134,12 @@ VerifyEstimate verify_force(BinghamStokes& flow, const meshing::Domain& domain,
     throw std::runtime_error("drag --verify: the solve with the sharper "
                              "regularisation did not converge: " + st.message);
   e.F_sharper = drag_of(flow.pipe_force().reaction);
+  log(fmt::format("verify: regularisation {:.4g}: F_drag = {:.6g} N/m ({} Newton "
+                  "iterations, {:.2f} s)",
+                  e.sharper, e.F_sharper, st.newton_iterations, st.seconds));
   flow.restore_checkpoint();
   flow.set_regularization_parameter(regularization);
-  e.regularization_error = (F0 - e.F_sharper) / 0.9;
+  e.regularization_error = (F0 - e.F_sharper) / (1 - 1 / sharpening);
   e.error = e.mesh_error + e.regularization_error;
   return e;
 }
@@ -339,9 +357,9 @@ int drag(MPI_Comm comm, const CommonOptions& options)
     if (options.verify)
     {
       const auto t_verify = clock::now();
-      VerifyEstimate e = verify_force(*flow, seq.domain.mesh ? seq.domain : domain,
-                                      build, sequence.adapt_cycles > 0, sequence, params,
-                                      setup, c.reg, drag_of);
+      VerifyEstimate e = verify_force(
+          *flow, seq.domain.mesh ? seq.domain : domain, build, seq, sequence, params,
+          setup, c.reg, drag_of, [&](const std::string& m) { log->info("  case {} {}", k + 1, m); });
       const double rel = std::abs(e.error) / std::abs(F_drag);
       const bool ok = rel <= options.verify_tolerance;
       verify_table->row({double(k + 1), c.U, Bi, F_drag, double(flow->num_dofs()),

@@ -34,7 +34,7 @@ int main(int argc, char* argv[])
   add_common(drag);
   drag->add_flag("--verify", opts.verify,
                  "estimate each force's error: reruns on a coarser and a finer "
-                 "mesh and with a 10x sharper regularisation (verify.csv)");
+                 "mesh and with a 3x sharper regularisation (verify.csv)");
   drag->add_option("--verify-tolerance", opts.verify_tolerance,
                    "warn when the estimated relative error exceeds this "
                    "(default 0.01)")

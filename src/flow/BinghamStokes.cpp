@@ -451,6 +451,11 @@ void BinghamStokes::set_regularization_parameter(double value)
 {
   if (!(value > 0))
     throw std::invalid_argument("regularization parameter must be > 0");
+  // A converged state re-solved at another regularisation is, like a state
+  // from another mesh, a start the exact linearisation handles badly
+  // (measured: 245 iterations for 3x sharper on the plastic limit).
+  if (_has_solution and value != _current)
+    _transferred = true;
   _target = value;
 }
 
@@ -723,8 +728,14 @@ FlowSolveStats BinghamStokes::solve()
   for (double t : _yield_stress->x()->array())
     tau_max = std::max(tau_max, t);
   MPI_Allreduce(MPI_IN_PLACE, &tau_max, 1, MPI_DOUBLE, MPI_MAX, _comm);
-  // Straight to the target first (cold or warm start).
-  if (_p.direct_first or !_p.continuation or tau_max == 0)
+  // Straight to the target first (cold or warm start), unless a converged
+  // state is to be sharpened by more than 3x (drag --verify, sweeps in m):
+  // then continuation from that state (measured: 192 iterations with a
+  // failed direct attempt for 10x on the plastic limit).
+  const double s_now = sharpness_of(_current);
+  const bool sharpen = _has_solution and _p.continuation and tau_max > 0
+                       and s_target > 3 * s_now;
+  if ((_p.direct_first or !_p.continuation or tau_max == 0) and !sharpen)
   {
     set_sharpness(s_target);
     initialize_plastic_stress();
@@ -760,8 +771,11 @@ FlowSolveStats BinghamStokes::solve()
   double s = std::min(s_target, _p.continuation_start / gamma_ref);
   if (warm)
     s = std::max(s, s_target / 100);
+  if (sharpen)
+    s = std::min(s_target, s_now * _p.continuation_factor);
   double factor = _p.continuation_factor;
-  double s_done = 0, s_before = 0; // sharpness of the last two converged stages
+  // sharpness of the last two converged stages (a sharpened state counts)
+  double s_done = sharpen ? s_now : 0, s_before = 0;
   auto older = std::make_shared<Function<T>>(_W); // solution at s_before
   while (stats.stages < _p.continuation_max_stages)
   {
