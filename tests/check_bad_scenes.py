@@ -55,6 +55,18 @@ def main():
          ["domain.far_size", "0", "> 0"]),
         ("non_numeric", mutate(good, "m", 'm = "large"'),
          ["regularization.m", '"large"', "not a number"]),
+        ("unknown_linearization",
+         mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nlinearization = "quasi"'),
+         ["solver.linearization", '"quasi"', '"primal_dual"', '"auto"']),
+        ("sequencing_and_adaptivity",
+         good + "\n[adaptivity]\ncycles = 2\ncoarse_levels = 1\n",
+         ["adaptivity.coarse_levels", "cannot be combined", "adaptivity.cycles"]),
+        ("target_without_cycles", good + "\n[adaptivity]\ntarget_unknowns = 5000\n",
+         ["adaptivity.target_unknowns", "needs adaptivity.cycles"]),
+        ("too_many_cycles", good + "\n[adaptivity]\ncycles = 40\n",
+         ["adaptivity.cycles", "40", "[0, 12]"]),
+        ("repeat_all_cycles", good + "\n[adaptivity]\ncycles = 2\nrepeat_final = 2\n",
+         ["adaptivity.repeat_final", "smaller than adaptivity.cycles"]),
     ]
     consolidate_cases = lambda: [
         ("missing_key", mutate(good, "layer_thickness", ""),
