@@ -64,7 +64,7 @@ def main():
         ("target_without_cycles", good + "\n[adaptivity]\ntarget_unknowns = 5000\n",
          ["adaptivity.target_unknowns", "needs adaptivity.cycles"]),
         ("too_many_cycles", good + "\n[adaptivity]\ncycles = 40\n",
-         ["adaptivity.cycles", "40", "[0, 12]"]),
+         ["adaptivity.cycles", "40", "0 <= cycles <= 12"]),
         ("repeat_all_cycles", good + "\n[adaptivity]\ncycles = 2\nrepeat_final = 2\n",
          ["adaptivity.repeat_final", "smaller than adaptivity.cycles"]),
     ]

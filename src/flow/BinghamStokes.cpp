@@ -16,6 +16,7 @@
 
 #include <basix/finite-element.h>
 #include <dolfinx/common/IndexMap.h>
+#include <dolfinx/common/MPI.h>
 #include <dolfinx/fem/Constant.h>
 #include <dolfinx/fem/DirichletBC.h>
 #include <dolfinx/fem/Expression.h>
@@ -672,7 +673,8 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
         _system->set_jacobian(_J);
       }
     }
-    if (std::getenv("LIQUEPIPE_NEWTON_TRACE"))
+    // A diagnostic for convergence studies (demos/drag/README.md).
+    if (std::getenv("LIQUEPIPE_NEWTON_TRACE") and dolfinx::MPI::rank(_comm) == 0)
       std::fprintf(stderr, "newton it %d: |r| %.3e -> %.3e, step %.4g, |du|/|u| %.2e\n", it, r,
                    r_new, a, global[0] / std::max(global[1], 1e-300));
     r = r_new;
