@@ -65,6 +65,11 @@ add_test(NAME flow.verify
           --scene ${PROJECT_SOURCE_DIR}/demos/drag/plastic_limit.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/verify)
 set_tests_properties(flow.verify PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+add_test(NAME flotation.verify
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_verify.py --mode run
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/verify_run)
 add_test(NAME flow.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"

@@ -13,7 +13,12 @@
    at Bi = 1e4 (about 0.6 %), which no refinement reveals: an estimator
    passing that check would be wrong (the ratio is printed).
 
+3. `run --verify` (--mode run, on pipe 3 to 2 s): verify.csv holds a
+   finite estimate from a finer mesh (more unknowns) and a 3x sharper
+   regularisation, and the run's own pipe.csv is kept.
+
 Usage: check_verify.py --liquepipe BIN --scene demos/drag/plastic_limit.toml --work DIR
+       check_verify.py --mode run --liquepipe BIN --scene demos/flotation/pipe3.toml --work DIR
 """
 import argparse
 import csv
@@ -52,7 +57,10 @@ def main():
     ap.add_argument("--liquepipe", required=True)
     ap.add_argument("--scene", required=True)
     ap.add_argument("--work", required=True)
+    ap.add_argument("--mode", choices=["drag", "run"], default="drag")
     a = ap.parse_args()
+    if a.mode == "run":
+        return check_run(a)
     base = open(a.scene).read()
     # tau_y D = Bi eta U for the scene's single Bingham number and speed.
     scene = tomllib.loads(base)
@@ -86,6 +94,33 @@ def main():
     for f in failures:
         print("FAIL:", f)
     return 1 if failures else 0
+
+
+def check_run(a):
+    os.makedirs(a.work, exist_ok=True)
+    path = os.path.join(a.work, "short.toml")
+    with open(path, "w") as f:
+        f.write(apply_overrides(open(a.scene).read(),
+                                ["time.end_time=2.0", "output.xdmf=false"]))
+    out = os.path.join(a.work, "short")
+    p = subprocess.run([a.liquepipe, "run", path, "--out", out, "--no-plots", "--verify"],
+                       capture_output=True, text=True,
+                       env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+    if p.returncode != 0:
+        print(p.stdout[-3000:], p.stderr[-3000:])
+        return 1
+    r = list(csv.DictReader(open(os.path.join(out, "verify.csv"))))[0]
+    rows = list(csv.DictReader(open(os.path.join(out, "pipe.csv"))))
+    e = float(r["relative_error_estimate"])
+    print(f"run --verify: w = {1e3 * float(r['value']):.4f} mm on {r['unknowns']} unknowns, "
+          f"finer {1e3 * float(r['value_finer']):.4f} mm on {r['unknowns_finer']}, sharper "
+          f"{1e3 * float(r['value_sharper']):.4f} mm; estimate {100 * e:.3f} %; "
+          f"{len(rows)} steps in pipe.csv")
+    ok = (math.isfinite(e) and e > 0 and float(r["unknowns_finer"]) > float(r["unknowns"])
+          and len(rows) > 0 and "verify:" in p.stdout + p.stderr)
+    if not ok:
+        print("FAIL: verify.csv incomplete or not finite")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

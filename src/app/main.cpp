@@ -43,6 +43,13 @@ int main(int argc, char* argv[])
       "run", "coupled pipe flotation in re-consolidating liquefied sand "
              "(rigid pipe, Bingham flow, ALE mesh)");
   add_common(run);
+  run->add_flag("--verify", opts.verify,
+                "estimate the error of the result (w at the end, or the final drag "
+                "force): reruns on a finer mesh and with a 3x sharper regularisation "
+                "(verify.csv)");
+  run->add_option("--verify-tolerance", opts.verify_tolerance,
+                  "warn when the estimated relative error exceeds this (default 0.01)")
+      ->check(CLI::Range(1e-6, 1.0));
 
   try
   {

@@ -218,6 +218,81 @@ int run(MPI_Comm comm, const CommonOptions& options)
   if (file)
     file->close();
 
+  // --verify: the same scene on a finer mesh and with a sharper
+  // regularisation; the estimated error of the result (w at the end, or the
+  // final drag force) goes to verify.csv and the log. A failed rerun is
+  // reported, never costs the results of the run itself.
+  if (options.verify and failure.empty())
+  {
+    const auto t_verify = clock::now();
+    const double Q = dragging ? rec.F_drag : sim.pipe().displacement()[1];
+    const char* what = dragging ? "final drag force [N/m]" : "final displacement w [m]";
+    auto rerun = [&](io::RunSpec s, const std::string& label, std::int64_t& n)
+    {
+      const auto t0 = clock::now();
+      PipeSoilInteraction v(comm, s.tank, s.flow, s.rheology, s.pipe, s.consolidation,
+                            s.motion, s.interaction);
+      n = v.flow().num_dofs();
+      StepRecord last;
+      while (!v.finished())
+        last = v.step();
+      const double q = dragging ? last.F_drag : v.pipe().displacement()[1];
+      log->info("verify: {}: {} unknowns, {} = {:.6g} ({:.1f} s)", label, n, what, q,
+                seconds_since(t0));
+      return q;
+    };
+    try
+    {
+      io::RunSpec finer = spec;
+      finer.tank.pipe_segments
+          = std::max(8, 4 * int(std::lround(spec.tank.pipe_segments * std::sqrt(2.0) / 4)));
+      finer.tank.far_size /= std::sqrt(2.0);
+      io::RunSpec sharper = spec;
+      const bool pap = spec.flow.regularization == Regularization::papanastasiou;
+      sharper.flow.regularization_parameter
+          = pap ? 3 * spec.flow.regularization_parameter
+                : spec.flow.regularization_parameter / 3;
+      std::int64_t n_finer = 0, n_sharper = 0;
+      const double Q_finer = rerun(finer, fmt::format("mesh with {} pipe edges",
+                                                      finer.tank.pipe_segments),
+                                   n_finer);
+      const double Q_sharper = rerun(sharper, fmt::format("regularisation {:.4g}",
+                                                          sharper.flow.regularization_parameter),
+                                     n_sharper);
+      // Two meshes only: an assumed first-order rate in the unknowns (the
+      // refined mesh has about twice as many), error = 2 (Q - Q_finer);
+      // regularisation error ~ 1/m: (Q - Q_sharper)/(1 - 1/3).
+      const double ratio = double(n_finer) / double(unknowns);
+      const double mesh_error = (Q - Q_finer) / (1 - 1 / ratio);
+      const double regularization_error = (Q - Q_sharper) / (1 - 1.0 / 3);
+      const double error = mesh_error + regularization_error;
+      const double rel = std::abs(error) / std::max(std::abs(Q), 1e-300);
+      const bool ok = rel <= options.verify_tolerance;
+      io::CsvWriter table(comm, results.staged("verify.csv"),
+                          {"value", "unknowns", "value_finer", "unknowns_finer",
+                           "value_sharper", "regularization_sharper", "mesh_error",
+                           "regularization_error", "error_estimate",
+                           "relative_error_estimate", "tolerance", "within_tolerance",
+                           "wall_time"});
+      table.row({Q, double(unknowns), Q_finer, double(n_finer), Q_sharper,
+                 sharper.flow.regularization_parameter, mesh_error,
+                 regularization_error, error, rel, options.verify_tolerance,
+                 double(ok), seconds_since(t_verify)});
+      log->info("verify: {} = {:.6g}, estimated error {:+.3g} ({:.2g} %: mesh {:+.3g}, "
+                "regularisation {:+.3g})",
+                what, Q, error, 100 * rel, mesh_error, regularization_error);
+      if (!ok)
+        log->warn("verify: the estimated error {:.2g} % exceeds the tolerance {:.2g} %: "
+                  "refine the mesh (domain.pipe_segments, domain.far_size) or sharpen "
+                  "the regularisation",
+                  100 * rel, 100 * options.verify_tolerance);
+    }
+    catch (const std::exception& e)
+    {
+      log->warn("verify: a rerun failed ({}); the run's own results are kept", e.what());
+    }
+  }
+
   const double wall = seconds_since(t_start);
   std::ostringstream summary;
   summary << "# liquepipe run summary (SI units)\n"
