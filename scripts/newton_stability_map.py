@@ -45,7 +45,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 from plotting import plt, save  # noqa: E402  (Agg backend, atomic PNGs)
-from scene_edit import apply_overrides, run_command  # noqa: E402
+from scene_edit import apply_overrides, run_command, write_csv  # noqa: E402
 
 # name in the CSV -> (panel title, [solver] overrides)
 STRATEGIES = {
@@ -112,15 +112,6 @@ def run_one(a, base, D, U, strategy, Bi, m):
     elif not row["message"]:
         row["message"] = "converged = 0"
     return row
-
-
-def write_csv(rows, path):
-    tmp = path + ".part"
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, path)
 
 
 def read_csv(path):
@@ -279,7 +270,7 @@ def main():
                 print(f"[{k + 1}/{len(jobs)}] {r['strategy']:12s} Bi = {r['Bi']:<6g} "
                       f"m U/D = {r['m_UD']:<6g} {status}, {r['wall_time']} s", flush=True)
         total = time.perf_counter() - t0
-        write_csv(rows, a.csv)
+        write_csv(rows, a.csv, FIELDS)
         unknowns = sorted({r["unknowns"] for r in rows if r["unknowns"] != ""})
         print(f"\n{len(rows)} runs in {total:.0f} s wall ({a.jobs} at a time), "
               f"unknowns {unknowns}; {a.csv}")

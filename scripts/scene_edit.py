@@ -76,6 +76,19 @@ def run_scene(liquepipe, scene, work, name, sets=(), np=1, command="run", check=
     return rows, summary, wall
 
 
+def write_csv(rows, path, fields):
+    """Write dict ROWS with columns FIELDS to PATH atomically (a partial file
+    never replaces a complete one)."""
+    import csv
+    import os
+    tmp = path + ".part"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields)
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
 def interpolate(t, F, x):
     """F(x) from samples (t, F), linear, held constant outside."""
     import bisect

@@ -32,7 +32,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scene_edit import run_scene  # noqa: E402
+from scene_edit import run_scene, write_csv  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 DRAG = os.path.join(ROOT, "demos", "drag")
@@ -149,11 +149,7 @@ def run_all(a):
                          reference=PIPE3_W30, error=err, wall=wall, shipped=int(shipped)))
         print(f"pipe3 {method:30s} {label:10s} w(30 s) = {1e3 * w30:.4f} mm error "
               f"{100 * err:.3f} % wall {wall:.2f} s", flush=True)
-    with open(a.csv + ".tmp", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(a.csv + ".tmp", a.csv)
+    write_csv(rows, a.csv, list(rows[0].keys()))
     return rows
 
 

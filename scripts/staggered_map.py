@@ -27,7 +27,7 @@ import tomllib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from plotting import plt, save  # noqa: E402  (Agg backend, atomic PNGs)
-from scene_edit import override, run_command  # noqa: E402
+from scene_edit import override, run_command, write_csv  # noqa: E402
 
 FIELDS = ["mass_factor", "M", "dt", "K", "c", "G", "c_over_G", "staggered",
           "staggered_iterations", "staggered_exit", "implicit", "implicit_newton_iterations",
@@ -76,15 +76,6 @@ def print_table(rows, masses, steps, cell, header="mass / HDPE"):
     print("|---|" + "---|" * len(steps))
     for mf in masses:
         print(f"| {mf:g} | " + " | ".join(cell(by[(mf, dt)]) for dt in steps) + " |", flush=True)
-
-
-def write_csv(rows, path):
-    tmp = path + ".part"
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, path)
 
 
 def plot(rows, png, hdpe_mass):
@@ -229,7 +220,7 @@ def main():
                         r["implicit"] = "failed"
                 rows.append(r)
             print(f"| {mf:g} | " + " | ".join(cells) + " |", flush=True)
-        write_csv(rows, a.csv)
+        write_csv(rows, a.csv, FIELDS)
     if any(r["implicit"] for r in rows):
         print("\nimplicit (bordered Newton) coupling, same cells:\n")
         print_table(rows, masses, steps, implicit_cell)
