@@ -188,10 +188,11 @@ std::vector<int> add_circle(int c, double cx, double cy, double r, int n_edges)
   return add_arcs(c, cx, cy, r, -pi / 2, 3 * pi / 2, n_edges, p, p);
 }
 
-/// @brief Background size field: `size_min` on `curves`, growing linearly
-/// with distance to `size_max` at `dist_max`, constant beyond.
-void set_size_field(const std::vector<int>& curves, double size_min,
-                    double size_max, double dist_max, int samples_per_curve)
+/// @brief A gmsh field: `size_min` up to `dist_min` from `curves`, growing
+/// linearly with distance to `size_max` at `dist_max`, constant beyond.
+/// @return the field's tag
+int add_grading(const std::vector<int>& curves, double size_min, double size_max,
+                double dist_min, double dist_max, int samples_per_curve)
 {
   namespace field = gmsh::model::mesh::field;
   const int dist = field::add("Distance");
@@ -205,16 +206,29 @@ void set_size_field(const std::vector<int>& curves, double size_min,
   field::setNumber(thr, "InField", dist);
   field::setNumber(thr, "SizeMin", size_min);
   field::setNumber(thr, "SizeMax", size_max);
-  field::setNumber(thr, "DistMin", 0.0);
+  field::setNumber(thr, "DistMin", dist_min);
   field::setNumber(thr, "DistMax", dist_max);
-  field::setAsBackgroundMesh(thr);
+  return thr;
+}
 
-  // Only the field decides sizes (the transfinite pipe curves are
-  // prescribed separately): no sizes from points, curvature or from
-  // boundary extension, which would override the grading.
+/// @brief Only the background field decides sizes (the transfinite pipe
+/// curves are prescribed separately): no sizes from points, curvature or
+/// from boundary extension, which would override the grading.
+void sizes_from_background_only()
+{
   gmsh::option::setNumber("Mesh.MeshSizeExtendFromBoundary", 0);
   gmsh::option::setNumber("Mesh.MeshSizeFromPoints", 0);
   gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 0);
+}
+
+/// @brief Background size field: `size_min` on `curves`, growing linearly
+/// with distance to `size_max` at `dist_max`, constant beyond.
+void set_size_field(const std::vector<int>& curves, double size_min,
+                    double size_max, double dist_max, int samples_per_curve)
+{
+  gmsh::model::mesh::field::setAsBackgroundMesh(
+      add_grading(curves, size_min, size_max, 0.0, dist_max, samples_per_curve));
+  sizes_from_background_only();
 }
 
 /// @brief Background size from a size map (adaptive meshing): the minimum
@@ -237,23 +251,12 @@ void set_size_map(const std::vector<double>& map, const std::vector<int>& pipe_c
   const int post = field::add("PostView");
   field::setNumber(post, "ViewTag", view);
 
-  const int dist = field::add("Distance");
-  field::setNumbers(dist, "CurvesList",
-                    std::vector<double>(pipe_curves.begin(), pipe_curves.end()));
-  field::setNumber(dist, "NumPointsPerCurve", samples_per_curve);
-  const int thr = field::add("Threshold");
-  field::setNumber(thr, "InField", dist);
-  field::setNumber(thr, "SizeMin", h_pipe);
-  field::setNumber(thr, "SizeMax", size_max);
-  field::setNumber(thr, "DistMin", 0.5 * h_pipe);
-  field::setNumber(thr, "DistMax", 4 * h_pipe);
-
+  const int thr = add_grading(pipe_curves, h_pipe, size_max, 0.5 * h_pipe,
+                              4 * h_pipe, samples_per_curve);
   const int min = field::add("Min");
   field::setNumbers(min, "FieldsList", {double(post), double(thr)});
   field::setAsBackgroundMesh(min);
-  gmsh::option::setNumber("Mesh.MeshSizeExtendFromBoundary", 0);
-  gmsh::option::setNumber("Mesh.MeshSizeFromPoints", 0);
-  gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 0);
+  sizes_from_background_only();
 }
 
 /// @brief Generate the 2D mesh of the current gmsh model and convert it to

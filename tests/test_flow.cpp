@@ -28,6 +28,7 @@ struct Setup
   io::FluidSpec fluid;
   double speed;
   std::vector<double> bingham;
+  MeshSequenceParameters sequence; ///< [adaptivity]
 };
 
 Setup read(const std::string& file)
@@ -39,6 +40,7 @@ Setup read(const std::string& file)
   r.fluid = io::read_fluid(s);
   r.speed = s.numbers("drag.speeds", std::nullopt, io::Range{})[0];
   r.bingham = s.numbers("drag.bingham_numbers", std::vector<double>{}, io::Range{});
+  r.sequence = io::read_mesh_sequence(s, r.domain);
   return r;
 }
 
@@ -118,14 +120,8 @@ TEST_CASE("Plastic limit: rough pipe at high Bingham number approaches "
   // The shipped scene as `drag` runs it (an adaptive mesh sequence to about
   // 20 k unknowns) in CI; ctest -L full asks the sequence for 4x the
   // unknowns.
-  io::Scene scene = io::Scene::from_file(demos + "plastic_limit.toml");
-  Setup s;
-  s.domain = io::read_domain(scene);
-  s.flow = io::read_flow_parameters(scene);
-  s.fluid = io::read_fluid(scene);
-  s.speed = scene.numbers("drag.speeds", std::nullopt, io::Range{})[0];
-  s.bingham = scene.numbers("drag.bingham_numbers", std::vector<double>{}, io::Range{});
-  MeshSequenceParameters sequence = io::read_mesh_sequence(scene, s.domain);
+  Setup s = read("plastic_limit.toml");
+  MeshSequenceParameters sequence = s.sequence;
   const bool full = std::getenv("LIQUEPIPE_FULL") != nullptr;
   if (full)
   {
