@@ -259,13 +259,16 @@ int drag(MPI_Comm comm, const CommonOptions& options)
             "regularization_error", "error_estimate", "relative_error_estimate",
             "F_drag_extrapolated", "tolerance", "within_tolerance", "wall_time"});
   std::unique_ptr<dolfinx::io::XDMFFile> file;
-  if (xdmf)
+  // One file for all cases on the scene's mesh. Adapted meshes differ per
+  // case, and dolfinx's XDMF functions refer to the file's mesh: one file
+  // per case then, fields.xdmf for the last (the one plot_drag.py draws),
+  // fields_case<k>.xdmf for the others.
+  const bool adapted = sequence.adapt_cycles > 0;
+  if (xdmf and !adapted)
   {
     file = std::make_unique<dolfinx::io::XDMFFile>(
         comm, results.staged("fields.xdmf"), "w");
-    // Adapted meshes differ per case: each field carries its own mesh then.
-    if (sequence.adapt_cycles == 0)
-      file->write_mesh(*domain.mesh);
+    file->write_mesh(*domain.mesh);
   }
 
   // Archimedes: the hydrostatic force on the (full) pipe, -rho A g.
@@ -353,6 +356,17 @@ int drag(MPI_Comm comm, const CommonOptions& options)
     if (file)
       for (auto& field : flow->output_fields())
         file->write_function(*field, double(k));
+    if (xdmf and adapted)
+    {
+      const std::string name = k + 1 == cases.size()
+                                   ? std::string("fields.xdmf")
+                                   : fmt::format("fields_case{}.xdmf", k + 1);
+      dolfinx::io::XDMFFile case_file(comm, results.staged(name), "w");
+      case_file.write_mesh(*flow->mesh());
+      for (auto& field : flow->output_fields())
+        case_file.write_function(*field, double(k));
+      case_file.close();
+    }
 
     if (options.verify)
     {
