@@ -11,9 +11,11 @@
 #include <limits>
 #include <numbers>
 
+#include <dolfinx/common/IndexMap.h>
 #include <dolfinx/fem/Function.h>
 #include <dolfinx/io/XDMFFile.h>
 #include <dolfinx/mesh/Mesh.h>
+#include <dolfinx/mesh/Topology.h>
 
 namespace liquepipe::app
 {
@@ -224,12 +226,16 @@ int drag(MPI_Comm comm, const CommonOptions& options)
   std::unique_ptr<BinghamStokes> shared_flow;
   if (!sequenced)
     shared_flow = std::make_unique<BinghamStokes>(domain, params);
-  const std::int64_t scene_unknowns
-      = shared_flow ? shared_flow->num_dofs() : BinghamStokes(domain, params).num_dofs();
-  log->info("{} mesh: D = {} m, {} unknowns (P2/P1), meshed in {:.2f} s; {} "
-            "case(s); output to {}",
-            domain_spec.kind, D, scene_unknowns, mesh_seconds, cases.size(),
-            dir.string());
+  // A sequence builds its solvers per mesh (their unknowns are logged per
+  // level): the scene's mesh is described by its cells, not by a solver
+  // set up only to count them.
+  const std::string size
+      = shared_flow
+            ? fmt::format("{} unknowns (P2/P1)", shared_flow->num_dofs())
+            : fmt::format("{} cells",
+                          domain.mesh->topology().index_map(2)->size_global());
+  log->info("{} mesh: D = {} m, {}, meshed in {:.2f} s; {} case(s); output to {}",
+            domain_spec.kind, D, size, mesh_seconds, cases.size(), dir.string());
   const MeshBuilder build = [&](double factor, const SizeMap* map)
   { return io::build_domain(comm, domain_spec, factor, map); };
 
