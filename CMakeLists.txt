@@ -18,7 +18,7 @@ find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 
 # --- UFL forms -> C (ffcx), one file per physics, generated into the build tree
 find_program(FFCX ffcx REQUIRED)
-set(LIQUEPIPE_FORMS consolidation bingham_stokes mesh_motion)
+set(LIQUEPIPE_FORMS consolidation bingham_stokes augmented_lagrangian mesh_motion)
 set(LIQUEPIPE_FORM_SOURCES "")
 foreach(form ${LIQUEPIPE_FORMS})
   add_custom_command(
@@ -40,7 +40,10 @@ add_library(liquepipe_core
   src/io/ConsolidationScene.cpp
   src/io/Results.cpp
   src/io/FlowScene.cpp
+  src/flow/FlowProblem.cpp
+  src/flow/FlowSolver.cpp
   src/flow/BinghamStokes.cpp
+  src/flow/AugmentedLagrangian.cpp
   src/flow/MeshAdaptation.cpp
   src/consolidation/ConsolidationHistory.cpp
   src/pipe/RigidPipe.cpp

@@ -40,6 +40,9 @@ def main():
                          "time refinement and the scene's own settings are within "
                          "--max-error of the reference")
     ap.add_argument("--max-error", type=float, default=0.01)
+    ap.add_argument("--check-arrest", action="store_true",
+                    help="with --check: the arrest time's successive differences "
+                         "must shrink too (exact-yield runs, whose arrest converges)")
     ap.add_argument("--no-reference", action="store_true")
     a = ap.parse_args()
     base = apply_overrides(open(a.scene).read(), a.set)
@@ -74,20 +77,28 @@ def main():
         if tol != tol0 or n0 not in a.mesh:
             runs.append(("time", n0, tol, run(n0, tol)))
     problems = []
+    quantities = [("final_displacement", "w(t_end)", 1e3, "mm")]
+    if a.check_arrest:
+        quantities.append(("arrest_time", "the arrest time", 1.0, "s"))
     if a.check:
-        for kind in ("mesh", "time"):
-            ws = [r[3]["final_displacement"] for r in runs if r[0] == kind or
-                  (kind == "time" and r[0] == "mesh" and r[1] == n0)]
-            if kind == "time":  # order by tolerance, coarse first
-                pairs = sorted(((r[2], r[3]["final_displacement"]) for r in runs
-                                if r[1] == n0 and (r[0] == "time" or r[2] == tol0)),
-                               reverse=True)
-                ws = [w for _, w in pairs]
-            diffs = [abs(b - c) for b, c in zip(ws, ws[1:])]
-            print(f"{kind} refinement: successive differences of w(t_end) "
-                  + ", ".join(f"{1e3 * d:.4f}" for d in diffs) + " mm", file=sys.stderr)
-            if any(d2 >= d1 for d1, d2 in zip(diffs, diffs[1:])):
-                problems.append(f"{kind}: differences do not shrink")
+        for key, label, scale, unit in quantities:
+            for kind in ("mesh", "time"):
+                ws = [r[3][key] for r in runs if r[0] == kind or
+                      (kind == "time" and r[0] == "mesh" and r[1] == n0)]
+                if kind == "time":  # order by tolerance, coarse first
+                    pairs = sorted(((r[2], r[3][key]) for r in runs
+                                    if r[1] == n0 and (r[0] == "time" or r[2] == tol0)),
+                                   reverse=True)
+                    ws = [w for _, w in pairs]
+                if key == "arrest_time" and any(w < 0 for w in ws):
+                    problems.append(f"{kind}: a run did not arrest")
+                    continue
+                diffs = [abs(b - c) for b, c in zip(ws, ws[1:])]
+                print(f"{kind} refinement: successive differences of {label} "
+                      + ", ".join(f"{scale * d:.4f}" for d in diffs) + f" {unit}",
+                      file=sys.stderr)
+                if any(d2 >= d1 for d1, d2 in zip(diffs, diffs[1:])):
+                    problems.append(f"{kind}: differences of {label} do not shrink")
     if a.no_reference:
         for pr in problems:
             print("FAIL:", pr)

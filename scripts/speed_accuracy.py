@@ -17,7 +17,11 @@ Panels:
 Methods: uniform meshes (exact Newton from rest; with mesh sequencing and
 the primal-dual linearisation), adaptive meshes (the error indicator and
 gmsh size maps; linearisation "auto"), each at m U/D = 100 and 1000, and
-the sqrt regularisation law.
+the sqrt regularisation law; and the exact yield stress (augmented
+Lagrangian, issue 10) on the uniform meshes and on the adaptive meshes of
+the regularised sequence. The pipe-3 rows of the exact method are measured
+against the exact-yield reference 20.8006 mm (128 pipe edges, step
+tolerance 1.25e-6 m), the regularised ones against theirs (m = 1e5 s).
 
 Usage: speed_accuracy.py [--liquepipe build/liquepipe] [--work results/speed_accuracy]
                          [--csv demos/drag/speed_accuracy.csv]
@@ -38,7 +42,9 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 DRAG = os.path.join(ROOT, "demos", "drag")
 LIMIT_CONVERGED = 12.02
 REFERENCE = {"plastic_limit": 12.02, "box40_bi100": 13.04, "box40_bi1000": 12.23}
-PIPE3_W30 = 20.8295e-3  # [m]
+PIPE3_W30 = 20.8295e-3  # [m], regularised (m = 1e5 s)
+PIPE3_W30_EXACT = 20.8006e-3  # [m], exact yield
+EXACT = ["solver.method=\"augmented_lagrangian\""]
 
 OFF = ["output.xdmf=false", "output.plots=false"]
 UNIFORM = ["adaptivity.cycles=0", "adaptivity.target_unknowns=0"]
@@ -74,6 +80,12 @@ def drag_cases(full):
                         adaptive(c, t) + ["regularization.law=\"sqrt\"",
                                           "regularization.epsilon=0.01",
                                           "DROP:regularization.m"], False))
+        for n, far in ladder:
+            out.append((scene, "exact yield (ALG2), uniform", f"{n} edges",
+                        uniform(n, far) + EXACT, False))
+        for c, t in steps:
+            out.append((scene, "exact yield (ALG2), adaptive mesh", f"{t}",
+                        adaptive(c, t) + EXACT, False))
         out.append((scene, "shipped", "shipped", [], True))
     return out
 
@@ -86,6 +98,8 @@ def pipe3_cases(full):
             out.append(("pipe3", f"uniform, linearisation {lin}", f"{n} edges",
                         [f"domain.pipe_segments={n}", f"solver.linearization=\"{lin}\""],
                         False))
+        out.append(("pipe3", "exact yield (ALG2)", f"{n} edges",
+                    [f"domain.pipe_segments={n}"] + EXACT, False))
     out.append(("pipe3", "shipped", "shipped", [], True))
     return out
 
@@ -143,10 +157,11 @@ def run_all(a):
             print(f"{name}: failed ({e})")
             continue
         w30 = min(table, key=lambda r: abs(r["t"] - 30.0))["w_y"]
-        err = abs(w30 / PIPE3_W30 - 1)
+        ref = PIPE3_W30_EXACT if "exact" in method else PIPE3_W30
+        err = abs(w30 / ref - 1)
         rows.append(dict(panel="pipe3", method=method, label=label, unknowns=0,
                          newton_iterations=0, final_newton_iterations=0, value=w30,
-                         reference=PIPE3_W30, error=err, wall=wall, shipped=int(shipped)))
+                         reference=ref, error=err, wall=wall, shipped=int(shipped)))
         print(f"pipe3 {method:30s} {label:10s} w(30 s) = {1e3 * w30:.4f} mm error "
               f"{100 * err:.3f} % wall {wall:.2f} s", flush=True)
     write_csv(rows, a.csv, list(rows[0].keys()))

@@ -10,6 +10,10 @@ target_link_libraries(test_flow PRIVATE liquepipe_core Catch2::Catch2)
 target_compile_definitions(test_flow PRIVATE
   LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+add_executable(test_exact_yield test_main.cpp test_exact_yield.cpp)
+target_link_libraries(test_exact_yield PRIVATE liquepipe_core Catch2::Catch2)
+target_compile_definitions(test_exact_yield PRIVATE
+  LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_executable(test_flotation test_main.cpp test_flotation.cpp)
 target_link_libraries(test_flotation PRIVATE liquepipe_core Catch2::Catch2)
 
@@ -78,6 +82,31 @@ add_test(NAME flow.mpi
           --columns Fx,Fy,F_drag,Fx_traction,Fy_traction
           drag drag.csv)
 set_tests_properties(flow.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+# Exact yield: the augmented-Lagrangian flow solver (issue 10)
+add_test(NAME exact.plastic_limit COMMAND test_exact_yield "[plastic]")
+add_test(NAME exact.plastic_limit_full COMMAND test_exact_yield "[plastic]")
+set_tests_properties(exact.plastic_limit_full PROPERTIES LABELS full
+  ENVIRONMENT "LIQUEPIPE_FULL=1")
+add_test(NAME exact.yield COMMAND test_exact_yield "[yield]")
+add_test(NAME exact.pipe3
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_exact_flotation.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3_exact.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/exact_pipe3)
+add_test(NAME exact.refinement_full
+  COMMAND ${PY} ${PROJECT_SOURCE_DIR}/scripts/convergence_flotation.py
+          ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3_exact.toml
+          --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/exact_refinement
+          --mesh 24 48 96 --tolerance 8e-5 2e-5 5e-6 --check --check-arrest --max-error 0.01)
+set_tests_properties(exact.refinement_full PROPERTIES LABELS full)
+add_test(NAME exact.mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi_exact.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_drag_exact --rtol 1e-8
+          --columns Fx,Fy,F_drag,dissipation,newton_iterations
+          drag drag.csv)
+set_tests_properties(exact.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME cli.bad_drag_scenes
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
           --liquepipe $<TARGET_FILE:liquepipe> --command drag

@@ -58,6 +58,18 @@ def main():
         ("unknown_linearization",
          mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nlinearization = "quasi"'),
          ["solver.linearization", '"quasi"', '"primal_dual"', '"auto"']),
+        ("unknown_method",
+         mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nmethod = "uzawa"'),
+         ["solver.method", '"uzawa"', '"regularized_newton"', '"augmented_lagrangian"']),
+        ("alg2_tolerance_out_of_range",
+         good + "\n[augmented_lagrangian]\ntolerance = 2.0\n",
+         ["augmented_lagrangian.tolerance", "2", "0.5"]),
+        ("alg2_negative_augmentation",
+         good + "\n[augmented_lagrangian]\naugmentation = -1.0\n",
+         ["augmented_lagrangian.augmentation", "-1", "Pa s"]),
+        ("alg2_with_verify",
+         mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nmethod = "augmented_lagrangian"'),
+         ["solver.method", "--verify", "regularized_newton"], ["--verify"]),
         ("sequencing_and_adaptivity",
          good + "\n[adaptivity]\ncycles = 2\ncoarse_levels = 1\n",
          ["adaptivity.coarse_levels", "cannot be combined", "adaptivity.cycles"]),
@@ -135,12 +147,15 @@ def main():
     with open(marker, "w") as f:
         f.write("t,u\n0,1\n")
     failed = 0
-    for name, text, words in cases:
+    for case in cases:
+        # (name, text, words[, extra command-line arguments])
+        name, text, words = case[:3]
+        extra = list(case[3]) if len(case) > 3 else []
         path = os.path.join(a.work, name + ".toml")
         if text is not None:
             with open(path, "w") as f:
                 f.write(text)
-        p = subprocess.run([a.liquepipe, a.command, path, "--out", out_dir, "--no-plots"],
+        p = subprocess.run([a.liquepipe, a.command, path, "--out", out_dir, "--no-plots"] + extra,
                            capture_output=True, text=True)
         err = p.stderr.strip()
         problems = []

@@ -59,7 +59,7 @@ TEST_CASE("Mesh sequencing and adaptive meshes on the plastic-limit drag",
           "[adaptivity]")
 {
   Box b = plastic_limit_box();
-  const CaseSetup setup = [&](BinghamStokes& f)
+  const CaseSetup setup = [&](FlowSolver& f)
   {
     f.set_uniform_rheology(b.eta, b.tau_y);
     f.set_pipe_velocity({b.U, 0});

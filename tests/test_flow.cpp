@@ -132,7 +132,7 @@ TEST_CASE("Plastic limit: rough pipe at high Bingham number approaches "
   const double Bi = s.bingham.at(0);
   REQUIRE(Bi >= 1000);
   const double tau_y = Bi * eta * U / D;
-  const CaseSetup setup = [&](BinghamStokes& f)
+  const CaseSetup setup = [&](FlowSolver& f)
   {
     f.set_uniform_rheology(eta, tau_y);
     f.set_pipe_velocity({U, 0});

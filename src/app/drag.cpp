@@ -223,9 +223,21 @@ int drag(MPI_Comm comm, const CommonOptions& options)
   // Without a mesh sequence one solver serves all cases (warm starts);
   // with one, each case runs its own sequence from the scene's mesh.
   const bool sequenced = sequence.active() or options.verify;
-  std::unique_ptr<BinghamStokes> shared_flow;
+  // The augmented Lagrangian has no error indicator of its own: with an
+  // [adaptivity] table the mesh sequence is found by the regularised solver
+  // (same mechanism, slip lines at the same places) and the exact-yield
+  // solve runs on its final mesh.
+  const bool exact_yield = params.method == FlowMethod::augmented_lagrangian;
+  if (exact_yield and options.verify)
+    scene.fail("solver.method",
+               "\"augmented_lagrangian\" has no --verify yet (no error "
+               "indicator of its own); run without --verify, or choose "
+               "\"regularized_newton\"");
+  FlowParameters sequence_params = params;
+  sequence_params.method = FlowMethod::regularized_newton;
+  std::unique_ptr<FlowSolver> shared_flow;
   if (!sequenced)
-    shared_flow = std::make_unique<BinghamStokes>(domain, params);
+    shared_flow = make_flow_solver(domain, params);
   // A sequence builds its solvers per mesh (their unknowns are logged per
   // level): the scene's mesh is described by its cells, not by a solver
   // set up only to count them.
@@ -287,13 +299,14 @@ int drag(MPI_Comm comm, const CommonOptions& options)
   for (std::size_t k = 0; k < cases.size(); ++k)
   {
     const Case& c = cases[k];
-    const CaseSetup setup = [&](BinghamStokes& f)
+    const CaseSetup setup = [&](FlowSolver& f)
     {
       f.set_uniform_rheology(fluid.viscosity, c.tau_y);
       f.set_pipe_velocity({c.U * direction[0], c.U * direction[1]});
       f.set_regularization_parameter(c.reg);
     };
-    BinghamStokes* flow = shared_flow.get();
+    FlowSolver* flow = shared_flow.get();
+    std::unique_ptr<FlowSolver> exact_flow;
     FlowSolveStats st;
     SequencedSolve seq;
     int final_iterations = 0;
@@ -314,13 +327,30 @@ int drag(MPI_Comm comm, const CommonOptions& options)
                   L.stats.converged ? "" : " (not converged)", L.stats.seconds,
                   L.mesh_seconds, L.transfer_seconds);
       };
-      seq = solve_sequence(build, domain, params, sequence, setup, progress);
+      seq = solve_sequence(build, domain, sequence_params, sequence, setup, progress);
       flow = seq.flow.get();
       st = seq.levels.back().stats;
       final_iterations = st.newton_iterations;
       st.newton_iterations = seq.total_iterations();
       for (std::size_t l = 0; l + 1 < seq.levels.size(); ++l)
         st.seconds += seq.levels[l].stats.seconds;
+      if (exact_yield)
+      {
+        // The sequence's time counts; its iterations are Newton's, the
+        // final ones ALG2's.
+        exact_flow = make_flow_solver(seq.domain, params);
+        setup(*exact_flow);
+        const double sequence_seconds = st.seconds;
+        st = exact_flow->solve();
+        log->info("  case {}, exact yield on the final mesh: {} unknowns, F_drag = "
+                  "{:.6g} N/m, {} ALG2 iterations{}, {:.2f} s (mesh sequence {:.2f} s)",
+                  k + 1, exact_flow->num_dofs(), drag_of(exact_flow->pipe_force().reaction),
+                  st.newton_iterations, st.converged ? "" : " (not converged)",
+                  st.seconds, sequence_seconds);
+        final_iterations = st.newton_iterations;
+        st.seconds += sequence_seconds;
+        flow = exact_flow.get();
+      }
     }
     if (!st.converged)
     {
@@ -354,11 +384,12 @@ int drag(MPI_Comm comm, const CommonOptions& options)
       }
     }
     log->info("case {}/{}: U = {:.4g} m/s, Bi = {:.4g}: F = ({:.6g}, {:.6g}) N/m, "
-              "F_drag = {:.6g} N/m = {:.4f} tau_y D; {} unknowns, {} Newton "
+              "F_drag = {:.6g} N/m = {:.4f} tau_y D; {} unknowns, {} {} "
               "iterations ({} on the final mesh) in {} stage(s), {:.2f} s",
               k + 1, cases.size(), c.U, Bi, f.reaction[0], f.reaction[1], F_drag,
               c.tau_y > 0 ? F_drag / (c.tau_y * D) : 0.0, flow->num_dofs(),
-              st.newton_iterations, final_iterations, st.stages, st.seconds);
+              st.newton_iterations,
+              exact_yield ? "ALG2" : "Newton", final_iterations, st.stages, st.seconds);
     if (file)
       for (auto& field : flow->output_fields())
         file->write_function(*field, double(k));
@@ -378,7 +409,7 @@ int drag(MPI_Comm comm, const CommonOptions& options)
     {
       const auto t_verify = clock::now();
       VerifyEstimate e = verify_force(
-          *flow, seq.domain.mesh ? seq.domain : domain, build, seq, sequence, params,
+          *seq.flow, seq.domain.mesh ? seq.domain : domain, build, seq, sequence, params,
           setup, c.reg, drag_of, [&](const std::string& m) { log->info("  case {} {}", k + 1, m); });
       const double rel = std::abs(e.error) / std::abs(F_drag);
       const bool ok = rel <= options.verify_tolerance;

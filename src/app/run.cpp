@@ -37,6 +37,9 @@ int run(MPI_Comm comm, const CommonOptions& options)
 
   log->info("liquepipe run: scene '{}' from {}", name, options.scene_file.string());
   log->info("{}", spec.flow.describe());
+  // Progress lines count the flow method's iterations.
+  const std::string iteration_kind
+      = spec.flow.method == FlowMethod::augmented_lagrangian ? "ALG2" : "Newton";
   log->info("{}", spec.pipe.describe());
   log->info("{}", spec.rheology.describe());
   if (spec.consolidation)
@@ -189,16 +192,16 @@ int run(MPI_Comm comm, const CommonOptions& options)
                              : fmt::format("{:.0f} s", elapsed / done * (1 - done));
         if (dragging)
           log->info("t = {:7.3f} s ({:3.0f} %)  x = {:8.2f} mm  v = {:7.3f} mm/s  "
-                    "F_drag = {:9.4g} N/m  step {:.3g} s  Newton {:2d}  mesh {}  "
+                    "F_drag = {:9.4g} N/m  step {:.3g} s  {} {:2d}  mesh {}  "
                     "steps {}  ETA {}",
                     rec.t, 100 * done, 1e3 * (rec.w[0] * e[0] + rec.w[1] * e[1]),
                     1e3 * (rec.v[0] * e[0] + rec.v[1] * e[1]), rec.F_drag, rec.dt,
-                    rec.newton_iterations, rec.mesh, steps, eta);
+                    iteration_kind, rec.newton_iterations, rec.mesh, steps, eta);
         else
           log->info("t = {:7.3f} s ({:3.0f} %)  w = {:8.3f} mm  v = {:9.3e} m/s  "
-                    "step {:.3g} s  Newton {:2d}  steps {}  ETA {}{}",
+                    "step {:.3g} s  {} {:2d}  steps {}  ETA {}{}",
                     rec.t, 100 * done, 1e3 * rec.w[1], rec.v[1], rec.dt,
-                    rec.newton_iterations, steps, eta,
+                    iteration_kind, rec.newton_iterations, steps, eta,
                     rec.arrested ? "  (arrested)" : "");
       }
     }
@@ -309,14 +312,21 @@ int run(MPI_Comm comm, const CommonOptions& options)
   summary << fmt::format("end_time = {:.9g}\nfinal_displacement = {:.9g}\n"
                          "final_velocity = {:.9g}\nmax_speed = {:.9g}\n"
                          "no_soil_equilibrium = {:.9g}\narrest_time = {:.9g}\n"
-                         "arrest_speed = {:.9g}\nsteps = {}\nrejected_steps = {}\n"
+                         "arrest_speed = {:.9g}\narrest_criterion = \"{}\"\n"
+                         "arrest_time_lower = {:.9g}\n"
+                         "steps = {}\nrejected_steps = {}\n"
                          "newton_iterations = {}\nmeshes = {}\n"
                          "consolidation_steps = {}\nunknowns = {}\n"
                          "wall_time = {:.4g}\nwall_time_steps = {:.4g}\n"
                          "wall_time_output = {:.4g}\n",
                          sim.time(), sim.pipe().displacement()[1],
                          sim.pipe().velocity()[1], max_speed, w_eq[1],
-                         sim.arrest_time(), spec.interaction.arrest_speed, steps,
+                         sim.arrest_time(), spec.interaction.arrest_speed,
+                         spec.flow.method == FlowMethod::augmented_lagrangian
+                             ? "held rigidly: no yielded strain point in the cells "
+                               "touching the pipe, |v| within the solver tolerance"
+                             : "|v| < arrest_speed (regularised: the pipe creeps)",
+                         sim.arrest_time_lower(), steps,
                          rejected, sim.total_newton_iterations(), sim.meshes(),
                          sim.consolidation_steps(), unknowns, wall,
                          t_flow, t_output);
@@ -357,28 +367,32 @@ int run(MPI_Comm comm, const CommonOptions& options)
   }
   else if (dragging)
     log->info("drag force {:.4g} N/m at full speed, {:.4g} N/m at the end (max "
-              "{:.4g}); travel {:.1f} mm; {} steps ({} rejected), {} Newton "
+              "{:.4g}); travel {:.1f} mm; {} steps ({} rejected), {} {} "
               "iterations, {} mesh(es){}; wall {:.2f} s (steps {:.2f} s, output "
               "{:.2f} s)",
               F_start, rec.F_drag, F_max,
               1e3 * (rec.w[0] * e[0] + rec.w[1] * e[1]), steps, rejected,
-              sim.total_newton_iterations(), sim.meshes(),
+              sim.total_newton_iterations(), iteration_kind, sim.meshes(),
               remeshes > 0 ? fmt::format(", largest force jump at a remesh {:.2e}",
                                          max_jump)
                            : "",
               wall, t_flow, t_output);
   else
   {
-    if (sim.arrest_time() >= 0)
-      log->info("pipe arrested (|v| < {:.1e} m/s) from t = {:.3f} s", 
+    if (sim.arrest_time() >= 0 and spec.flow.method == FlowMethod::augmented_lagrangian)
+      log->info("pipe held rigidly by unyielded soil from t = {:.3f} s (it stopped "
+                "after t = {:.3f} s; exact yield)",
+                sim.arrest_time(), sim.arrest_time_lower());
+    else if (sim.arrest_time() >= 0)
+      log->info("pipe arrested (|v| < {:.1e} m/s) from t = {:.3f} s",
                 spec.interaction.arrest_speed, sim.arrest_time());
     else
       log->info("pipe still moving at t = {:.3f} s (v = {:.3e} m/s)", rec.t, rec.v[1]);
     log->info("final displacement {:.3f} mm (no-soil equilibrium {:.3f} mm); "
-              "{} steps ({} rejected), {} Newton iterations, {} mesh(es); "
+              "{} steps ({} rejected), {} {} iterations, {} mesh(es); "
               "wall {:.2f} s (steps {:.2f} s, output {:.2f} s)",
               1e3 * rec.w[1], 1e3 * w_eq[1], steps, rejected,
-              sim.total_newton_iterations(), sim.meshes(), wall, t_flow, t_output);
+              sim.total_newton_iterations(), iteration_kind, sim.meshes(), wall, t_flow, t_output);
   }
   if (spec.output.plots and options.plots)
     io::run_plot_script(comm, dragging ? "plot_dragging.py" : "plot_flotation.py",

@@ -76,12 +76,29 @@ void FlowParameters::validate() const
   require(continuation_factor > 1 and continuation_max_factor >= continuation_factor,
           "need 1 < continuation_factor <= continuation_max_factor");
   require(continuation_max_stages >= 1, "continuation_max_stages must be >= 1");
+  const auto& a = augmented;
+  require(a.augmentation >= 0 and std::isfinite(a.augmentation),
+          "augmentation must be >= 0 Pa s (0: automatic)");
+  require(a.augmentation_factor > 0 and std::isfinite(a.augmentation_factor),
+          "augmentation_factor must be > 0");
+  require(a.reference_shear_rate > 0 and std::isfinite(a.reference_shear_rate),
+          "reference_shear_rate must be > 0 1/s");
+  require(a.max_iterations >= 1, "max_iterations must be >= 1");
+  require(a.tolerance > 0 and a.tolerance < 1 and a.force_tolerance > 0
+              and a.force_tolerance < 1,
+          "augmented-Lagrangian tolerances must be in (0, 1)");
+  require(a.window >= 1, "the convergence window must be >= 1 iteration");
 }
 
 std::string FlowParameters::describe() const
 {
   std::ostringstream s;
   s << "Bingham flow parameters (SI):\n"
+    << "  method: "
+    << (method == FlowMethod::augmented_lagrangian
+            ? "augmented Lagrangian (ALG2, exact yield)"
+            : "regularised Newton")
+    << "\n"
     << "  rho = " << density << " kg/m3, g = (" << gravity[0] << ", "
     << gravity[1] << ") m/s2\n"
     << "  surface: "
@@ -109,6 +126,19 @@ std::string FlowParameters::describe() const
     << "  linear solver: LU (" << lu_package << ")"
     << (reuse_factorization ? ", lagged as GMRES preconditioner" : "")
     << ", PETSc prefix flow_";
+  if (method == FlowMethod::augmented_lagrangian)
+  {
+    const auto& a = augmented;
+    s << "\n  augmented Lagrangian: r = ";
+    if (a.augmentation > 0)
+      s << a.augmentation << " Pa s";
+    else
+      s << a.augmentation_factor << " (eta + tau_y/gamma_ref)";
+    s << ", tolerance " << a.tolerance << " gamma_ref (gamma_ref = |U|/D or "
+      << a.reference_shear_rate << " 1/s), force " << a.force_tolerance
+      << " over " << a.window << " iterations, max " << a.max_iterations
+      << ", acceleration " << (a.accelerate ? "fast ADMM with restart" : "off");
+  }
   return s.str();
 }
 
@@ -132,31 +162,16 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
       state, _mesh));
   _S = std::make_shared<FunctionSpace>(dolfinx::fem::create_functionspace(
       functionspace_form_bingham_stokes_F, "viscosity", _mesh));
-  {
-    auto [V, map] = _W->sub({0})->collapse();
-    _V = std::make_shared<FunctionSpace>(std::move(V));
-  }
-  _Q2 = std::make_shared<FunctionSpace>(dolfinx::fem::create_functionspace(
-      _mesh,
-      basix::create_element(basix::element::family::P,
-                            basix::cell::type::triangle, 2,
-                            basix::element::lagrange_variant::gll_warped, false),
-      1));
-  _DG0 = std::make_shared<FunctionSpace>(dolfinx::fem::create_functionspace(
-      _mesh,
-      basix::create_element(basix::element::family::P,
-                            basix::cell::type::triangle, 0,
-                            basix::element::lagrange_variant::unset, true),
-      1));
-
+  _problem = std::make_unique<FlowProblem>(domain, _W, _S, _p);
+  _V = _problem->V;
+  _Q2 = _problem->Q2;
+  _DG0 = _problem->DG0;
   _w = std::make_shared<Function<T>>(_W);
   _w_saved = std::make_shared<Function<T>>(_W);
   _dw = std::make_shared<Function<T>>(_W);
-  _viscosity = std::make_shared<Function<T>>(_S);
-  _viscosity->name = "eta";
-  _yield_stress = std::make_shared<Function<T>>(_S);
-  _yield_stress->name = "tau_y";
-  _pipe_velocity = std::make_shared<Function<T>>(_V);
+  _viscosity = _problem->viscosity;
+  _yield_stress = _problem->yield_stress;
+  _pipe_velocity = _problem->pipe_velocity;
   _rigid_mode = std::make_shared<Function<T>>(_W);
   _checkpoint_w = std::make_shared<Function<T>>(_W);
   for (int i = 0; i < 2; ++i)
@@ -184,7 +199,6 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
          {"yield_stress", _yield_stress},
          {"rigid_mode", _rigid_mode}};
   auto tdim = _mesh->topology().dim();
-  _mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
   const std::map<dolfinx::fem::IntegralType,
                  const dolfinx::mesh::MeshTags<int>*>
       subdomains = {{dolfinx::fem::IntegralType::exterior_facet,
@@ -267,119 +281,15 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
     _L_map = map;
   }
 
-  // Boundary conditions by facet tag.
-  using meshing::BoundaryTag;
-  auto facets = [&](int tag) { return _facet_tags->find(tag); };
+  // Boundary conditions by facet tag, rigid modes: the flow problem.
+  _bcs = _problem->bcs;
+  _pipe_dofs = _problem->pipe_dofs;
+  _pipe_dofs_local = _problem->pipe_dofs_local;
+  _half = _problem->half;
+  _bc_dofs = _problem->bc_dofs;
+  _is_bc = _problem->is_bc;
   auto W0 = _W->sub({0});
-  auto zero_velocity = std::make_shared<Function<T>>(_V);
-  auto count = [&](int tag)
-  {
-    std::int64_t n = facets(tag).size(), total = 0;
-    MPI_Allreduce(&n, &total, 1, MPI_INT64_T, MPI_SUM, _comm);
-    return total;
-  };
-  std::vector<std::int32_t> wall_facets;
-  for (int tag : {BoundaryTag::bottom, BoundaryTag::side_wall,
-                  BoundaryTag::outer_wall})
-  {
-    auto f = facets(tag);
-    wall_facets.insert(wall_facets.end(), f.begin(), f.end());
-  }
-  std::sort(wall_facets.begin(), wall_facets.end());
-  auto wall_dofs = dolfinx::fem::locate_dofs_topological(
-      {*W0, *_V}, tdim - 1, std::span<const std::int32_t>(wall_facets));
-  _bcs.push_back(std::make_shared<const dolfinx::fem::DirichletBC<T>>(
-      zero_velocity, std::move(wall_dofs), W0));
-
-  auto pipe_facets = facets(BoundaryTag::pipe);
-  auto pipe_dofs = dolfinx::fem::locate_dofs_topological(
-      {*W0, *_V}, tdim - 1, std::span<const std::int32_t>(pipe_facets));
-  _bcs.push_back(std::make_shared<const dolfinx::fem::DirichletBC<T>>(
-      _pipe_velocity, std::move(pipe_dofs), W0));
-
   const std::int32_t n_owned = _W->dofmap()->index_map->size_local();
-  for (int i = 0; i < 2; ++i)
-  {
-    auto Wi = _W->sub({0})->sub({i});
-    auto dofs = dolfinx::fem::locate_dofs_topological(
-        *Wi, tdim - 1, std::span<const std::int32_t>(pipe_facets));
-    _pipe_dofs_local[i] = dofs;
-    for (auto d : dofs)
-      if (d < n_owned)
-        _pipe_dofs[i].push_back(d);
-  }
-
-  _half = count(BoundaryTag::symmetry) > 0;
-  if (_half)
-  {
-    auto W00 = _W->sub({0})->sub({0});
-    auto f = facets(BoundaryTag::symmetry);
-    auto dofs = dolfinx::fem::locate_dofs_topological(
-        *W00, tdim - 1, std::span<const std::int32_t>(f));
-    _bcs.push_back(std::make_shared<const dolfinx::fem::DirichletBC<T>>(
-        std::make_shared<const Constant<T>>(0.0), dofs, W00));
-  }
-
-  // A rigid lid: the surface stays flat (u_y = 0) and shear-free.
-  const bool lid = _p.surface == SurfaceCondition::rigid_lid
-                   and count(BoundaryTag::free_surface) > 0;
-  if (lid)
-  {
-    auto W01 = _W->sub({0})->sub({1});
-    auto f = facets(BoundaryTag::free_surface);
-    auto dofs = dolfinx::fem::locate_dofs_topological(
-        *W01, tdim - 1, std::span<const std::int32_t>(f));
-    _bcs.push_back(std::make_shared<const dolfinx::fem::DirichletBC<T>>(
-        std::make_shared<const Constant<T>>(0.0), dofs, W01));
-  }
-
-  // Without a traction-free surface the pressure is defined up to a
-  // constant: fix it at one point of the surface (p = 0 there, as on a
-  // traction-free one; the hydrostatic datum is unchanged) or of the outer
-  // boundary.
-  if (count(BoundaryTag::free_surface) == 0 or lid)
-  {
-    auto W1 = _W->sub({1});
-    auto [Q, map] = W1->collapse();
-    auto f = facets(lid ? BoundaryTag::free_surface : BoundaryTag::outer_wall);
-    if (!lid and count(BoundaryTag::outer_wall) == 0)
-      f = facets(BoundaryTag::side_wall);
-    auto Qs = std::make_shared<FunctionSpace>(std::move(Q));
-    auto dofs = dolfinx::fem::locate_dofs_topological(
-        {*W1, *Qs}, tdim - 1, std::span<const std::int32_t>(f));
-    // Keep the dof with the smallest global index (same on every partition).
-    std::int64_t best = std::numeric_limits<std::int64_t>::max();
-    auto imap = W1->dofmap()->index_map;
-    std::vector<std::int64_t> global(dofs[0].size());
-    imap->local_to_global(std::span<const std::int32_t>(dofs[0]), global);
-    for (std::size_t k = 0; k < dofs[0].size(); ++k)
-      if (dofs[0][k] < imap->size_local())
-        best = std::min(best, global[k]);
-    std::int64_t best_all;
-    MPI_Allreduce(&best, &best_all, 1, MPI_INT64_T, MPI_MIN, _comm);
-    std::array<std::vector<std::int32_t>, 2> pin;
-    for (std::size_t k = 0; k < dofs[0].size(); ++k)
-      if (global[k] == best_all)
-      {
-        pin[0].push_back(dofs[0][k]);
-        pin[1].push_back(dofs[1][k]);
-      }
-    auto zero_pressure = std::make_shared<Function<T>>(Qs);
-    _bcs.push_back(
-        std::make_shared<const dolfinx::fem::DirichletBC<T>>(zero_pressure,
-                                                             std::move(pin), W1));
-  }
-
-  _is_bc.assign(_W->dofmap()->index_map->size_local()
-                    + _W->dofmap()->index_map->num_ghosts(),
-                0);
-  for (auto& bc : _bcs)
-  {
-    auto [dofs, n] = bc->dof_indices();
-    _bc_dofs.insert(_bc_dofs.end(), dofs.begin(), dofs.end());
-    for (auto d : dofs)
-      _is_bc[d] = 1;
-  }
 
   // Owned dofs of each block (convergence checks).
   {
@@ -425,27 +335,13 @@ std::int64_t BinghamStokes::num_dofs() const
 
 void BinghamStokes::set_uniform_rheology(double viscosity, double yield_stress)
 {
-  if (!(viscosity > 0))
-    throw std::invalid_argument("viscosity must be > 0 Pa s");
-  if (!(yield_stress >= 0))
-    throw std::invalid_argument("yield stress must be >= 0 Pa");
-  std::fill(_viscosity->x()->mutable_array().begin(),
-            _viscosity->x()->mutable_array().end(), viscosity);
-  std::fill(_yield_stress->x()->mutable_array().begin(),
-            _yield_stress->x()->mutable_array().end(), yield_stress);
+  _problem->set_uniform_rheology(viscosity, yield_stress);
 }
 
 void BinghamStokes::set_pipe_velocity(std::array<double, 2> U)
 {
   _U = U;
-  _pipe_velocity->interpolate(
-      [U](auto&& x) -> xt::xarray<T>
-      {
-        xt::xarray<T> v = xt::zeros<T>({std::size_t(2), x.shape(1)});
-        xt::row(v, 0) = U[0];
-        xt::row(v, 1) = U[1];
-        return v;
-      });
+  _problem->set_pipe_velocity(U);
 }
 
 void BinghamStokes::set_regularization_parameter(double value)
@@ -879,19 +775,18 @@ void BinghamStokes::set_rest_state(double surface_elevation)
 {
   if (_p.gravity[0] != 0 or _U[0] != 0 or _U[1] != 0)
     throw std::logic_error("set_rest_state: needs vertical gravity and a pipe at rest");
-  std::span<T> x = _w->x()->mutable_array();
-  std::fill(x.begin(), x.end(), 0.0);
-  auto [Q, map] = _W->sub({1})->collapse();
-  const std::vector<double> xq = Q.tabulate_dof_coordinates(false);
-  for (std::size_t k = 0; k < map.size(); ++k)
-    x[map[k]] = -_p.density * _p.gravity[1] * (surface_elevation - xq[3 * k + 1]);
+  _problem->set_hydrostatic(_w->x()->mutable_array(), surface_elevation);
   _w->x()->scatter_fwd();
   _current = _target;
   _has_solution = true;
 }
 
-void BinghamStokes::initial_guess_from(const BinghamStokes& other)
+void BinghamStokes::initial_guess_from(const FlowSolver& other_solver)
 {
+  auto* same = dynamic_cast<const BinghamStokes*>(&other_solver);
+  if (!same)
+    throw std::invalid_argument("initial_guess_from: the other solver uses another method");
+  const BinghamStokes& other = *same;
   if (other._p.formulation != _p.formulation)
     throw std::invalid_argument("initial_guess_from: formulations differ");
   // Per scalar block of W (u_x, u_y, p; and the plastic stress components
@@ -959,17 +854,7 @@ std::array<double, 2> BinghamStokes::reaction_of_residual()
   // Reaction: the fluid's force on the pipe is minus the momentum residual
   // (as assembled, before boundary conditions) tested with the rigid
   // translation e_i of the pipe boundary nodes.
-  std::span<const T> res = _system->residual();
-  double local[2] = {0, 0};
-  for (int i = 0; i < 2; ++i)
-    for (auto d : _pipe_dofs[i])
-      local[i] -= res[d];
-  double global[2];
-  MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, _comm);
-  // Half domain: the mirror half carries the same vertical force and the
-  // opposite horizontal one.
-  const double mirror = _half ? 2.0 : 1.0;
-  return {_half ? 0.0 : global[0], mirror * global[1]};
+  return _problem->reaction(_system->residual());
 }
 
 std::optional<std::array<double, 2>>
@@ -1165,13 +1050,7 @@ std::vector<double> BinghamStokes::cell_error_indicator()
 
 std::vector<std::shared_ptr<const Function<T>>> BinghamStokes::output_fields()
 {
-  auto u = std::make_shared<Function<T>>(_w->sub(0).collapse());
-  u->name = "velocity";
-  auto p1 = _w->sub(1).collapse();
-  auto p = std::make_shared<Function<T>>(_Q2);
-  p->interpolate(p1);
-  p->name = "pressure";
-  std::vector<std::shared_ptr<const Function<T>>> out = {u, p};
+  auto out = _problem->velocity_pressure_output(*_w);
   const char* names[] = {"shear_rate", "effective_viscosity", "yielded"};
   for (std::size_t i = 0; i < _cell_exprs.size(); ++i)
   {
@@ -1180,14 +1059,8 @@ std::vector<std::shared_ptr<const Function<T>>> BinghamStokes::output_fields()
     f->name = names[i];
     out.push_back(f);
   }
-  auto eta = std::make_shared<Function<T>>(_Q2);
-  eta->interpolate(*_viscosity);
-  eta->name = "eta";
-  auto tau = std::make_shared<Function<T>>(_Q2);
-  tau->interpolate(*_yield_stress);
-  tau->name = "tau_y";
-  out.push_back(eta);
-  out.push_back(tau);
+  for (auto& f : _problem->rheology_output())
+    out.push_back(f);
   return out;
 }
 

@@ -87,7 +87,7 @@ struct MeshSequenceParameters
 using MeshBuilder
     = std::function<meshing::Domain(double size_factor, const SizeMap* map)>;
 /// Sets a new solver's rheology, pipe velocity and regularisation (a case).
-using CaseSetup = std::function<void(BinghamStokes&)>;
+using CaseSetup = std::function<void(FlowSolver&)>;
 
 /// One solve of a sequence.
 struct MeshLevel

@@ -98,6 +98,29 @@ FlowParameters read_flow_parameters(Scene& s)
   p.strain_rate_floor = s.number("regularization.strain_rate_floor",
                                  p.strain_rate_floor, Range::positive("1/s"));
 
+  p.method = s.choice("solver.method", "regularized_newton",
+                      {"regularized_newton", "augmented_lagrangian"})
+                     == "augmented_lagrangian"
+                 ? FlowMethod::augmented_lagrangian
+                 : FlowMethod::regularized_newton;
+  {
+    auto& a = p.augmented;
+    a.augmentation = s.number("augmented_lagrangian.augmentation", a.augmentation,
+                              Range{0.0, 1e15, true, true, "Pa s"});
+    a.augmentation_factor = s.number("augmented_lagrangian.augmentation_factor",
+                                     a.augmentation_factor, Range::between(1e-4, 1e4));
+    a.reference_shear_rate = s.number("augmented_lagrangian.reference_shear_rate",
+                                      a.reference_shear_rate, Range::between(1e-9, 1e6, "1/s"));
+    a.max_iterations = int(s.integer("augmented_lagrangian.max_iterations",
+                                     a.max_iterations, Range::between(1, 1000000)));
+    a.tolerance = s.number("augmented_lagrangian.tolerance", a.tolerance,
+                           Range::between(1e-12, 0.5));
+    a.force_tolerance = s.number("augmented_lagrangian.force_tolerance",
+                                 a.force_tolerance, Range::between(1e-14, 0.5));
+    a.window = int(s.integer("augmented_lagrangian.window", a.window,
+                             Range::between(1, 10000)));
+    a.accelerate = s.flag("augmented_lagrangian.accelerate", a.accelerate);
+  }
   p.formulation = s.choice("solver.formulation", "primal", {"primal", "mixed"})
                           == "mixed"
                       ? Formulation::mixed
@@ -134,7 +157,7 @@ FlowParameters read_flow_parameters(Scene& s)
       "solver.continuation_max_stages", p.continuation_max_stages, Range::between(1, 1000)));
   p.reuse_factorization = s.flag("solver.reuse_factorization", p.reuse_factorization);
   p.lu_package = s.choice("solver.lu_package", p.lu_package,
-                          {"mumps", "superlu_dist", "petsc"});
+                          {"mumps", "superlu_dist", "petsc", "umfpack", "klu"});
   return p;
 }
 

@@ -153,7 +153,7 @@ void PipeSoilInteraction::build_mesh()
   // regeneration (e.g. the pipe reached the surface) leaves the last mesh,
   // flow and motion intact for the caller's report.
   meshing::Domain domain = meshing::build_tank(_comm, g);
-  auto flow = std::make_unique<BinghamStokes>(domain, _flow_parameters);
+  std::unique_ptr<FlowSolver> flow = make_flow_solver(domain, _flow_parameters);
   flow->set_pipe_velocity(_pipe->velocity());
   std::unique_ptr<MeshMotion> motion;
   if (_p.mesh_policy.frame == MeshFrame::ale)
@@ -181,7 +181,7 @@ double PipeSoilInteraction::regenerate()
   // generated, so that both describe the same domain for the transfer.
   _motion->move({_pipe->displacement()[0] - _w_mesh[0],
                  _pipe->displacement()[1] - _w_mesh[1]});
-  std::unique_ptr<BinghamStokes> old = std::move(_flow);
+  std::unique_ptr<FlowSolver> old = std::move(_flow);
   try
   {
     build_mesh();
@@ -619,9 +619,17 @@ StepRecord PipeSoilInteraction::step()
     for (int i = 0; i < 2; ++i)
       if (_pipe->free()[i])
         speed = std::hypot(speed, rec.v[i]);
-    rec.arrested = any_free and speed < _p.arrest_speed;
+    // Exact yield: arrested when the soil holds the pipe rigidly (no yielded
+    // point next to it); regularised: when it creeps slower than arrest_speed.
+    rec.arrested = any_free
+                   and (_flow_parameters.method == FlowMethod::augmented_lagrangian
+                            ? (rest or _flow->pipe_rigidly_held())
+                            : speed < _p.arrest_speed);
     if (rec.arrested and _arrest_time < 0)
+    {
       _arrest_time = _t;
+      _arrest_lower = _t - dt;
+    }
     else if (!rec.arrested)
       _arrest_time = -1;
     _total_newton += total_newton;

@@ -7,7 +7,7 @@
 #include "../ale/MeshMotion.h"
 #include "../ale/MeshPolicy.h"
 #include "../consolidation/ConsolidationHistory.h"
-#include "../flow/BinghamStokes.h"
+#include "../flow/FlowSolver.h"
 #include "../rheology/EnhancedBingham.h"
 #include "PipeMotion.h"
 #include "RigidPipe.h"
@@ -177,7 +177,7 @@ public:
   /// Accepted steps so far.
   int steps() const { return _step; }
   const RigidPipe& pipe() const { return *_pipe; }
-  BinghamStokes& flow() { return *_flow; }
+  FlowSolver& flow() { return *_flow; }
   /// @brief Set eta, tau_y and p' at the nodes' current depths (the mesh
   /// moved to the accepted pipe position after the solve). Call before
   /// writing fields.
@@ -188,6 +188,9 @@ public:
   int meshes() const { return _meshes; }
   /// Time at which the pipe first stayed below the arrest speed (or < 0).
   double arrest_time() const { return _arrest_time; }
+  /// The end of the last step before the arrest (the arrest lies in
+  /// [arrest_time_lower(), arrest_time()]); -1 if not arrested.
+  double arrest_time_lower() const { return _arrest_time < 0 ? -1.0 : _arrest_lower; }
   /// Upward buoyancy of the full pipe, rho g pi D^2/4 (Archimedes) [N/m].
   std::array<double, 2> buoyancy() const;
   /// The no-soil equilibrium: weight + buoyancy against the spring [m].
@@ -243,13 +246,14 @@ private:
   std::unique_ptr<RigidPipe> _pipe;
   std::unique_ptr<ConsolidationHistory> _consolidation;
   meshing::Domain _domain;
-  std::unique_ptr<BinghamStokes> _flow;
+  std::unique_ptr<FlowSolver> _flow;
   std::unique_ptr<MeshMotion> _motion;
   std::shared_ptr<dolfinx::fem::Function<double>> _p_eff;
   std::array<double, 2> _w_mesh = {0, 0}; // pipe displacement at mesh generation
   double _t = 0, _dt;
   int _step = 0, _meshes = 0, _steps_on_mesh = 0;
   double _arrest_time = -1;
+  double _arrest_lower = 0;
   long _total_newton = 0;
   std::array<double, 2> _last_force = {0, 0}; // F_fluid of the last accepted step
   std::array<double, 2> _drag_direction = {0, 1};

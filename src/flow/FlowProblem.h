@@ -1,0 +1,77 @@
+// liquepipe — the Bingham flow problem on one mesh, independent of the
+// nonlinear method: Taylor–Hood spaces, the rheology fields, the boundary
+// conditions by facet tag, the pipe's rigid modes, the reaction force and
+// the output spaces. BinghamStokes (regularised Newton) and
+// AugmentedLagrangian (exact yield) both solve on a FlowProblem.
+#pragma once
+
+#include "FlowSolver.h"
+
+#include <array>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <mpi.h>
+
+namespace liquepipe
+{
+
+/// @brief Spaces, boundary conditions and force bookkeeping of a flow on
+/// `domain` (see FlowSolver for the conditions by facet tag).
+struct FlowProblem
+{
+  /// @param[in] W the (u, p, ...) space: velocity block 0, pressure block 1
+  /// @param[in] S the P1 scalar space of the rheology fields
+  /// @pre domain.mesh has P2 (curved) geometry
+  FlowProblem(const meshing::Domain& domain,
+              std::shared_ptr<dolfinx::fem::FunctionSpace> W,
+              std::shared_ptr<dolfinx::fem::FunctionSpace> S,
+              const FlowParameters& parameters);
+
+  /// @brief Uniform eta [Pa s] (> 0) and tau_y [Pa] (>= 0).
+  void set_uniform_rheology(double viscosity, double yield_stress);
+  /// @brief The pipe-boundary Dirichlet values of the rigid velocity U [m/s].
+  void set_pipe_velocity(std::array<double, 2> U);
+  /// @brief The fluid's force on the (full) pipe from an assembled momentum
+  /// residual (owned values; before boundary conditions): minus the residual
+  /// tested with the rigid translations [N/m]. Collective.
+  std::array<double, 2> reaction(std::span<const double> residual) const;
+  /// @brief Full-pipe force from sums over this rank's half or full domain:
+  /// the mirror half carries the same vertical force and the opposite
+  /// horizontal one. Collective (sums over ranks).
+  std::array<double, 2> full_pipe(std::array<double, 2> local) const;
+  /// @brief x = (0, hydrostatic p = rho g (surface - y)) on W's dofs.
+  void set_hydrostatic(std::span<double> x, double surface_elevation) const;
+  /// @brief Rigid translation e_i at the pipe's velocity dofs (owned and
+  /// ghosts), zero elsewhere, into `g` (W's layout).
+  void rigid_mode(int i, std::span<double> g) const;
+  /// Largest value of a P1 field over all ranks.
+  double max_of(const dolfinx::fem::Function<double>& f) const;
+  /// Output of (u, p) as velocity (P2) and pressure (P2 interpolation of P1).
+  std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>
+  velocity_pressure_output(const dolfinx::fem::Function<double>& w) const;
+  /// Output of the rheology: eta and tau_y on P2.
+  std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>
+  rheology_output() const;
+
+  FlowParameters parameters;
+  MPI_Comm comm;
+  std::shared_ptr<dolfinx::mesh::Mesh> mesh;
+  std::shared_ptr<dolfinx::mesh::MeshTags<std::int32_t>> facet_tags;
+  /// W = (u, p, ...); V collapsed velocity; S P1 (rheology); Q2 scalar P2
+  /// (output); DG0 (cell output).
+  std::shared_ptr<dolfinx::fem::FunctionSpace> W, V, S, Q2, DG0;
+  std::shared_ptr<dolfinx::fem::Function<double>> viscosity, yield_stress,
+      pipe_velocity;
+  std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> bcs;
+  std::array<std::vector<std::int32_t>, 2> pipe_dofs;       ///< owned, per component
+  std::array<std::vector<std::int32_t>, 2> pipe_dofs_local; ///< owned + ghosts
+  std::vector<std::int32_t> bc_dofs;                        ///< all Dirichlet dofs (local)
+  std::vector<char> is_bc;                                  ///< 1 at those dofs
+  std::vector<std::int32_t> velocity_dofs, pressure_dofs;   ///< owned dofs of W
+  bool half = false;     ///< half tank (symmetry line)
+  double pipe_diameter;  ///< [m]
+};
+
+} // namespace liquepipe

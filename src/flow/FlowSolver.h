@@ -1,0 +1,279 @@
+// liquepipe — the flow-solver interface: Stokes flow of a Bingham fluid
+// (paper Eqs. 1–3, 8 without inertia) around a rigid pipe, solved by one of
+// several nonlinear methods on the same flow problem (FlowProblem):
+//   - BinghamStokes: regularised viscosity, Newton with continuation;
+//   - AugmentedLagrangian: exact yield stress (ALG2, no regularisation).
+// The drivers (drag, run, the pipe coupling) see only this interface.
+#pragma once
+
+#include "../common/dolfinx_fwd.h"
+
+#include "../../meshing/PipeMeshes.h"
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace liquepipe
+{
+
+/// Nonlinear methods for the Bingham flow.
+enum class FlowMethod
+{
+  regularized_newton,  ///< BinghamStokes: regularised viscosity, Newton
+  augmented_lagrangian ///< AugmentedLagrangian: exact yield (ALG2)
+};
+
+/// @brief Parameters of the augmented-Lagrangian (ALG2) method, SI units.
+struct AugmentedLagrangianParameters
+{
+  /// Augmentation r [Pa s]; 0: r = augmentation_factor (eta + tau_y/gamma_ref)
+  /// with the largest eta, tau_y on the mesh and gamma_ref = |U|/D (or
+  /// reference_shear_rate for a pipe at rest or free).
+  double augmentation = 0;
+  double augmentation_factor = 0.3;
+  /// gamma_ref where the pipe speed does not set it [1/s].
+  double reference_shear_rate = 1e-2;
+  int max_iterations = 5000;
+  /// Converged when max|gamma_dot(e(u) - d)| <= tolerance gamma_ref, the
+  /// pipe force changed by <= force_tolerance (relative) over the last
+  /// `window` iterations, and the work balance closes: |dissipation -
+  /// (power of the pipe + power of gravity)| <= force_tolerance x the
+  /// dissipation (measured: this gap follows the force error, the force
+  /// change does not).
+  double tolerance = 1e-3;
+  double force_tolerance = 1e-4;
+  int window = 10;
+  /// Nesterov extrapolation of (d, multiplier) with restart (Goldstein,
+  /// O'Donoghue, Setzer & Baraniuk 2014, fast ADMM).
+  bool accelerate = true;
+};
+
+/// Regularisations of the singular tau_y/gamma_dot term of Eq. (3).
+enum class Regularization
+{
+  papanastasiou, ///< tau_y (1 - exp(-m gamma_dot))/gamma_dot, parameter m [s]
+  simple,        ///< tau_y/(gamma_dot + epsilon), parameter epsilon [1/s]
+  sqrt           ///< tau_y/sqrt(gamma_dot^2 + epsilon^2), parameter epsilon [1/s]
+};
+
+/// Discrete formulations of the same regularised problem.
+enum class Formulation
+{
+  primal, ///< velocity-pressure; Newton on the regularised viscosity
+  mixed   ///< velocity-pressure-plastic stress (Aposporidis et al. 2011)
+};
+
+/// The condition on the tank's top surface (facet tag free_surface).
+enum class SurfaceCondition
+{
+  /// sigma n = 0 on the surface as meshed: fluid may cross it (the surface
+  /// would rise or fall; its elevation change is not modelled).
+  traction_free,
+  /// u_y = 0, no shear stress: a flat surface held by gravity. Accurate
+  /// when gravity flattens surface bulges much faster than the flow raises
+  /// them (rho g h >> the flow's stresses for bulges h << the depth).
+  rigid_lid
+};
+
+/// Linearisations of the regularised problem in Newton's method.
+enum class Linearization
+{
+  newton,      ///< the exact Jacobian of the primal residual
+  primal_dual, ///< Chan-Golub-Mulet: the plastic stress direction from a carried dual
+  /// primal-dual on a state carried over from another mesh (mesh sequences,
+  /// adaptive cycles), exact Newton otherwise (from rest it converges in
+  /// fewer iterations: demos/drag/README.md)
+  automatic
+};
+
+/// @brief Parameters of the Bingham flow solver, SI units.
+struct FlowParameters
+{
+  /// The nonlinear method (scene key solver.method).
+  FlowMethod method = FlowMethod::regularized_newton;
+  double density = 1876;                      ///< rho [kg/m^3] (18.4 kN/m^3 / g)
+  std::array<double, 2> gravity = {0, -9.81}; ///< [m/s^2]
+  SurfaceCondition surface = SurfaceCondition::traction_free;
+  Regularization regularization = Regularization::papanastasiou;
+  /// Target sharpness: m [s] (Papanastasiou) or epsilon [1/s] (simple, sqrt).
+  double regularization_parameter = 1e3;
+  Formulation formulation = Formulation::primal;
+  /// Newton's linearisation (primal formulation, uncoupled solves).
+  Linearization linearization = Linearization::newton;
+  /// Primal-dual: switch to the exact Jacobian after a full step with
+  /// max|delta u| <= this max|u|.
+  double primal_dual_switch = 1e-2;
+  /// gamma_dot floor keeping the exact-rest state differentiable [1/s].
+  double strain_rate_floor = 1e-12;
+
+  // Newton (per solve)
+  int newton_max_iterations = 60;   ///< per solve attempt / continuation stage
+  /// A continuation stage still taking damped steps after this many
+  /// iterations is abandoned for a smaller step.
+  int newton_patience = 10;
+  /// Converged when max|delta u| <= rtol max|u| and max|delta p| <= rtol max|p|.
+  double newton_rtol = 1e-9;
+  /// Looser tolerance of the intermediate continuation stages.
+  double stage_rtol = 1e-3;
+  bool line_search = true;          ///< backtracking on the residual norm
+
+  // Continuation in the regularisation (sharpness s = m or 1/epsilon)
+  bool continuation = true;
+  /// Try damped Newton at the target before any continuation.
+  bool direct_first = true;
+  /// Sharpness of the first stage as s0 * gamma_ref (gamma_ref = |U|/D, the
+  /// nominal shear rate): 0.01 means m gamma_ref = 0.01 (almost Newtonian).
+  double continuation_start = 0.01;
+  double continuation_factor = 3; ///< first ratio between stages
+  double continuation_max_factor = 10;
+  int continuation_max_stages = 60;
+
+  /// Linear solver: PETSc options prefix "flow_" (e.g. -flow_pc_type);
+  /// direct LU with this package by default.
+  std::string lu_package = "mumps";
+  /// Reuse the LU factors of an earlier Jacobian as the preconditioner of
+  /// GMRES on the current one, refactoring when that needs many iterations.
+  bool reuse_factorization = false;
+  int krylov_max_iterations = 30;  ///< GMRES iterations before refactoring
+  int krylov_refactor_after = 8;   ///< refactor next time after this many
+  double krylov_rtol = 1e-10;      ///< relative tolerance of GMRES
+
+  /// Augmented Lagrangian (method = augmented_lagrangian): exact yield.
+  AugmentedLagrangianParameters augmented;
+
+  /// @brief Throws std::invalid_argument naming the field.
+  void validate() const;
+  /// @brief Human-readable listing (printed at start-up).
+  std::string describe() const;
+};
+
+/// Force on the pipe by the fluid, per unit length, full pipe [N/m].
+struct PipeForce
+{
+  /// Variationally consistent: minus the residual tested with a rigid
+  /// translation of the pipe boundary (the more accurate, used downstream).
+  std::array<double, 2> reaction = {0, 0};
+  /// Integral of -sigma n over the pipe boundary.
+  std::array<double, 2> traction = {0, 0};
+};
+
+/// @brief A linear law for the rigid pipe velocity U, solved together with
+/// the flow (BinghamStokes::solve_coupled): for each free component i,
+///     stiffness_i U_i - F_fluid_i(u, p) = load_i      [N/m],
+/// with F_fluid the reaction force of the fluid on the (full) pipe. This is
+/// the time-discrete Eq. (9): e.g. backward Euler with mass M, spring K and
+/// weight W_i gives stiffness = M/dt + K dt and
+/// load = M U^n/dt + W_i - K w^n. A component that is not free keeps the
+/// velocity set by set_pipe_velocity().
+struct PipeVelocityLaw
+{
+  std::array<bool, 2> free = {false, false};
+  std::array<double, 2> stiffness = {0, 0}; ///< [N s/m^2], >= 0
+  std::array<double, 2> load = {0, 0};      ///< [N/m]
+};
+
+/// Statistics of one BinghamStokes::solve().
+struct FlowSolveStats
+{
+  bool converged = false;
+  /// Nonlinear iterations: Newton iterations over all stages (regularised
+  /// Newton) or augmented-Lagrangian iterations (one back-substitution each).
+  int newton_iterations = 0;
+  int stages = 0;              ///< continuation stages (1 = direct)
+  int rejected_stages = 0;     ///< stages retried with a smaller step
+  double final_parameter = 0;  ///< m or epsilon of the returned solution
+  double seconds = 0;          ///< wall time
+  int factorizations = 0;      ///< numeric LU factorisations
+  int krylov_iterations = 0;   ///< GMRES iterations (lagged factorisation)
+  std::string message;         ///< why it failed, if it did
+  /// Augmented Lagrangian: final strain-rate mismatch max|gamma_dot(e(u) - d)|
+  /// relative to the reference shear rate, and the augmentation r [Pa s].
+  double mismatch = 0;
+  double augmentation = 0;
+  /// Augmented Lagrangian: |dissipation - power input| / dissipation at the end.
+  double work_gap = 0;
+};
+
+
+/// @brief A Bingham flow problem on one mesh with its solution method.
+///
+/// Viscosity and yield stress are P1 fields (set them uniformly or node by
+/// node, e.g. from p'(z, t) via Eqs. 4–7). Boundary conditions by facet tag
+/// (FlowProblem): no-slip on bottom, side walls and outer wall;
+/// traction-free free surface (or a rigid lid); u_x = 0 on the symmetry
+/// line; rigid velocity (no-slip: rough pipe) on the pipe.
+class FlowSolver
+{
+public:
+  virtual ~FlowSolver() = default;
+
+  /// @brief Uniform viscosity eta [Pa s] and yield stress tau_y [Pa].
+  virtual void set_uniform_rheology(double viscosity, double yield_stress) = 0;
+  /// The P1 viscosity field eta(x) [Pa s] (write its values, then solve).
+  virtual dolfinx::fem::Function<double>& viscosity() = 0;
+  /// The P1 yield stress field tau_y(x) [Pa].
+  virtual dolfinx::fem::Function<double>& yield_stress() = 0;
+
+  /// @brief Rigid pipe velocity (U_x, U_y) [m/s] imposed on the pipe boundary.
+  virtual void set_pipe_velocity(std::array<double, 2> velocity) = 0;
+  /// @brief Target regularisation parameter (m [s] or epsilon [1/s]);
+  /// methods without regularisation ignore it.
+  virtual void set_regularization_parameter(double value) = 0;
+
+  /// @brief Solve from the current state (warm or cold start).
+  virtual FlowSolveStats solve() = 0;
+  /// @brief Solve the flow and the pipe velocity together (implicit
+  /// coupling with the pipe velocity law). @pre on the half tank only U_y free
+  virtual FlowSolveStats solve_coupled(const PipeVelocityLaw& law) = 0;
+
+  /// Pipe velocity (U_x, U_y) of the current state [m/s].
+  virtual std::array<double, 2> pipe_velocity() const = 0;
+  /// @brief Multiply the velocity field (and the pipe velocity) by `factor`.
+  virtual void scale_velocity(double factor) = 0;
+  /// @brief Keep a copy of the current state / return to it.
+  virtual void checkpoint() = 0;
+  virtual void restore_checkpoint() = 0;
+
+  /// @brief Force on the pipe from the last solve (collective).
+  virtual PipeForce pipe_force() = 0;
+  /// @brief Viscous + plastic dissipation rate [W/m], full pipe domain.
+  virtual double dissipation() = 0;
+
+  /// @brief Forget the solution (next solve is a cold start).
+  virtual void reset() = 0;
+  /// @brief u = 0, hydrostatic pressure (exact at rest for any rheology).
+  /// @pre gravity vertical; pipe velocity 0
+  virtual void set_rest_state(double surface_elevation) = 0;
+  /// True once a solve converged (or a state was carried over).
+  virtual bool has_solution() const = 0;
+  /// @brief True if the last solution holds the pipe rigidly: no yielded
+  /// point in the cells touching it and |U| within the solver's velocity
+  /// resolution. Only exact-yield methods can say so (regularised: false).
+  virtual bool pipe_rigidly_held() const { return false; }
+  /// @brief Initial guess from a solver of the same method on another mesh
+  /// of the same domain (collective).
+  virtual void initial_guess_from(const FlowSolver& other) = 0;
+
+  /// @brief Output fields of the current state (collective): velocity (P2),
+  /// pressure (P2), cell fields shear_rate, effective_viscosity, yielded,
+  /// and the rheology eta, tau_y.
+  virtual std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>
+  output_fields() = 0;
+
+  /// Number of global unknowns.
+  virtual std::int64_t num_dofs() const = 0;
+  /// The mesh.
+  virtual std::shared_ptr<dolfinx::mesh::Mesh> mesh() const = 0;
+  /// The parameters.
+  virtual const FlowParameters& parameters() const = 0;
+  /// True if the domain is the half tank (forces are doubled to the full pipe).
+  virtual bool half_domain() const = 0;
+};
+
+/// @brief The solver of `parameters.method` on `domain`.
+std::unique_ptr<FlowSolver> make_flow_solver(const meshing::Domain& domain,
+                                             const FlowParameters& parameters);
+
+} // namespace liquepipe
