@@ -139,6 +139,12 @@ add_test(NAME flotation.mpi
           --columns t,w_y,v_y,F_fluid_y,F_struct_y,p_eff_pipe
           run pipe.csv)
 set_tests_properties(flotation.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+# One run per results folder (issue 11): a second run into a busy --out is refused.
+add_test(NAME cli.run_lock
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_run_lock.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/run_lock)
 add_test(NAME cli.bad_run_scenes
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
           --liquepipe $<TARGET_FILE:liquepipe> --command run

@@ -1,6 +1,11 @@
 #include "Results.h"
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
 #include <spdlog/sinks/null_sink.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <stdexcept>
@@ -53,20 +58,69 @@ ResultsDirectory::ResultsDirectory(MPI_Comm comm, fs::path dir)
     fs::create_directories(_dir, ec);
     if (!ec)
     {
-      fs::remove_all(_staging, ec);
-      fs::create_directories(_staging, ec);
+      // One run per results directory: an exclusive lock on DIR/.lock, held
+      // until this object goes (the kernel drops it if the process dies, so
+      // a killed run leaves no stale lock). A second run into DIR would
+      // otherwise empty the first one's staging folder.
+      const fs::path lock = _dir / ".lock";
+      _lock_fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+      if (_lock_fd < 0)
+      {
+        ok = 0;
+        msg = "cannot create '" + lock.string() + "': " + std::strerror(errno);
+      }
+      else if (::flock(_lock_fd, LOCK_EX | LOCK_NB) != 0)
+      {
+        ok = -1;
+        char owner[64] = {0};
+        const ssize_t n = ::pread(_lock_fd, owner, sizeof owner - 1, 0);
+        msg = "results directory '" + _dir.string()
+              + "' is in use by another liquepipe run"
+              + (n > 0 ? " (pid " + std::string(owner, std::strcspn(owner, "\n")) + ")"
+                       : std::string())
+              + ": wait for it to finish, or choose another --out DIR";
+        ::close(_lock_fd);
+        _lock_fd = -1;
+      }
+      else
+      {
+        const std::string pid = std::to_string(::getpid()) + "\n";
+        if (::ftruncate(_lock_fd, 0) == 0)
+          (void)!::pwrite(_lock_fd, pid.data(), pid.size(), 0);
+        fs::remove_all(_staging, ec);
+        fs::create_directories(_staging, ec);
+      }
     }
-    if (ec)
+    if (ec and ok == 1)
     {
       ok = 0;
       msg = ec.message();
     }
   }
   MPI_Bcast(&ok, 1, MPI_INT, 0, comm);
-  if (!ok)
+  if (ok != 1)
+  {
+    int n = msg.size();
+    MPI_Bcast(&n, 1, MPI_INT, 0, comm);
+    msg.resize(n);
+    MPI_Bcast(msg.data(), n, MPI_CHAR, 0, comm);
+    release_lock();
+    if (ok == -1)
+      throw std::runtime_error(msg);
     throw std::runtime_error("cannot create the results directory '"
                              + _staging.string() + "': " + msg
                              + " (choose another --out DIR)");
+  }
+}
+
+void ResultsDirectory::release_lock()
+{
+  if (_lock_fd < 0)
+    return;
+  std::error_code ec;
+  fs::remove(_dir / ".lock", ec);
+  ::close(_lock_fd); // drops the lock
+  _lock_fd = -1;
 }
 
 ResultsDirectory::~ResultsDirectory()
@@ -75,6 +129,7 @@ ResultsDirectory::~ResultsDirectory()
     logger()->warn("run incomplete: partial results are in {} (earlier "
                    "results in {} are untouched)",
                    _staging.string(), _dir.string());
+  release_lock();
 }
 
 fs::path ResultsDirectory::staged(const std::string& name) const

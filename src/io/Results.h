@@ -24,11 +24,15 @@ std::shared_ptr<spdlog::logger> logger();
 ///
 /// Files are written to DIR/.incomplete/ and moved into DIR only by commit(),
 /// so an interrupted or failed run never leaves a half-written file under its
-/// final name and never destroys results of an earlier run. Collective.
+/// final name and never destroys results of an earlier run. One run at a
+/// time per DIR: rank 0 holds an exclusive lock on DIR/.lock for the
+/// object's lifetime, and a second run into DIR is refused at construction.
+/// Collective.
 class ResultsDirectory
 {
 public:
-  /// @brief Create DIR (if needed) and an empty staging folder in it.
+  /// @brief Create DIR (if needed), lock it and create an empty staging
+  /// folder in it. Throws std::runtime_error naming DIR if another run holds it.
   ResultsDirectory(MPI_Comm comm, std::filesystem::path dir);
   ~ResultsDirectory();
 
@@ -49,6 +53,8 @@ private:
   int _rank;
   std::filesystem::path _dir, _staging;
   bool _committed = false;
+  int _lock_fd = -1; ///< rank 0: the locked DIR/.lock
+  void release_lock();
 };
 
 /// @brief A CSV table written row by row (rank 0 only; other ranks no-op).
