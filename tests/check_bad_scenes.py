@@ -33,6 +33,7 @@ def main():
     generic = [
         ("bad_toml", good + "\n[broken\n", ["not valid TOML"]),
         ("unreadable", None, ["cannot read"]),
+        ("directory", "DIRECTORY", ["is a directory, not a scene file"]),
     ]
     drag_cases = lambda: [
         ("missing_key", mutate(good, "viscosity", ""),
@@ -97,6 +98,10 @@ def main():
          ["stiffness.chi", '"seven hundred"', "not a number"]),
     ]
     run_cases = lambda: [
+        ("weightless_soil", mutate(good, "density", "density = 0.0"),
+         ["fluid.density", "no buoyancy", "pipe.stiffness"]),
+        ("sinking_pipe", mutate(good, "contents_density", "contents_density = 3000.0"),
+         ["pipe.no_soil_equilibrium", "buoyancy", "pipe.contents_density"]),
         ("missing_key", mutate(good, "wall_area", ""),
          ["pipe.wall_area", "missing"]),
         ("misspelt_key", mutate(good, "viscosity_gain", "viscosty_gain = 20.0"),
@@ -152,7 +157,9 @@ def main():
         name, text, words = case[:3]
         extra = list(case[3]) if len(case) > 3 else []
         path = os.path.join(a.work, name + ".toml")
-        if text is not None:
+        if text == "DIRECTORY":  # a folder given as the scene
+            os.makedirs(path, exist_ok=True)
+        elif text is not None:
             with open(path, "w") as f:
                 f.write(text)
         p = subprocess.run([a.liquepipe, a.command, path, "--out", out_dir, "--no-plots"] + extra,

@@ -136,10 +136,18 @@ RunSpec read_run(Scene& s)
     const double buoyancy = -r.flow.density * M_PI * p.outer_diameter
                             * p.outer_diameter / 4 * r.flow.gravity[1];
     const double net = buoyancy + p.weight()[1];
+    // Name the key that makes the pipe sink: a weightless soil first.
+    if (!(r.flow.density > 0))
+      s.fail("fluid.density",
+             "gives no buoyancy, but pipe.no_soil_equilibrium needs a buoyant pipe "
+             "(soil density > 0 kg/m3, e.g. 1875.6 for 18.4 kN/m3); or give "
+             "pipe.stiffness instead");
     if (!(net > 0))
       s.fail("pipe.no_soil_equilibrium",
-             "needs a buoyant pipe (buoyancy > weight); here the net upward "
-             "force is " + std::to_string(net) + " N/m");
+             "needs a buoyant pipe (buoyancy > weight); here the buoyancy is "
+             + std::to_string(buoyancy) + " N/m (fluid.density, domain.pipe_diameter) "
+             "and the weight " + std::to_string(-p.weight()[1])
+             + " N/m (pipe.density, pipe.contents_density, pipe.wall_area)");
     p.stiffness = net / w_eq;
   }
 

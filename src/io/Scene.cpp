@@ -110,6 +110,13 @@ Scene::Scene(toml::table table, std::string file)
 
 Scene Scene::from_file(const std::filesystem::path& file)
 {
+  // A directory opens as an empty stream on Linux and would be reported as
+  // a scene without keys (e.g. a missing scene.name).
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec))
+    throw SceneError(file.string()
+                     + ": is a directory, not a scene file (give the .toml file, "
+                       "e.g. demos/flotation/pipe3.toml)");
   std::ifstream in(file);
   if (!in)
   {
