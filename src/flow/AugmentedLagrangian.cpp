@@ -626,20 +626,10 @@ void AugmentedLagrangian::initial_guess_from(const FlowSolver& other_solver)
   const Function<T> u_old = other._w->sub(0).collapse();
   const Function<T> p_old = other._w->sub(1).collapse();
   auto W = _problem->W;
-  auto set_block = [&](std::shared_ptr<FunctionSpace> sub, const Function<T>& source,
-                       int component)
-  {
-    auto [V, map] = sub->collapse();
-    std::vector<double> coords = V.tabulate_dof_coordinates(false);
-    PointEvaluator evaluator(*other._problem->mesh, coords);
-    const std::vector<double> values = evaluator.evaluate(source);
-    const int vs = source.function_space()->element()->value_size();
-    for (std::size_t k = 0; k < map.size(); ++k)
-      x[map[k]] = values[vs * k + component];
-  };
-  set_block(W->sub({0})->sub({0}), u_old, 0);
-  set_block(W->sub({0})->sub({1}), u_old, 1);
-  set_block(W->sub({1}), p_old, 0);
+  BlockTransfer set_block(_problem->comm, *other._problem->mesh);
+  set_block(x, W->sub({0})->sub({0}), u_old, 0);
+  set_block(x, W->sub({0})->sub({1}), u_old, 1);
+  set_block(x, W->sub({1}), p_old, 0);
   _w->x()->scatter_fwd();
   // d and the multiplier: the old fields (linear per cell) at the new
   // strain points.

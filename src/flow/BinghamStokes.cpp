@@ -288,23 +288,14 @@ BinghamStokes::BinghamStokes(const meshing::Domain& domain,
   _half = _problem->half;
   _bc_dofs = _problem->bc_dofs;
   _is_bc = _problem->is_bc;
-  auto W0 = _W->sub({0});
   const std::int32_t n_owned = _W->dofmap()->index_map->size_local();
 
   // Owned dofs of each block (convergence checks).
-  {
-    auto [V0, map0] = W0->collapse();
-    for (auto d : map0)
-      if (d < n_owned)
-        _velocity_dofs.push_back(d);
-    auto [Q0, map1] = _W->sub({1})->collapse();
-    for (auto d : map1)
-      if (d < n_owned)
-        _pressure_dofs.push_back(d);
-    for (auto d : _L_map)
-      if (d < n_owned)
-        _stress_dofs.push_back(d);
-  }
+  _velocity_dofs = _problem->velocity_dofs;
+  _pressure_dofs = _problem->pressure_dofs;
+  for (auto d : _L_map)
+    if (d < n_owned)
+      _stress_dofs.push_back(d);
 
   // Linear algebra
   _system = std::make_unique<NewtonSystem>(_F, _J, _bcs, _dw, "flow_",
@@ -791,41 +782,20 @@ void BinghamStokes::initial_guess_from(const FlowSolver& other_solver)
     throw std::invalid_argument("initial_guess_from: formulations differ");
   // Per scalar block of W (u_x, u_y, p; and the plastic stress components
   // of the mixed form): the old block's values at this block's dof
-  // coordinates. W is a mixed space (block size 1), so each collapsed
-  // sub-space's map addresses W's dof array directly.
+  // coordinates.
   std::span<T> x = _w->x()->mutable_array();
-  // Blocks with the same dof coordinates (u_x, u_y) share one point search.
-  std::vector<double> last_coords;
-  std::unique_ptr<PointEvaluator> evaluator;
-  auto set_block = [&](std::shared_ptr<FunctionSpace> sub, const Function<T>& source,
-                       int component)
-  {
-    auto [V, map] = sub->collapse();
-    std::vector<double> coords = V.tabulate_dof_coordinates(false);
-    // The evaluator is collective: decide on every rank alike.
-    int same = evaluator and coords == last_coords;
-    MPI_Allreduce(MPI_IN_PLACE, &same, 1, MPI_INT, MPI_MIN, _comm);
-    if (!same)
-    {
-      evaluator = std::make_unique<PointEvaluator>(*other._mesh, coords);
-      last_coords = std::move(coords);
-    }
-    const std::vector<double> values = evaluator->evaluate(source);
-    const int vs = source.function_space()->element()->value_size();
-    for (std::size_t k = 0; k < map.size(); ++k)
-      x[map[k]] = values[vs * k + component];
-  };
+  BlockTransfer set_block(_comm, *other._mesh);
   const Function<T> u_old = other._w->sub(0).collapse();
   const Function<T> p_old = other._w->sub(1).collapse();
   // (Chained sub({i}) calls: a multi-index sub({0, 1}) is not W.sub(0).sub(1).)
-  set_block(_W->sub({0})->sub({0}), u_old, 0);
-  set_block(_W->sub({0})->sub({1}), u_old, 1);
-  set_block(_W->sub({1}), p_old, 0);
+  set_block(x, _W->sub({0})->sub({0}), u_old, 0);
+  set_block(x, _W->sub({0})->sub({1}), u_old, 1);
+  set_block(x, _W->sub({1}), p_old, 0);
   if (_p.formulation == Formulation::mixed)
   {
     const Function<T> l_old = other._w->sub(2).collapse();
     for (int c = 0; c < 3; ++c)
-      set_block(_W->sub({2})->sub({c}), l_old, c);
+      set_block(x, _W->sub({2})->sub({c}), l_old, c);
   }
   _w->x()->scatter_fwd();
   set_pipe_velocity(other._U);

@@ -1,5 +1,7 @@
 #include "FlowProblem.h"
 
+#include "../ale/StateTransfer.h"
+
 #include <algorithm>
 #include <limits>
 #include <stdexcept>
@@ -22,6 +24,32 @@ using dolfinx::fem::Constant;
 using dolfinx::fem::Function;
 using dolfinx::fem::FunctionSpace;
 using T = double;
+
+BlockTransfer::BlockTransfer(MPI_Comm comm, const dolfinx::mesh::Mesh& source)
+    : _comm(comm), _source(source)
+{
+}
+
+BlockTransfer::~BlockTransfer() = default;
+
+void BlockTransfer::operator()(std::span<double> x, std::shared_ptr<FunctionSpace> block,
+                               const Function<T>& source, int component)
+{
+  auto [V, map] = block->collapse();
+  std::vector<double> coords = V.tabulate_dof_coordinates(false);
+  // The evaluator is collective: decide on every rank alike.
+  int same = _evaluator and coords == _coords;
+  MPI_Allreduce(MPI_IN_PLACE, &same, 1, MPI_INT, MPI_MIN, _comm);
+  if (!same)
+  {
+    _evaluator = std::make_unique<PointEvaluator>(_source, coords);
+    _coords = std::move(coords);
+  }
+  const std::vector<double> values = _evaluator->evaluate(source);
+  const int vs = source.function_space()->element()->value_size();
+  for (std::size_t k = 0; k < map.size(); ++k)
+    x[map[k]] = values[vs * k + component];
+}
 
 FlowProblem::FlowProblem(const meshing::Domain& domain,
                          std::shared_ptr<FunctionSpace> W_,

@@ -16,6 +16,31 @@
 
 namespace liquepipe
 {
+class PointEvaluator;
+
+/// @brief Carries a state to a regenerated mesh block by block: a scalar
+/// block of a mixed space gets the values of a function of the old mesh at
+/// its dof coordinates. Blocks with the same coordinates (u_x, u_y; tensor
+/// components) share one point search. Collective.
+class BlockTransfer
+{
+public:
+  /// @param[in] source the old mesh
+  BlockTransfer(MPI_Comm comm, const dolfinx::mesh::Mesh& source);
+  ~BlockTransfer();
+  /// @brief x[block dofs] = component `component` of `source` (on the old
+  /// mesh) at the block's dof coordinates.
+  /// @param[in] block a scalar sub-space of the space x belongs to (block
+  /// size 1: its collapsed map addresses x directly)
+  void operator()(std::span<double> x, std::shared_ptr<dolfinx::fem::FunctionSpace> block,
+                  const dolfinx::fem::Function<double>& source, int component);
+
+private:
+  MPI_Comm _comm;
+  const dolfinx::mesh::Mesh& _source;
+  std::vector<double> _coords;
+  std::unique_ptr<PointEvaluator> _evaluator;
+};
 
 /// @brief Spaces, boundary conditions and force bookkeeping of a flow on
 /// `domain` (see FlowSolver for the conditions by facet tag).
