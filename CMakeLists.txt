@@ -39,6 +39,7 @@ add_library(liquepipe_core
   src/io/Scene.cpp
   src/io/ConsolidationScene.cpp
   src/io/Results.cpp
+  src/io/XdmfTimeSeries.cpp
   src/io/FlowScene.cpp
   src/flow/FlowProblem.cpp
   src/flow/FlowSolver.cpp

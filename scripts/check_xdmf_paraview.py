@@ -1,19 +1,21 @@
 #!/usr/bin/env pvpython
-"""Check that ParaView reads a `liquepipe run` XDMF time series with the right
-(moving) geometry at every output time.
+"""Check what a ParaView user sees in the fields.xdmf of a liquepipe results
+folder (`run`, `drag` or `consolidate`).
 
 Usage: pvpython --force-offscreen-rendering scripts/check_xdmf_paraview.py RESULTS_DIR
    or: xvfb-run -a pvpython scripts/check_xdmf_paraview.py RESULTS_DIR
 
-Needs Debian's paraview package (not installed by scripts/setup.sh: ~700 MB).
-For every time step of fields.xdmf it finds the pipe hole as the gap between
-mesh points, on the vertical line through the pipe centre, that holds the
-centre pipe.csv gives (the
-symmetry line of a half tank; on a full tank the pipe's lowest and highest
-nodes), at x = pipe_x + w_x(t) on a moving (ALE) mesh and at the meshed
-position on a fixed one, and requires it to be one diameter wide and centred
-at h_p + w_y(t); it also checks that every field the run writes is present as point
-or cell data. Exit code 1 on any mismatch.
+Needs Debian's paraview package (`bash scripts/setup.sh --with-paraview`;
+not installed by default: about 700 MB). At every time step of the file it
+requires ONE dataset (not one block per field drawn over each other), every
+field the XDMF lists present on it as point or cell data with finite values
+everywhere (what colouring by that field shows), and for a `run` folder the
+pipe hole where pipe.csv puts it: the gap between mesh points, on the
+vertical line through the pipe centre, that holds the centre pipe.csv gives
+(the symmetry line of a half tank; on a full tank the pipe's lowest and
+highest nodes), at x = pipe_x + w_x(t) on a moving (ALE) mesh and at the
+meshed position on a fixed one, one diameter wide and centred at
+h_p + w_y(t). Exit code 1 on any mismatch.
 """
 import csv
 import os
@@ -23,12 +25,75 @@ import tomllib
 from paraview import servermanager
 from paraview.simple import Xdmf3ReaderS
 
-FIELDS = ["velocity", "pressure", "shear_rate", "effective_viscosity", "yielded",
-          "eta", "tau_y", "p_eff"]
+RUN_FIELDS = ["velocity", "pressure", "shear_rate", "effective_viscosity", "yielded",
+              "eta", "tau_y", "p_eff"]
+
+
+def listed_fields(xdmf):
+    """Attribute names the XDMF file lists (what a user can colour by)."""
+    import xml.etree.ElementTree as ET
+    names = []
+    for a in ET.parse(xdmf).iter("Attribute"):
+        if a.get("Name") not in names:
+            names.append(a.get("Name"))
+    return names
+
+
+def datasets(o):
+    """The leaf datasets of what the reader gives (one when the file has one
+    grid per time step)."""
+    if o.IsA("vtkMultiBlockDataSet"):
+        for i in range(o.GetNumberOfBlocks()):
+            yield from datasets(o.GetBlock(i))
+    elif o.IsA("vtkMultiPieceDataSet"):
+        for i in range(o.GetNumberOfPieces()):
+            yield from datasets(o.GetPiece(i))
+    elif o is not None:
+        yield o
+
+
+def field_problems(data, fields):
+    """Fields missing on `data` or with a non-finite value."""
+    import math
+    bad = []
+    for f in fields:
+        arr = data.GetPointData().GetArray(f) or data.GetCellData().GetArray(f)
+        if arr is None:
+            bad.append(f"{f} missing")
+            continue
+        n, c = arr.GetNumberOfTuples(), arr.GetNumberOfComponents()
+        if n == 0 or not all(math.isfinite(arr.GetComponent(i, j))
+                             for i in range(n) for j in range(c)):
+            bad.append(f"{f} not finite" if n else f"{f} empty")
+    return bad
+
+
+def check_fields_only(d):
+    """drag and consolidate folders: one dataset per time, finite fields."""
+    xdmf = os.path.join(d, "fields.xdmf")
+    fields = listed_fields(xdmf)
+    reader = Xdmf3ReaderS(FileName=[xdmf])
+    reader.UpdatePipelineInformation()
+    tv = reader.TimestepValues
+    times = (list(tv) if hasattr(tv, "__len__") else [tv]) if tv else [0.0]
+    problems = 0
+    for t in times:
+        reader.UpdatePipeline(t)
+        pieces = list(datasets(servermanager.Fetch(reader)))
+        bad = field_problems(pieces[0], fields) if pieces else ["no dataset"]
+        ok = len(pieces) == 1 and not bad
+        problems += not ok
+        print(f"{'ok  ' if ok else 'FAIL'} t = {t:.6g}: {len(pieces)} dataset(s), "
+              f"{pieces[0].GetNumberOfCells() if pieces else 0} cells, "
+              f"fields {', '.join(fields)}" + (f"; {bad}" if bad else ""))
+    print(f"{len(times)} time step(s), {problems} problem(s)")
+    return 1 if problems else 0
 
 
 def main():
     d = sys.argv[1]
+    if not os.path.exists(os.path.join(d, "pipe.csv")):
+        return check_fields_only(d)
     scene = tomllib.load(open(os.path.join(d, "scene.toml"), "rb"))
     initial = scene.get("initial", {})
     w0 = initial.get("displacement", [0.0, 0.0])
@@ -48,17 +113,8 @@ def main():
         return 1
     problems = 0
     worst = 0.0
-    def leaves(o):
-        # Xdmf3ReaderS gives one piece per function (each on its own copy of
-        # the mesh of that time): check the geometry of every piece.
-        if o.IsA("vtkMultiBlockDataSet"):
-            for i in range(o.GetNumberOfBlocks()):
-                yield from leaves(o.GetBlock(i))
-        elif o.IsA("vtkMultiPieceDataSet"):
-            for i in range(o.GetNumberOfPieces()):
-                yield from leaves(o.GetPiece(i))
-        elif o is not None:
-            yield o
+    fields = listed_fields(os.path.join(d, "fields.xdmf"))
+    missing_listed = [f for f in RUN_FIELDS if f not in fields]
 
     for t in times:
         reader.UpdatePipeline(t)
@@ -66,7 +122,9 @@ def main():
         x_line = x_of_t[t_csv]
         expected = y_0 + w_of_t[t_csv]
         names, holes = [], []
-        for data in leaves(servermanager.Fetch(reader)):
+        pieces = list(datasets(servermanager.Fetch(reader)))
+        bad = field_problems(pieces[0], fields) if pieces else ["no dataset"]
+        for data in pieces:
             pts = data.GetPoints()
             ys = sorted(pts.GetPoint(i)[1] for i in range(pts.GetNumberOfPoints())
                         if abs(pts.GetPoint(i)[0] - x_line) < 1e-5)
@@ -79,15 +137,20 @@ def main():
         width = min(h[0] for h in holes)
         centre = holes[0][1]
         spread = max(abs(h[1] - centre) for h in holes)
-        missing = [f for f in FIELDS if f not in names]
+        missing = [f for f in RUN_FIELDS if f not in names]
         err = abs(centre - expected) + spread
         worst = max(worst, err)
         ok = abs(t_csv - t) < 1e-6 * max(1.0, t) and err < 1e-4 and \
-            abs(width - 2 * radius) < 1e-4 and not missing
+            abs(width - 2 * radius) < 1e-4 and not missing and len(pieces) == 1 \
+            and not bad
         problems += not ok
         print(f"{'ok  ' if ok else 'FAIL'} t = {t:.6g} s: pipe centre ({x_line:.6f}, {centre:.6f}) m "
               f"(pipe.csv: {expected:.6f} m), hole {width:.6f} m, "
-              f"{len(holes)} pieces" + (f", missing {missing}" if missing else ""))
+              f"{len(pieces)} dataset(s)" + (f", missing {missing}" if missing else "")
+              + (f"; {bad}" if bad else ""))
+    if missing_listed:
+        print(f"FAIL: fields.xdmf does not list {missing_listed}")
+        problems += 1
     print(f"{len(times)} time steps, {problems} problem(s); largest centre error "
           f"{worst:.2e} m (ParaView reads the geometry in single precision)")
     return 1 if problems else 0

@@ -2,6 +2,9 @@
 # Installs every Debian 12 package that liquepipe's build, tests and plots need.
 # Idempotent: packages already present are left alone. Run as root (or with sudo).
 set -euo pipefail
+# --with-paraview also installs ParaView's pvpython and xvfb-run (about 700 MB;
+# not by default): the CTest checks of what ParaView shows (*.paraview) run
+# only where they are installed.
 
 packages=(
   # toolchain
@@ -19,6 +22,12 @@ packages=(
   # plots
   python3-matplotlib python3-numpy python3-h5py
 )
+for arg in "$@"; do
+  case "$arg" in
+    --with-paraview) packages+=(paraview python3-paraview xvfb xauth) ;;
+    *) echo "setup: unknown option '$arg' (allowed: --with-paraview)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do

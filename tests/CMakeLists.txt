@@ -166,14 +166,29 @@ add_test(NAME flotation.refinement
           --check --no-reference)
 add_test(NAME flotation.history COMMAND test_flotation "[history]")
 add_test(NAME flotation.full_tank COMMAND test_flotation "[full_tank]")
-# The moving-mesh XDMF read back by ParaView (only where Debian's paraview and
-# python3-paraview are installed; scripts/setup.sh does not install them).
+# What ParaView shows of the XDMF outputs (scripts/check_xdmf_paraview.py: one
+# dataset per output time, every field finite, the moving pipe hole where
+# pipe.csv puts it), only where Debian's paraview and xvfb are installed
+# (`bash scripts/setup.sh --with-paraview`; about 700 MB, so not by default).
 find_program(PVPYTHON pvpython)
 find_program(XVFB_RUN xvfb-run)
 if(PVPYTHON AND XVFB_RUN)
+  set(PV_CHECK ${XVFB_RUN} -a ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_xdmf_paraview.py)
+  string(JOIN " " PV_CHECK ${PV_CHECK})
   add_test(NAME flotation.paraview
-    COMMAND sh -c "rm -rf pv && $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml --out pv --quiet --no-plots && ${XVFB_RUN} -a ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_xdmf_paraview.py pv"
+    COMMAND sh -c "rm -rf pv && $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml --out pv --quiet --no-plots && ${PV_CHECK} pv"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  add_test(NAME flotation.paraview_mpi
+    COMMAND sh -c "rm -rf pv_mpi && ${MPIRUN} $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml --out pv_mpi --quiet --no-plots && ${PV_CHECK} pv_mpi"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  add_test(NAME drag.paraview
+    COMMAND sh -c "rm -rf pv_drag && $<TARGET_FILE:liquepipe> drag ${PROJECT_SOURCE_DIR}/demos/drag/hydrostatics.toml --out pv_drag --quiet --no-plots && ${PV_CHECK} pv_drag"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  add_test(NAME consolidation.paraview
+    COMMAND sh -c "rm -rf pv_consolidation && $<TARGET_FILE:liquepipe> consolidate ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml --out pv_consolidation --quiet --no-plots && ${PV_CHECK} pv_consolidation"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(flotation.paraview flotation.paraview_mpi drag.paraview
+    consolidation.paraview PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
 # A flow solve that cannot converge: retried with smaller steps, then reported
 # (exit 2, summary status "failed", the steps done kept).
@@ -217,7 +232,7 @@ set_tests_properties(dragging.mpi dragging.transfer_mpi dragging.newtonian
   PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 if(PVPYTHON AND XVFB_RUN)
   add_test(NAME dragging.paraview
-    COMMAND sh -c "rm -rf pv_dragging && $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/dragging_mpi.toml --out pv_dragging --quiet --no-plots && ${XVFB_RUN} -a ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_xdmf_paraview.py pv_dragging"
+    COMMAND sh -c "rm -rf pv_dragging && $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/dragging_mpi.toml --out pv_dragging --quiet --no-plots && ${PV_CHECK} pv_dragging"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endif()
 add_test(NAME cli.bad_dragging_scenes

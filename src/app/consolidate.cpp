@@ -3,6 +3,7 @@
 #include "../consolidation/Reconsolidation1D.h"
 #include "../io/ConsolidationScene.h"
 #include "../io/Results.h"
+#include "../io/XdmfTimeSeries.h"
 #include "../io/Scene.h"
 
 #include <chrono>
@@ -129,7 +130,10 @@ int consolidate(MPI_Comm comm, const CommonOptions& options)
               100 * solver.degree_of_dissipation());
   }
   if (xdmf)
+  {
     xdmf->close();
+    io::merge_xdmf_time_series(comm, results.staged("fields.xdmf"));
+  }
 
   const double balance_error
       = std::abs(solver.settlement() - solver.expelled_water())

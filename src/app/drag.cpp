@@ -4,6 +4,7 @@
 #include "../flow/MeshAdaptation.h"
 #include "../io/FlowScene.h"
 #include "../io/Results.h"
+#include "../io/XdmfTimeSeries.h"
 #include "../io/Scene.h"
 
 #include <chrono>
@@ -403,6 +404,7 @@ int drag(MPI_Comm comm, const CommonOptions& options)
       for (auto& field : flow->output_fields())
         case_file.write_function(*field, double(k));
       case_file.close();
+      io::merge_xdmf_time_series(comm, results.staged(name));
     }
 
     if (options.verify)
@@ -441,7 +443,10 @@ int drag(MPI_Comm comm, const CommonOptions& options)
     }
   }
   if (file)
+  {
     file->close();
+    io::merge_xdmf_time_series(comm, results.staged("fields.xdmf"));
+  }
   results.commit();
   if (plots and options.plots)
     io::run_plot_script(comm, "plot_drag.py", dir, options.quiet);

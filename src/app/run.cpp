@@ -1,6 +1,7 @@
 #include "commands.h"
 
 #include "../io/Results.h"
+#include "../io/XdmfTimeSeries.h"
 #include "../io/RunScene.h"
 #include "../io/Scene.h"
 #include "../pipe/PipeSoilInteraction.h"
@@ -219,7 +220,10 @@ int run(MPI_Comm comm, const CommonOptions& options)
     code = 2;
   }
   if (file)
+  {
     file->close();
+    io::merge_xdmf_time_series(comm, results.staged("fields.xdmf"));
+  }
 
   // --verify: the same scene on a finer mesh and with a sharper
   // regularisation; the estimated error of the result (w at the end, or the

@@ -1,0 +1,30 @@
+// liquepipe — one ParaView dataset per output time in dolfinx's XDMF files.
+#pragma once
+
+#include <filesystem>
+
+#include <mpi.h>
+
+namespace liquepipe::io
+{
+
+/// @brief Rewrite an XDMF file written by dolfinx (one temporal collection
+/// per function, each grid referring to a mesh grid) into one temporal
+/// collection of grids, one per output time, each holding the mesh of that
+/// time (topology and geometry, P2 geometry kept) and every function written
+/// at that time as an attribute (point data for Lagrange fields, cell data
+/// for DG0 ones).
+///
+/// dolfinx 0.5.2 writes each function as its own grid on its own reference
+/// to the mesh, which ParaView shows as one block per field drawn over each
+/// other. The HDF5 datasets are not touched: only the XML is rewritten (on
+/// rank 0, to a temporary file renamed over the original, so the file is
+/// never half-written). A file with no temporal collection is left as it
+/// is; a file that cannot be rewritten is left as dolfinx wrote it, with a
+/// warning (results are never lost to this step). Collective.
+/// @param[in] comm The communicator the file was written on
+/// @param[in] xdmf The closed XDMF file
+/// @return The number of time grids written, -1 on failure (on every rank)
+int merge_xdmf_time_series(MPI_Comm comm, const std::filesystem::path& xdmf);
+
+} // namespace liquepipe::io
