@@ -40,6 +40,7 @@ add_library(liquepipe_core
   src/io/ConsolidationScene.cpp
   src/io/Results.cpp
   src/io/XdmfTimeSeries.cpp
+  src/io/StateArchive.cpp
   src/io/FlowScene.cpp
   src/flow/FlowProblem.cpp
   src/flow/FlowSolver.cpp

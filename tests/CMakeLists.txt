@@ -240,3 +240,27 @@ add_test(NAME cli.bad_dragging_scenes
           --liquepipe $<TARGET_FILE:liquepipe> --command run --cases dragging
           --good ${PROJECT_SOURCE_DIR}/demos/dragging/towhata_8mms.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/bad_dragging_scenes)
+
+# Restart (issue 11): a run stopped by SIGTERM commits its steps and a
+# checkpoint; `run --restart DIR` continues it, equal to the uninterrupted run
+# within 1e-8 on every pipe.csv column but wall_time. Flotation (regularised,
+# consolidation), dragging under mpirun -np 2 (ALE, regenerated meshes), and
+# the exact-yield solver (its factorisation geometry restored).
+add_test(NAME run.restart
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/restart_flotation)
+add_test(NAME run.restart_mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/dragging_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/restart_dragging_mpi)
+add_test(NAME run.restart_exact
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3_exact.toml
+          --set time.end_time=4.0 --stop-after 6
+          --work ${CMAKE_CURRENT_BINARY_DIR}/restart_exact)
+set_tests_properties(run.restart run.restart_mpi run.restart_exact
+  PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")

@@ -3,27 +3,43 @@
 
 For each command (consolidate, drag, run) a shipped scene is made short
 (coarse mesh, short end time: BASES below) and checked to succeed. Then
-every leaf key of that scene is mutated, one at a time: deleted, set to
-nan, inf, -inf, 1e300, -1e300, its negative, zero, 100000 (whole-number
-keys), a value of the wrong type, or misspelt (one letter dropped). Each
-mutated scene runs with `--out` into a fresh folder under a timeout, and is
+every leaf key of that scene is mutated, one at a time: deleted; set to
+nan, inf, -inf, 1e300, -1e300, its negative (-1 for 0), zero, 100000
+(whole-number keys only); given a value of the wrong type ("x" for numbers
+and lists, 1.0 for strings, the string "true" for booleans); an empty
+string or list; or misspelt (the middle letter dropped). In a list of
+numbers the numeric mutations change the first entry. Each mutated scene
+runs with `--out` into a fresh folder, under a timeout and an address-space
+limit (a runaway mesh fails its allocation instead of the machine), and is
 classified:
 
-  OK-refused      non-zero exit (1: scene error), a message on stderr that
-                  names the key ('table.key', or '[table]' and the key)
-  OK-failed       exit 2/3 (a solve failed after it started) with a message
+  OK-refused      non-zero exit (1: scene error) and a message on stderr
                   that names the key
-  OK-ran          exit 0 and every number in the CSV tables and summary.toml
-                  finite (except the documented NaN/inf fields: ALLOWED)
+  OK-failed       exit 2/3 (a solve failed after it started: its message is
+                  on stdout, "run stopped at ..."/"case k: not converged")
+                  and that message names the key
+  OK-ran          exit 0, the command's main table written, and every
+                  number in its CSV tables and summary.toml finite (except
+                  the fields that are NaN/inf by design: ALLOWED)
   FAIL-crash      killed by a signal (exit < 0 or >= 128), or a crash
-                  signature in the output (CRASH_SIGNATURES)
+                  signature in the output (CRASH_SIGNATURES; a PETSc error
+                  trace counts unless liquepipe reported an error itself)
   FAIL-hang       still running at the timeout (killed)
-  FAIL-nonfinite  exit 0, but a non-finite number (or an unreadable value)
-                  in the outputs, or an expected output file missing
+  FAIL-nonfinite  exit 0, but a non-finite or unreadable number in the
+                  outputs, or the main table missing
   FAIL-unnamed    non-zero exit, but no message naming the key
 
-Exit code 1 if any case FAILs. One summary line per command; --report FILE
-writes every case (markdown, or CSV if FILE ends in .csv).
+"Names the key": the message holds the dotted key ('fluid.viscosity'; for a
+misspelt key the misspelt or the right one), or the key's own name (3+
+letters) together with its table ('[fluid]', or another 'fluid.x' key).
+Generic advice ("Try a smaller ... or a larger stiffness.sigma_v_eff_floor")
+does not count. A refusal that calls another key of the scene unknown is
+noted (misleading), not failed.
+
+Exit code 1 if any case FAILs (or a short base scene fails). One summary
+line per command; WORK/cases.csv and --report FILE (markdown, or CSV if FILE
+ends in .csv) list every case. --sample N takes about N cases per command,
+deterministically (a seeded round-robin over the mutation kinds).
 """
 import argparse
 import csv
@@ -90,7 +106,9 @@ CRASH_SIGNATURES = [
 PETSC_SIGNATURE = "PETSC ERROR"
 LIQUEPIPE_MESSAGE = "liquepipe: error:"
 # stdout lines that carry a run's failure (exit 2/3: the log goes to stdout).
-FAILURE_LINE = re.compile(r"run stopped at|not converged|error|diverged", re.I)
+# In order of preference for the one-line message of a case.
+FAILURE_LINES = [re.compile(r"run stopped at"), re.compile(r"case \d+: not converged"),
+                 re.compile(r"not converged|diverged|rerun failed")]
 
 
 def _num(s):
@@ -311,14 +329,20 @@ def nonfinite_outputs(out_dir, command, used_allowed):
 
 
 def names_key(message, case):
-    """Does the message name the mutated key (or its misspelt form)?"""
+    """Does the message name the mutated key (or its misspelt form)? Either
+    as the dotted key 'table.key', or as the key's own name (3 letters or
+    more: 'm' would match units) with its table, '[table]' or another key
+    'table.other' of the same table, in the same message."""
     keys = [case["key"]] + ([case["alias"]] if case.get("alias") else [])
     for k in keys:
-        if re.search(rf"(?<![\w.]){re.escape(k)}(?![\w])", message):
+        if re.search(rf"(?<![\w.]){re.escape(k)}(?!\w)", message):
             return True
         if "." in k:
             table, leaf = k.rsplit(".", 1)
-            if f"[{table}]" in message and re.search(rf"(?<![\w.]){re.escape(leaf)}(?!\w)", message):
+            has_table = f"[{table}]" in message or re.search(
+                rf"(?<![\w.]){re.escape(table)}\.\w", message)
+            if len(leaf) >= 3 and has_table and re.search(
+                    rf"(?<![\w.]){re.escape(leaf)}(?!\w)", message):
                 return True
     return False
 
@@ -326,8 +350,11 @@ def names_key(message, case):
 def classify(case, code, stdout, stderr, out_dir, base_keys, used_allowed):
     """(outcome, message first line, detail, note)."""
     err_lines = [l for l in stderr.splitlines() if l.strip()]
-    fail_lines = [l for l in stdout.splitlines() if FAILURE_LINE.search(l)]
-    first = (err_lines or fail_lines or [""])[0].strip()
+    fail_lines = []
+    for pattern in FAILURE_LINES:
+        fail_lines += [l for l in stdout.splitlines()
+                       if pattern.search(l) and l not in fail_lines]
+    first = (err_lines or (fail_lines if code != 0 else []) or [""])[0].strip()
     if code is None:
         tail = (stdout.strip().splitlines() or [""])[-1]
         return "FAIL-hang", first, f"timeout; last output: {tail[:200]}", ""
@@ -370,7 +397,10 @@ def classify(case, code, stdout, stderr, out_dir, base_keys, used_allowed):
         note = f"blames {m.group(1)!r}, a key of the base scene, as unknown"
     if code == 1 and os.path.isdir(os.path.join(out_dir, ".incomplete")):
         note = (note + "; " if note else "") + "left --out/.incomplete behind"
-    if not names_key(message, case):
+    # Generic advice ("Try a smaller consolidation_time.initial_step ... or a
+    # larger stiffness.sigma_v_eff_floor") lists keys without blaming them:
+    # it does not count as naming the key.
+    if not names_key(re.sub(r"\bTry\b[^\n]*", "", message), case):
         return "FAIL-unnamed", first, f"exit {code}", note
     return ("OK-failed" if code in (2, 3) else "OK-refused"), first, f"exit {code}", note
 

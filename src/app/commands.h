@@ -22,6 +22,9 @@ struct CommonOptions
   /// verify_tolerance (relative).
   bool verify = false;
   double verify_tolerance = 0.01;
+  /// run --restart DIR: continue the run whose results (and checkpoint) are
+  /// in DIR, into DIR.
+  std::optional<std::filesystem::path> restart_dir;
 };
 
 /// @brief `liquepipe consolidate SCENE.toml`: 1D re-consolidation (Eqs. 10–14).

@@ -50,6 +50,11 @@ int main(int argc, char* argv[])
   run->add_option("--verify-tolerance", opts.verify_tolerance,
                   "warn when the estimated relative error exceeds this (default 0.01)")
       ->check(CLI::Range(1e-6, 1.0));
+  run->add_option("--restart", opts.restart_dir,
+                  "continue the stopped, interrupted or finished run in DIR from its "
+                  "last checkpoint (written at every output time), into DIR; the "
+                  "scene must be the run's own, time.end_time may be larger")
+      ->type_name("DIR");
 
   try
   {

@@ -6,11 +6,15 @@
 #include "../io/Scene.h"
 #include "../pipe/PipeSoilInteraction.h"
 
+#include "../io/StateArchive.h"
+
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <sstream>
 
 #include <fmt/format.h>
+#include <toml++/toml.h>
 
 #include <dolfinx/fem/Function.h>
 #include <dolfinx/fem/FunctionSpace.h>
@@ -19,6 +23,124 @@
 
 namespace liquepipe::app
 {
+
+namespace
+{
+namespace fs = std::filesystem;
+
+/// What `run --restart DIR` continues from: the checkpoint of the run in DIR.
+struct RestartPoint
+{
+  io::StateArchive state;
+  double time = 0;
+  int steps = 0;
+  std::vector<std::string> pipe_rows; ///< rank 0: pipe.csv rows up to `time`
+  std::optional<io::XdmfEarlierSteps> fields;
+};
+
+/// The resolved scene without comments and end times (a restart may run on
+/// to a later end time; everything else must be the run's own).
+std::vector<std::string> comparable_lines(const std::string& text)
+{
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() and line[0] != '#' and line.rfind("end_time", 0) != 0)
+      lines.push_back(line);
+  return lines;
+}
+
+std::string read_file(const fs::path& file)
+{
+  std::ifstream in(file);
+  if (!in)
+    throw std::runtime_error("cannot read '" + file.string() + "'");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& scene,
+                          const std::string& pipe_header, bool xdmf)
+{
+  int rank, ranks;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &ranks);
+  const fs::path meta = dir / "checkpoint.toml";
+  if (!fs::exists(meta))
+    throw std::runtime_error(
+        "--restart " + dir.string() + ": no checkpoint there (" + meta.string()
+        + " is missing). A run writes one at every output time and when it is "
+          "interrupted (SIGINT/SIGTERM), unless output.checkpoints = false; a "
+          "killed run (SIGKILL) leaves its partial results in "
+        + (dir / ".incomplete").string() + " without one");
+  RestartPoint r;
+  toml::table t;
+  try
+  {
+    t = toml::parse_file(meta.string());
+  }
+  catch (const toml::parse_error& e)
+  {
+    throw std::runtime_error(meta.string() + " is not valid TOML: "
+                             + std::string(e.description()));
+  }
+  r.time = t["time"].value_or(-1.0);
+  r.steps = t["steps"].value_or(-1);
+  const int written_ranks = t["ranks"].value_or(0);
+  if (written_ranks != ranks)
+    throw std::runtime_error(fmt::format(
+        "--restart {}: the checkpoint was written by {} MPI rank(s), this run has {}: "
+        "restart with mpirun -np {} (the mesh partition must be the same)",
+        dir.string(), written_ranks, ranks, written_ranks));
+  const auto old_scene = comparable_lines(read_file(dir / "scene.toml"));
+  const auto new_scene = comparable_lines(scene.resolved_text());
+  if (old_scene != new_scene)
+  {
+    std::size_t k = 0;
+    while (k < old_scene.size() and k < new_scene.size() and old_scene[k] == new_scene[k])
+      ++k;
+    throw std::runtime_error(fmt::format(
+        "--restart {}: {} is not the scene of that run (first difference: '{}' in the "
+        "run, '{}' here); only time.end_time may change. Restart with {}",
+        dir.string(), scene.file(), k < old_scene.size() ? old_scene[k] : "",
+        k < new_scene.size() ? new_scene[k] : "", (dir / "scene.toml").string()));
+  }
+  r.state = io::StateArchive::load(dir / fmt::format("checkpoint.rank{}.bin", rank));
+  if (r.state.scalar("run.time") != r.time)
+    throw std::runtime_error("--restart " + dir.string() + ": " + meta.string()
+                             + " and the checkpoint files are of different times "
+                               "(a run killed while writing them?)");
+  if (rank == 0)
+  {
+    std::ifstream in(dir / "pipe.csv");
+    std::string line;
+    if (!in or !std::getline(in, line) or line != pipe_header)
+      throw std::runtime_error("--restart " + dir.string()
+                               + ": pipe.csv is missing or has other columns");
+    while (std::getline(in, line))
+    {
+      const double t_row = std::strtod(line.c_str(), nullptr);
+      if (t_row > r.time * (1 + 1e-12))
+        break;
+      r.pipe_rows.push_back(line);
+    }
+    if (int(r.pipe_rows.size()) != r.steps)
+      throw std::runtime_error(fmt::format(
+          "--restart {}: pipe.csv has {} steps up to t = {:.9g} s, the checkpoint {}",
+          dir.string(), r.pipe_rows.size(), r.time, r.steps));
+  }
+  if (xdmf and fs::exists(dir / "fields.xdmf") and fs::exists(dir / "fields.h5"))
+  {
+    int part = 1;
+    while (fs::exists(dir / fmt::format("fields_part{}.h5", part)))
+      ++part;
+    r.fields = io::XdmfEarlierSteps{dir / "fields.xdmf", r.time, "fields.h5",
+                                    fmt::format("fields_part{}.h5", part)};
+  }
+  return r;
+}
+} // namespace
 
 int run(MPI_Comm comm, const CommonOptions& options)
 {
@@ -33,8 +155,31 @@ int run(MPI_Comm comm, const CommonOptions& options)
   const std::string name = io::read_scene_name(scene);
   io::RunSpec spec = io::read_run(scene);
   scene.check_no_unknown_keys();
+  if (options.restart_dir and options.out_dir
+      and fs::weakly_canonical(*options.out_dir) != fs::weakly_canonical(*options.restart_dir))
+    throw std::runtime_error("--restart " + options.restart_dir->string()
+                             + " continues the run in that folder: leave out --out ("
+                             + options.out_dir->string() + ")");
   const std::filesystem::path dir
-      = options.out_dir ? *options.out_dir : std::filesystem::path("results") / name;
+      = options.restart_dir ? *options.restart_dir
+        : options.out_dir   ? *options.out_dir
+                            : std::filesystem::path("results") / name;
+  const std::vector<std::string> pipe_columns
+      = {"t", "w_x", "w_y", "v_x", "v_y", "F_fluid_x", "F_fluid_y", "F_struct_x",
+         "F_struct_y", "p_eff_pipe", "tau_y_pipe", "eta_pipe", "newton_iterations",
+         "dt", "coupling_iterations", "rejected", "remeshed", "mesh_quality",
+         "error_estimate", "arrested", "wall_time", "F_drag", "remesh_reason",
+         "remesh_jump", "u_e_pipe_top", "mesh", "travel"};
+  std::optional<RestartPoint> restart;
+  if (options.restart_dir)
+  {
+    std::string header;
+    for (auto& c : pipe_columns)
+      header += (header.empty() ? "" : ",") + c;
+    restart = read_restart(comm, dir, scene, header, spec.output.xdmf);
+  }
+  int rank;
+  MPI_Comm_rank(comm, &rank);
 
   log->info("liquepipe run: scene '{}' from {}", name, options.scene_file.string());
   log->info("{}", spec.flow.describe());
@@ -76,15 +221,30 @@ int run(MPI_Comm comm, const CommonOptions& options)
               e[0], e[1], 1e3 * sim.pipe_element_size());
 
   const std::int64_t unknowns = sim.flow().num_dofs();
+  if (restart)
+  {
+    sim.load_state(restart->state);
+    log->info("restart: continuing from t = {:.6g} s (step {}, mesh {} generated at "
+              "x = {:.4f} m) of the run in {}",
+              sim.time(), sim.steps(), sim.meshes(), sim.pipe_centre()[0], dir.string());
+  }
   io::ResultsDirectory results(comm, dir);
   io::write_text(comm, results.staged("scene.toml"), scene.resolved_text());
-  io::CsvWriter table(
-      comm, results.staged("pipe.csv"),
-      {"t", "w_x", "w_y", "v_x", "v_y", "F_fluid_x", "F_fluid_y", "F_struct_x",
-       "F_struct_y", "p_eff_pipe", "tau_y_pipe", "eta_pipe", "newton_iterations",
-       "dt", "coupling_iterations", "rejected", "remeshed", "mesh_quality",
-       "error_estimate", "arrested", "wall_time", "F_drag", "remesh_reason",
-       "remesh_jump", "u_e_pipe_top", "mesh", "travel"});
+  io::CsvWriter table(comm, results.staged("pipe.csv"), pipe_columns);
+  if (restart)
+  {
+    for (auto& row : restart->pipe_rows)
+      table.raw_line(row);
+    // The earlier fields stay where they are, under a new name: a link (no
+    // copy) in the staging folder, so the earlier file is never touched.
+    if (restart->fields and rank == 0)
+    {
+      std::error_code ec;
+      fs::create_hard_link(dir / "fields.h5", results.staged(restart->fields->h5_to), ec);
+      if (ec)
+        fs::copy_file(dir / "fields.h5", results.staged(restart->fields->h5_to));
+    }
+  }
   std::unique_ptr<dolfinx::io::XDMFFile> file;
   if (spec.output.xdmf)
     file = std::make_unique<dolfinx::io::XDMFFile>(
@@ -126,15 +286,66 @@ int run(MPI_Comm comm, const CommonOptions& options)
   const double full_speed = motion.max_prescribed_speed(0, spec.interaction.end_time);
   // (NaN when nothing was measured.)
   double F_start = std::nan(""), F_max = 0, max_jump = std::nan("");
+  StepRecord rec;
+  if (restart)
+  {
+    const auto& c = restart->state.array("loop.counters", 11);
+    steps = int(c[0]);
+    rejected = int(c[1]);
+    remeshes = int(c[2]);
+    t_flow = c[3];
+    t_output = c[4];
+    max_speed = c[5];
+    F_start = c[6];
+    F_max = c[7];
+    max_jump = c[8];
+    next_output = c[9];
+    outputs = int(c[10]);
+    const auto& l = restart->state.array("loop.last", 6);
+    rec.t = l[0];
+    rec.w = {l[1], l[2]};
+    rec.v = {l[3], l[4]};
+    rec.F_drag = l[5];
+  }
+  // A checkpoint: the state of every rank, then checkpoint.toml (rank 0),
+  // whose time names the state (a restart checks both agree).
+  double checkpoint_time = -1;
+  auto write_checkpoint = [&]()
+  {
+    if (!spec.output.checkpoints or sim.time() == checkpoint_time)
+      return;
+    io::StateArchive a;
+    sim.save_state(a);
+    a.put("run.time", sim.time());
+    a.put("loop.counters",
+          std::vector<double>{double(steps), double(rejected), double(remeshes), t_flow,
+                              t_output, max_speed, F_start, F_max, max_jump,
+                              next_output, double(outputs)});
+    a.put("loop.last", std::vector<double>{rec.t, rec.w[0], rec.w[1], rec.v[0],
+                                           rec.v[1], rec.F_drag});
+    a.save(results.staged(fmt::format("checkpoint.rank{}.bin", rank)));
+    MPI_Barrier(comm);
+    io::write_text(comm, results.staged("checkpoint.toml.tmp"),
+                   fmt::format("# liquepipe run checkpoint: continue with\n"
+                               "#   liquepipe run scene.toml --restart DIR\n"
+                               "time = {:.17g}\nsteps = {}\nranks = {}\n",
+                               sim.time(), steps, ranks));
+    if (rank == 0)
+      fs::rename(results.staged("checkpoint.toml.tmp"), results.staged("checkpoint.toml"));
+    checkpoint_time = sim.time();
+  };
+  io::catch_interrupts();
+  int interrupted = 0;
   auto last_progress = clock::now();
   const auto t_loop = clock::now();
   std::string failure;
   int code = 0;
-  StepRecord rec;
   try
   {
     while (!sim.finished())
     {
+      if ((interrupted = io::stop_requested(comm)))
+        break;
       // Into a fresh record first: `rec` must keep the last completed step
       // if this one throws (GCC may build a returned aggregate in place).
       const StepRecord completed = sim.step();
@@ -168,8 +379,11 @@ int run(MPI_Comm comm, const CommonOptions& options)
         write_fields(rec.t);
         while (next_output <= rec.t + 1e-12)
           next_output += spec.output.interval;
+        t_output += seconds_since(t_out0);
+        write_checkpoint();
       }
-      t_output += seconds_since(t_out0);
+      else
+        t_output += seconds_since(t_out0);
       if (rec.remeshed)
         log->info("t = {:.4g} s: mesh {} generated around the pipe at x = {:.4f} m "
                   "({}){}",
@@ -219,17 +433,22 @@ int run(MPI_Comm comm, const CommonOptions& options)
     failure = e.what();
     code = 2;
   }
+  if (!interrupted and failure.empty())
+    interrupted = io::stop_requested(comm);
+  if (interrupted)
+    write_checkpoint();
   if (file)
   {
     file->close();
-    io::merge_xdmf_time_series(comm, results.staged("fields.xdmf"));
+    io::merge_xdmf_time_series(comm, results.staged("fields.xdmf"),
+                               restart and restart->fields ? &*restart->fields : nullptr);
   }
 
   // --verify: the same scene on a finer mesh and with a sharper
   // regularisation; the estimated error of the result (w at the end, or the
   // final drag force) goes to verify.csv and the log. A failed rerun is
   // reported, never costs the results of the run itself.
-  if (options.verify and failure.empty())
+  if (options.verify and failure.empty() and !interrupted)
   {
     const auto t_verify = clock::now();
     const double Q = dragging ? rec.F_drag : sim.pipe().displacement()[1];
@@ -304,7 +523,13 @@ int run(MPI_Comm comm, const CommonOptions& options)
   std::ostringstream summary;
   summary << "# liquepipe run summary (SI units)\n"
           << "scene = \"" << name << "\"\n"
-          << "status = \"" << (failure.empty() ? "completed" : "failed") << "\"\n";
+          << "status = \""
+          << (!failure.empty() ? "failed" : interrupted ? "interrupted" : "completed")
+          << "\"\n";
+  if (interrupted)
+    summary << "interrupted_by = \"" << io::signal_name(interrupted) << "\"\n";
+  if (restart)
+    summary << fmt::format("restarted_from = {:.17g}\n", restart->time);
   if (!failure.empty())
   {
     std::string f = failure;
@@ -362,7 +587,16 @@ int run(MPI_Comm comm, const CommonOptions& options)
   // Results already written are kept, also when the run failed.
   results.commit();
 
-  if (!failure.empty())
+  if (interrupted)
+  {
+    log->warn("interrupted by {} at t = {:.6g} s: the {} step(s) done are in {} "
+              "(summary.toml: status = \"interrupted\"); continue with: liquepipe run "
+              "{} --restart {}",
+              io::signal_name(interrupted), sim.time(), steps, dir.string(),
+              options.scene_file.string(), dir.string());
+    code = 128 + interrupted;
+  }
+  else if (!failure.empty())
   {
     log->error("run stopped at t = {:.6g} s: {}", sim.time(), failure);
     log->error("the {} step(s) done are in {}/pipe.csv (summary.toml: status = "

@@ -73,6 +73,32 @@ double ConsolidationHistory::at(double z, double t,
   return (1 - s) * at_depth((*prev).*field) + s * at_depth((*it).*field);
 }
 
+void ConsolidationHistory::save_state(io::StateArchive& a, const std::string& prefix) const
+{
+  _solver->save_state(a, prefix + "solver.");
+  a.put(prefix + "steps", double(_steps));
+  std::vector<double> t;
+  for (std::size_t k = 0; k < _snapshots.size(); ++k)
+  {
+    t.push_back(_snapshots[k].t);
+    a.put(prefix + "snapshot" + std::to_string(k) + ".p_eff", _snapshots[k].p_eff);
+    a.put(prefix + "snapshot" + std::to_string(k) + ".u_e", _snapshots[k].u_e);
+  }
+  a.put(prefix + "snapshot_times", t);
+}
+
+void ConsolidationHistory::load_state(const io::StateArchive& a, const std::string& prefix)
+{
+  _solver->load_state(a, prefix + "solver.");
+  _steps = int(a.scalar(prefix + "steps"));
+  const auto& t = a.array(prefix + "snapshot_times");
+  _snapshots.clear();
+  for (std::size_t k = 0; k < t.size(); ++k)
+    _snapshots.push_back(
+        {t[k], a.array(prefix + "snapshot" + std::to_string(k) + ".p_eff", _z.size()),
+         a.array(prefix + "snapshot" + std::to_string(k) + ".u_e", _z.size())});
+}
+
 void ConsolidationHistory::discard_before(double t)
 {
   auto it = std::lower_bound(_snapshots.begin(), _snapshots.end(), t,

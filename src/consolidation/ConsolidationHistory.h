@@ -39,6 +39,10 @@ public:
   /// @brief Forget the states before t (memory; t stays available).
   void discard_before(double t);
 
+  /// @brief Store the solver state and the kept snapshots under `prefix`.
+  void save_state(io::StateArchive& archive, const std::string& prefix) const;
+  /// @brief Continue from a state stored by save_state().
+  void load_state(const io::StateArchive& archive, const std::string& prefix);
   /// Consolidation time at simulation time 0 [s].
   double start_time() const { return _start; }
   /// Accepted consolidation steps so far.

@@ -287,6 +287,42 @@ Reconsolidation1D::Reconsolidation1D(MPI_Comm comm,
 
 Reconsolidation1D::~Reconsolidation1D() = default;
 
+void Reconsolidation1D::save_state(io::StateArchive& a, const std::string& prefix) const
+{
+  a.put(prefix + "u", _u->x()->array());
+  a.put(prefix + "u_previous", _u_previous->x()->array());
+  a.put(prefix + "u_older", _u_older->x()->array());
+  a.put(prefix + "psi_previous", _psi_previous->x()->array());
+  a.put(prefix + "controller", std::vector<double>{_time, _next_dt, _previous_step});
+  a.put(prefix + "diagnostics",
+        std::vector<double>{_settlement, _settlement_small, _expelled_water, _degree,
+                            _u_integral_initial});
+}
+
+void Reconsolidation1D::load_state(const io::StateArchive& a, const std::string& prefix)
+{
+  auto load = [&](const char* name, Function<T>& f)
+  {
+    const auto& v = a.array(prefix + name, f.x()->array().size());
+    std::copy(v.begin(), v.end(), f.x()->mutable_array().begin());
+  };
+  load("u", *_u);
+  load("u_previous", *_u_previous);
+  load("u_older", *_u_older);
+  load("psi_previous", *_psi_previous);
+  const auto& c = a.array(prefix + "controller", 3);
+  _time = c[0];
+  _next_dt = c[1];
+  _previous_step = c[2];
+  const auto& d = a.array(prefix + "diagnostics", 5);
+  _settlement = d[0];
+  _settlement_small = d[1];
+  _expelled_water = d[2];
+  _degree = d[3];
+  _u_integral_initial = d[4];
+  gather_nodal_values();
+}
+
 std::int64_t Reconsolidation1D::num_dofs() const
 {
   return _V->dofmap()->index_map->size_global();

@@ -1,6 +1,8 @@
 // liquepipe — 1D nonlinear post-liquefaction re-consolidation (Eqs. 10–14).
 #pragma once
 
+#include "../io/StateArchive.h"
+
 #include "../common/dolfinx_fwd.h"
 
 #include <memory>
@@ -148,6 +150,12 @@ public:
 
   /// Current time [s].
   double time() const { return _time; }
+
+  /// @brief Store the state (u_e and its history, the step controller, the
+  /// accumulated diagnostics), this rank's part, under `prefix`.
+  void save_state(io::StateArchive& archive, const std::string& prefix) const;
+  /// @brief Continue from a state stored by save_state() (same parameters).
+  void load_state(const io::StateArchive& archive, const std::string& prefix);
 
   /// @brief Excess pore pressure u_e(z) [Pa] at depth z [m] (clamped to the layer).
   double excess_pore_pressure(double z) const;

@@ -228,6 +228,32 @@ void AugmentedLagrangian::prepare(const std::optional<PipeVelocityLaw>& law)
   // factorisation costs ~100 back-substitutions.
   if (_factorized and r <= 3 * _r and r >= _r / 3)
     return;
+  const bool restored = _restored_r and r <= 3 * _r and r >= _r / 3;
+  if (restored)
+    r = _r;
+  _restored_r = false;
+  // A restart: the run it continues kept its factors while r fitted, the
+  // operator assembled on the node positions of that time (the mesh moves
+  // with the pipe; the iteration converges to the flow on the current mesh
+  // with any such operator, but its path, and so the result within the
+  // tolerance, depends on it). Assemble on those positions again.
+  std::span<double> geometry = _problem->mesh->geometry().x();
+  struct GeometryGuard
+  {
+    std::span<double> x;
+    std::vector<double> current;
+    ~GeometryGuard()
+    {
+      if (!current.empty())
+        std::copy(current.begin(), current.end(), x.begin());
+    }
+  } guard{geometry, {}};
+  if (restored and _restored_geometry.size() == geometry.size())
+  {
+    guard.current.assign(geometry.begin(), geometry.end());
+    std::copy(_restored_geometry.begin(), _restored_geometry.end(), geometry.begin());
+  }
+  _restored_geometry.clear();
   // A new r on a factorised operator: a new linear system, so MUMPS analyses
   // the new matrix afresh (its LDL^T pivoting differs with r; reusing the
   // first analysis ran out of workspace: measured at Bi = 3000 -> 1e4).
@@ -282,6 +308,7 @@ void AugmentedLagrangian::prepare(const std::optional<PipeVelocityLaw>& law)
   }
   std::copy(saved.begin(), saved.end(), x.begin());
   _w->x()->scatter_fwd();
+  _factor_geometry.assign(geometry.begin(), geometry.end());
   for (int j = 0; j < 2; ++j)
   {
     std::array<double, 2> local = {0, 0};
@@ -564,6 +591,74 @@ void AugmentedLagrangian::restore_checkpoint()
   _lam = _cp_lam;
   set_pipe_velocity(_cp_U);
   _has_solution = _cp_has_solution;
+}
+
+void AugmentedLagrangian::save_state(io::StateArchive& a, const std::string& prefix) const
+{
+  // By gmsh node and cell numbers: a restart may partition the mesh anew.
+  const auto keys = _problem->dof_keys();
+  const std::int32_t n_owned = _problem->W->dofmap()->index_map->size_local();
+  a.put_distributed(prefix + "w", _w->x()->array().subspan(0, n_owned),
+                    std::span(keys).subspan(0, n_owned), 1);
+  const std::int32_t cells = _problem->mesh->topology().index_map(2)->size_local();
+  const auto cell_keys = _problem->cell_keys().subspan(0, cells);
+  auto per_cell = [&](const std::string& name, const std::vector<double>& v)
+  {
+    a.put(prefix + name + ".present", double(!v.empty()));
+    if (!v.empty())
+      a.put_distributed(prefix + name, std::span(v).subspan(0, 9 * cells), cell_keys, 9);
+  };
+  per_cell("d", _d);
+  per_cell("lambda", _lam);
+  per_cell("d_step", _d_step);
+  per_cell("lambda_step", _lam_step);
+  a.put(prefix + "U", _U);
+  a.put(prefix + "has_solution", double(_has_solution));
+  a.put(prefix + "augmentation", _r);
+  a.put(prefix + "factor_geometry.present", double(!_factor_geometry.empty()));
+  if (!_factor_geometry.empty())
+  {
+    const std::int32_t nodes = _problem->mesh->geometry().index_map()->size_local();
+    a.put_distributed(prefix + "factor_geometry",
+                      std::span(_factor_geometry).subspan(0, 3 * nodes),
+                      _problem->node_keys().subspan(0, nodes), 3);
+  }
+}
+
+void AugmentedLagrangian::load_state(const io::StateArchive& a, const std::string& prefix)
+{
+  MPI_Comm comm = _problem->mesh->comm();
+  const auto w = a.get_distributed(comm, prefix + "w", _problem->dof_keys(), 1);
+  std::copy(w.begin(), w.end(), _w->x()->mutable_array().begin());
+  std::vector<std::int64_t> cell_keys;
+  for (auto c : _cells)
+    cell_keys.push_back(_problem->cell_keys()[c]);
+  // Every rank agrees on presence (the run wrote it on every rank alike).
+  auto per_cell = [&](const std::string& name, std::vector<double>& v)
+  {
+    if (a.scalar(prefix + name + ".present") != 0)
+      v = a.get_distributed(comm, prefix + name, cell_keys, 9);
+    else
+      v.clear();
+  };
+  per_cell("d", _d);
+  per_cell("lambda", _lam);
+  per_cell("d_step", _d_step);
+  per_cell("lambda_step", _lam_step);
+  if (_d.size() != 9 * _cells.size() or _lam.size() != _d.size())
+    throw std::runtime_error("checkpoint: the exact-yield state does not fit this mesh");
+  const auto& U = a.array(prefix + "U", 2);
+  set_pipe_velocity({U[0], U[1]});
+  _has_solution = a.scalar(prefix + "has_solution") != 0;
+  if (_factorized)
+    make_system();
+  _factorized = false;
+  _r = a.scalar(prefix + "augmentation");
+  _restored_r = _r > 0;
+  _restored_geometry.clear();
+  if (a.scalar(prefix + "factor_geometry.present") != 0)
+    _restored_geometry
+        = a.get_distributed(comm, prefix + "factor_geometry", _problem->node_keys(), 3);
 }
 
 PipeForce AugmentedLagrangian::pipe_force()

@@ -51,6 +51,11 @@ public:
   void scale_velocity(double factor) override;
   void checkpoint() override;
   void restore_checkpoint() override;
+  void save_state(io::StateArchive& archive, const std::string& prefix) const override;
+  void load_state(const io::StateArchive& archive, const std::string& prefix) override;
+  /// Nothing to drop: the factors depend on the mesh and r only (both
+  /// restored by load_state), so a fresh factorisation gives the same solves.
+  void drop_factorization() override {}
   PipeForce pipe_force() override;
   double dissipation() override;
   void reset() override;
@@ -114,6 +119,12 @@ private:
   std::array<std::vector<double>, 2> _column, _unit;
   std::array<std::array<double, 2>, 2> _K{}; // reaction of z_j on component i
   double _r = 0;
+  /// A restart: factorise with the r of the run it continues (as that run
+  /// would have kept it) unless the automatic r moved by > 3x.
+  bool _restored_r = false;
+  /// Node positions the operator was factorised on (the mesh moves), and
+  /// those of a restarted run's factorisation.
+  std::vector<double> _factor_geometry, _restored_geometry;
   bool _factorized = false;
   int _factorizations = 0;
   std::array<double, 2> _U = {0, 0};

@@ -977,6 +977,71 @@ void BinghamStokes::restore_checkpoint()
   _has_solution = _checkpoint_has_solution;
 }
 
+void BinghamStokes::save_state(io::StateArchive& a, const std::string& prefix) const
+{
+  // By gmsh node and cell numbers: a restart may partition the mesh anew.
+  const auto keys = _problem->dof_keys();
+  const std::int32_t n_owned = _problem->W->dofmap()->index_map->size_local();
+  a.put_distributed(prefix + "w", _w->x()->array().subspan(0, n_owned),
+                    std::span(keys).subspan(0, n_owned), 1);
+  if (_dual)
+  {
+    auto [values, dual_keys] = dual_by_cell();
+    a.put_distributed(prefix + "dual", values, dual_keys, 3);
+  }
+  a.put(prefix + "U", _U);
+  a.put(prefix + "has_solution", double(_has_solution));
+  a.put(prefix + "regularization_current", _current);
+  a.put(prefix + "transferred", double(_transferred));
+}
+
+std::pair<std::vector<double>, std::vector<std::int64_t>> BinghamStokes::dual_by_cell() const
+{
+  // DG1 (3 dofs per cell, block 3), keyed by gmsh cell x 3 + local dof.
+  auto dofmap = _dual->function_space()->dofmap();
+  std::span<const double> x = _dual->x()->array();
+  const auto cells = _problem->cell_keys();
+  std::vector<double> values;
+  std::vector<std::int64_t> keys;
+  const std::int32_t n = _mesh->topology().index_map(2)->size_local();
+  for (std::int32_t c = 0; c < n; ++c)
+  {
+    auto d = dofmap->cell_dofs(c);
+    for (std::size_t j = 0; j < d.size(); ++j)
+    {
+      keys.push_back(cells[c] * std::int64_t(d.size()) + std::int64_t(j));
+      for (int k = 0; k < 3; ++k)
+        values.push_back(x[3 * d[j] + k]);
+    }
+  }
+  return {std::move(values), std::move(keys)};
+}
+
+void BinghamStokes::load_state(const io::StateArchive& a, const std::string& prefix)
+{
+  const auto w = a.get_distributed(_comm, prefix + "w", _problem->dof_keys(), 1);
+  std::copy(w.begin(), w.end(), _w->x()->mutable_array().begin());
+  if (_dual)
+  {
+    auto [unused, keys] = dual_by_cell();
+    const auto l = a.get_distributed(_comm, prefix + "dual", keys, 3);
+    auto dofmap = _dual->function_space()->dofmap();
+    std::span<double> x = _dual->x()->mutable_array();
+    std::size_t i = 0;
+    const std::int32_t n = _mesh->topology().index_map(2)->size_local();
+    for (std::int32_t c = 0; c < n; ++c)
+      for (auto d : dofmap->cell_dofs(c))
+        for (int k = 0; k < 3; ++k)
+          x[3 * d + k] = l[i++];
+  }
+  const auto& U = a.array(prefix + "U", 2);
+  set_pipe_velocity({U[0], U[1]});
+  _has_solution = a.scalar(prefix + "has_solution") != 0;
+  _current = a.scalar(prefix + "regularization_current");
+  _transferred = a.scalar(prefix + "transferred") != 0;
+  _factorized = false;
+}
+
 double BinghamStokes::dissipation()
 {
   double d = dolfinx::fem::assemble_scalar(*_dissipation);

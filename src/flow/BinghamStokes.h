@@ -78,6 +78,9 @@ public:
   void checkpoint() override;
   /// @brief Return to the last checkpoint().
   void restore_checkpoint() override;
+  void save_state(io::StateArchive& archive, const std::string& prefix) const override;
+  void load_state(const io::StateArchive& archive, const std::string& prefix) override;
+  void drop_factorization() override { _factorized = false; }
 
   /// @brief Force on the pipe from the last solve (collective).
   PipeForce pipe_force() override;
@@ -136,6 +139,9 @@ private:
   void set_sharpness(double s);
   double sharpness_of(double parameter) const;
   double parameter_of(double sharpness) const;
+
+  /// The carried dual by cell (values, keys: gmsh cell x 3 + local dof).
+  std::pair<std::vector<double>, std::vector<std::int64_t>> dual_by_cell() const;
 
   FlowParameters _p;
   MPI_Comm _comm;

@@ -302,4 +302,40 @@ std::vector<std::shared_ptr<const Function<T>>> FlowProblem::rheology_output() c
   return {eta, tau};
 }
 
+std::vector<std::int64_t> FlowProblem::dof_keys() const
+{
+  auto imap = W->dofmap()->index_map;
+  std::vector<std::int64_t> keys(imap->size_local() + imap->num_ghosts(), -1);
+  const auto& xdofs = mesh->geometry().dofmap();
+  const auto& nodes = mesh->geometry().input_global_indices();
+  std::array<std::shared_ptr<const dolfinx::fem::DofMap>, 3> maps
+      = {W->sub({0})->sub({0})->dofmap(), W->sub({0})->sub({1})->dofmap(),
+         W->sub({1})->dofmap()};
+  const std::int32_t cells = mesh->topology().index_map(2)->size_local()
+                             + mesh->topology().index_map(2)->num_ghosts();
+  for (std::int32_t c = 0; c < cells; ++c)
+  {
+    // P2 velocity and P2 geometry share the reference node order; the P1
+    // pressure dofs are the first three (vertex) nodes.
+    auto x = xdofs.links(c);
+    for (int comp = 0; comp < 3; ++comp)
+    {
+      auto d = maps[comp]->cell_dofs(c);
+      for (std::size_t j = 0; j < d.size(); ++j)
+        keys[d[j]] = 3 * nodes[x[j]] + comp;
+    }
+  }
+  return keys;
+}
+
+std::span<const std::int64_t> FlowProblem::cell_keys() const
+{
+  return mesh->topology().original_cell_index;
+}
+
+std::span<const std::int64_t> FlowProblem::node_keys() const
+{
+  return mesh->geometry().input_global_indices();
+}
+
 } // namespace liquepipe

@@ -83,6 +83,16 @@ struct FlowProblem
   FlowParameters parameters;
   MPI_Comm comm;
   std::shared_ptr<dolfinx::mesh::Mesh> mesh;
+
+  /// @brief Partition-independent keys of the local (owned, then ghost)
+  /// dofs of W: 3 g + c for the velocity component c (0, 1) or the pressure
+  /// (c = 2) at the gmsh node g (the same on any partition of the same
+  /// gmsh mesh), for checkpoints.
+  std::vector<std::int64_t> dof_keys() const;
+  /// @brief gmsh cell number of each local cell.
+  std::span<const std::int64_t> cell_keys() const;
+  /// @brief gmsh node number of each local geometry node.
+  std::span<const std::int64_t> node_keys() const;
   std::shared_ptr<dolfinx::mesh::MeshTags<std::int32_t>> facet_tags;
   /// W = (u, p, ...); V collapsed velocity; S P1 (rheology); Q2 scalar P2
   /// (output); DG0 (cell output).

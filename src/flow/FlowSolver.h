@@ -10,6 +10,8 @@
 
 #include "../../meshing/PipeMeshes.h"
 
+#include "../io/StateArchive.h"
+
 #include <array>
 #include <memory>
 #include <string>
@@ -235,6 +237,19 @@ public:
   /// @brief Keep a copy of the current state / return to it.
   virtual void checkpoint() = 0;
   virtual void restore_checkpoint() = 0;
+
+  /// @brief Store the state a later solve depends on (the solution as the
+  /// next initial guess, continuation and augmentation parameters), this
+  /// rank's part, under names starting with `prefix`. A restart that loads it
+  /// on the same mesh and partition continues exactly as the run would have.
+  virtual void save_state(io::StateArchive& archive, const std::string& prefix) const = 0;
+  /// @brief Load a state stored by save_state() on the same mesh; throws
+  /// std::runtime_error if it does not fit this mesh.
+  virtual void load_state(const io::StateArchive& archive, const std::string& prefix) = 0;
+  /// @brief Drop any factorisation kept across solves, so the next solve
+  /// factorises afresh, as one after a restart does (called at every
+  /// checkpoint: the continued and the uninterrupted run then agree).
+  virtual void drop_factorization() = 0;
 
   /// @brief Force on the pipe from the last solve (collective).
   virtual PipeForce pipe_force() = 0;

@@ -1,6 +1,7 @@
 #include "Results.h"
 
 #include <cerrno>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
@@ -193,6 +194,49 @@ void CsvWriter::row(const std::vector<double>& values)
     std::fprintf(_f, "%s%.12g", i ? "," : "", values[i]);
   std::fprintf(_f, "\n");
   std::fflush(_f);
+}
+
+void CsvWriter::raw_line(const std::string& line)
+{
+  if (!_f)
+    return;
+  std::fprintf(_f, "%s\n", line.c_str());
+  std::fflush(_f);
+}
+
+namespace
+{
+volatile std::sig_atomic_t caught_signal = 0;
+
+extern "C" void on_interrupt(int sig)
+{
+  // A second signal: the user insists; die with the default action.
+  if (caught_signal == sig)
+  {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  caught_signal = sig;
+}
+} // namespace
+
+void catch_interrupts()
+{
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+}
+
+int stop_requested(MPI_Comm comm)
+{
+  int sig = caught_signal;
+  MPI_Allreduce(MPI_IN_PLACE, &sig, 1, MPI_INT, MPI_MAX, comm);
+  return sig;
+}
+
+std::string signal_name(int sig)
+{
+  return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "signal " + std::to_string(sig);
 }
 
 void write_text(MPI_Comm comm, const fs::path& file, const std::string& text)

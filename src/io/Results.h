@@ -69,11 +69,26 @@ public:
 
   /// @brief Append a row; size must match the header.
   void row(const std::vector<double>& values);
+  /// @brief Append a line as it is (rows of an earlier run, copied verbatim).
+  void raw_line(const std::string& line);
 
 private:
   std::FILE* _f = nullptr;
   std::size_t _ncols;
 };
+
+/// @brief Catch SIGINT and SIGTERM from now on: instead of dying, the process
+/// records the signal, and the command's loop stops at its next check
+/// (stop_requested), writes and commits what it has done, and exits
+/// non-zero. A second signal of the same kind ends the process at once.
+void catch_interrupts();
+
+/// @brief The signal caught on any rank (SIGINT, SIGTERM), or 0. Collective
+/// (one reduction), so that all ranks stop at the same step.
+int stop_requested(MPI_Comm comm);
+
+/// @brief "SIGINT", "SIGTERM" or "signal N".
+std::string signal_name(int signal);
 
 /// @brief Write `text` to `file` on rank 0.
 void write_text(MPI_Comm comm, const std::filesystem::path& file,

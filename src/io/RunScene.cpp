@@ -274,6 +274,7 @@ RunSpec read_run(Scene& s)
   r.output.interval = s.number("output.interval", r.output.interval,
                                Range::positive("s"));
   r.output.plots = s.flag("output.plots", true);
+  r.output.checkpoints = s.flag("output.checkpoints", true);
   r.output.progress_interval = s.number("output.progress_interval",
                                         r.output.progress_interval,
                                         Range::at_least(0.0, "s"));

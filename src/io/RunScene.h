@@ -16,6 +16,9 @@ struct RunOutput
   double interval = 0.5;     ///< XDMF output every this many seconds [s]
   bool plots = true;         ///< scripts/plot_flotation.py
   double progress_interval = 2.0; ///< wall seconds between progress lines
+  /// A checkpoint (checkpoint.toml, checkpoint.rank<k>.bin) at every output
+  /// time and on SIGINT/SIGTERM, for `liquepipe run --restart DIR`.
+  bool checkpoints = true;
 };
 
 /// Everything a coupled run is built from.

@@ -36,7 +36,7 @@ pugi::xml_node referenced_grid(const pugi::xml_document& doc, const std::string&
   }
 }
 
-int merge_on_root(const fs::path& xdmf)
+int merge_on_root(const fs::path& xdmf, const XdmfEarlierSteps* earlier)
 {
   pugi::xml_document doc;
   if (!doc.load_file(xdmf.c_str()))
@@ -53,7 +53,7 @@ int merge_on_root(const fs::path& xdmf)
     else if (g.child("Topology"))
       meshes.push_back(g);
   }
-  if (series.empty())
+  if (series.empty() and !earlier)
     return 0;
 
   // Output times in the order written, with the mesh and the attributes of
@@ -101,6 +101,28 @@ int merge_on_root(const fs::path& xdmf)
   collection.append_attribute("Name") = "fields";
   collection.append_attribute("GridType") = "Collection";
   collection.append_attribute("CollectionType") = "Temporal";
+  int earlier_steps = 0;
+  pugi::xml_document old;
+  if (earlier and fs::exists(earlier->file))
+  {
+    if (!old.load_file(earlier->file.c_str()))
+      throw std::runtime_error("cannot read the earlier run's '"
+                               + earlier->file.string() + "'");
+    for (pugi::xpath_node n : old.select_nodes("//Grid[@GridType='Uniform'][Time]"))
+    {
+      const double t = n.node().child("Time").attribute("Value").as_double();
+      if (t > earlier->until * (1 + 1e-12) + 1e-300)
+        continue;
+      pugi::xml_node g = collection.append_copy(n.node());
+      for (pugi::xpath_node d : g.select_nodes(".//DataItem"))
+      {
+        std::string text = d.node().text().as_string();
+        if (text.rfind(earlier->h5_from + ":", 0) == 0)
+          d.node().text() = (earlier->h5_to + text.substr(earlier->h5_from.size())).c_str();
+      }
+      ++earlier_steps;
+    }
+  }
   for (const Step& s : steps)
   {
     pugi::xml_node g = collection.append_child("Grid");
@@ -116,11 +138,12 @@ int merge_on_root(const fs::path& xdmf)
   if (!out.save_file(tmp.c_str(), "  "))
     throw std::runtime_error("cannot write '" + tmp.string() + "'");
   fs::rename(tmp, xdmf);
-  return int(steps.size());
+  return earlier_steps + int(steps.size());
 }
 } // namespace
 
-int merge_xdmf_time_series(MPI_Comm comm, const fs::path& xdmf)
+int merge_xdmf_time_series(MPI_Comm comm, const fs::path& xdmf,
+                           const XdmfEarlierSteps* earlier)
 {
   int rank;
   MPI_Comm_rank(comm, &rank);
@@ -130,7 +153,7 @@ int merge_xdmf_time_series(MPI_Comm comm, const fs::path& xdmf)
   {
     try
     {
-      n = merge_on_root(xdmf);
+      n = merge_on_root(xdmf, earlier);
     }
     catch (const std::exception& e)
     {

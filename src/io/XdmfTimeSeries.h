@@ -8,6 +8,14 @@
 namespace liquepipe::io
 {
 
+/// Output times of an earlier run that a restarted run's file starts with.
+struct XdmfEarlierSteps
+{
+  std::filesystem::path file; ///< the earlier run's fields.xdmf (one grid per time)
+  double until = 0;           ///< its grids with Time <= until are kept [s]
+  std::string h5_from, h5_to; ///< its HDF5 file name, and the name it has now
+};
+
 /// @brief Rewrite an XDMF file written by dolfinx (one temporal collection
 /// per function, each grid referring to a mesh grid) into one temporal
 /// collection of grids, one per output time, each holding the mesh of that
@@ -24,7 +32,10 @@ namespace liquepipe::io
 /// warning (results are never lost to this step). Collective.
 /// @param[in] comm The communicator the file was written on
 /// @param[in] xdmf The closed XDMF file
+/// @param[in] earlier if given, the grids of an earlier run (restart) come
+/// first, their HDF5 references renamed
 /// @return The number of time grids written, -1 on failure (on every rank)
-int merge_xdmf_time_series(MPI_Comm comm, const std::filesystem::path& xdmf);
+int merge_xdmf_time_series(MPI_Comm comm, const std::filesystem::path& xdmf,
+                           const XdmfEarlierSteps* earlier = nullptr);
 
 } // namespace liquepipe::io

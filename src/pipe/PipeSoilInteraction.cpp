@@ -143,12 +143,12 @@ bool PipeSoilInteraction::mesh_changed()
   return changed;
 }
 
-void PipeSoilInteraction::build_mesh()
+void PipeSoilInteraction::build_mesh(std::optional<std::array<double, 2>> w)
 {
   meshing::TankGeometry g = _tank;
-  const auto c = pipe_centre();
-  g.pipe_x = c[0];
-  g.pipe_y = c[1];
+  const auto displacement = w ? *w : _pipe->displacement();
+  g.pipe_x = _tank.pipe_x + displacement[0];
+  g.pipe_y = _tank.pipe_y + _p.initial_elevation_shift + displacement[1];
   // Build everything first and swap it in only when all succeeded: a failed
   // regeneration (e.g. the pipe reached the surface) leaves the last mesh,
   // flow and motion intact for the caller's report.
@@ -165,7 +165,7 @@ void PipeSoilInteraction::build_mesh()
   _flow = std::move(flow);
   _domain = std::move(domain);
   _p_eff = p_eff;
-  _w_mesh = _pipe->displacement();
+  _w_mesh = displacement;
   ++_meshes;
   _steps_on_mesh = 0;
   _mesh_changed = true;
@@ -237,6 +237,60 @@ double PipeSoilInteraction::regenerate()
 }
 
 void PipeSoilInteraction::prepare_output() { fill_rheology(_t); }
+
+void PipeSoilInteraction::save_state(io::StateArchive& a)
+{
+  a.put("run.clock", std::vector<double>{_t, _dt, double(_step), double(_meshes),
+                                         double(_steps_on_mesh), _arrest_time,
+                                         _arrest_lower, double(_total_newton),
+                                         double(_transfer_failures)});
+  a.put("run.mesh_displacement", _w_mesh);
+  a.put("run.last_force", _last_force);
+  a.put("run.timings", std::vector<double>{_timings.remesh, _timings.transfer,
+                                           _timings.jump, _timings.flow,
+                                           _timings.consolidation, _timings.rheology,
+                                           _timings.motion});
+  _pipe->save_state(a, "pipe.");
+  if (_consolidation)
+    _consolidation->save_state(a, "consolidation.");
+  _flow->save_state(a, "flow.");
+  // A factorisation kept from earlier steps makes the next Newton steps
+  // differ (at the Krylov tolerance) from those of a restart, which has none.
+  _flow->drop_factorization();
+}
+
+void PipeSoilInteraction::load_state(const io::StateArchive& a)
+{
+  const auto& c = a.array("run.clock", 9);
+  const auto& wm = a.array("run.mesh_displacement", 2);
+  _pipe->load_state(a, "pipe.");
+  if (_consolidation)
+    _consolidation->load_state(a, "consolidation.");
+  else if (a.has("consolidation.steps"))
+    throw std::runtime_error("checkpoint: written by a run with consolidation, this "
+                             "scene has none");
+  // The mesh the run was on: generated where it was, moved to the pipe.
+  build_mesh(std::array<double, 2>{wm[0], wm[1]});
+  _flow->load_state(a, "flow.");
+  if (_motion)
+    _motion->move({_pipe->displacement()[0] - _w_mesh[0],
+                   _pipe->displacement()[1] - _w_mesh[1]});
+  _t = c[0];
+  _dt = c[1];
+  _step = int(c[2]);
+  _meshes = int(c[3]);
+  _steps_on_mesh = int(c[4]);
+  _arrest_time = c[5];
+  _arrest_lower = c[6];
+  _total_newton = long(c[7]);
+  _transfer_failures = int(c[8]);
+  const auto& F = a.array("run.last_force", 2);
+  _last_force = {F[0], F[1]};
+  const auto& tm = a.array("run.timings", 7);
+  _timings = {tm[0], tm[1], tm[2], tm[3], tm[4], tm[5], tm[6]};
+  _mesh_changed = true;
+  fill_rheology(_t);
+}
 
 double PipeSoilInteraction::p_eff_at(double z, double t) const
 {

@@ -218,8 +218,21 @@ public:
   /// True if the mesh moved or was regenerated since the last call.
   bool mesh_changed();
 
+  /// @brief Store everything the next steps depend on, this rank's part:
+  /// time and step controller, the pipe and its BDF2 history, the
+  /// consolidation, where the mesh was generated, the flow state. Also drops
+  /// the flow solver's kept factorisation, so that the run continues as a
+  /// restart from this state does. Collective.
+  void save_state(io::StateArchive& archive);
+  /// @brief Continue from a state stored by save_state() of a run of the same
+  /// scene on the same number of ranks: the mesh is generated where that
+  /// run generated its current one, and moved to the pipe. Collective.
+  /// @throws std::runtime_error if the state does not fit.
+  void load_state(const io::StateArchive& archive);
+
 private:
-  void build_mesh();                 // at the current pipe position
+  /// At the current pipe position, or at displacement `w` if given.
+  void build_mesh(std::optional<std::array<double, 2>> w = std::nullopt);
   /// Regenerate around the current pipe position, carry the flow over and
   /// (optionally) measure the force jump; returns the jump (or NaN).
   double regenerate();

@@ -195,4 +195,23 @@ RigidPipe::static_equilibrium(std::array<double, 2> F_other) const
           _free[1] ? (W[1] + F_other[1]) / K : 0.0};
 }
 
+void RigidPipe::save_state(io::StateArchive& a, const std::string& prefix) const
+{
+  a.put(prefix + "state", std::vector<double>{_w[0], _w[1], _v[0], _v[1], _w_prev[0],
+                                              _w_prev[1], _v_prev[0], _v_prev[1], _t,
+                                              _dt_prev, double(_has_previous)});
+}
+
+void RigidPipe::load_state(const io::StateArchive& a, const std::string& prefix)
+{
+  const auto& s = a.array(prefix + "state", 11);
+  _w = {s[0], s[1]};
+  _v = {s[2], s[3]};
+  _w_prev = {s[4], s[5]};
+  _v_prev = {s[6], s[7]};
+  _t = s[8];
+  _dt_prev = s[9];
+  _has_previous = s[10] != 0;
+}
+
 } // namespace liquepipe

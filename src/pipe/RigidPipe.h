@@ -2,6 +2,8 @@
 // fluid force and an elastic restoring force, discretised in time.
 #pragma once
 
+#include "../io/StateArchive.h"
+
 #include "../flow/BinghamStokes.h"
 #include "PipeMotion.h"
 
@@ -106,6 +108,10 @@ public:
   std::array<double, 2> static_equilibrium(std::array<double, 2> F_other) const;
   const RigidPipeParameters& parameters() const { return _p; }
   const PipeMotionParameters& motion() const { return _motion; }
+  /// @brief Store the state and the BDF2 history under `prefix`.
+  void save_state(io::StateArchive& archive, const std::string& prefix) const;
+  /// @brief Continue from a state stored by save_state().
+  void load_state(const io::StateArchive& archive, const std::string& prefix);
   /// Components that follow Eq. (9).
   std::array<bool, 2> free() const { return _free; }
 
