@@ -59,6 +59,7 @@ add_library(liquepipe_core
   meshing/PipeMeshes.cpp
   src/app/consolidate.cpp
   src/app/drag.cpp
+  src/app/study.cpp
   ${LIQUEPIPE_FORM_SOURCES})
 target_include_directories(liquepipe_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}

@@ -440,6 +440,11 @@ Domain build_domain(MPI_Comm comm, int order, const std::string& name,
 } // namespace
 
 //-----------------------------------------------------------------------------
+namespace
+{
+void check_cells(double cells, const std::string& keys);
+}
+
 void validate(const TankGeometry& g)
 {
   require_positive("TankGeometry.width", g.width);
@@ -499,6 +504,94 @@ void validate(const TankGeometry& g)
   check_range("pipe_y", g.pipe_y, y_lo, y_hi,
               "the bottom y = 0 and the free surface y = height = "
                   + num(g.height));
+  // Bounds from what can be meshed and solved on a workstation.
+  for (auto [field, v] : {std::pair{"width", g.width}, std::pair{"height", g.height}})
+    if (v > 1000 * g.pipe_diameter)
+      fail(std::string("TankGeometry.") + field + " = " + num(v)
+           + " is more than 1000 pipe diameters (" + num(1000 * g.pipe_diameter)
+           + " m): the flow around a pipe needs a tank of a few tens of diameters");
+  const double extent = std::max(g.width, g.height);
+  if (g.far_size > extent)
+    fail("TankGeometry.far_size = " + num(g.far_size)
+         + " is larger than the tank (max(width, height) = " + num(extent)
+         + " m): it must be <= " + num(extent) + " m");
+  const double diagonal = std::hypot(g.width, g.height);
+  if (g.grading_distance > diagonal)
+    fail("TankGeometry.grading_distance = " + num(g.grading_distance)
+         + " is larger than the tank's diagonal (" + num(diagonal)
+         + " m): it must be <= " + num(diagonal) + " m (0 selects 2*pipe_diameter)");
+  check_cells(estimate_cells(g),
+              "TankGeometry.far_size = " + num(g.far_size)
+                  + ", TankGeometry.pipe_segments = " + num(g.pipe_segments)
+                  + " or TankGeometry.grading_distance = " + num(g.grading_distance));
+}
+
+//-----------------------------------------------------------------------------
+namespace
+{
+double max_cells = default_max_cells;
+
+/// Cells per unit area at element size h (equilateral triangles).
+double cells_per_area(double h) { return 4 / (std::sqrt(3.0) * h * h); }
+
+void check_cells(double cells, const std::string& keys)
+{
+  if (cells > max_cells)
+    fail("the mesh would have about " + num(std::round(cells)) + " cells (~"
+         + num(std::round(4.5 * cells)) + " unknowns, P2/P1), more than the "
+         + num(max_cells) + " cells (~" + num(4.5 * max_cells)
+         + " unknowns) a workstation meshes and solves in reasonable time: coarsen "
+         + keys + ", or pass --force to mesh it anyway");
+}
+} // namespace
+
+void set_max_cells(double cells) { max_cells = cells; }
+
+double estimate_cells(const TankGeometry& g)
+{
+  if (g.size_map)
+    return 0;
+  const double R = 0.5 * g.pipe_diameter;
+  const double hp = tank_pipe_size(g), hf = std::max(g.far_size, hp);
+  const double grading = g.grading_distance > 0 ? g.grading_distance : 2 * g.pipe_diameter;
+  // (The half tank meshes the half x >= pipe_x of the tank.)
+  const double total = (g.half ? 0.5 : 1.0) * g.width * g.height;
+  const double c = 4 / std::sqrt(3.0); // cells per h^2 of area
+  // Rings around the pipe (half of each on the half tank) where the size
+  // grows as h = hp + s d with the distance d from the pipe, up to the
+  // grading distance or until they fill the tank's area; the rest at
+  // far_size. Integrated exactly (the rings near a fine pipe dominate).
+  const double share = g.half ? std::numbers::pi : 2 * std::numbers::pi;
+  const double d_fill = -R + std::sqrt(R * R + 2 * total / share);
+  const double d = std::min(grading, d_fill);
+  const double s = (hf - hp) / grading;
+  const double ring_area = share * (R * d + 0.5 * d * d);
+  double near;
+  if (s * d < 1e-12 * hp)
+    near = c * ring_area / (hp * hp);
+  else
+  {
+    const double u1 = hp + s * d;
+    near = share * c / s
+           * ((R - hp / s) * (1 / hp - 1 / u1) + std::log(u1 / hp) / s);
+  }
+  return near + std::max(0.0, total - ring_area) * c / (hf * hf);
+}
+
+double estimate_cells(const AnnulusGeometry& g)
+{
+  const double h0 = 2 * std::numbers::pi * g.inner_radius / g.inner_segments;
+  const double h1 = std::max(g.outer_size, h0);
+  double cells = 0;
+  const int n = 400;
+  for (int k = 0; k < n; ++k)
+  {
+    const double s = (k + 0.5) / n;
+    const double r = g.inner_radius + s * (g.outer_radius - g.inner_radius);
+    cells += 2 * std::numbers::pi * r * (g.outer_radius - g.inner_radius) / n
+             * cells_per_area(h0 + s * (h1 - h0));
+  }
+  return cells;
 }
 
 //-----------------------------------------------------------------------------
@@ -518,6 +611,17 @@ void validate(const AnnulusGeometry& g)
          + num(g.inner_radius + h)
          + " m (the gap must hold at least one pipe element)");
   }
+  if (g.outer_radius > 1000 * g.inner_radius)
+    fail("AnnulusGeometry.outer_radius = " + num(g.outer_radius)
+         + " is more than 1000 pipe radii (" + num(1000 * g.inner_radius)
+         + " m): the far field of a pipe needs far less (a few tens of diameters)");
+  if (g.outer_size > g.outer_radius)
+    fail("AnnulusGeometry.outer_size = " + num(g.outer_size)
+         + " is larger than the annulus (outer_radius = " + num(g.outer_radius)
+         + " m): it must be <= outer_radius");
+  check_cells(estimate_cells(g), "AnnulusGeometry.outer_size = " + num(g.outer_size)
+                                     + " or AnnulusGeometry.inner_segments = "
+                                     + num(g.inner_segments));
 }
 
 //-----------------------------------------------------------------------------

@@ -101,12 +101,29 @@ struct Domain
   double pipe_radius;                ///< pipe radius [m]
 };
 
+/// Largest mesh validate() accepts, in cells (about 4.5 unknowns per cell for
+/// P2/P1 flow): 250 000 cells, about 1.1e6 unknowns, which a workstation
+/// meshes and solves (MUMPS) in minutes per solve. estimate_cells() decides.
+constexpr double default_max_cells = 2.5e5;
+/// @brief Raise (or lower) the bound of validate() on the estimated cells
+/// (the --force option: infinity).
+void set_max_cells(double cells);
+/// @brief Cells gmsh will make for `g`, estimated from the size field
+/// (pi D/pipe_segments on the pipe, growing linearly to far_size over
+/// grading_distance; about 2.31/h^2 cells per unit area). A size map
+/// (adaptive meshes) is not estimated (0).
+double estimate_cells(const TankGeometry& g);
+/// @brief The same for the annulus (linear growth from the pipe to the wall).
+double estimate_cells(const AnnulusGeometry& g);
+
 /// @brief Check a tank geometry.
 ///
 /// Requires positive finite sizes, pipe_segments >= 8, order 1 or 2, and
 /// the pipe inside the tank with a gap of at least one pipe-boundary
 /// element size (pi*D/pipe_segments) to every tank boundary (except the
-/// symmetry line when `half`).
+/// symmetry line when `half`); a tank at most 1000 pipe diameters wide and
+/// high, far_size at most the tank's size, grading_distance at most its
+/// diagonal, and at most the maximum cells (set_max_cells).
 /// @param[in] g The geometry
 /// @throws std::invalid_argument naming the field, its value and the
 /// allowed range

@@ -58,6 +58,7 @@ add_test(NAME flow.annulus COMMAND test_flow "[annulus]")
 add_test(NAME flow.plastic_limit COMMAND test_flow "[plastic]")
 add_test(NAME flow.continuation COMMAND test_flow "[continuation]")
 add_test(NAME rheology.fields COMMAND test_flow "[rheology]")
+add_test(NAME meshing.size_bound COMMAND test_flow "[meshing]")
 add_test(NAME flow.plastic_limit_full COMMAND test_flow "[plastic]")
 set_tests_properties(flow.plastic_limit_full PROPERTIES LABELS full
   ENVIRONMENT "LIQUEPIPE_FULL=1")
@@ -264,3 +265,32 @@ add_test(NAME run.restart_exact
           --work ${CMAKE_CURRENT_BINARY_DIR}/restart_exact)
 set_tests_properties(run.restart run.restart_mpi run.restart_exact
   PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
+# Scene fuzzing (issue 11): every leaf key of short consolidate, drag and run
+# scenes deleted, non-finite, huge, negative, zero, mistyped or misspelt; each
+# must be refused naming the key, or run with finite results; never a crash
+# or a hang (tests/fuzz_scenes.py). CI: a deterministic sample of about 20
+# cases per command; `ctest -L full`: all ~750 cases.
+add_test(NAME cli.fuzz_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe> --sample 20 --timeout 30
+          --work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes
+          --report ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes.md)
+add_test(NAME cli.fuzz_scenes_full
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe> --timeout 120
+          --work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes_full
+          --report ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes_full.md)
+set_tests_properties(cli.fuzz_scenes PROPERTIES TIMEOUT 900
+  ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+set_tests_properties(cli.fuzz_scenes_full PROPERTIES LABELS full TIMEOUT 3600
+  ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
+# Parameter studies (issue 12): 4 cases serial and on 2 groups of 1 rank,
+# equal per case; bad study files refused before any case runs.
+add_test(NAME study.mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_study.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/study_mpi)
+set_tests_properties(study.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")

@@ -37,7 +37,7 @@ def main():
     ]
     drag_cases = lambda: [
         ("missing_key", mutate(good, "viscosity", ""),
-         ["fluid.viscosity", "missing", "> 0"]),
+         ["fluid.viscosity", "missing", "0 < viscosity <= 1e+12"]),
         ("misspelt_key", mutate(good, "viscosity", "viscosty = 1.0"),
          ["fluid.viscosty", "did you mean 'fluid.viscosity'"]),
         ("pipe_outside", mutate(good, "pipe_y", "pipe_y = 12.0"),
@@ -47,9 +47,9 @@ def main():
         ("zero_diameter", mutate(good, "pipe_diameter", "pipe_diameter = 0.0"),
          ["domain.pipe_diameter", "0", "> 0"]),
         ("negative_viscosity", mutate(good, "viscosity", "viscosity = -1.0"),
-         ["fluid.viscosity", "-1", "> 0"]),
+         ["fluid.viscosity", "-1", "0 < viscosity <= 1e+12"]),
         ("negative_yield_stress", mutate(good, "yield_stress", "yield_stress = -5.0"),
-         ["fluid.yield_stress", "-5", ">= 0"]),
+         ["fluid.yield_stress", "-5", "0 <= yield_stress"]),
         ("unknown_regularization", mutate(good, "law", 'law = "bingham"'),
          ["regularization.law", '"bingham"', '"papanastasiou"', '"simple"', '"sqrt"']),
         ("zero_mesh_size", mutate(good, "far_size", "far_size = 0.0"),
@@ -83,11 +83,13 @@ def main():
     ]
     consolidate_cases = lambda: [
         ("missing_key", mutate(good, "layer_thickness", ""),
-         ["soil.layer_thickness", "missing", "> 0"]),
+         ["soil.layer_thickness", "missing", "0 < layer_thickness <= 1000 m"]),
         ("misspelt_key", mutate(good, "layer_thickness", "layer_thicknes = 1.2"),
          ["soil.layer_thicknes", "did you mean 'soil.layer_thickness'"]),
         ("negative_H", mutate(good, "layer_thickness", "layer_thickness = -1.2"),
-         ["soil.layer_thickness", "-1.2", "out of range", "> 0"]),
+         ["soil.layer_thickness", "-1.2", "out of range", "0 < layer_thickness <= 1000 m"]),
+        ("huge_H", mutate(good, "layer_thickness", "layer_thickness = 1e300"),
+         ["soil.layer_thickness", "1e+300", "out of range", "<= 1000 m"]),
         ("alpha_too_large", mutate(good, "alpha", "alpha = 1.6"),
          ["stiffness.alpha", "1.6", "0 <= alpha <= 1.5"]),
         ("alpha_negative", mutate(good, "alpha", "alpha = -0.1"),
@@ -120,7 +122,7 @@ def main():
         ("sideways_on_half_tank", mutate(good, "displacement", "displacement = [0.01, 0.0]"),
          ["initial.displacement", "x component"]),
         ("negative_viscosity", mutate(good, "viscosity_liquefied", "viscosity_liquefied = -1.0"),
-         ["rheology.viscosity_liquefied", "-1", "> 0"]),
+         ["rheology.viscosity_liquefied", "-1", "0 < viscosity_liquefied <= 1e+12"]),
     ]
     dragging_cases = lambda: [
         ("unknown_motion_policy", mutate(good, "x", 'x = "dragged"'),

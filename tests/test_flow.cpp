@@ -241,3 +241,55 @@ TEST_CASE("Eqs. (4)-(7): rheology fields on the 2D mesh follow p'(z) of the "
   for (std::size_t i = 0; i < zn.size(); i += 20)
     CHECK(c.mean_effective_stress(zn[i]) == Approx(gb * zn[i] - un[i]).margin(1e-9));
 }
+
+TEST_CASE("Mesh-size bound: the cell estimate of a tank and an annulus is "
+          "within a factor 2 of the cells gmsh makes",
+          "[flow][meshing]")
+{
+  // validate() refuses domains estimated above meshing::default_max_cells
+  // (issue 11, bounded work); the estimate must track the real mesh, fine
+  // pipes (many pipe edges, short grading) included.
+  auto check = [](const meshing::Domain& d, double estimate, const std::string& what)
+  {
+    const double cells = d.mesh->topology().index_map(2)->size_global();
+    INFO(what << ": " << cells << " cells, estimated " << estimate);
+    CHECK(estimate >= 0.5 * cells);
+    CHECK(estimate <= 2.0 * cells);
+  };
+  meshing::TankGeometry t;
+  t.width = 4.0;
+  t.height = 1.2;
+  t.pipe_diameter = 0.2;
+  t.pipe_x = 2.0;
+  t.pipe_y = 0.5;
+  t.far_size = 0.1;
+  t.order = 2;
+  for (int segments : {16, 48, 192})
+    for (double grading : {0.0, 0.1, 1.0})
+    {
+      t.pipe_segments = segments;
+      t.grading_distance = grading;
+      for (bool half : {false, true})
+      {
+        t.half = half;
+        check(meshing::build_tank(MPI_COMM_WORLD, t), meshing::estimate_cells(t),
+              (half ? "half tank, " : "tank, ") + std::to_string(segments)
+                  + " pipe edges, grading " + std::to_string(grading));
+      }
+    }
+  meshing::AnnulusGeometry a;
+  a.inner_radius = 0.5;
+  a.outer_radius = 10.0;
+  a.inner_segments = 64;
+  a.outer_size = 1.0;
+  a.order = 2;
+  check(meshing::build_annulus(MPI_COMM_WORLD, a), meshing::estimate_cells(a), "annulus");
+
+  // And the bound itself: a pipe of 100 000 edges (in range) is refused at
+  // once, naming the keys to coarsen.
+  t.pipe_segments = 100000;
+  t.grading_distance = 0;
+  CHECK_THROWS_WITH(meshing::validate(t),
+                    Catch::Contains("TankGeometry.pipe_segments")
+                        && Catch::Contains("--force"));
+}

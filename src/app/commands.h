@@ -17,6 +17,8 @@ struct CommonOptions
   std::optional<std::filesystem::path> out_dir; ///< default results/<scene name>
   bool quiet = false;
   bool plots = true; ///< --no-plots turns the matplotlib step off
+  /// --force: mesh domains estimated above meshing::default_max_cells
+  bool force = false;
   /// drag --verify: estimate the error of each force from a coarser and a
   /// finer mesh and a sharper regularisation (verify.csv), warning above
   /// verify_tolerance (relative).
@@ -41,5 +43,12 @@ int drag(MPI_Comm comm, const CommonOptions& options);
 /// @return 0; 2 if a step failed, 3 if the staggered coupling diverged (the
 /// steps done are written either way)
 int run(MPI_Comm comm, const CommonOptions& options);
+
+/// @brief `liquepipe study STUDY.toml`: a base scene of any command with some
+/// keys varied (lists, ranges, or a grid); the cases are spread over groups
+/// of `group_size` MPI ranks, each written to DIR/case_NNN as if run alone,
+/// plus study.csv and comparison plots.
+/// @return 0, or 2 if a case failed (the others still run)
+int study(MPI_Comm comm, const CommonOptions& options, int group_size);
 
 } // namespace liquepipe::app

@@ -4,6 +4,9 @@
 
 #include "../io/Results.h"
 #include "../io/Scene.h"
+#include "../../meshing/PipeMeshes.h"
+
+#include <limits>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -25,6 +28,9 @@ int main(int argc, char* argv[])
     sub->add_flag("--quiet", opts.quiet, "only warnings and errors");
     sub->add_flag("--no-plots", [&opts](std::int64_t) { opts.plots = false; },
                   "skip the matplotlib plots");
+    sub->add_flag("--force", opts.force,
+                  "mesh a domain estimated above 250 000 cells (~1.1e6 unknowns) "
+                  "anyway");
   };
   auto* consolidate = cli.add_subcommand(
       "consolidate", "1D post-liquefaction re-consolidation (paper Eqs. 10-14)");
@@ -56,6 +62,20 @@ int main(int argc, char* argv[])
                   "scene must be the run's own, time.end_time may be larger")
       ->type_name("DIR");
 
+  auto* study = cli.add_subcommand(
+      "study", "a parameter study: one base scene with some keys varied, the cases "
+               "spread over groups of MPI ranks (study.csv, plots)");
+  int group_size = 1;
+  study->add_option("study", opts.scene_file, "study file (TOML)")->required();
+  study->add_option("--out", opts.out_dir, "results directory (default results/<study name>)");
+  study->add_flag("--quiet", opts.quiet, "only warnings and errors");
+  study->add_flag("--no-plots", [&opts](std::int64_t) { opts.plots = false; },
+                  "skip the matplotlib plots");
+  study->add_flag("--force", opts.force, "mesh domains estimated above 250 000 cells");
+  study->add_option("--group-size", group_size,
+                    "MPI ranks per case (default 1: as many cases at once as ranks)")
+      ->check(CLI::Range(1, 1 << 20));
+
   try
   {
     cli.parse(argc, argv);
@@ -64,6 +84,8 @@ int main(int argc, char* argv[])
   {
     return cli.exit(e);
   }
+  if (opts.force)
+    liquepipe::meshing::set_max_cells(std::numeric_limits<double>::infinity());
 
   // Open MPI 4.1's singleton start (a process not launched by mpirun) costs
   // about 0.36 s; isolated, with the shared-memory transports only, it takes
@@ -101,6 +123,8 @@ int main(int argc, char* argv[])
         code = liquepipe::app::drag(comm, opts);
       else if (*run)
         code = liquepipe::app::run(comm, opts);
+      else if (*study)
+        code = liquepipe::app::study(comm, opts, group_size);
     }
     catch (const std::exception& e)
     {

@@ -111,24 +111,34 @@ RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& s
     throw std::runtime_error("--restart " + dir.string() + ": " + meta.string()
                              + " and the checkpoint files are of different times "
                                "(a run killed while writing them?)");
+  // pipe.csv on rank 0; a problem is reported on every rank (all must stop).
+  std::string problem;
   if (rank == 0)
   {
     std::ifstream in(dir / "pipe.csv");
     std::string line;
     if (!in or !std::getline(in, line) or line != pipe_header)
-      throw std::runtime_error("--restart " + dir.string()
-                               + ": pipe.csv is missing or has other columns");
-    while (std::getline(in, line))
+      problem = "--restart " + dir.string() + ": pipe.csv is missing or has other columns";
+    // (Its times have 12 significant digits.)
+    while (problem.empty() and std::getline(in, line))
     {
       const double t_row = std::strtod(line.c_str(), nullptr);
-      if (t_row > r.time * (1 + 1e-12))
+      if (t_row > r.time * (1 + 1e-10))
         break;
       r.pipe_rows.push_back(line);
     }
-    if (int(r.pipe_rows.size()) != r.steps)
-      throw std::runtime_error(fmt::format(
+    if (problem.empty() and int(r.pipe_rows.size()) != r.steps)
+      problem = fmt::format(
           "--restart {}: pipe.csv has {} steps up to t = {:.9g} s, the checkpoint {}",
-          dir.string(), r.pipe_rows.size(), r.time, r.steps));
+          dir.string(), r.pipe_rows.size(), r.time, r.steps);
+  }
+  int n = int(problem.size());
+  MPI_Bcast(&n, 1, MPI_INT, 0, comm);
+  if (n > 0)
+  {
+    problem.resize(n);
+    MPI_Bcast(problem.data(), n, MPI_CHAR, 0, comm);
+    throw std::runtime_error(problem);
   }
   if (xdmf and fs::exists(dir / "fields.xdmf") and fs::exists(dir / "fields.h5"))
   {
@@ -150,6 +160,9 @@ int run(MPI_Comm comm, const CommonOptions& options)
   auto seconds_since = [](clock::time_point t)
   { return std::chrono::duration<double>(clock::now() - t).count(); };
 
+  // SIGINT/SIGTERM from here on stop the run after the step in progress
+  // (meshing included), with the steps done committed; a second one ends it.
+  io::catch_interrupts();
   // Read and validate everything before meshing or touching the results.
   io::Scene scene = io::Scene::from_file(options.scene_file);
   const std::string name = io::read_scene_name(scene);
@@ -334,7 +347,6 @@ int run(MPI_Comm comm, const CommonOptions& options)
       fs::rename(results.staged("checkpoint.toml.tmp"), results.staged("checkpoint.toml"));
     checkpoint_time = sim.time();
   };
-  io::catch_interrupts();
   int interrupted = 0;
   auto last_progress = clock::now();
   const auto t_loop = clock::now();

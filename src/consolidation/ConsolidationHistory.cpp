@@ -35,6 +35,14 @@ void ConsolidationHistory::advance_to(double t)
   const double target = _start + t;
   while (_solver->time() < target * (1 - 1e-14))
   {
+    // Fully re-consolidated: p' is final, no more steps (a start time or a
+    // run far beyond the end of the re-consolidation costs nothing).
+    if (_solver->fully_reconsolidated())
+    {
+      _solver->hold_until(target);
+      record();
+      break;
+    }
     _solver->advance_one_step(target);
     ++_steps;
     record();

@@ -585,6 +585,22 @@ void Reconsolidation1D::mean_effective_stress(std::span<const double> z,
     p_eff[i] = mean_effective_stress(z[i]);
 }
 
+bool Reconsolidation1D::fully_reconsolidated() const
+{
+  const double initial
+      = *std::max_element(_u_initial_nodes.begin(), _u_initial_nodes.end());
+  const double now = std::max(std::abs(max_excess_pore_pressure()),
+                              std::abs(min_excess_pore_pressure()));
+  return initial > 0 and _degree >= 1 - reconsolidated_tolerance
+         and now <= reconsolidated_tolerance * initial;
+}
+
+void Reconsolidation1D::hold_until(double t)
+{
+  assert(fully_reconsolidated() and t >= _time);
+  _time = std::max(_time, t);
+}
+
 double Reconsolidation1D::max_excess_pore_pressure() const
 {
   return *std::max_element(_u_nodes.begin(), _u_nodes.end());

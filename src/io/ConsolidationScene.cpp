@@ -1,6 +1,7 @@
 #include "ConsolidationScene.h"
 
 #include <algorithm>
+#include <fmt/format.h>
 #include <cmath>
 
 namespace liquepipe::io
@@ -10,7 +11,11 @@ ConsolidationParameters read_consolidation_parameters(Scene& s)
 {
   ConsolidationParameters p;
   const Range pos_m = Range::positive("m"), pos_nm3 = Range::positive("N/m^3");
-  p.layer_thickness = s.number("soil.layer_thickness", std::nullopt, pos_m);
+  // Upper bounds: the largest values a soil deposit or a test can have (the
+  // solver fails at once far beyond them, with a message that cannot name
+  // the cause; e.g. 1e300).
+  p.layer_thickness = s.number("soil.layer_thickness", std::nullopt,
+                               Range{0.0, 1000.0, false, true, "m"});
   p.unit_weight_water = s.number("soil.unit_weight_water", 9.81e3, pos_nm3);
   p.unit_weight_saturated = s.number(
       "soil.unit_weight_saturated", std::nullopt,
@@ -25,13 +30,15 @@ ConsolidationParameters read_consolidation_parameters(Scene& s)
   if (klaw == "adamidis2016")
   {
     p.permeability_law = PermeabilityLaw::adamidis2016;
-    p.C_T = s.number("permeability.C_T", std::nullopt, Range::positive("m/s"));
+    p.C_T = s.number("permeability.C_T", std::nullopt,
+                     Range{0.0, 1.0, false, true, "m/s (clean gravel ~1e-2)"});
   }
   else
   {
     p.permeability_law = PermeabilityLaw::constant;
     p.permeability
-        = s.number("permeability.value", std::nullopt, Range::positive("m/s"));
+        = s.number("permeability.value", std::nullopt,
+                   Range{0.0, 1.0, false, true, "m/s (clean gravel ~1e-2)"});
   }
 
   const std::string elaw
@@ -43,19 +50,23 @@ ConsolidationParameters read_consolidation_parameters(Scene& s)
     p.chi = s.number("stiffness.chi", std::nullopt, Range::between(1.0, 1e6));
     p.alpha = s.number("stiffness.alpha", std::nullopt, Range::between(0.0, 1.5));
     p.reference_stress = s.number("stiffness.reference_stress", 1e5,
-                                  Range::positive("Pa"));
-    p.sigma_v_eff_floor = s.number("stiffness.sigma_v_eff_floor",
-                                   p.sigma_v_eff_floor, Range::positive("Pa"));
+                                  Range{0.0, 1e8, false, true, "Pa"});
+    p.sigma_v_eff_floor = s.number(
+        "stiffness.sigma_v_eff_floor", p.sigma_v_eff_floor,
+        Range{0.0, 1e6, false, true, "Pa (a floor of the effective stress of a liquefied "
+                                     "layer)"});
   }
   else
   {
     p.stiffness_law = StiffnessLaw::constant;
     p.oedometer_stiffness
-        = s.number("stiffness.value", std::nullopt, Range::positive("Pa"));
+        = s.number("stiffness.value", std::nullopt, Range{0.0, 1e11, false, true, "Pa"});
   }
 
+  // 200 cells resolve the layer to 1e-4 (demos/consolidation/README.md);
+  // 20000 still run in seconds per output.
   p.cells = int(s.integer("consolidation_mesh.cells", p.cells,
-                          Range::between(2, 1e6)));
+                          Range::between(2, 20000)));
   p.mesh_grading = s.number("consolidation_mesh.grading", p.mesh_grading,
                             Range::between(1e-3, 1e3));
 
@@ -93,19 +104,16 @@ ConsolidationOutput read_consolidation_output(Scene& s,
   std::vector<double> extra = s.numbers(
       "output.times", std::vector<double>{},
       Range::between(0.0, o.end_time, "s (within [0, time.end_time])"));
-  o.times = {0.0};
-  const int n = int(std::floor(o.end_time / interval + 1e-9));
-  for (int i = 1; i <= n; ++i)
-    o.times.push_back(i * interval);
-  o.times.insert(o.times.end(), extra.begin(), extra.end());
-  o.times.push_back(o.end_time);
-  std::sort(o.times.begin(), o.times.end());
-  // Merge times closer than a millionth of the run.
-  std::vector<double> merged;
-  for (double t : o.times)
-    if (merged.empty() or t - merged.back() > 1e-6 * o.end_time)
-      merged.push_back(t);
-  o.times = merged;
+  if (o.end_time / interval > ConsolidationOutput::max_outputs)
+    s.fail("output.interval",
+           fmt::format("time.end_time / output.interval = {:.3g} isochrone outputs; "
+                       "at most {:g} (output.interval >= {:.6g} s for time.end_time "
+                       "= {:g} s)",
+                       o.end_time / interval, ConsolidationOutput::max_outputs,
+                       o.end_time / ConsolidationOutput::max_outputs, o.end_time));
+  o.interval = interval;
+  o.extra_times = extra;
+  std::sort(o.extra_times.begin(), o.extra_times.end());
 
   o.depths = s.numbers("output.depths", std::vector<double>{},
                        Range::between(0.0, p.layer_thickness,
@@ -113,6 +121,25 @@ ConsolidationOutput read_consolidation_output(Scene& s,
   o.xdmf = s.flag("output.xdmf", true);
   o.plots = s.flag("output.plots", true);
   return o;
+}
+
+double ConsolidationOutput::next_time(double t) const
+{
+  const double tol = 1e-6 * end_time;
+  double next = end_time;
+  // Multiples of the interval: i interval for i = 1 .. floor(end/interval).
+  const double n = std::floor(end_time / interval + 1e-9);
+  double k = std::floor((t + tol) / interval) + 1;
+  while (k > 1 and (k - 1) * interval > t + tol)
+    k -= 1;
+  while (k * interval <= t + tol)
+    k += 1;
+  if (k <= n)
+    next = std::min(next, k * interval);
+  auto it = std::upper_bound(extra_times.begin(), extra_times.end(), t + tol);
+  if (it != extra_times.end())
+    next = std::min(next, *it);
+  return next;
 }
 
 } // namespace liquepipe::io

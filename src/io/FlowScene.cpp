@@ -10,6 +10,11 @@ namespace liquepipe::io
 
 std::string scene_keys(std::string m)
 {
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"AnnulusGeometry.inner_segments",
+                                            "domain.pipe_segments"}})
+    for (std::size_t at; (at = m.find(from)) != std::string::npos;)
+      m.replace(at, from.size(), to);
   for (const std::string from : {"TankGeometry.", "AnnulusGeometry."})
     for (std::size_t at; (at = m.find(from)) != std::string::npos;)
       m.replace(at, from.size(), "domain.");
@@ -69,7 +74,8 @@ DomainSpec read_domain(Scene& s)
 FlowParameters read_flow_parameters(Scene& s)
 {
   FlowParameters p;
-  p.density = s.number("fluid.density", p.density, Range::at_least(0.0, "kg/m^3"));
+  p.density = s.number("fluid.density", p.density,
+                       Range::between(0.0, 1e5, "kg/m^3 (soils: ~2000)"));
   auto g = s.numbers("fluid.gravity", std::vector<double>{0.0, -9.81},
                      Range{-100, 100, true, true, "m/s^2"});
   if (g.size() != 2)
@@ -86,7 +92,7 @@ FlowParameters read_flow_parameters(Scene& s)
   {
     p.regularization = Regularization::papanastasiou;
     p.regularization_parameter
-        = s.number("regularization.m", 1e3, Range::positive("s"));
+        = s.number("regularization.m", 1e3, Range{0.0, 1e10, false, true, "s"});
   }
   else
   {
@@ -164,8 +170,9 @@ FlowParameters read_flow_parameters(Scene& s)
 FluidSpec read_fluid(Scene& s)
 {
   FluidSpec f;
-  f.viscosity = s.number("fluid.viscosity", std::nullopt, Range::positive("Pa s"));
-  f.yield_stress = s.number("fluid.yield_stress", 0.0, Range::at_least(0.0, "Pa"));
+  f.viscosity = s.number("fluid.viscosity", std::nullopt,
+                         Range{0.0, 1e12, false, true, "Pa s"});
+  f.yield_stress = s.number("fluid.yield_stress", 0.0, Range::between(0.0, 1e9, "Pa"));
   return f;
 }
 
@@ -181,7 +188,7 @@ MeshSequenceParameters read_mesh_sequence(Scene& s, const DomainSpec& domain)
   q.coarse_levels = int(s.integer("adaptivity.coarse_levels", 0, Range::between(0, 6)));
   q.adapt_cycles = int(s.integer("adaptivity.cycles", 0, Range::between(0, 12)));
   q.target_unknowns = s.integer("adaptivity.target_unknowns", 0,
-                                Range::between(0, 20000000));
+                                Range::between(0, 1000000));
   q.repeat_final = int(s.integer("adaptivity.repeat_final", 0, Range::between(0, 12)));
   q.intermediate_rtol = s.number("adaptivity.intermediate_rtol", q.intermediate_rtol,
                                  Range{0.0, 0.1, false, true, ""});

@@ -25,9 +25,10 @@ RunSpec read_run(Scene& s)
   auto& h = r.rheology;
   h.yield_stress_liquefied = s.number("rheology.yield_stress_liquefied",
                                       h.yield_stress_liquefied,
-                                      Range::at_least(0.0, "Pa"));
+                                      Range::between(0.0, 1e9, "Pa"));
   h.viscosity_liquefied = s.number("rheology.viscosity_liquefied",
-                                   h.viscosity_liquefied, Range::positive("Pa s"));
+                                   h.viscosity_liquefied,
+                                   Range{0.0, 1e12, false, true, "Pa s"});
   h.yield_stress_gain = s.number("rheology.yield_stress_gain", h.yield_stress_gain,
                                  Range::between(0.0, 10.0));
   h.viscosity_gain = s.number("rheology.viscosity_gain", h.viscosity_gain,
@@ -160,8 +161,9 @@ RunSpec read_run(Scene& s)
       s.fail("soil.layer_thickness",
              "must equal domain.height = " + std::to_string(r.tank.height)
                  + " m (the flow domain is the liquefied layer)");
+    // (Beyond the end of the re-consolidation p' is final: no cost.)
     it.consolidation_start = s.number("consolidation.start_time", 0.0,
-                                      Range::at_least(0.0, "s"));
+                                      Range::between(0.0, 1e12, "s"));
   }
 
   // [initial]: Appendix II's corrected start is not known in detail.
@@ -185,6 +187,24 @@ RunSpec read_run(Scene& s)
                                      + (i ? "y" : "x"));
   it.initial_elevation_shift = s.number("initial.elevation_shift", 0.0,
                                         Range{-1.0, 1.0, true, true, "m"});
+  {
+    meshing::TankGeometry g = r.tank;
+    g.pipe_x += it.initial_displacement[0];
+    g.pipe_y += it.initial_displacement[1] + it.initial_elevation_shift;
+    try
+    {
+      meshing::validate(g);
+    }
+    catch (const std::invalid_argument& e)
+    {
+      s.fail(it.initial_elevation_shift != 0 ? "initial.elevation_shift"
+                                             : "initial.displacement",
+             fmt::format("starts the pipe at ({:g}, {:g}) m (domain.pipe_x/pipe_y + "
+                         "initial.displacement + initial.elevation_shift), out of the "
+                         "tank: {}",
+                         g.pipe_x, g.pipe_y, scene_keys(e.what())));
+    }
+  }
 
   // [time]
   it.end_time = s.number("time.end_time", it.end_time, Range::positive("s"));
@@ -199,6 +219,19 @@ RunSpec read_run(Scene& s)
   it.displacement_tolerance = s.number("time.displacement_tolerance",
                                        it.displacement_tolerance,
                                        Range::positive("m"));
+  // Bounded work: a run takes at least end_time / max_step steps.
+  {
+    const bool fixed = it.fixed_step > 0;
+    const double steps = it.end_time / (fixed ? it.fixed_step : it.max_step);
+    if (steps > 1e6)
+      s.fail("time.end_time",
+             fmt::format("needs at least time.end_time / time.{} = {:.3g} steps; at most "
+                         "1e6 in one run (raise time.{} = {:g} s or lower time.end_time; "
+                         "a run continues with --restart)",
+                         fixed ? "fixed_step" : "max_step", steps,
+                         fixed ? "fixed_step" : "max_step",
+                         fixed ? it.fixed_step : it.max_step));
+  }
   it.time_order = int(s.integer("time.order", it.time_order, Range::between(1, 2)));
   it.arrest_speed = s.number("time.arrest_speed", it.arrest_speed,
                              Range::positive("m/s"));
