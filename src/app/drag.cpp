@@ -172,13 +172,15 @@ int drag(MPI_Comm comm, const CommonOptions& options)
     scene.fail("drag.direction",
                "must be vertical [0, +-1] on a half_tank (symmetry line)");
   const std::vector<double> speeds = scene.numbers(
-      "drag.speeds", std::nullopt, io::Range::at_least(0.0, "m/s"));
+      "drag.speeds", std::nullopt,
+      io::Range::between(0.0, 100.0, "m/s (pipes in soil: mm/s to m/s)"));
   if (speeds.empty())
     scene.fail("drag.speeds", "needs at least one speed");
   const std::vector<double> bingham = scene.numbers(
-      "drag.bingham_numbers", std::vector<double>{}, io::Range::at_least(0.0));
+      "drag.bingham_numbers", std::vector<double>{}, io::Range::between(0.0, 1e9));
   const std::vector<double> sweep = scene.numbers(
-      "drag.regularization_values", std::vector<double>{}, io::Range::positive());
+      "drag.regularization_values", std::vector<double>{},
+      io::Range{0.0, 1e10, false, true, ""});
   if (!bingham.empty() and !sweep.empty())
     scene.fail("drag.regularization_values",
                "cannot be combined with drag.bingham_numbers (one sweep at a time)");

@@ -421,8 +421,16 @@ int study(MPI_Comm comm, const CommonOptions& options, int group_size)
     for (auto& v : s.vary)
       csv << "," << v.key;
     csv << ",status,exit_code,wall_time,folder";
+    // The case's own numbers; a name the study uses itself (wall_time) gets
+    // the prefix "case_".
     for (auto& k : columns)
-      csv << "," << k;
+    {
+      bool clash = k == "case" or k == "status" or k == "exit_code" or k == "wall_time"
+                   or k == "folder";
+      for (auto& v : s.vary)
+        clash = clash or v.key == k;
+      csv << "," << (clash ? "case_" : "") << k;
+    }
     csv << "\n";
     for (std::size_t c = 0; c < n; ++c)
     {

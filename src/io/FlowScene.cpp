@@ -32,7 +32,7 @@ DomainSpec read_domain(Scene& s)
     a.inner_radius = 0.5 * s.number("domain.pipe_diameter", std::nullopt, pos);
     a.outer_radius = s.number("domain.outer_radius", std::nullopt, pos);
     a.inner_segments = int(s.integer("domain.pipe_segments", a.inner_segments,
-                                     Range::between(8, 100000)));
+                                     Range::between(8, 4000, "(pi D/4000 on the pipe: finer than any study here needs)")));
     a.outer_size = s.number("domain.outer_size", std::nullopt, pos);
     a.order = 2;
     try
@@ -54,7 +54,7 @@ DomainSpec read_domain(Scene& s)
     t.pipe_y = s.number("domain.pipe_y", std::nullopt, Range{});
     t.half = d.kind == "half_tank";
     t.pipe_segments = int(s.integer("domain.pipe_segments", t.pipe_segments,
-                                    Range::between(8, 100000)));
+                                    Range::between(8, 4000, "(pi D/4000 on the pipe: finer than any study here needs)")));
     t.far_size = s.number("domain.far_size", std::nullopt, pos);
     t.grading_distance = s.number("domain.grading_distance", 0.0,
                                   Range::at_least(0.0, "m (0: 2 D)"));
