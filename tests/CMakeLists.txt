@@ -45,6 +45,12 @@ add_test(NAME consolidation.mpi
           --scene ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_consolidation --rtol 1e-10
           consolidate isochrones.csv timeseries.csv dissipation.csv)
+# Bounded work: a far end time stops at full re-consolidation (issue 11).
+add_test(NAME consolidation.bounded
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_consolidate_stop.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/consolidate_bounded)
 add_test(NAME cli.bad_scenes
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
           --liquepipe $<TARGET_FILE:liquepipe>

@@ -292,4 +292,13 @@ TEST_CASE("Mesh-size bound: the cell estimate of a tank and an annulus is "
   CHECK_THROWS_WITH(meshing::validate(t),
                     Catch::Contains("TankGeometry.pipe_segments")
                         && Catch::Contains("--force"));
+  // Sizes beyond the domain (e.g. 1e300) are refused before gmsh sees them.
+  t.pipe_segments = 48;
+  t.grading_distance = 1e300;
+  CHECK_THROWS_WITH(meshing::validate(t), Catch::Contains("TankGeometry.grading_distance"));
+  t.grading_distance = 0;
+  t.width = 1e300;
+  CHECK_THROWS_WITH(meshing::validate(t), Catch::Contains("TankGeometry.width"));
+  a.outer_size = 1e300;
+  CHECK_THROWS_WITH(meshing::validate(a), Catch::Contains("AnnulusGeometry.outer_size"));
 }
