@@ -596,10 +596,7 @@ void AugmentedLagrangian::restore_checkpoint()
 void AugmentedLagrangian::save_state(io::StateArchive& a, const std::string& prefix) const
 {
   // By gmsh node and cell numbers: a restart may partition the mesh anew.
-  const auto keys = _problem->dof_keys();
-  const std::int32_t n_owned = _problem->W->dofmap()->index_map->size_local();
-  a.put_distributed(prefix + "w", _w->x()->array().subspan(0, n_owned),
-                    std::span(keys).subspan(0, n_owned), 1);
+  _problem->save_function(a, prefix + "w", *_w);
   const std::int32_t cells = _problem->mesh->topology().index_map(2)->size_local();
   const auto cell_keys = _problem->cell_keys().subspan(0, cells);
   auto per_cell = [&](const std::string& name, const std::vector<double>& v)
@@ -628,8 +625,7 @@ void AugmentedLagrangian::save_state(io::StateArchive& a, const std::string& pre
 void AugmentedLagrangian::load_state(const io::StateArchive& a, const std::string& prefix)
 {
   MPI_Comm comm = _problem->mesh->comm();
-  const auto w = a.get_distributed(comm, prefix + "w", _problem->dof_keys(), 1);
-  std::copy(w.begin(), w.end(), _w->x()->mutable_array().begin());
+  _problem->load_function(a, prefix + "w", *_w);
   std::vector<std::int64_t> cell_keys;
   for (auto c : _cells)
     cell_keys.push_back(_problem->cell_keys()[c]);

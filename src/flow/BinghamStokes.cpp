@@ -980,10 +980,7 @@ void BinghamStokes::restore_checkpoint()
 void BinghamStokes::save_state(io::StateArchive& a, const std::string& prefix) const
 {
   // By gmsh node and cell numbers: a restart may partition the mesh anew.
-  const auto keys = _problem->dof_keys();
-  const std::int32_t n_owned = _problem->W->dofmap()->index_map->size_local();
-  a.put_distributed(prefix + "w", _w->x()->array().subspan(0, n_owned),
-                    std::span(keys).subspan(0, n_owned), 1);
+  _problem->save_function(a, prefix + "w", *_w);
   if (_dual)
   {
     auto [values, dual_keys] = dual_by_cell();
@@ -1019,8 +1016,7 @@ std::pair<std::vector<double>, std::vector<std::int64_t>> BinghamStokes::dual_by
 
 void BinghamStokes::load_state(const io::StateArchive& a, const std::string& prefix)
 {
-  const auto w = a.get_distributed(_comm, prefix + "w", _problem->dof_keys(), 1);
-  std::copy(w.begin(), w.end(), _w->x()->mutable_array().begin());
+  _problem->load_function(a, prefix + "w", *_w);
   if (_dual)
   {
     auto [unused, keys] = dual_by_cell();

@@ -328,6 +328,23 @@ std::vector<std::int64_t> FlowProblem::dof_keys() const
   return keys;
 }
 
+void FlowProblem::save_function(io::StateArchive& a, const std::string& name,
+                                const Function<T>& w) const
+{
+  // By gmsh node numbers: a restart may partition the mesh anew.
+  const auto keys = dof_keys();
+  const std::int32_t n_owned = W->dofmap()->index_map->size_local();
+  a.put_distributed(name, w.x()->array().subspan(0, n_owned),
+                    std::span(keys).subspan(0, n_owned), 1);
+}
+
+void FlowProblem::load_function(const io::StateArchive& a, const std::string& name,
+                                Function<T>& w) const
+{
+  const auto values = a.get_distributed(mesh->comm(), name, dof_keys(), 1);
+  std::copy(values.begin(), values.end(), w.x()->mutable_array().begin());
+}
+
 std::span<const std::int64_t> FlowProblem::cell_keys() const
 {
   return mesh->topology().original_cell_index;

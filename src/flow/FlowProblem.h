@@ -89,6 +89,13 @@ struct FlowProblem
   /// (c = 2) at the gmsh node g (the same on any partition of the same
   /// gmsh mesh), for checkpoints.
   std::vector<std::int64_t> dof_keys() const;
+  /// @brief Store a function of W (this rank's owned dofs) by dof_keys().
+  void save_function(io::StateArchive& archive, const std::string& name,
+                     const dolfinx::fem::Function<double>& w) const;
+  /// @brief Read back a function stored by save_function(), on any
+  /// partition of the same mesh (owned and ghost dofs). Collective.
+  void load_function(const io::StateArchive& archive, const std::string& name,
+                     dolfinx::fem::Function<double>& w) const;
   /// @brief gmsh cell number of each local cell.
   std::span<const std::int64_t> cell_keys() const;
   /// @brief gmsh node number of each local geometry node.
