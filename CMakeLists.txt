@@ -60,6 +60,8 @@ add_library(liquepipe_core
   src/app/consolidate.cpp
   src/app/drag.cpp
   src/app/study.cpp
+  src/app/cases.cpp
+  src/app/calibrate.cpp
   ${LIQUEPIPE_FORM_SOURCES})
 target_include_directories(liquepipe_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}

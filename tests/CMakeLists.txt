@@ -300,3 +300,16 @@ add_test(NAME study.mpi
           --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/study_mpi)
 set_tests_properties(study.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
+# Calibration (issue 12, items 2-3): synthetic truth recovered from 50 % off,
+# true values within the confidence intervals with noise, A_eta reported
+# poorly determined on fresh-sand pipe 3, bad files refused before any run.
+# The runs of each Jacobian / damping trial go two at a time (mpirun -np 2).
+foreach(case recovery noise fresh bad)
+  add_test(NAME calibration.${case}
+    COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_calibration.py
+            --liquepipe $<TARGET_FILE:liquepipe> --case ${case} --launcher "${MPIRUN}"
+            --work ${CMAKE_CURRENT_BINARY_DIR}/calibration_${case})
+  set_tests_properties(calibration.${case} PROPERTIES TIMEOUT 900
+    ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+endforeach()

@@ -51,4 +51,14 @@ int run(MPI_Comm comm, const CommonOptions& options);
 /// @return 0, or 2 if a case failed (the others still run)
 int study(MPI_Comm comm, const CommonOptions& options, int group_size);
 
+/// @brief `liquepipe calibrate CALIBRATION.toml`: fit scene parameters (e.g.
+/// η0 and A_η) of a `run` scene to a measured curve (a pipe.csv column
+/// against time) by bounded Levenberg–Marquardt least squares with
+/// finite-difference Jacobians whose runs are spread over groups of
+/// `group_size` MPI ranks; fitted values, Jacobian, covariance, confidence
+/// intervals and identifiability (summary.toml), fit.csv, calibration.csv.
+/// @return 0 if converged, 2 if a run failed, 3 if calibration.max_runs was
+/// reached, 128 + signal if interrupted
+int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size);
+
 } // namespace liquepipe::app

@@ -76,6 +76,20 @@ int main(int argc, char* argv[])
                     "MPI ranks per case (default 1: as many cases at once as ranks)")
       ->check(CLI::Range(1, 1 << 20));
 
+  auto* calibrate = cli.add_subcommand(
+      "calibrate", "fit scene parameters (e.g. eta0, A_eta) to a measured w(t) or F(t) "
+                   "curve: least squares over runs spread across MPI rank groups");
+  calibrate->add_option("calibration", opts.scene_file, "calibration file (TOML)")->required();
+  calibrate->add_option("--out", opts.out_dir,
+                        "results directory (default results/<calibration name>)");
+  calibrate->add_flag("--quiet", opts.quiet, "only warnings and errors");
+  calibrate->add_flag("--no-plots", [&opts](std::int64_t) { opts.plots = false; },
+                      "skip the matplotlib plots");
+  calibrate->add_flag("--force", opts.force, "mesh domains estimated above 250 000 cells");
+  calibrate->add_option("--group-size", group_size,
+                        "MPI ranks per run (default 1: as many runs at once as ranks)")
+      ->check(CLI::Range(1, 1 << 20));
+
   try
   {
     cli.parse(argc, argv);
@@ -125,6 +139,8 @@ int main(int argc, char* argv[])
         code = liquepipe::app::run(comm, opts);
       else if (*study)
         code = liquepipe::app::study(comm, opts, group_size);
+      else if (*calibrate)
+        code = liquepipe::app::calibrate(comm, opts, group_size);
     }
     catch (const std::exception& e)
     {

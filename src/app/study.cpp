@@ -1,5 +1,6 @@
 // liquepipe study: one base scene, some keys varied, the cases spread over
 // groups of MPI ranks (independent scenes are where a small cluster pays).
+#include "cases.h"
 #include "commands.h"
 
 #include "../io/ConsolidationScene.h"
@@ -71,16 +72,7 @@ struct StudySpec
 
 StudySpec read_study(const fs::path& file)
 {
-  toml::table t;
-  try
-  {
-    t = toml::parse_file(file.string());
-  }
-  catch (const toml::parse_error& e)
-  {
-    throw std::runtime_error(file.string() + ": not valid TOML: "
-                             + std::string(e.description()));
-  }
+  toml::table t = cases::read_toml(file);
   StudySpec s;
   for (auto&& [k, v] : t)
     if (k.str() != "study" and k.str() != "vary")
@@ -194,73 +186,12 @@ std::string case_scene(const toml::table& base, const StudySpec& s, std::size_t 
 {
   toml::table t = base;
   for (std::size_t k = 0; k < s.vary.size(); ++k)
-  {
-    const std::string& key = s.vary[k].key;
-    toml::table* tab = &t;
-    std::size_t start = 0;
-    for (std::size_t dot; (dot = key.find('.', start)) != std::string::npos; start = dot + 1)
-    {
-      const std::string part = key.substr(start, dot - start);
-      if (!tab->contains(part))
-        tab->insert(part, toml::table{});
-      tab = (*tab)[part].as_table();
-      if (!tab)
-        throw std::runtime_error("study: '" + key + "' runs through a value, not a table");
-    }
-    const std::string leaf = key.substr(start);
-    const toml::node& v = s.vary[k].values[s.cases[c][k]];
-    const toml::node* old = tab->get(leaf);
-    if (old and old->is_integer() and v.is_floating_point()
-        and std::floor(v.as_floating_point()->get()) == v.as_floating_point()->get())
-      tab->insert_or_assign(leaf, std::int64_t(v.as_floating_point()->get()));
-    else if (old and old->is_floating_point() and v.is_integer())
-      tab->insert_or_assign(leaf, double(v.as_integer()->get()));
-    else
-      tab->insert_or_assign(leaf, v);
-  }
+    cases::set_key(t, s.vary[k].key, s.vary[k].values[s.cases[c][k]]);
   std::ostringstream out;
   out << "# liquepipe study case " << c + 1 << "\n" << t << "\n";
   return out.str();
 }
 
-/// Reject a case scene the command would refuse, before any case runs.
-void check_case(const std::string& command, const std::string& text,
-                const std::string& name)
-{
-  io::Scene scene = io::Scene::from_string(text, name);
-  if (command == "run")
-  {
-    io::read_scene_name(scene);
-    io::read_run(scene);
-    scene.check_no_unknown_keys();
-  }
-  else if (command == "consolidate")
-  {
-    io::read_scene_name(scene);
-    auto p = io::read_consolidation_parameters(scene);
-    io::read_consolidation_output(scene, p);
-    scene.check_no_unknown_keys();
-  }
-  // drag: its keys are read inside the command; the varied keys were
-  // checked against the base scene.
-}
-
-/// Numbers of a flat TOML file (summary.toml), in file order.
-std::vector<std::pair<std::string, double>> summary_numbers(const fs::path& file)
-{
-  std::vector<std::pair<std::string, double>> out;
-  try
-  {
-    toml::table t = toml::parse_file(file.string());
-    for (auto&& [k, v] : t)
-      if (auto x = v.value<double>(); x and !v.is_boolean())
-        out.emplace_back(std::string(k.str()), *x);
-  }
-  catch (const std::exception&)
-  {
-  }
-  return out;
-}
 } // namespace
 
 int study(MPI_Comm comm, const CommonOptions& options, int group_size)
@@ -273,23 +204,11 @@ int study(MPI_Comm comm, const CommonOptions& options, int group_size)
   int rank, ranks;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &ranks);
-  if (group_size < 1 or group_size > ranks or ranks % group_size != 0)
-    throw std::runtime_error(fmt::format(
-        "--group-size {}: must divide the number of MPI ranks ({}) (ranks per case)",
-        group_size, ranks));
+  cases::Groups g(comm, group_size); // checks --group-size first
 
   // Everything is read and every case scene checked before any case runs.
   const StudySpec s = read_study(options.scene_file);
-  toml::table base;
-  try
-  {
-    base = toml::parse_file(s.scene.string());
-  }
-  catch (const toml::parse_error& e)
-  {
-    throw std::runtime_error(s.scene.string() + ": not valid TOML: "
-                             + std::string(e.description()));
-  }
+  const toml::table base = cases::read_toml(s.scene);
   if (s.command == "drag")
     for (auto& v : s.vary)
       if (!base.at_path(v.key))
@@ -302,7 +221,7 @@ int study(MPI_Comm comm, const CommonOptions& options, int group_size)
     texts.push_back(case_scene(base, s, c));
     try
     {
-      check_case(s.command, texts.back(), s.scene.string());
+      cases::check_scene(s.command, texts.back(), s.scene.string());
     }
     catch (const std::exception& e)
     {
@@ -312,7 +231,7 @@ int study(MPI_Comm comm, const CommonOptions& options, int group_size)
     }
   }
   const fs::path dir = options.out_dir ? *options.out_dir : fs::path("results") / s.name;
-  const int groups = ranks / group_size, group = rank / group_size;
+  const int groups = g.count, group = g.index;
   std::string keys;
   for (auto& v : s.vary)
     keys += (keys.empty() ? "" : ", ") + v.key;
@@ -322,10 +241,8 @@ int study(MPI_Comm comm, const CommonOptions& options, int group_size)
             groups, group_size, dir.string());
 
   io::ResultsDirectory results(comm, dir);
-  MPI_Comm gcomm;
-  MPI_Comm_split(comm, group, rank, &gcomm);
-  int grank;
-  MPI_Comm_rank(gcomm, &grank);
+  MPI_Comm gcomm = g.comm;
+  const int grank = g.leader ? 0 : 1;
 
   // Cases k = group, group + groups, ...: static, each case on one group.
   const std::size_t n = s.cases.size();
@@ -344,38 +261,12 @@ int study(MPI_Comm comm, const CommonOptions& options, int group_size)
     }
     const fs::path case_dir = dir / fmt::format("case_{:03d}", c + 1);
     const fs::path input = dir / fmt::format("case_{:03d}.toml", c + 1);
-    if (grank == 0)
-    {
-      std::ofstream(input) << texts[c];
-    }
-    MPI_Barrier(gcomm);
-    CommonOptions o = options;
-    o.scene_file = input;
-    o.out_dir = case_dir;
-    o.quiet = true;
-    o.plots = false;
-    o.verify = false;
-    o.restart_dir.reset();
-    const auto t0 = clock::now();
-    int code = 0;
-    std::string error;
-    // The case's own log is kept to warnings (its results are in its folder).
-    const auto level = log->level();
-    log->set_level(spdlog::level::warn);
-    try
-    {
-      code = s.command == "run"           ? run(gcomm, o)
-             : s.command == "drag"        ? drag(gcomm, o)
-                                          : consolidate(gcomm, o);
-    }
-    catch (const std::exception& e)
-    {
-      code = 1;
-      error = e.what();
-    }
-    log->set_level(level);
+    const cases::CaseResult r
+        = cases::run_case(gcomm, s.command, texts[c], input, case_dir, options);
+    const int code = r.code;
+    const std::string& error = r.error;
     codes[c] = code;
-    walls[c] = seconds_since(t0);
+    walls[c] = r.wall;
     ++done;
     if (grank == 0)
     {
@@ -393,7 +284,6 @@ int study(MPI_Comm comm, const CommonOptions& options, int group_size)
       std::fflush(stdout);
     }
   }
-  MPI_Comm_free(&gcomm);
   // Group leaders hold their cases' codes and times.
   if (rank % group_size != 0)
   {
@@ -411,7 +301,7 @@ int study(MPI_Comm comm, const CommonOptions& options, int group_size)
     std::vector<std::string> columns;
     for (std::size_t c = 0; c < n; ++c)
     {
-      numbers[c] = summary_numbers(dir / fmt::format("case_{:03d}", c + 1) / "summary.toml");
+      numbers[c] = cases::summary_numbers(dir / fmt::format("case_{:03d}", c + 1) / "summary.toml");
       for (auto& [k, v] : numbers[c])
         if (std::find(columns.begin(), columns.end(), k) == columns.end())
           columns.push_back(k);
