@@ -59,6 +59,7 @@ struct CalibrationSpec
   std::string name;
   fs::path scene;
   std::vector<Parameter> parameters;
+  toml::table file_table; ///< the calibration file (owns the [set] values)
   // [data]
   fs::path data_file;
   std::string time_column = "t", value_column, weight_column, quantity;
@@ -68,7 +69,10 @@ struct CalibrationSpec
   double window[2] = {-inf, inf};
   // [calibration]
   int max_runs = 60;
-  double difference_step = 1e-3;   ///< relative finite-difference step
+  /// relative finite-difference step: 1e-2, not 1e-3: the runs carry numerical noise
+  /// (adaptive steps, Newton tolerances) that 1e-3 turned into a Jacobian too wrong in
+  /// the poorly determined direction (pipe 3 from 20 s: 95 % CIs that missed the truth)
+  double difference_step = 1e-2;
   double tolerance = 1e-4;         ///< relative parameter step at convergence
   double confidence = 0.95;
   double damping = 1e-2;           ///< initial Marquardt λ
@@ -219,8 +223,9 @@ CalibrationSpec read_calibration(const fs::path& file)
 {
   CalibrationSpec s;
   s.file = file;
-  const toml::table t = cases::read_toml(file);
-  allow_only(t, file, "", {"calibration", "data", "parameters"});
+  s.file_table = cases::read_toml(file);
+  const toml::table& t = s.file_table;
+  allow_only(t, file, "", {"calibration", "data", "parameters", "set"});
   const toml::table* ct = t["calibration"].as_table();
   if (!ct)
     bad(file, "calibration", "missing: [calibration] with the base scene");
@@ -238,7 +243,7 @@ CalibrationSpec read_calibration(const fs::path& file)
   s.max_runs = int(number(*ct, "max_runs", file, "calibration.max_runs", 60, 1, 10000,
                           "1 ... 10000 runs of the scene"));
   s.difference_step = number(*ct, "difference_step", file, "calibration.difference_step",
-                             1e-3, 1e-8, 0.1, "1e-8 ... 0.1, relative to the parameter");
+                             1e-2, 1e-8, 0.2, "1e-8 ... 0.2, relative to the parameter");
   s.tolerance = number(*ct, "tolerance", file, "calibration.tolerance", 1e-4, 1e-10, 0.1,
                        "1e-10 ... 0.1, relative parameter step at convergence");
   s.confidence = number(*ct, "confidence", file, "calibration.confidence", 0.95, 0.5,
@@ -286,6 +291,22 @@ CalibrationSpec read_calibration(const fs::path& file)
     if (!(s.window[0] < s.window[1]))
       bad(file, "data.window", fmt::format("[{:g}, {:g}]: t_start must be below t_end",
                                            s.window[0], s.window[1]));
+  }
+
+  // [set]: fixed changes to the base scene (e.g. consolidation.start_time).
+  if (const toml::node* st = t.get("set"))
+  {
+    if (!st->is_table())
+      bad(file, "set", "must be a table of \"table.key\" = value");
+    for (auto&& [k, v] : *st->as_table())
+    {
+      const std::string key(k.str());
+      if (key.find('.') == std::string::npos)
+        bad(file, "set.\"" + key + "\"", "must be a dotted scene key in quotes, e.g. "
+                                         "\"consolidation.start_time\"");
+      if (v.is_table())
+        bad(file, "set.\"" + key + "\"", "must be a value (number, string, boolean, list)");
+    }
   }
 
   // [parameters]
@@ -636,7 +657,15 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
   // Read and check everything before the first run.
   const CalibrationSpec s = read_calibration(options.scene_file);
   const fs::path& file = options.scene_file;
-  const toml::table base = cases::read_toml(s.scene);
+  toml::table base = cases::read_toml(s.scene);
+  if (const toml::table* st = s.file_table["set"].as_table())
+    for (auto&& [k, v] : *st)
+    {
+      for (auto& p : s.parameters)
+        if (p.key == std::string(k.str()))
+          bad(file, "set.\"" + p.key + "\"", "is also a parameter to fit");
+      cases::set_key(base, std::string(k.str()), v);
+    }
   const std::size_t n = s.parameters.size(), m = s.t.size();
   std::vector<double> start(n), lower(n), upper(n);
   for (std::size_t i = 0; i < n; ++i)
@@ -697,9 +726,9 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
     std::string ps;
     for (auto& p : s.parameters)
       ps += fmt::format("\n  {} = {:g} in [{:g}, {:g}]", p.key, p.start, p.lower, p.upper);
-    log->info("liquepipe calibrate '{}': scene {}, {} data points of {} from {} ({} in "
+    log->info("liquepipe calibrate '{}': scene {}, {} data points of {} from {} (t in "
               "[{:g}, {:g}] s); parameters:{}",
-              s.name, s.scene.string(), m, s.quantity, s.data_file.string(), s.quantity,
+              s.name, s.scene.string(), m, s.quantity, s.data_file.string(),
               s.t.front(), s.t.back(), ps);
     log->info("method: bounded Levenberg-Marquardt, forward differences (step {:g}), "
               "tolerance {:g}, at most {} runs, on {} group(s) of {} rank(s); sigma: {}; "
@@ -927,6 +956,22 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
           xn[idx[a]] = std::clamp(x[idx[a]] + dx[a], xlo[idx[a]], xhi[idx[a]]);
       return xn;
     };
+    // Converged when even the undamped (Gauss–Newton) step is below the
+    // tolerance: no trial runs are spent at the noise floor.
+    {
+      const std::vector<double> xg = step(1e-12);
+      double dxg = 0;
+      for (std::size_t i = 0; i < n; ++i)
+        dxg = std::max(dxg, std::abs(xg[i] - x[i]) / std::max(std::abs(x[i]), 1.0));
+      if (dxg <= s.tolerance)
+      {
+        reason = fmt::format("the Gauss-Newton step {:.2g} (relative) is below "
+                             "calibration.tolerance",
+                             dxg);
+        --iteration; // no step taken
+        break;
+      }
+    }
     // Trials: λ·10^j, j = 0 ... groups-1 at once (one per group); more
     // damping until one lowers the misfit.
     bool accepted = false, stalled = false;
@@ -974,12 +1019,12 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
         lambda = std::max(lams[best] / 10, 1e-12);
         accepted = true;
         have_jacobian = false;
-        if (dxmax <= s.tolerance or reduction <= 1e-12)
+        if (dxmax <= s.tolerance or reduction <= 1e-6)
         {
           reason = dxmax <= s.tolerance
                        ? fmt::format("relative parameter step {:.2g} <= calibration.tolerance",
                                      dxmax)
-                       : "the misfit no longer decreases";
+                       : fmt::format("the misfit decreased by {:.2g} (relative) < 1e-6", reduction);
           // The Jacobian at the fit, for the statistics.
           if (!interrupted)
             jacobian();
