@@ -74,7 +74,7 @@ def main():
             ax.axhspan(lo, hi, color="C0", alpha=0.15,
                        label=f"{100 * summary['confidence']:g} % CI")
         ax.axhline(v["value"], color="C0", lw=0.8)
-        ax.set_ylabel(k.split(".")[-1] + (" (poorly determined)" if v.get("poorly_determined") else ""),
+        ax.set_ylabel(k.split(".")[-1] + ("\n(poorly determined)" if v.get("poorly_determined") else ""),
                       fontsize=8)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)

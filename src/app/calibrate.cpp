@@ -73,7 +73,7 @@ struct CalibrationSpec
   /// (adaptive steps, Newton tolerances) that 1e-3 turned into a Jacobian too wrong in
   /// the poorly determined direction (pipe 3 from 20 s: 95 % CIs that missed the truth)
   double difference_step = 1e-2;
-  double tolerance = 1e-4;         ///< relative parameter step at convergence
+  double tolerance = 1e-3;         ///< relative parameter step at convergence
   double confidence = 0.95;
   double damping = 1e-2;           ///< initial Marquardt λ
   // the data, SI, inside the window
@@ -244,7 +244,7 @@ CalibrationSpec read_calibration(const fs::path& file)
                           "1 ... 10000 runs of the scene"));
   s.difference_step = number(*ct, "difference_step", file, "calibration.difference_step",
                              1e-2, 1e-8, 0.2, "1e-8 ... 0.2, relative to the parameter");
-  s.tolerance = number(*ct, "tolerance", file, "calibration.tolerance", 1e-4, 1e-10, 0.1,
+  s.tolerance = number(*ct, "tolerance", file, "calibration.tolerance", 1e-3, 1e-10, 0.1,
                        "1e-10 ... 0.1, relative parameter step at convergence");
   s.confidence = number(*ct, "confidence", file, "calibration.confidence", 0.95, 0.5,
                         0.9999, "0.5 ... 0.9999");
@@ -963,11 +963,24 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
       double dxg = 0;
       for (std::size_t i = 0; i < n; ++i)
         dxg = std::max(dxg, std::abs(xg[i] - x[i]) / std::max(std::abs(x[i]), 1.0));
-      if (dxg <= s.tolerance)
+      // The decrease of S the linear model predicts for that step.
+      double predicted = 0;
+      for (std::size_t i = 0; i < n; ++i)
       {
-        reason = fmt::format("the Gauss-Newton step {:.2g} (relative) is below "
-                             "calibration.tolerance",
-                             dxg);
+        const double di = xg[i] - x[i];
+        predicted -= gvec[i] * di;
+        for (std::size_t j = 0; j < n; ++j)
+          predicted -= 0.5 * di * A[i][j] * (xg[j] - x[j]);
+      }
+      if (dxg <= s.tolerance or predicted <= 1e-6 * current.cost)
+      {
+        reason = dxg <= s.tolerance
+                     ? fmt::format("the Gauss-Newton step {:.2g} (relative) is below "
+                                   "calibration.tolerance",
+                                   dxg)
+                     : fmt::format("the Gauss-Newton step would lower the misfit by "
+                                   "{:.2g} (relative) < 1e-6",
+                                   predicted / current.cost);
         --iteration; // no step taken
         break;
       }
