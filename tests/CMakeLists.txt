@@ -313,3 +313,11 @@ foreach(case recovery noise fresh bad)
   set_tests_properties(calibration.${case} PROPERTIES TIMEOUT 900
     ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endforeach()
+
+# drag on SIGTERM / SIGINT: the cases done are committed, exit 128 + signal.
+add_test(NAME drag.interrupt
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_drag_interrupt.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/drag_interrupt)
+set_tests_properties(drag.interrupt PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")

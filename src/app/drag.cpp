@@ -255,6 +255,10 @@ int drag(MPI_Comm comm, const CommonOptions& options)
   { return io::build_domain(comm, domain_spec, factor, map); };
 
   io::ResultsDirectory results(comm, dir);
+  // SIGINT/SIGTERM: the case in progress finishes, the cases done are
+  // committed, then exit 128 + signal.
+  io::catch_interrupts();
+  int interrupted = 0;
   io::write_text(comm, results.staged("scene.toml"), scene.resolved_text());
   io::CsvWriter table(
       comm, results.staged("drag.csv"),
@@ -299,8 +303,16 @@ int drag(MPI_Comm comm, const CommonOptions& options)
   auto drag_of = [&](const std::array<double, 2>& F)
   { return -((F[0] - F_h[0]) * direction[0] + (F[1] - F_h[1]) * direction[1]); };
   int failures = 0, warnings = 0;
+  std::size_t cases_done = 0;
   for (std::size_t k = 0; k < cases.size(); ++k)
   {
+    if ((interrupted = io::stop_requested(comm)))
+    {
+      log->warn("interrupted by {} after {} of {} case(s): drag.csv holds the cases done",
+                io::signal_name(interrupted), k, cases.size());
+      break;
+    }
+    cases_done = k + 1;
     const Case& c = cases[k];
     const CaseSetup setup = [&](FlowSolver& f)
     {
@@ -452,6 +464,12 @@ int drag(MPI_Comm comm, const CommonOptions& options)
   results.commit();
   if (plots and options.plots)
     io::run_plot_script(comm, "plot_drag.py", dir, options.quiet);
+  if (interrupted)
+  {
+    log->warn("stopped by {}: {} of {} case(s) done, results in {}",
+              io::signal_name(interrupted), cases_done, cases.size(), dir.string());
+    return 128 + interrupted;
+  }
   log->info("done: {} case(s), {} failed{}; total {:.2f} s; results in {}",
             cases.size(), failures,
             options.verify ? fmt::format(", {} above the verify tolerance", warnings)
