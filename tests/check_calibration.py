@@ -109,6 +109,33 @@ def case_recovery(a, problems):
                 problems.append(f"recovery: {f} missing (matplotlib is installed)")
     except ImportError:
         pass
+    # --resume: a calibration stopped at max_runs = 7 (exit 3), continued
+    # with --resume, reuses those runs and ends exactly where the
+    # uninterrupted one did.
+    cal7 = os.path.join(a.work, "resume.toml")
+    calibration_file(cal7, a.drag_scene, data, "F", "F_drag",
+                     {ETA0: (450.0, 10.0, 5000.0), AETA: (6.5, 0.0, 100.0)}, extra="max_runs = 7")
+    out7 = os.path.join(a.work, "resume")
+    r7, s7 = calibrate(a, cal7, out7)
+    if r7.returncode != 3 or s7 is None or s7["status"] != "max_runs":
+        problems.append(f"resume: max_runs = 7 gave exit {r7.returncode}, expected 3 (max_runs)")
+    calibration_file(cal7, a.drag_scene, data, "F", "F_drag",
+                     {ETA0: (450.0, 10.0, 5000.0), AETA: (6.5, 0.0, 100.0)})
+    rr = run(shlex.split(a.launcher) + [a.liquepipe, "calibrate", cal7, "--out", out7, "--no-plots",
+                                        "--resume"])
+    sr = tomllib.load(open(os.path.join(out7, "summary.toml"), "rb")) if rr.returncode == 0 else None
+    import re
+    m = re.search(r"--resume: (\d+) of the (\d+) runs read", rr.stdout)
+    print(f"resume: exit {rr.returncode}; {m.group(0) if m else 'no --resume line'}")
+    if sr is None or not m or int(m.group(1)) != 7:
+        problems.append(f"resume: exit {rr.returncode}, reuse line {m.group(0) if m else None} (7 expected)")
+    else:
+        for k in TRUTH:
+            x, y = sr["parameters"][k]["value"], s["parameters"][k]["value"]
+            if abs(x - y) > 1e-12 * abs(y):
+                problems.append(f"resume: {k} = {x} after --resume, {y} uninterrupted")
+        if sr["runs"] != s["runs"]:
+            problems.append(f"resume: {sr['runs']} runs after --resume, {s['runs']} uninterrupted")
     # The fitted scene is a scene `run` accepts, with the fitted values in it.
     fitted = tomllib.load(open(os.path.join(out, "fitted.toml"), "rb"))
     if abs(fitted["rheology"]["viscosity_liquefied"] - s["parameters"][ETA0]["value"]) > 1e-9 * 300:

@@ -22,6 +22,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <numeric>
@@ -711,12 +712,17 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
   const fs::path dir = options.out_dir ? *options.out_dir : fs::path("results") / s.name;
   io::ResultsDirectory results(comm, dir);
   const fs::path runs_dir = dir / "runs";
-  // The runs of an earlier calibration into DIR are replaced.
+  // The runs of an earlier calibration into DIR are replaced, or with
+  // --resume reused where their scene is the same text (the method is
+  // deterministic for a given number of rank groups: an interrupted
+  // calibration, or one continued with a larger max_runs, retraces its path).
   if (rank == 0)
   {
-    fs::remove_all(runs_dir);
+    if (!options.resume)
+      fs::remove_all(runs_dir);
     fs::create_directories(runs_dir);
   }
+  int reused = 0;
   MPI_Barrier(comm);
 
   double dmin = *std::min_element(s.d.begin(), s.d.end());
@@ -755,8 +761,34 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
       const std::size_t id = first + b + 1;
       const fs::path input = runs_dir / fmt::format("run_{:03d}.toml", id);
       const fs::path out = runs_dir / fmt::format("run_{:03d}", id);
-      const auto r = cases::run_case(g.comm, "run", scene_text(base, s, batch[b].p, true),
-                                     input, out, options);
+      const std::string text = scene_text(base, s, batch[b].p, true);
+      // --resume: a completed run of the same scene text is read, not rerun.
+      double earlier_wall = -1;
+      if (options.resume and g.leader)
+      {
+        std::ifstream in(input);
+        const std::string old((std::istreambuf_iterator<char>(in)),
+                              std::istreambuf_iterator<char>());
+        if (in and old == text and fs::exists(out / "pipe.csv"))
+          try
+          {
+            const toml::table sum = toml::parse_file((out / "summary.toml").string());
+            if (sum["status"].value_or(std::string()) == "completed")
+              earlier_wall = sum["wall_time"].value_or(0.0);
+          }
+          catch (const std::exception&)
+          {
+          }
+      }
+      MPI_Bcast(&earlier_wall, 1, MPI_DOUBLE, 0, g.comm);
+      cases::CaseResult r;
+      if (earlier_wall >= 0)
+      {
+        r.wall = earlier_wall;
+        reused += g.leader;
+      }
+      else
+        r = cases::run_case(g.comm, "run", text, input, out, options);
       if (!g.leader)
         continue;
       codes[b] = r.code;
@@ -1253,6 +1285,12 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
         log->warn("{} and {} are correlated ({:.4f}): the curve fixes a combination of them "
                   "better than either",
                   s.parameters[i].key, s.parameters[j].key, corr[i][j]);
+  }
+  if (options.resume)
+  {
+    MPI_Allreduce(MPI_IN_PLACE, &reused, 1, MPI_INT, MPI_SUM, comm);
+    log->info("--resume: {} of the {} runs read from the earlier calibration's runs/", reused,
+              history.size());
   }
   log->info("results in {}: summary.toml, fitted.toml (the scene with the fitted values), "
             "fit.csv, jacobian.csv, calibration.csv (every run)",

@@ -27,6 +27,9 @@ struct CommonOptions
   /// run --restart DIR: continue the run whose results (and checkpoint) are
   /// in DIR, into DIR.
   std::optional<std::filesystem::path> restart_dir;
+  /// calibrate --resume: reuse the completed runs of an earlier calibration
+  /// into the same folder whose scene is the same.
+  bool resume = false;
 };
 
 /// @brief `liquepipe consolidate SCENE.toml`: 1D re-consolidation (Eqs. 10–14).

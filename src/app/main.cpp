@@ -86,6 +86,10 @@ int main(int argc, char* argv[])
   calibrate->add_flag("--no-plots", [&opts](std::int64_t) { opts.plots = false; },
                       "skip the matplotlib plots");
   calibrate->add_flag("--force", opts.force, "mesh domains estimated above 250 000 cells");
+  calibrate->add_flag("--resume", opts.resume,
+                      "reuse the completed runs of an earlier (interrupted, or max_runs) "
+                      "calibration into the same folder: it retraces its path with the same "
+                      "number of rank groups");
   calibrate->add_option("--group-size", group_size,
                         "MPI ranks per run (default 1: as many runs at once as ranks)")
       ->check(CLI::Range(1, 1 << 20));
