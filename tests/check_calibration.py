@@ -224,8 +224,11 @@ def case_bad(a, problems):
                   ["data", "time.end_time"]))
     cases.append((add("not_a_number", csv_text="t,F\n0.5,1\n1,abc\n2,3\n"),
                   ["data.value", "line 3", "not a finite number"]))
-    cases.append((add("misspelt_data_key", extra='tolerence = 1e-3'),
+    cases.append((add("misspelt_calibration_key", extra='tolerence = 1e-3'),
                   ["calibration.tolerence", "unknown"]))
+    bad_set = add("misspelt_set_key")
+    open(bad_set, "a").write('[set]\n"consolidation.start_tme" = 20.0\n')
+    cases.append((bad_set, ["start_tme", "start_time"]))
     empty = os.path.join(d, "empty_parameters.toml")
     open(empty, "w").write(f'[calibration]\nscene = "{scene}"\n[data]\nfile = "{good_csv}"\n'
                            f'value = "F"\nquantity = "F_drag"\n[parameters]\n')
@@ -242,7 +245,7 @@ def case_bad(a, problems):
             problems.append(f"bad: {os.path.basename(cal)}: message lacks {missing}: {msg.strip()[-400:]}")
         if os.path.exists(os.path.join(out, "runs")):
             problems.append(f"bad: {os.path.basename(cal)}: runs started before the refusal")
-        print(f"bad: {os.path.basename(cal)}: refused: {msg.strip().splitlines()[-1][:160]}")
+        print(f"bad: {os.path.basename(cal)}: refused: {(msg.strip().splitlines() or [''])[-1][:160]}")
 
 
 def main():

@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -102,6 +103,24 @@ std::string unit_of(const std::string& q)
   if (q == "eta_pipe")
     return "Pa s";
   return "Pa";
+}
+
+/// A TOML basic string's content (quotes, backslashes, control characters escaped).
+std::string toml_escape(const std::string& text)
+{
+  std::string out;
+  for (char c : text)
+  {
+    if (c == '"' or c == '\\')
+      out += '\\', out += c;
+    else if (c == '\n')
+      out += "\\n";
+    else if (static_cast<unsigned char>(c) < 0x20)
+      out += ' ';
+    else
+      out += c;
+  }
+  return out;
 }
 
 std::string join(const std::vector<std::string>& v)
@@ -533,23 +552,62 @@ double normal_quantile(double p)
          / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
 }
 
-/// Student-t quantile with nu degrees of freedom (Cornish–Fisher expansion
-/// about the normal one; within 1e-3 relative for nu >= 3, exact forms for 1, 2).
+/// Continued fraction of the incomplete beta function (modified Lentz).
+double beta_fraction(double a, double b, double x)
+{
+  const double tiny = 1e-300;
+  double c = 1, d = 1 - (a + b) * x / (a + 1);
+  d = 1 / (std::abs(d) < tiny ? tiny : d);
+  double h = d;
+  for (int m = 1; m <= 500; ++m)
+  {
+    const double m2 = 2.0 * m;
+    double aa = m * (b - m) * x / ((a + m2 - 1) * (a + m2));
+    d = 1 + aa * d;
+    d = 1 / (std::abs(d) < tiny ? tiny : d);
+    c = 1 + aa / c;
+    c = std::abs(c) < tiny ? tiny : c;
+    h *= d * c;
+    aa = -(a + m) * (a + b + m) * x / ((a + m2) * (a + m2 + 1));
+    d = 1 + aa * d;
+    d = 1 / (std::abs(d) < tiny ? tiny : d);
+    c = 1 + aa / c;
+    c = std::abs(c) < tiny ? tiny : c;
+    const double del = d * c;
+    h *= del;
+    if (std::abs(del - 1) < 1e-15)
+      break;
+  }
+  return h;
+}
+
+/// Regularised incomplete beta function I_x(a, b).
+double incomplete_beta(double a, double b, double x)
+{
+  if (x <= 0)
+    return 0;
+  if (x >= 1)
+    return 1;
+  const double bt = std::exp(std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b)
+                             + a * std::log(x) + b * std::log(1 - x));
+  return x < (a + 1) / (a + b + 2) ? bt * beta_fraction(a, b, x) / a
+                                   : 1 - bt * beta_fraction(b, a, 1 - x) / b;
+}
+
+/// Student-t quantile with nu degrees of freedom, p > 1/2: the CDF
+/// 1 - I_{nu/(nu+t^2)}(nu/2, 1/2)/2 inverted by bisection (to 1e-12).
 double t_quantile(double p, double nu)
 {
-  if (nu <= 1)
-    return std::tan(M_PI * (p - 0.5));
-  if (nu <= 2)
+  auto cdf = [nu](double t) { return 1 - 0.5 * incomplete_beta(nu / 2, 0.5, nu / (nu + t * t)); };
+  double lo = 0, hi = 1;
+  while (cdf(hi) < p and hi < 1e12)
+    hi *= 2;
+  for (int it = 0; it < 200 and hi - lo > 1e-12 * hi; ++it)
   {
-    const double a = 4 * p * (1 - p);
-    return 2 * (p - 0.5) * std::sqrt(2 / a);
+    const double mid = 0.5 * (lo + hi);
+    (cdf(mid) < p ? lo : hi) = mid;
   }
-  const double z = normal_quantile(p), z2 = z * z;
-  const double g1 = (z2 + 1) * z / 4;
-  const double g2 = ((5 * z2 + 16) * z2 + 3) * z / 96;
-  const double g3 = (((3 * z2 + 19) * z2 + 17) * z2 - 15) * z / 384;
-  const double g4 = ((((79 * z2 + 776) * z2 + 1482) * z2 - 1920) * z2 - 945) * z / 92160;
-  return z + g1 / nu + g2 / (nu * nu) + g3 / (nu * nu * nu) + g4 / (nu * nu * nu * nu);
+  return 0.5 * (lo + hi);
 }
 
 /// One evaluation of the model (one `liquepipe run`).
@@ -590,13 +648,28 @@ std::vector<double> model_curve(const fs::path& pipe_csv, const CalibrationSpec&
   // The run starts at rest at t = 0: w = 0, v = 0 there; other quantities
   // are extrapolated flat from the first step.
   std::vector<double> T, Q;
+  int number = 1;
   while (std::getline(in, line))
   {
+    ++number;
     const auto c = split_csv_line(line);
     if (c.size() != header.size())
       continue;
-    T.push_back(std::stod(c[ti]));
-    Q.push_back(std::stod(c[qi]));
+    // strtod, not stod: a bad cell (or a subnormal) must fail this run only,
+    // on its group leader, not throw past the collectives of the batch.
+    char* end = nullptr;
+    const double tv = std::strtod(c[ti].c_str(), &end);
+    const bool t_ok = end != c[ti].c_str() and *end == '\0';
+    const double qv = std::strtod(c[qi].c_str(), &end);
+    const bool q_ok = end != c[qi].c_str() and *end == '\0';
+    if (!t_ok or !q_ok or !std::isfinite(tv))
+    {
+      problem = fmt::format("{} line {}: column {} is not a number", pipe_csv.string(), number,
+                            t_ok ? s.quantity : std::string("t"));
+      return std::vector<double>(s.t.size(), nan);
+    }
+    T.push_back(tv);
+    Q.push_back(qv);
   }
   if (T.empty())
   {
@@ -665,7 +738,14 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
       for (auto& p : s.parameters)
         if (p.key == std::string(k.str()))
           bad(file, "set.\"" + p.key + "\"", "is also a parameter to fit");
-      cases::set_key(base, std::string(k.str()), v);
+      try
+      {
+        cases::set_key(base, std::string(k.str()), v);
+      }
+      catch (const std::exception& e)
+      {
+        bad(file, "set.\"" + std::string(k.str()) + "\"", e.what());
+      }
     }
   const std::size_t n = s.parameters.size(), m = s.t.size();
   std::vector<double> start(n), lower(n), upper(n);
@@ -762,6 +842,13 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
       const fs::path input = runs_dir / fmt::format("run_{:03d}.toml", id);
       const fs::path out = runs_dir / fmt::format("run_{:03d}", id);
       const std::string text = scene_text(base, s, batch[b].p, true);
+      // A signal stops the batch before its next run (collective in the group).
+      if (const int sig = io::stop_requested(g.comm))
+      {
+        if (g.leader)
+          codes[b] = 128 + sig, errors[b] = "not run: " + io::signal_name(sig);
+        continue;
+      }
       // --resume: a completed run of the same scene text is read, not rerun.
       double earlier_wall = -1;
       if (options.resume and g.leader)
@@ -797,6 +884,20 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
       std::vector<double> yb(m, nan);
       if (r.code == 0)
         yb = model_curve(out / "pipe.csv", s, problem);
+      else if (problem.empty())
+      {
+        // A run that stopped (exit 2/3) says why in its summary.toml.
+        try
+        {
+          const toml::table sum = toml::parse_file((out / "summary.toml").string());
+          problem = fmt::format("exit code {}: {}", r.code,
+                                sum["failure"].value_or(std::string("see its log")));
+        }
+        catch (const std::exception&)
+        {
+          problem = fmt::format("exit code {}", r.code);
+        }
+      }
       std::copy(yb.begin(), yb.end(), y.begin() + b * m);
       errors[b] = problem;
     }
@@ -909,7 +1010,16 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
       h[i] = s.difference_step * std::max(std::abs(x[i]), 1.0);
       if (xi[i] + h[i] > xhi[i])
         h[i] = -h[i];
-      xi[i] += h[i];
+      // The step actually taken (bounds narrower than two steps clip it).
+      xi[i] = std::clamp(xi[i] + h[i], xlo[i], xhi[i]);
+      h[i] = xi[i] - x[i];
+      if (h[i] == 0)
+      {
+        status = "failed";
+        reason = fmt::format("{}: the bounds leave no room for a finite-difference step",
+                             s.parameters[i].key);
+        return false;
+      }
       batch.push_back(Evaluation{to_p(xi), {}, "jacobian", iteration});
     }
     batch = evaluate(batch);
@@ -967,8 +1077,10 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
     double amax = 0;
     for (std::size_t i = 0; i < n; ++i)
       amax = std::max(amax, A[i][i]);
+    bool clamped = false; // the last step() was cut by a bound
     auto step = [&](double lam)
     {
+      clamped = false;
       std::vector<std::size_t> idx;
       for (std::size_t i = 0; i < n; ++i)
         if (free[i])
@@ -985,7 +1097,10 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
       std::vector<double> xn = x;
       if (!idx.empty() and solve(B, rhs, dx))
         for (std::size_t a = 0; a < idx.size(); ++a)
+        {
           xn[idx[a]] = std::clamp(x[idx[a]] + dx[a], xlo[idx[a]], xhi[idx[a]]);
+          clamped = clamped or xn[idx[a]] != x[idx[a]] + dx[a];
+        }
       return xn;
     };
     // Converged when even the undamped (Gauss–Newton) step is below the
@@ -1004,7 +1119,8 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
         for (std::size_t j = 0; j < n; ++j)
           predicted -= 0.5 * di * A[i][j] * (xg[j] - x[j]);
       }
-      if (dxg <= s.tolerance or predicted <= 1e-6 * current.cost)
+      // (Only for a step inside the bounds: a clipped one says nothing.)
+      if (!clamped and (dxg <= s.tolerance or predicted <= 1e-6 * current.cost))
       {
         reason = dxg <= s.tolerance
                      ? fmt::format("the Gauss-Newton step {:.2g} (relative) is below "
@@ -1070,9 +1186,14 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
                        ? fmt::format("relative parameter step {:.2g} <= calibration.tolerance",
                                      dxmax)
                        : fmt::format("the misfit decreased by {:.2g} (relative) < 1e-6", reduction);
-          // The Jacobian at the fit, for the statistics.
-          if (!interrupted)
-            jacobian();
+          // The Jacobian at the fit, for the statistics; the fit stands if
+          // one of its runs fails.
+          const std::string converged_because = reason;
+          if (!interrupted and !jacobian() and status == "failed")
+          {
+            status = "converged";
+            reason = converged_because + "; no statistics: " + reason;
+          }
           stalled = true;
         }
       }
@@ -1135,27 +1256,40 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
     const double lmax = *std::max_element(l.begin(), l.end());
     const double lmin = *std::min_element(l.begin(), l.end());
     condition = lmin > 0 ? lmax / lmin : inf;
-    Matrix Ainv(n, std::vector<double>(n, 0.0)); // (JᵀJ)⁻¹ in physical units
+    // (JᵀJ)⁻¹ in physical units: the pseudo-inverse (eigenvalues below
+    // 1e-14 of the largest dropped) for the correlations; a variance is
+    // infinite where such a direction involves the parameter.
+    Matrix Ainv(n, std::vector<double>(n, 0.0));
+    std::vector<bool> unbounded(n, false);
     for (std::size_t i = 0; i < n; ++i)
+    {
+      unbounded[i] = !(dn[i] > 0);
+      for (std::size_t k = 0; k < n; ++k)
+        unbounded[i] = unbounded[i] or (!(l[k] > 1e-14 * lmax) and std::abs(V[i][k]) > 1e-6);
       for (std::size_t j = 0; j < n; ++j)
       {
         double v = 0;
         for (std::size_t k = 0; k < n; ++k)
-          v += l[k] > 1e-14 * lmax ? V[i][k] * V[j][k] / l[k]
-                                   : (std::abs(V[i][k] * V[j][k]) > 1e-12 ? inf : 0.0);
-        Ainv[i][j] = dn[i] > 0 and dn[j] > 0 ? v / (dn[i] * dn[j]) : (i == j ? inf : 0.0);
+          if (l[k] > 1e-14 * lmax)
+            v += V[i][k] * V[j][k] / l[k];
+        Ainv[i][j] = dn[i] > 0 and dn[j] > 0 ? v / (dn[i] * dn[j]) : 0.0;
       }
+    }
     for (std::size_t i = 0; i < n; ++i)
     {
-      se[i] = std::sqrt(sigma2 * Ainv[i][i]);
+      se[i] = unbounded[i] ? inf : std::sqrt(sigma2 * Ainv[i][i]);
       ci_lo[i] = p_fit[i] - tq * se[i];
       ci_hi[i] = p_fit[i] + tq * se[i];
       for (std::size_t j = 0; j < n; ++j)
-        corr[i][j] = Ainv[i][j] / std::sqrt(Ainv[i][i] * Ainv[j][j]);
+        corr[i][j] = Ainv[i][i] > 0 and Ainv[j][j] > 0
+                         ? Ainv[i][j] / std::sqrt(Ainv[i][i] * Ainv[j][j])
+                         : nan;
       // rms change of the curve for a 10 % change of p_i, the others refitted.
       const double ref = std::max(std::abs(p_fit[i]), 1e-3 * (upper[i] - lower[i]));
-      change10[i] = 0.1 * ref / std::sqrt(double(m) * Ainv[i][i]);
-      if (!(change10[i] >= resolution) and resolution > 0)
+      change10[i] = unbounded[i] ? 0.0 : 0.1 * ref / std::sqrt(double(m) * Ainv[i][i]);
+      if (unbounded[i])
+        poor[i] = "the curve does not depend on it (singular JtJ)";
+      else if (!(change10[i] >= resolution) and resolution > 0)
         poor[i] = fmt::format("a 10 % change (the others refitted) moves the curve by "
                               "{:.3g} {} rms, below the data resolution {:.3g} {} "
                               "(data.resolution x the data's range)",
@@ -1163,8 +1297,6 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
       else if (std::isfinite(se[i]) and tq * se[i] > 0.5 * ref)
         poor[i] = fmt::format("its {:g} % confidence interval is +-{:.0f} %", 100 * s.confidence,
                               100 * tq * se[i] / ref);
-      else if (!std::isfinite(se[i]))
-        poor[i] = "the curve does not depend on it (singular JtJ)";
     }
   }
 
@@ -1224,9 +1356,9 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
     std::ostringstream out;
     out << "# liquepipe calibrate summary (SI units)\n"
         << fmt::format("calibration = \"{}\"\nscene = \"{}\"\ndata = \"{}\"\nquantity = \"{}\"\n",
-                       s.name, fs::absolute(s.scene).string(),
-                       fs::absolute(s.data_file).string(), s.quantity)
-        << fmt::format("status = \"{}\"\nreason = \"{}\"\n", status, reason)
+                       toml_escape(s.name), toml_escape(fs::absolute(s.scene).string()),
+                       toml_escape(fs::absolute(s.data_file).string()), s.quantity)
+        << fmt::format("status = \"{}\"\nreason = \"{}\"\n", status, toml_escape(reason))
         << fmt::format("runs = {}\niterations = {}\npoints = {}\n", history.size(), iteration, m)
         << fmt::format("rms_start = {:.9g}\nrms_final = {:.9g}\n",
                        std::isfinite(cost_start) ? rms(cost_start) : nan,
@@ -1245,7 +1377,7 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
                          ci_lo[i], ci_hi[i], change10[i],
                          p_fit[i] <= lower[i] or p_fit[i] >= upper[i] ? "true" : "false",
                          poor[i].empty() ? "false" : "true")
-          << (poor[i].empty() ? "" : "why = \"" + poor[i] + "\"\n") << "correlation = ["
+          << (poor[i].empty() ? "" : "why = \"" + toml_escape(poor[i]) + "\"\n") << "correlation = ["
           << [&]
       {
         std::string c;

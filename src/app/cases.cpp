@@ -45,7 +45,8 @@ void set_key(toml::table& t, const std::string& key, const toml::node& value)
   const std::string leaf = key.substr(start);
   const toml::node* old = tab->get(leaf);
   if (old and old->is_integer() and value.is_floating_point()
-      and std::floor(value.as_floating_point()->get()) == value.as_floating_point()->get())
+      and std::floor(value.as_floating_point()->get()) == value.as_floating_point()->get()
+      and std::abs(value.as_floating_point()->get()) < 9e18) // representable
     tab->insert_or_assign(leaf, std::int64_t(value.as_floating_point()->get()));
   else if (old and old->is_floating_point() and value.is_integer())
     tab->insert_or_assign(leaf, double(value.as_integer()->get()));
