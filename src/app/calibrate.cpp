@@ -41,10 +41,7 @@ namespace fs = std::filesystem;
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 constexpr double inf = std::numeric_limits<double>::infinity();
 
-[[noreturn]] void bad(const fs::path& file, const std::string& key, const std::string& what)
-{
-  throw std::runtime_error(file.string() + ": key '" + key + "': " + what);
-}
+using cases::refuse;
 
 /// One parameter to fit: a dotted scene key with a start and bounds.
 struct Parameter
@@ -168,7 +165,7 @@ Table read_table(const fs::path& file, const fs::path& spec_file, const std::str
 {
   std::ifstream in(file);
   if (!in)
-    bad(spec_file, key, "cannot read '" + file.string() + "'");
+    refuse(spec_file, key, "cannot read '" + file.string() + "'");
   Table t;
   std::string line;
   int n = 0;
@@ -201,7 +198,7 @@ Table read_table(const fs::path& file, const fs::path& spec_file, const std::str
     t.lines.push_back(n);
   }
   if (t.header.empty())
-    bad(spec_file, key, "'" + file.string() + "' is empty (a CSV with a header line)");
+    refuse(spec_file, key, "'" + file.string() + "' is empty (a CSV with a header line)");
   return t;
 }
 
@@ -214,9 +211,9 @@ double number(const toml::table& t, const std::string& key, const fs::path& file
     return fallback;
   auto v = n->value<double>();
   if (!v or n->is_boolean())
-    bad(file, where, "must be a number");
+    refuse(file, where, "must be a number");
   if (!(std::isfinite(*v) and *v >= lo and *v <= hi))
-    bad(file, where, fmt::format("{:g} is out of range ({})", *v, range));
+    refuse(file, where, fmt::format("{:g} is out of range ({})", *v, range));
   return *v;
 }
 
@@ -227,7 +224,7 @@ std::string string_key(const toml::table& t, const std::string& key, const fs::p
   if (!n)
     return fallback;
   if (!n->is_string())
-    bad(file, where, "must be a string (a column name)");
+    refuse(file, where, "must be a string (a column name)");
   return n->as_string()->get();
 }
 
@@ -236,7 +233,7 @@ void allow_only(const toml::table& t, const fs::path& file, const std::string& t
 {
   for (auto&& [k, v] : t)
     if (std::find(allowed.begin(), allowed.end(), std::string(k.str())) == allowed.end())
-      bad(file, table + "." + std::string(k.str()), "unknown (allowed: " + join(allowed) + ")");
+      refuse(file, table + "." + std::string(k.str()), "unknown (allowed: " + join(allowed) + ")");
 }
 
 CalibrationSpec read_calibration(const fs::path& file)
@@ -248,18 +245,18 @@ CalibrationSpec read_calibration(const fs::path& file)
   allow_only(t, file, "", {"calibration", "data", "parameters", "set"});
   const toml::table* ct = t["calibration"].as_table();
   if (!ct)
-    bad(file, "calibration", "missing: [calibration] with the base scene");
+    refuse(file, "calibration", "missing: [calibration] with the base scene");
   allow_only(*ct, file, "calibration",
              {"name", "scene", "max_runs", "difference_step", "tolerance", "confidence",
               "damping"});
   s.name = string_key(*ct, "name", file, "calibration.name", file.stem().string());
   const std::string scene = string_key(*ct, "scene", file, "calibration.scene", "");
   if (scene.empty())
-    bad(file, "calibration.scene", "missing: the base scene of `liquepipe run` (relative to "
+    refuse(file, "calibration.scene", "missing: the base scene of `liquepipe run` (relative to "
                                    "this file)");
-  s.scene = fs::path(scene).is_absolute() ? fs::path(scene) : file.parent_path() / scene;
+  s.scene = cases::relative_to(file, scene);
   if (!fs::is_regular_file(s.scene))
-    bad(file, "calibration.scene", "'" + s.scene.string() + "' is not a readable file");
+    refuse(file, "calibration.scene", "'" + s.scene.string() + "' is not a readable file");
   s.max_runs = int(number(*ct, "max_runs", file, "calibration.max_runs", 60, 1, 10000,
                           "1 ... 10000 runs of the scene"));
   s.difference_step = number(*ct, "difference_step", file, "calibration.difference_step",
@@ -274,29 +271,29 @@ CalibrationSpec read_calibration(const fs::path& file)
   // [data]
   const toml::table* dt = t["data"].as_table();
   if (!dt)
-    bad(file, "data", "missing: [data] with file, value (its column) and quantity");
+    refuse(file, "data", "missing: [data] with file, value (its column) and quantity");
   allow_only(*dt, file, "data",
              {"file", "time", "value", "quantity", "scale", "weight", "sigma", "window",
               "resolution"});
   const std::string data = string_key(*dt, "file", file, "data.file", "");
   if (data.empty())
-    bad(file, "data.file", "missing: the measured curve, a CSV file with a header line");
-  s.data_file = fs::path(data).is_absolute() ? fs::path(data) : file.parent_path() / data;
+    refuse(file, "data.file", "missing: the measured curve, a CSV file with a header line");
+  s.data_file = cases::relative_to(file, data);
   s.time_column = string_key(*dt, "time", file, "data.time", "t");
   s.value_column = string_key(*dt, "value", file, "data.value", "");
   if (s.value_column.empty())
-    bad(file, "data.value", "missing: the name of the CSV column with the measured values");
+    refuse(file, "data.value", "missing: the name of the CSV column with the measured values");
   s.weight_column = string_key(*dt, "weight", file, "data.weight", "");
   s.quantity = string_key(*dt, "quantity", file, "data.quantity", "");
   const auto& q = curve_quantities();
   if (std::find(q.begin(), q.end(), s.quantity) == q.end())
-    bad(file, "data.quantity",
+    refuse(file, "data.quantity",
         "'" + s.quantity + "' is not a pipe.csv column of `liquepipe run` the curve can be "
                            "compared with (allowed: " + join(q) + ")");
   s.scale = number(*dt, "scale", file, "data.scale", 1.0, -1e12, 1e12,
                    "a non-zero number: data value x scale = the quantity in SI units");
   if (s.scale == 0)
-    bad(file, "data.scale", "0 is out of range (non-zero)");
+    refuse(file, "data.scale", "0 is out of range (non-zero)");
   s.sigma = number(*dt, "sigma", file, "data.sigma", 0.0, 1e-300, 1e300,
                    "> 0, the measurement standard deviation in SI units of the quantity");
   s.resolution = number(*dt, "resolution", file, "data.resolution", 1e-3, 0, 0.5,
@@ -305,11 +302,11 @@ CalibrationSpec read_calibration(const fs::path& file)
   {
     const toml::array* a = wn->as_array();
     if (!a or a->size() != 2 or !(*a)[0].value<double>() or !(*a)[1].value<double>())
-      bad(file, "data.window", "must be [t_start, t_end] in seconds");
+      refuse(file, "data.window", "must be [t_start, t_end] in seconds");
     s.window[0] = *(*a)[0].value<double>();
     s.window[1] = *(*a)[1].value<double>();
     if (!(s.window[0] < s.window[1]))
-      bad(file, "data.window", fmt::format("[{:g}, {:g}]: t_start must be below t_end",
+      refuse(file, "data.window", fmt::format("[{:g}, {:g}]: t_start must be below t_end",
                                            s.window[0], s.window[1]));
   }
 
@@ -317,54 +314,51 @@ CalibrationSpec read_calibration(const fs::path& file)
   if (const toml::node* st = t.get("set"))
   {
     if (!st->is_table())
-      bad(file, "set", "must be a table of \"table.key\" = value");
+      refuse(file, "set", "must be a table of \"table.key\" = value");
     for (auto&& [k, v] : *st->as_table())
     {
       const std::string key(k.str());
-      if (key.find('.') == std::string::npos)
-        bad(file, "set.\"" + key + "\"", "must be a dotted scene key in quotes, e.g. "
-                                         "\"consolidation.start_time\"");
+      cases::require_dotted(file, "set.\"" + key + "\"", key, "consolidation.start_time");
       if (v.is_table())
-        bad(file, "set.\"" + key + "\"", "must be a value (number, string, boolean, list)");
+        refuse(file, "set.\"" + key + "\"", "must be a value (number, string, boolean, list)");
     }
   }
 
   // [parameters]
   const toml::table* pt = t["parameters"].as_table();
   if (!pt or pt->empty())
-    bad(file, "parameters", "missing or empty: [parameters] with \"table.key\" = "
+    refuse(file, "parameters", "missing or empty: [parameters] with \"table.key\" = "
                             "{ start = ..., lower = ..., upper = ... }");
   for (auto&& [k, v] : *pt)
   {
     Parameter p;
     p.key = std::string(k.str());
     const std::string where = "parameters.\"" + p.key + "\"";
-    if (p.key.find('.') == std::string::npos)
-      bad(file, where, "must be a dotted scene key in quotes, e.g. \"rheology.viscosity_gain\"");
+    cases::require_dotted(file, where, p.key, "rheology.viscosity_gain");
     const toml::table* r = v.as_table();
     if (!r)
-      bad(file, where, "must be a table { start = ..., lower = ..., upper = ... }");
+      refuse(file, where, "must be a table { start = ..., lower = ..., upper = ... }");
     allow_only(*r, file, where, {"start", "lower", "upper"});
     for (const char* c : {"start", "lower", "upper"})
       if (!r->get(c))
-        bad(file, where + "." + c, "missing (a number; every parameter needs start, lower "
+        refuse(file, where + "." + c, "missing (a number; every parameter needs start, lower "
                                    "and upper)");
     p.start = number(*r, "start", file, where + ".start", 0, -1e300, 1e300, "finite");
     p.lower = number(*r, "lower", file, where + ".lower", 0, -1e300, 1e300, "finite");
     p.upper = number(*r, "upper", file, where + ".upper", 0, -1e300, 1e300, "finite");
     if (!(p.lower < p.upper))
-      bad(file, where, fmt::format("lower = {:g} must be below upper = {:g}", p.lower, p.upper));
+      refuse(file, where, fmt::format("lower = {:g} must be below upper = {:g}", p.lower, p.upper));
     if (p.start < p.lower or p.start > p.upper)
-      bad(file, where + ".start",
+      refuse(file, where + ".start",
           fmt::format("{:g} is outside the bounds [{:g}, {:g}]", p.start, p.lower, p.upper));
     p.scale = p.start != 0 ? std::abs(p.start) : 0.1 * (p.upper - p.lower);
     for (auto& o : s.parameters)
       if (o.key == p.key)
-        bad(file, where, "listed twice");
+        refuse(file, where, "listed twice");
     s.parameters.push_back(p);
   }
   if (s.parameters.size() > 20)
-    bad(file, "parameters", fmt::format("{} parameters; at most 20", s.parameters.size()));
+    refuse(file, "parameters", fmt::format("{} parameters; at most 20", s.parameters.size()));
 
   // The measured curve.
   const Table data_table = read_table(s.data_file, file, "data.file");
@@ -373,11 +367,11 @@ CalibrationSpec read_calibration(const fs::path& file)
   const int cw_col = s.weight_column.empty() ? -1 : data_table.column(s.weight_column);
   const std::string columns = "'" + s.data_file.string() + "' has the columns " + join(data_table.header);
   if (ct_col < 0)
-    bad(file, "data.time", "no column '" + s.time_column + "': " + columns);
+    refuse(file, "data.time", "no column '" + s.time_column + "': " + columns);
   if (cv_col < 0)
-    bad(file, "data.value", "no column '" + s.value_column + "': " + columns);
+    refuse(file, "data.value", "no column '" + s.value_column + "': " + columns);
   if (!s.weight_column.empty() and cw_col < 0)
-    bad(file, "data.weight", "no column '" + s.weight_column + "': " + columns);
+    refuse(file, "data.weight", "no column '" + s.weight_column + "': " + columns);
   double previous = -inf;
   for (std::size_t i = 0; i < data_table.rows.size(); ++i)
   {
@@ -387,7 +381,7 @@ CalibrationSpec read_calibration(const fs::path& file)
     {
       const double x = c < int(row.size()) ? row[c] : nan;
       if (!std::isfinite(x))
-        bad(file, key, fmt::format("'{}' line {}: column '{}' is not a finite number",
+        refuse(file, key, fmt::format("'{}' line {}: column '{}' is not a finite number",
                                    s.data_file.string(), line, column));
       return x;
     };
@@ -395,12 +389,12 @@ CalibrationSpec read_calibration(const fs::path& file)
     const double di = cell(cv_col, "data.value", s.value_column);
     const double wi = cw_col >= 0 ? cell(cw_col, "data.weight", s.weight_column) : 1.0;
     if (!(ti > previous))
-      bad(file, "data.time", fmt::format("'{}' line {}: time {:g} s is not after the previous "
+      refuse(file, "data.time", fmt::format("'{}' line {}: time {:g} s is not after the previous "
                                          "{:g} s (times must increase strictly)",
                                          s.data_file.string(), line, ti, previous));
     previous = ti;
     if (wi < 0)
-      bad(file, "data.weight", fmt::format("'{}' line {}: weight {:g} < 0",
+      refuse(file, "data.weight", fmt::format("'{}' line {}: weight {:g} < 0",
                                            s.data_file.string(), line, wi));
     if (ti < s.window[0] or ti > s.window[1] or wi == 0)
       continue;
@@ -409,11 +403,11 @@ CalibrationSpec read_calibration(const fs::path& file)
     s.w.push_back(wi);
   }
   if (s.t.size() < s.parameters.size() + 1)
-    bad(file, "data", fmt::format("{} data point(s) with non-zero weight in the window; "
+    refuse(file, "data", fmt::format("{} data point(s) with non-zero weight in the window; "
                                   "fitting {} parameter(s) needs at least {}",
                                   s.t.size(), s.parameters.size(), s.parameters.size() + 1));
   if (s.t.front() < 0)
-    bad(file, "data.time", fmt::format("time {:g} s < 0 (the run starts at t = 0)",
+    refuse(file, "data.time", fmt::format("time {:g} s < 0 (the run starts at t = 0)",
                                        s.t.front()));
   // Weights normalised to mean 1, so that rms values are in the quantity's units.
   const double wmean = std::accumulate(s.w.begin(), s.w.end(), 0.0) / double(s.w.size());
@@ -737,14 +731,14 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
     {
       for (auto& p : s.parameters)
         if (p.key == std::string(k.str()))
-          bad(file, "set.\"" + p.key + "\"", "is also a parameter to fit");
+          refuse(file, "set.\"" + p.key + "\"", "is also a parameter to fit");
       try
       {
         cases::set_key(base, std::string(k.str()), v);
       }
       catch (const std::exception& e)
       {
-        bad(file, "set.\"" + std::string(k.str()) + "\"", e.what());
+        refuse(file, "set.\"" + std::string(k.str()) + "\"", e.what());
       }
     }
   const std::size_t n = s.parameters.size(), m = s.t.size();
@@ -776,14 +770,14 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
       if (corner < 0)
         throw std::runtime_error(fmt::format(
             "{}: the base scene with the start values is refused: {}", file.string(), e.what()));
-      bad(file, which, fmt::format("{:g}: the scene refuses it: {}", p[corner / 2], e.what()));
+      refuse(file, which, fmt::format("{:g}: the scene refuses it: {}", p[corner / 2], e.what()));
     }
   }
   {
     io::Scene scene = io::Scene::from_string(scene_text(base, s, start, true), s.scene.string());
     const double end_time = io::read_run(scene).interaction.end_time;
     if (s.t.back() > end_time * (1 + 1e-12))
-      bad(file, "data", fmt::format("the last data time {:g} s is after the scene's "
+      refuse(file, "data", fmt::format("the last data time {:g} s is after the scene's "
                                     "time.end_time = {:g} s ({}): set data.window or raise "
                                     "time.end_time",
                                     s.t.back(), end_time, s.scene.string()));

@@ -29,6 +29,23 @@ toml::table read_toml(const fs::path& file)
   }
 }
 
+void refuse(const fs::path& file, const std::string& key, const std::string& what)
+{
+  throw std::runtime_error(file.string() + ": key '" + key + "': " + what);
+}
+
+fs::path relative_to(const fs::path& file, const std::string& value)
+{
+  return fs::path(value).is_absolute() ? fs::path(value) : file.parent_path() / value;
+}
+
+void require_dotted(const fs::path& file, const std::string& where, const std::string& key,
+                    const std::string& example)
+{
+  if (key.find('.') == std::string::npos)
+    refuse(file, where, "must be a dotted scene key in quotes, e.g. \"" + example + "\"");
+}
+
 void set_key(toml::table& t, const std::string& key, const toml::node& value)
 {
   toml::table* tab = &t;

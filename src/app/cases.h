@@ -18,6 +18,18 @@ namespace liquepipe::app::cases
 /// @brief Parse a TOML file; a syntax error names the file and the line.
 toml::table read_toml(const std::filesystem::path& file);
 
+/// @brief Refuse a study/calibration file: "FILE: key 'KEY': WHAT".
+[[noreturn]] void refuse(const std::filesystem::path& file, const std::string& key,
+                         const std::string& what);
+
+/// @brief `value` (a path written in `file`) relative to `file`'s folder
+/// unless absolute.
+std::filesystem::path relative_to(const std::filesystem::path& file, const std::string& value);
+
+/// @brief Refuse `key` (at `where` in `file`) unless it is a dotted scene key.
+void require_dotted(const std::filesystem::path& file, const std::string& where,
+                    const std::string& key, const std::string& example);
+
 /// @brief Set `key` ("table.sub.leaf") in `t` to `value`, creating tables as
 /// needed. A whole floating-point number stays an integer where `t` has an
 /// integer (and an integer becomes floating where `t` has a float), so the

@@ -65,10 +65,7 @@ struct StudySpec
   std::vector<std::vector<std::size_t>> cases;
 };
 
-[[noreturn]] void bad(const fs::path& file, const std::string& key, const std::string& what)
-{
-  throw std::runtime_error(file.string() + ": key '" + key + "': " + what);
-}
+using cases::refuse;
 
 StudySpec read_study(const fs::path& file)
 {
@@ -76,49 +73,47 @@ StudySpec read_study(const fs::path& file)
   StudySpec s;
   for (auto&& [k, v] : t)
     if (k.str() != "study" and k.str() != "vary")
-      bad(file, std::string(k.str()), "unknown table (a study file has [study] and [vary])");
+      refuse(file, std::string(k.str()), "unknown table (a study file has [study] and [vary])");
   const toml::table* st = t["study"].as_table();
   if (!st)
-    bad(file, "study", "missing: [study] with command and scene");
+    refuse(file, "study", "missing: [study] with command and scene");
   for (auto&& [k, v] : *st)
     if (k.str() != "name" and k.str() != "command" and k.str() != "scene"
         and k.str() != "grid")
-      bad(file, "study." + std::string(k.str()),
+      refuse(file, "study." + std::string(k.str()),
           "unknown (allowed: name, command, scene, grid)");
   s.name = (*st)["name"].value_or(file.stem().string());
   s.command = (*st)["command"].value_or(std::string());
   if (s.command != "run" and s.command != "drag" and s.command != "consolidate")
-    bad(file, "study.command", "'" + s.command
+    refuse(file, "study.command", "'" + s.command
                                    + "' is not a command (allowed: \"run\", \"drag\", "
                                      "\"consolidate\")");
   const std::string scene = (*st)["scene"].value_or(std::string());
   if (scene.empty())
-    bad(file, "study.scene", "missing: the base scene file (relative to this file)");
-  s.scene = fs::path(scene).is_absolute() ? fs::path(scene) : file.parent_path() / scene;
+    refuse(file, "study.scene", "missing: the base scene file (relative to this file)");
+  s.scene = cases::relative_to(file, scene);
   if (!fs::is_regular_file(s.scene))
-    bad(file, "study.scene", "'" + s.scene.string() + "' is not a readable file");
+    refuse(file, "study.scene", "'" + s.scene.string() + "' is not a readable file");
   s.grid = (*st)["grid"].value_or(false);
 
   const toml::table* vt = t["vary"].as_table();
   if (!vt or vt->empty())
-    bad(file, "vary", "missing or empty: [vary] with \"table.key\" = [values] or "
+    refuse(file, "vary", "missing or empty: [vary] with \"table.key\" = [values] or "
                       "{ from, to, count [, spacing = \"log\"] }");
   for (auto&& [k, v] : *vt)
   {
     Variation var;
     var.key = std::string(k.str());
     const std::string where = "vary.\"" + var.key + "\"";
-    if (var.key.find('.') == std::string::npos)
-      bad(file, where, "must be a dotted scene key in quotes, e.g. "
-                       "\"rheology.viscosity_gain\"");
+    cases::require_dotted(file, where, var.key, "rheology.viscosity_gain");
     if (auto a = v.as_array())
     {
       if (a->empty())
-        bad(file, where, "empty list of values");
+        refuse(file, where, "empty list of values");
       for (auto&& x : *a)
       {
         if (!(x.is_number() or x.is_string() or x.is_boolean() or x.is_array()))
-          bad(file, where, "values must be numbers, strings, booleans or lists "
+          refuse(file, where, "values must be numbers, strings, booleans or lists "
                            "(e.g. a velocity table)");
         var.values.push_back(x);
       }
@@ -129,13 +124,13 @@ StudySpec read_study(const fs::path& file)
       const auto count = (*r)["count"].value<std::int64_t>();
       const std::string spacing = (*r)["spacing"].value_or(std::string("linear"));
       if (!from or !to or !count)
-        bad(file, where, "a range needs from, to (numbers) and count (a whole number)");
+        refuse(file, where, "a range needs from, to (numbers) and count (a whole number)");
       if (*count < 1 or *count > 10000)
-        bad(file, where + ".count", fmt::format("{} is out of range (1 ... 10000)", *count));
+        refuse(file, where + ".count", fmt::format("{} is out of range (1 ... 10000)", *count));
       if (spacing != "linear" and spacing != "log")
-        bad(file, where + ".spacing", "'" + spacing + "' (allowed: \"linear\", \"log\")");
+        refuse(file, where + ".spacing", "'" + spacing + "' (allowed: \"linear\", \"log\")");
       if (spacing == "log" and !(*from > 0 and *to > 0))
-        bad(file, where, "log spacing needs from > 0 and to > 0");
+        refuse(file, where, "log spacing needs from > 0 and to > 0");
       for (std::int64_t i = 0; i < *count; ++i)
       {
         const double f = *count == 1 ? 0.0 : double(i) / double(*count - 1);
@@ -146,7 +141,7 @@ StudySpec read_study(const fs::path& file)
       }
     }
     else
-      bad(file, where, "must be a list of values or a range table { from, to, count }");
+      refuse(file, where, "must be a list of values or a range table { from, to, count }");
     s.vary.push_back(std::move(var));
   }
   // The cases: a grid over all keys, or the lists side by side.
@@ -168,7 +163,7 @@ StudySpec read_study(const fs::path& file)
     const std::size_t n = s.vary[0].values.size();
     for (auto& v : s.vary)
       if (v.values.size() != n)
-        bad(file, "vary.\"" + v.key + "\"",
+        refuse(file, "vary.\"" + v.key + "\"",
             fmt::format("has {} values, \"{}\" has {}: lists side by side must be "
                         "equally long (or set study.grid = true for all combinations)",
                         v.values.size(), s.vary[0].key, n));
@@ -176,7 +171,7 @@ StudySpec read_study(const fs::path& file)
       s.cases.push_back(std::vector<std::size_t>(s.vary.size(), i));
   }
   if (s.cases.size() > 10000)
-    bad(file, "vary", fmt::format("{} cases; at most 10000", s.cases.size()));
+    refuse(file, "vary", fmt::format("{} cases; at most 10000", s.cases.size()));
   return s;
 }
 
@@ -212,7 +207,7 @@ int study(MPI_Comm comm, const CommonOptions& options, int group_size)
   if (s.command == "drag")
     for (auto& v : s.vary)
       if (!base.at_path(v.key))
-        bad(options.scene_file, "vary.\"" + v.key + "\"",
+        refuse(options.scene_file, "vary.\"" + v.key + "\"",
             "is not a key of the base scene " + s.scene.string()
                 + " (a drag study varies keys its scene sets)");
   std::vector<std::string> texts;
