@@ -20,11 +20,13 @@ int main(int argc, char* argv[])
                "sand (SI units throughout)"};
   cli.require_subcommand(1);
   liquepipe::app::CommonOptions opts;
-  auto add_common = [&opts](CLI::App* sub)
+  // Options every subcommand has; `what` names the positional file.
+  auto add_common = [&opts](CLI::App* sub, const std::string& what = "scene",
+                            const std::string& file_help = "scene file (TOML)")
   {
-    sub->add_option("scene", opts.scene_file, "scene file (TOML)")->required();
+    sub->add_option(what, opts.scene_file, file_help)->required();
     sub->add_option("--out", opts.out_dir,
-                    "results directory (default results/<scene name>)");
+                    "results directory (default results/<" + what + " name>)");
     sub->add_flag("--quiet", opts.quiet, "only warnings and errors");
     sub->add_flag("--no-plots", [&opts](std::int64_t) { opts.plots = false; },
                   "skip the matplotlib plots");
@@ -32,6 +34,15 @@ int main(int argc, char* argv[])
                   "mesh a domain estimated above 250 000 cells (~1.1e6 unknowns) "
                   "anyway");
   };
+  int group_size = 1;
+  auto add_group_size = [&group_size](CLI::App* sub, const std::string& per)
+  {
+    sub->add_option("--group-size", group_size,
+                    "MPI ranks per " + per + " (default 1: as many " + per
+                        + "s at once as ranks)")
+        ->check(CLI::Range(1, 1 << 20));
+  };
+
   auto* consolidate = cli.add_subcommand(
       "consolidate", "1D post-liquefaction re-consolidation (paper Eqs. 10-14)");
   add_common(consolidate);
@@ -65,34 +76,18 @@ int main(int argc, char* argv[])
   auto* study = cli.add_subcommand(
       "study", "a parameter study: one base scene with some keys varied, the cases "
                "spread over groups of MPI ranks (study.csv, plots)");
-  int group_size = 1;
-  study->add_option("study", opts.scene_file, "study file (TOML)")->required();
-  study->add_option("--out", opts.out_dir, "results directory (default results/<study name>)");
-  study->add_flag("--quiet", opts.quiet, "only warnings and errors");
-  study->add_flag("--no-plots", [&opts](std::int64_t) { opts.plots = false; },
-                  "skip the matplotlib plots");
-  study->add_flag("--force", opts.force, "mesh domains estimated above 250 000 cells");
-  study->add_option("--group-size", group_size,
-                    "MPI ranks per case (default 1: as many cases at once as ranks)")
-      ->check(CLI::Range(1, 1 << 20));
+  add_common(study, "study", "study file (TOML)");
+  add_group_size(study, "case");
 
   auto* calibrate = cli.add_subcommand(
       "calibrate", "fit scene parameters (e.g. eta0, A_eta) to a measured w(t) or F(t) "
                    "curve: least squares over runs spread across MPI rank groups");
-  calibrate->add_option("calibration", opts.scene_file, "calibration file (TOML)")->required();
-  calibrate->add_option("--out", opts.out_dir,
-                        "results directory (default results/<calibration name>)");
-  calibrate->add_flag("--quiet", opts.quiet, "only warnings and errors");
-  calibrate->add_flag("--no-plots", [&opts](std::int64_t) { opts.plots = false; },
-                      "skip the matplotlib plots");
-  calibrate->add_flag("--force", opts.force, "mesh domains estimated above 250 000 cells");
+  add_common(calibrate, "calibration", "calibration file (TOML)");
   calibrate->add_flag("--resume", opts.resume,
                       "reuse the completed runs of an earlier (interrupted, or max_runs) "
                       "calibration into the same folder: it retraces its path with the same "
                       "number of rank groups");
-  calibrate->add_option("--group-size", group_size,
-                        "MPI ranks per run (default 1: as many runs at once as ranks)")
-      ->check(CLI::Range(1, 1 << 20));
+  add_group_size(calibrate, "run");
 
   try
   {
