@@ -8,11 +8,28 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# Test builds. LIQUEPIPE_SANITIZE: a comma list of -fsanitize= checks (e.g.
+# address,undefined), and the CTest label `sanitize` with a reduced scene of
+# every command (README, "Sanitizer build"). LIQUEPIPE_PERTURB: every linear
+# solve's result perturbed by 1e-13 relative from a random source, so two
+# runs differ; the repro.* tests must fail against such a build.
+set(LIQUEPIPE_SANITIZE "" CACHE STRING "sanitizers to build with (e.g. address,undefined)")
+option(LIQUEPIPE_PERTURB "perturb every linear solve randomly (to test the repro tests)" OFF)
+if(LIQUEPIPE_SANITIZE)
+  add_compile_options(-fsanitize=${LIQUEPIPE_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=${LIQUEPIPE_SANITIZE})
+endif()
+if(LIQUEPIPE_PERTURB)
+  add_compile_definitions(LIQUEPIPE_PERTURB)
+endif()
+
 find_package(DOLFINX REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(MPI REQUIRED)
+find_package(Boost REQUIRED) # header-only: Boost.Math's distributions
 find_library(GMSH_LIBRARY NAMES gmsh REQUIRED)
 find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 
@@ -34,6 +51,8 @@ endforeach()
 # --- the library
 add_library(liquepipe_core
   src/common/NewtonSystem.cpp
+  src/common/Reproducibility.cpp
+  src/common/petsc_check.cpp
   src/consolidation/Reconsolidation1D.cpp
   src/rheology/EnhancedBingham.cpp
   src/io/Scene.cpp
@@ -62,12 +81,13 @@ add_library(liquepipe_core
   src/app/study.cpp
   src/app/cases.cpp
   src/app/calibrate.cpp
+  src/calibration/Statistics.cpp
   ${LIQUEPIPE_FORM_SOURCES})
 target_include_directories(liquepipe_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}
   ${CMAKE_CURRENT_BINARY_DIR}/forms ${GMSH_INCLUDE_DIR})
 target_link_libraries(liquepipe_core PUBLIC dolfinx tomlplusplus::tomlplusplus
-  CLI11::CLI11 spdlog::spdlog MPI::MPI_CXX ${GMSH_LIBRARY})
+  CLI11::CLI11 spdlog::spdlog MPI::MPI_CXX Boost::headers ${GMSH_LIBRARY} ${CMAKE_DL_LIBS})
 target_compile_definitions(liquepipe_core PRIVATE
   LIQUEPIPE_SCRIPTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scripts")
 set_source_files_properties(${LIQUEPIPE_FORM_SOURCES} PROPERTIES COMPILE_FLAGS "-O2 -w")

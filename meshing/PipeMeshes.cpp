@@ -2,6 +2,9 @@
 #include "PipeMeshes.h"
 
 #include <algorithm>
+#include <array>
+#include <functional>
+#include <map>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -20,6 +23,7 @@
 #include <dolfinx/mesh/MeshTags.h>
 #include <dolfinx/mesh/Topology.h>
 #include <dolfinx/mesh/cell_types.h>
+#include <dolfinx/mesh/utils.h>
 
 #include <gmsh.h>
 
@@ -98,6 +102,103 @@ double annulus_inner_size(const AnnulusGeometry& g)
 
 //-----------------------------------------------------------------------------
 /// Mesh data on rank 0 in dolfinx input ordering (empty on other ranks).
+/// Cells (vertex node lists into `x`, 2 coordinates per node) cut into
+/// `nparts` parts of equal size by recursive coordinate bisection: each
+/// range of cells is split across its wider extent at the centroid rank that
+/// gives each side its share of the parts. Ties are broken by the cell's
+/// index, so the partition is a function of the mesh alone. Returns the part
+/// of each cell.
+std::vector<std::int32_t> coordinate_bisection(const dolfinx::graph::AdjacencyList<std::int64_t>& cells,
+                                               std::span<const double> x, int nparts)
+{
+  const std::int32_t n = cells.num_nodes();
+  std::vector<std::array<double, 2>> c(n, {0.0, 0.0});
+  for (std::int32_t k = 0; k < n; ++k)
+  {
+    auto v = cells.links(k);
+    for (auto node : v)
+      for (int j = 0; j < 2; ++j)
+        c[k][j] += x[2 * node + j] / double(v.size());
+  }
+  std::vector<std::int32_t> order(n), part(n, 0);
+  for (std::int32_t k = 0; k < n; ++k)
+    order[k] = k;
+  std::function<void(std::int32_t*, std::int32_t*, int, int)> cut
+      = [&](std::int32_t* first, std::int32_t* last, int part0, int parts)
+  {
+    if (parts <= 1 or last - first <= 1)
+    {
+      for (auto* p = first; p != last; ++p)
+        part[*p] = part0;
+      return;
+    }
+    std::array<double, 2> lo = {c[*first][0], c[*first][1]}, hi = lo;
+    for (auto* p = first; p != last; ++p)
+      for (int j = 0; j < 2; ++j)
+      {
+        lo[j] = std::min(lo[j], c[*p][j]);
+        hi[j] = std::max(hi[j], c[*p][j]);
+      }
+    const int axis = hi[0] - lo[0] >= hi[1] - lo[1] ? 0 : 1;
+    const int left = parts / 2;
+    auto* middle = first + std::ptrdiff_t(std::llround(double(last - first) * left / parts));
+    std::nth_element(first, middle, last, [&](std::int32_t a, std::int32_t b)
+                     { return c[a][axis] < c[b][axis] or (c[a][axis] == c[b][axis] and a < b); });
+    cut(first, middle, part0, left);
+    cut(middle, last, part0 + left, parts - left);
+  };
+  cut(order.data(), order.data() + n, 0, nparts);
+  return part;
+}
+
+/// A cell partitioner for dolfinx's create_mesh when every cell is on one
+/// rank (as gmsh's meshes are, on rank 0): that rank cuts them by
+/// coordinate_bisection; ranks without cells return nothing. As dolfinx's
+/// own partitioners do when asked for ghosts (create_mesh always asks, and
+/// builds the shared vertices from them), each cell's list is its owner
+/// followed by the other owners of the cells it shares a facet with.
+dolfinx::mesh::CellPartitionFunction rcb_partitioner(std::span<const double> x)
+{
+  return [x](MPI_Comm comm, int nparts, int, const dolfinx::graph::AdjacencyList<std::int64_t>& cells,
+             dolfinx::mesh::GhostMode ghost_mode)
+  {
+    int has = cells.num_nodes() > 0, ranks_with_cells = 0;
+    MPI_Allreduce(&has, &ranks_with_cells, 1, MPI_INT, MPI_SUM, comm);
+    if (ranks_with_cells > 1)
+      throw std::logic_error("rcb_partitioner: cells on more than one rank");
+    const std::vector<std::int32_t> part = coordinate_bisection(cells, x, nparts);
+    const std::int32_t n = cells.num_nodes();
+    // Facet neighbours: triangles sharing an edge (a sorted vertex pair).
+    std::map<std::pair<std::int64_t, std::int64_t>, std::vector<std::int32_t>> edge_cells;
+    if (ghost_mode != dolfinx::mesh::GhostMode::none and nparts > 1)
+      for (std::int32_t k = 0; k < n; ++k)
+      {
+        auto v = cells.links(k);
+        for (std::size_t i = 0; i < v.size(); ++i)
+        {
+          auto a = v[i], b = v[(i + 1) % v.size()];
+          edge_cells[{std::min(a, b), std::max(a, b)}].push_back(k);
+        }
+      }
+    std::vector<std::vector<std::int32_t>> ghosts(n);
+    for (const auto& [edge, around] : edge_cells)
+      for (auto a : around)
+        for (auto b : around)
+          if (part[b] != part[a])
+            ghosts[a].push_back(part[b]);
+    std::vector<std::int32_t> dest, offsets = {0};
+    for (std::int32_t k = 0; k < n; ++k)
+    {
+      dest.push_back(part[k]);
+      std::sort(ghosts[k].begin(), ghosts[k].end());
+      ghosts[k].erase(std::unique(ghosts[k].begin(), ghosts[k].end()), ghosts[k].end());
+      dest.insert(dest.end(), ghosts[k].begin(), ghosts[k].end());
+      offsets.push_back(std::int32_t(dest.size()));
+    }
+    return dolfinx::graph::AdjacencyList<std::int32_t>(std::move(dest), std::move(offsets));
+  };
+}
+
 struct RawMesh
 {
   std::vector<double> x;              // (num_nodes, 2), row-major
@@ -117,6 +218,11 @@ public:
     gmsh::initialize(0, nullptr, false);
     // initialize() switches terminal output on; the library must be silent.
     gmsh::option::setNumber("General.Terminal", 0);
+    // One thread and gmsh's fixed random seed, whatever the defaults of the
+    // installed build: the same size field gives the same mesh every time.
+    gmsh::option::setNumber("General.NumThreads", 1);
+    gmsh::option::setNumber("Mesh.MaxNumThreads2D", 1);
+    gmsh::option::setNumber("Mesh.RandomSeed", 1);
     // Keep gmsh messages so that a failure can be reported with its cause.
     gmsh::logger::start();
     gmsh::model::add(model_name);
@@ -413,10 +519,18 @@ Domain build_domain(MPI_Comm comm, int order, const std::string& name,
   const std::size_t num_nodes = raw.x.size() / 2;
   const dolfinx::fem::CoordinateElement cmap(dolfinx::mesh::CellType::triangle,
                                              order);
+  // The same partition for the same mesh in every process. dolfinx's
+  // default, PT-Scotch, partitions the same graph differently from run to
+  // run (measured: 3 runs, 3 partitions, whatever its seed), and with the
+  // partition the order of every parallel sum: results of a 2-rank run
+  // differed by 5e-15. All cells are on rank 0 here, so rank 0 cuts them by
+  // recursive coordinate bisection (rcb_partitioner), a function of the
+  // mesh alone.
   auto mesh = std::make_shared<dolfinx::mesh::Mesh>(dolfinx::mesh::create_mesh(
       comm, dolfinx::graph::regular_adjacency_list(std::move(raw.cells),
                                                    nodes_per_cell),
-      cmap, raw.x, {num_nodes, 2}, dolfinx::mesh::GhostMode::none));
+      cmap, raw.x, {num_nodes, 2}, dolfinx::mesh::GhostMode::none,
+      rcb_partitioner(raw.x)));
 
   // Facet entities and facet->cell connectivity: needed by the tags below
   // and by every ds integral.

@@ -15,6 +15,8 @@ packages=(
   libgmsh-dev
   # config, CLI, logging, tests
   libtomlplusplus-dev libcli11-dev libspdlog-dev catch2
+  # numerics: Boost.Math (quantiles of the calibration statistics)
+  libboost-dev
   # MPI launcher
   openmpi-bin
   # optimised BLAS/LAPACK: without it MUMPS factorises ~2.3x slower (reference BLAS)

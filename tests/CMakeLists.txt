@@ -1,5 +1,8 @@
 find_package(Catch2 REQUIRED)
 
+add_executable(test_units test_main.cpp test_units.cpp)
+target_link_libraries(test_units PRIVATE liquepipe_core Catch2::Catch2)
+
 add_executable(test_consolidation test_main.cpp test_consolidation.cpp)
 target_link_libraries(test_consolidation PRIVATE liquepipe_core Catch2::Catch2)
 target_compile_definitions(test_consolidation PRIVATE
@@ -66,10 +69,12 @@ add_test(NAME flow.continuation COMMAND test_flow "[continuation]")
 add_test(NAME rheology.fields COMMAND test_flow "[rheology]")
 add_test(NAME meshing.size_bound COMMAND test_flow "[meshing]")
 add_test(NAME flow.plastic_limit_full COMMAND test_flow "[plastic]")
-set_tests_properties(flow.plastic_limit_full PROPERTIES LABELS full
-  ENVIRONMENT "LIQUEPIPE_FULL=1")
+set_tests_properties(flow.plastic_limit_full PROPERTIES ENVIRONMENT "LIQUEPIPE_FULL=1")
 # Meshes where the error is, Newton that starts close (issue 9)
 add_test(NAME flow.adaptivity COMMAND test_adaptivity "[adaptivity]")
+# Round-off (BLAS threads, a 1e-10 indicator perturbation) gives the same
+# adaptive mesh; a different start stays within the margin (issue 19).
+add_test(NAME flow.adaptivity_scatter COMMAND test_adaptivity "[adaptivity_scatter]")
 add_test(NAME flow.verify
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_verify.py
           --liquepipe $<TARGET_FILE:liquepipe>
@@ -89,11 +94,19 @@ add_test(NAME flow.mpi
           --columns Fx,Fy,F_drag,Fx_traction,Fy_traction
           drag drag.csv)
 set_tests_properties(flow.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+# An adaptive sequence on 2 ranks makes the serial meshes (sorted size map,
+# size ladder, partitions by coordinate bisection: issue 19).
+add_test(NAME flow.mpi_adaptive
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${PROJECT_SOURCE_DIR}/demos/drag/box40_bi100.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_drag_adaptive --rtol 1e-10
+          --columns F_drag,unknowns,meshes
+          drag drag.csv)
 # Exact yield: the augmented-Lagrangian flow solver (issue 10)
 add_test(NAME exact.plastic_limit COMMAND test_exact_yield "[plastic]")
 add_test(NAME exact.plastic_limit_full COMMAND test_exact_yield "[plastic]")
-set_tests_properties(exact.plastic_limit_full PROPERTIES LABELS full
-  ENVIRONMENT "LIQUEPIPE_FULL=1")
+set_tests_properties(exact.plastic_limit_full PROPERTIES ENVIRONMENT "LIQUEPIPE_FULL=1")
 add_test(NAME exact.yield COMMAND test_exact_yield "[yield]")
 add_test(NAME exact.pipe3
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_exact_flotation.py
@@ -105,7 +118,6 @@ add_test(NAME exact.refinement_full
           ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3_exact.toml
           --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/exact_refinement
           --mesh 24 48 96 --tolerance 8e-5 2e-5 5e-6 --check --check-arrest --max-error 0.01)
-set_tests_properties(exact.refinement_full PROPERTIES LABELS full)
 add_test(NAME exact.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
@@ -163,7 +175,6 @@ add_test(NAME flotation.refinement_full
           ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
           --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/refinement
           --mesh 24 48 96 --tolerance 8e-5 2e-5 5e-6 --check --max-error 0.01)
-set_tests_properties(flotation.refinement_full PROPERTIES LABELS full)
 # A reduced refinement check for CI: pipe 3 to 10 s, coarse meshes.
 add_test(NAME flotation.refinement
   COMMAND ${PY} ${PROJECT_SOURCE_DIR}/scripts/convergence_flotation.py
@@ -226,7 +237,6 @@ add_test(NAME dragging.remeshing_full
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_dragging.py remeshing --full
           --liquepipe $<TARGET_FILE:liquepipe>
           --work ${CMAKE_CURRENT_BINARY_DIR}/dragging_remeshing_full)
-set_tests_properties(dragging.remeshing_full PROPERTIES LABELS full)
 add_test(NAME dragging.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
@@ -279,7 +289,7 @@ set_tests_properties(run.restart run.restart_mpi run.restart_exact
 # cases per command; `ctest -L full`: all ~750 cases.
 add_test(NAME cli.fuzz_scenes
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_scenes.py
-          --liquepipe $<TARGET_FILE:liquepipe> --sample 20 --timeout 30
+          --liquepipe $<TARGET_FILE:liquepipe> --sample 20 --timeout 120
           --work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes
           --report ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes.md)
 add_test(NAME cli.fuzz_scenes_full
@@ -287,10 +297,8 @@ add_test(NAME cli.fuzz_scenes_full
           --liquepipe $<TARGET_FILE:liquepipe> --timeout 120
           --work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes_full
           --report ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes_full.md)
-set_tests_properties(cli.fuzz_scenes PROPERTIES TIMEOUT 900
-  ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
-set_tests_properties(cli.fuzz_scenes_full PROPERTIES LABELS full TIMEOUT 3600
-  ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+set_tests_properties(cli.fuzz_scenes PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+set_tests_properties(cli.fuzz_scenes_full PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 
 # Parameter studies (issue 12): 4 cases serial and on 2 groups of 1 rank,
 # equal per case; bad study files refused before any case runs.
@@ -310,8 +318,7 @@ foreach(case recovery noise fresh bad)
     COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_calibration.py
             --liquepipe $<TARGET_FILE:liquepipe> --case ${case} --launcher "${MPIRUN}"
             --work ${CMAKE_CURRENT_BINARY_DIR}/calibration_${case})
-  set_tests_properties(calibration.${case} PROPERTIES TIMEOUT 900
-    ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+  set_tests_properties(calibration.${case} PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endforeach()
 
 # drag on SIGTERM / SIGINT: the cases done are committed, exit 128 + signal.
@@ -321,3 +328,190 @@ add_test(NAME drag.interrupt
           --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/drag_interrupt)
 set_tests_properties(drag.interrupt PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
+# The unit tier: small pieces against known values (quantiles, CSV tables,
+# signals, PETSc error checks, library threads, Eqs. 13-14, the size map).
+foreach(case quantiles csv signals petsc threads laws size_map)
+  add_test(NAME unit.${case} COMMAND test_units "[${case}]")
+endforeach()
+add_test(NAME unit.csvcompare
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/test_csvcompare.py)
+
+# Reproducibility (issue 19): each command's reduced scene run twice, with
+# OPENBLAS_NUM_THREADS=1 and =2 (liquepipe pins its BLAS to one thread, so
+# the results must not depend on it), every table compared bit for bit
+# outside the wall-time columns (tests/check_repro.py). They must fail
+# against a -DLIQUEPIPE_PERTURB=ON build (README, "Reproducibility").
+set(REPRO ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_repro.py --liquepipe $<TARGET_FILE:liquepipe>)
+add_test(NAME repro.run_flotation COMMAND ${REPRO} --command run
+  --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
+  --work ${CMAKE_CURRENT_BINARY_DIR}/repro_run_flotation --compare pipe.csv)
+add_test(NAME repro.run_dragging COMMAND ${REPRO} --command run
+  --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/dragging_mpi.toml
+  --work ${CMAKE_CURRENT_BINARY_DIR}/repro_run_dragging --compare pipe.csv)
+# One mesh on 2 ranks: the partition, MUMPS's ordering and its root are made
+# deterministic, but MUMPS assembles contribution blocks in the order they
+# arrive, so about 1 run pair in 4 differs by ~1e-14 in the forces (and
+# ~1e-11 in remesh_jump, a difference of two forces): not bit for bit, so
+# not a repro.* test; 1e-8 here (README, "Reproducibility").
+add_test(NAME mpi.run_to_run COMMAND ${REPRO} --command run --launcher "${MPIRUN}" --rtol 1e-8
+  --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/dragging_mpi.toml
+  --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_run_to_run --compare pipe.csv)
+add_test(NAME repro.drag_adaptive COMMAND ${REPRO} --command drag
+  --scene ${PROJECT_SOURCE_DIR}/demos/drag/box40_bi100.toml
+  --work ${CMAKE_CURRENT_BINARY_DIR}/repro_drag_adaptive --compare drag.csv --compare levels.csv)
+add_test(NAME repro.consolidate COMMAND ${REPRO} --command consolidate
+  --scene ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml
+  --work ${CMAKE_CURRENT_BINARY_DIR}/repro_consolidate --compare isochrones.csv
+  --compare timeseries.csv --compare dissipation.csv)
+add_test(NAME repro.study COMMAND ${REPRO} --command study --launcher "${MPIRUN}"
+  --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/repro_study.toml
+  --work ${CMAKE_CURRENT_BINARY_DIR}/repro_study --compare study.csv
+  --compare "case_*/pipe.csv")
+add_test(NAME repro.calibrate COMMAND ${REPRO} --command calibrate --launcher "${MPIRUN}"
+  --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/repro_calibration.toml --expect-exit 3
+  --work ${CMAKE_CURRENT_BINARY_DIR}/repro_calibrate --compare fit.csv
+  --compare calibration.csv --compare "runs/*/pipe.csv")
+
+# A sanitizer build (-DLIQUEPIPE_SANITIZE=address,undefined): a reduced scene
+# of every command and the unit tests under the sanitizers; a report of
+# either fails the test (tests/run_clean.py). README, "Sanitizer build".
+if(LIQUEPIPE_SANITIZE)
+  set(CLEAN ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/run_clean.py)
+  set(SAN_OUT ${CMAKE_CURRENT_BINARY_DIR}/sanitize)
+  add_test(NAME sanitize.unit COMMAND ${CLEAN} -- $<TARGET_FILE:test_units>)
+  add_test(NAME sanitize.consolidate COMMAND ${CLEAN} --out ${SAN_OUT}/consolidate --
+    $<TARGET_FILE:liquepipe> consolidate
+    ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml --no-plots --quiet)
+  add_test(NAME sanitize.drag COMMAND ${CLEAN} --out ${SAN_OUT}/drag --
+    $<TARGET_FILE:liquepipe> drag ${PROJECT_SOURCE_DIR}/demos/drag/box40_bi100.toml
+    --no-plots --quiet)
+  add_test(NAME sanitize.run_flotation COMMAND ${CLEAN} --out ${SAN_OUT}/run_flotation --
+    $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
+    --no-plots --quiet)
+  add_test(NAME sanitize.run_dragging COMMAND ${CLEAN} --out ${SAN_OUT}/run_dragging --
+    $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/dragging_mpi.toml
+    --no-plots --quiet)
+  add_test(NAME sanitize.drag_exact COMMAND ${CLEAN} --out ${SAN_OUT}/drag_exact --
+    $<TARGET_FILE:liquepipe> drag ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi_exact.toml
+    --no-plots --quiet)
+  add_test(NAME sanitize.study COMMAND ${CLEAN} --out ${SAN_OUT}/study --
+    $<TARGET_FILE:liquepipe> study ${CMAKE_CURRENT_SOURCE_DIR}/scenes/repro_study.toml
+    --no-plots --quiet)
+  add_test(NAME sanitize.calibrate COMMAND ${CLEAN} --expect-exit 3 --out ${SAN_OUT}/calibrate --
+    $<TARGET_FILE:liquepipe> calibrate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/repro_calibration.toml
+    --no-plots --quiet)
+  add_test(NAME sanitize.restart COMMAND ${CLEAN} --expect-exit 143 --out ${SAN_OUT}/restart --
+    $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
+    --no-plots --quiet --stop-after-steps 5)
+  set_tests_properties(sanitize.unit sanitize.consolidate sanitize.drag sanitize.run_flotation
+    sanitize.run_dragging sanitize.drag_exact sanitize.study sanitize.calibrate sanitize.restart
+    PROPERTIES LABELS sanitize TIMEOUT 1800
+    ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+endif()
+
+# Test tiers and time limits. tier(<test> <seconds> <labels>): <seconds> is
+# the time measured on a 2-core machine (README, "Tests"); the TIMEOUT is 3x
+# that, at least 20 s (process and mpirun start-up dominate the shortest).
+#   unit     small pieces against known values; the whole tier < 60 s
+#   physics  solvers against analytic or published values
+#   cli      the commands as a user runs them: errors, signals, restarts,
+#            locks, ParaView, reproducibility
+#   mpi      anything under mpirun
+#   full     full-size cases (not in CI: ctest -L full)
+function(tier name seconds)
+  math(EXPR limit "3 * ${seconds}")
+  if(limit LESS 20)
+    set(limit 20)
+  endif()
+  if(TEST ${name})
+    set_tests_properties(${name} PROPERTIES LABELS "${ARGN}" TIMEOUT ${limit})
+  endif()
+endfunction()
+tier(unit.quantiles 1 unit)
+tier(unit.csv 1 unit)
+tier(unit.signals 1 unit)
+tier(unit.petsc 1 unit)
+tier(unit.threads 1 unit)
+tier(unit.laws 1 unit)
+tier(unit.size_map 1 unit)
+tier(unit.csvcompare 1 unit)
+tier(consolidation.eq13 1 unit)
+tier(dragging.table 1 unit)
+tier(dragging.transfer 1 unit)
+tier(rheology.fields 2 unit)
+tier(flotation.history 1 unit)
+tier(meshing.size_bound 2 unit)
+
+tier(consolidation.terzaghi 1 physics)
+tier(consolidation.terzaghi_order 3 physics)
+tier(consolidation.scenes 2 physics)
+tier(consolidation.refinement 10 physics)
+tier(flow.hydrostatics 2 physics)
+tier(flow.annulus 2 physics)
+tier(flow.plastic_limit 8 physics)
+tier(flow.continuation 6 physics)
+tier(flow.adaptivity 25 physics)
+tier(flow.adaptivity_scatter 25 physics)
+tier(flow.verify 25 physics)
+tier(flotation.verify 15 physics)
+tier(exact.plastic_limit 12 physics)
+tier(exact.yield 12 physics)
+tier(exact.pipe3 12 physics)
+tier(flotation.newtonian 3 physics)
+tier(flotation.yield 7 physics)
+tier(flotation.mass 5 physics)
+tier(flotation.remesh 6 physics)
+tier(flotation.pipe3 7 physics)
+tier(flotation.refinement 40 physics)
+tier(flotation.full_tank 5 physics)
+tier(dragging.rigid_lid 2 physics)
+tier(dragging.newtonian 8 physics)
+tier(dragging.remeshing 16 physics)
+tier(dragging.enhanced 8 physics)
+tier(calibration.recovery 45 physics mpi)
+tier(calibration.noise 45 physics mpi)
+tier(calibration.fresh 55 physics mpi)
+
+tier(consolidation.bounded 2 cli)
+tier(cli.bad_scenes 5 cli)
+tier(cli.bad_drag_scenes 9 cli)
+tier(cli.bad_run_scenes 9 cli)
+tier(cli.bad_dragging_scenes 8 cli)
+tier(cli.run_lock 14 cli)
+tier(cli.fuzz_scenes 60 cli)
+tier(flotation.staggered_cli 1 cli)
+tier(flotation.failed_solve 2 cli)
+tier(run.restart 5 cli)
+tier(run.restart_exact 5 cli)
+tier(drag.interrupt 5 cli)
+tier(calibration.bad 4 cli)
+tier(flotation.paraview 10 cli)
+tier(drag.paraview 5 cli)
+tier(consolidation.paraview 6 cli)
+tier(dragging.paraview 8 cli)
+tier(repro.run_flotation 8 cli)
+tier(repro.run_dragging 8 cli)
+tier(repro.drag_adaptive 8 cli)
+tier(repro.consolidate 4 cli)
+
+tier(consolidation.mpi 6 mpi)
+tier(flow.mpi 7 mpi)
+tier(flow.mpi_adaptive 6 mpi)
+tier(exact.mpi 5 mpi)
+tier(flotation.mpi 6 mpi)
+tier(dragging.mpi 13 mpi)
+tier(dragging.transfer_mpi 3 mpi)
+tier(run.restart_mpi 8 cli mpi)
+tier(study.mpi 21 cli mpi)
+tier(flotation.paraview_mpi 12 cli mpi)
+tier(mpi.run_to_run 10 cli mpi)
+tier(repro.study 12 cli mpi)
+tier(repro.calibrate 30 cli mpi)
+
+tier(flow.plastic_limit_full 240 full)
+tier(exact.plastic_limit_full 700 full)
+tier(exact.refinement_full 240 full)
+tier(flotation.refinement_full 300 full)
+tier(dragging.remeshing_full 60 full)
+tier(cli.fuzz_scenes_full 900 full)

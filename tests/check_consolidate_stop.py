@@ -5,9 +5,11 @@ Horsten's sample 2 with time.end_time = 1e9 s (the layer re-consolidates in
 about 600 s): the run must stop by itself once the layer has fully
 re-consolidated (U >= 1 - 1e-6, max |u_e| <= 1e-6 of the initial maximum),
 say so in the log, in dissipation.csv (fully_reconsolidated = 1 on the last
-row) and in summary.toml, within --max-seconds and --max-mb of memory
-(before: it stepped towards 1e9 s for days, its memory growing with
-end_time / interval)."""
+row) and in summary.toml, within --max-steps time steps and --max-mb of
+memory (before: it stepped towards 1e9 s for days, its memory growing with
+end_time / interval). Bounded work is measured in steps, not seconds, so
+the test does not depend on the machine's speed; a hang is CTest's
+TIMEOUT."""
 import argparse
 import csv
 import os
@@ -27,7 +29,7 @@ def main():
     ap.add_argument("--liquepipe", required=True)
     ap.add_argument("--scene", required=True)
     ap.add_argument("--work", required=True)
-    ap.add_argument("--max-seconds", type=float, default=120)
+    ap.add_argument("--max-steps", type=int, default=2000, help="measured: 748")
     ap.add_argument("--max-mb", type=float, default=500)
     a = ap.parse_args()
     shutil.rmtree(a.work, ignore_errors=True)
@@ -37,13 +39,9 @@ def main():
                                            ["time.end_time=1e9", "output.interval=1e5"]))
     out = os.path.join(a.work, "results")
     t0 = time.time()
-    try:
-        r = subprocess.run([a.liquepipe, "consolidate", scene, "--out", out, "--no-plots"],
-                           capture_output=True, text=True, timeout=a.max_seconds)
-    except subprocess.TimeoutExpired:
-        print(f"FAIL: still running after {a.max_seconds} s")
-        return 1
-    wall = time.time() - t0
+    r = subprocess.run([a.liquepipe, "consolidate", scene, "--out", out, "--no-plots"],
+                       capture_output=True, text=True)
+    wall = time.time() - t0  # reported, not checked
     mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     problems = []
     if r.returncode != 0:
@@ -62,6 +60,8 @@ def main():
         if not (s["fully_reconsolidated"] is True and s["end_time"] < 1e4
                 and s["degree_of_dissipation"] >= 1 - 1e-6):
             problems.append(f"summary.toml: {s}")
+        if s["steps"] > a.max_steps:
+            problems.append(f"{s['steps']} steps (at most {a.max_steps})")
         if rows[-1]["fully_reconsolidated"] != "1" or any(x["fully_reconsolidated"] != "0" for x in rows[:-1]):
             problems.append("dissipation.csv: fully_reconsolidated is not 1 on (only) the last row")
         if abs(float(rows[-1]["t"]) - s["end_time"]) > 1e-6 * s["end_time"]:

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Restart after SIGTERM equals the uninterrupted run (issue 11, items 2-3).
 
-Runs SCENE to its end; runs it again and sends SIGTERM once the staged
-pipe.csv has --stop-after rows; requires the interrupted run to exit
+Runs SCENE to its end; runs it again with `--stop-after-steps N` (the run
+raises SIGTERM itself after N steps: no timing involved); requires the interrupted run to exit
 128 + SIGTERM (under mpirun: non-zero) with one line saying how to continue, summary.toml status
 "interrupted", pipe.csv with the steps done and a checkpoint committed into
 DIR; then `liquepipe run SCENE --restart DIR` must complete, and every
@@ -20,6 +20,8 @@ import subprocess
 import sys
 import time
 import tomllib
+
+from csvcompare import compare_files
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
 from scene_edit import apply_overrides  # noqa: E402
@@ -41,7 +43,7 @@ def main():
     ap.add_argument("--scene", required=True)
     ap.add_argument("--work", required=True)
     ap.add_argument("--mpirun", default="")
-    ap.add_argument("--stop-after", type=int, default=8, help="rows before SIGTERM")
+    ap.add_argument("--stop-after", type=int, default=8, help="steps before SIGTERM")
     ap.add_argument("--rtol", type=float, default=1e-8)
     ap.add_argument("--set", action="append", default=[])
     a = ap.parse_args()
@@ -63,20 +65,12 @@ def main():
     print(f"uninterrupted run: {len(rows(os.path.join(full, 'pipe.csv')))} steps, "
           f"{time.time() - t0:.1f} s")
 
-    p = subprocess.Popen(base + ["--out", part], env=env, stdout=subprocess.PIPE,
-                         stderr=subprocess.STDOUT, text=True)
-    staged = os.path.join(part, ".incomplete", "pipe.csv")
-    while p.poll() is None:
-        try:
-            n = sum(1 for _ in open(staged)) - 1
-        except OSError:
-            n = 0
-        if n >= a.stop_after:
-            # mpirun forwards SIGTERM to every rank
-            p.send_signal(signal.SIGTERM)
-            break
-        time.sleep(0.05)
-    out, _ = p.communicate(timeout=600)
+    # Interrupted at a known step whatever the machine's speed: the run
+    # raises SIGTERM itself after --stop-after steps (on every rank under
+    # mpirun), which takes the same path as a signal from outside.
+    p = subprocess.run(base + ["--out", part, "--stop-after-steps", str(a.stop_after)],
+                       env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out = p.stdout
     code = p.returncode
     # (mpirun reports a rank's non-zero exit as its own exit code 1)
     if code != 128 + signal.SIGTERM and not (launcher and code != 0):
@@ -92,7 +86,7 @@ def main():
             problems.append(f"summary status {summary.get('status')!r}")
         done = rows(os.path.join(part, "pipe.csv"))
         print(f"interrupted after {len(done)} steps at t = {summary.get('end_time')} s")
-        if not (a.stop_after <= len(done) < len(rows(os.path.join(full, "pipe.csv")))):
+        if not (len(done) == a.stop_after < len(rows(os.path.join(full, "pipe.csv")))):
             problems.append(f"{len(done)} steps committed (stopped after {a.stop_after})")
         for f in ("checkpoint.toml", "checkpoint.rank0.bin"):
             if not os.path.exists(os.path.join(part, f)):
@@ -107,24 +101,13 @@ def main():
     if r.returncode != 0:
         problems.append(f"restart exited {r.returncode}: {r.stderr[-800:]}")
     else:
-        a_rows, b_rows = rows(os.path.join(full, "pipe.csv")), rows(os.path.join(part, "pipe.csv"))
-        if len(a_rows) != len(b_rows):
-            problems.append(f"{len(b_rows)} steps after the restart, {len(a_rows)} uninterrupted")
-        worst, where = 0.0, ""
-        for ra, rb in zip(a_rows, b_rows):
-            for k in ra:
-                if k == "wall_time":
-                    continue
-                x, y = float(ra[k]), float(rb[k])
-                if x == y or (x != x and y != y):
-                    continue
-                d = abs(x - y) / max(abs(x), abs(y), 1e-300)
-                if d > worst:
-                    worst, where = d, f"{k} at t = {ra['t']}"
-        print(f"restarted vs uninterrupted: largest relative difference {worst:.3g}"
-              + (f" ({where})" if where else "") + f", tolerance {a.rtol:g}")
-        if worst > a.rtol:
-            problems.append(f"pipe.csv differs by {worst:.3g} ({where})")
+        # every column but wall_time; NaN against a number fails, NaN
+        # against NaN only passes where nothing is measured (csvcompare.py)
+        c = compare_files(os.path.join(full, "pipe.csv"), os.path.join(part, "pipe.csv"),
+                          name="pipe.csv, restarted vs uninterrupted")
+        print(c.report(a.rtol))
+        if not c.ok(a.rtol):
+            problems.append(f"pipe.csv differs by {c.worst:.3g} ({c.where}) {c.problems}")
         s = tomllib.load(open(os.path.join(part, "summary.toml"), "rb"))
         if s.get("status") != "completed":
             problems.append(f"restarted summary status {s.get('status')!r}")

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """One run per results folder (issue 11, item 5).
 
-Starts a run into DIR, and while it runs a second one into the same DIR:
+Starts a run into DIR and, once it holds the lock, freezes it (SIGSTOP)
+while a second run into the same DIR is tried, then lets it continue:
 the second must be refused at once (non-zero exit, one message naming DIR
 and saying it is in use) without touching the first one's staging folder;
 the first must then complete and commit its results (before the lock, the
@@ -18,6 +19,13 @@ import tomllib
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
 from scene_edit import apply_overrides  # noqa: E402
+
+
+def wait_for_lock(lock, process):
+    """Until `lock` exists or `process` has ended (a condition; the poll
+    interval only saves CPU, nothing depends on it)."""
+    while not os.path.exists(lock) and process.poll() is None:
+        time.sleep(0.01)
 
 
 def main():
@@ -37,12 +45,14 @@ def main():
 
     first = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lock = os.path.join(out, ".lock")
-    t0 = time.time()
-    while not os.path.exists(lock) and first.poll() is None and time.time() - t0 < 60:
-        time.sleep(0.02)
+    wait_for_lock(lock, first)
     if not os.path.exists(lock):
         sys.exit("FAIL: the first run never locked its results folder")
+    # Frozen while the second run is tried, so that it cannot finish first
+    # however fast the machine (no timing involved); continued afterwards.
+    first.send_signal(signal.SIGSTOP)
     second = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    first.send_signal(signal.SIGCONT)
     err = second.stderr.strip()
     print(f"second run: exit {second.returncode}: {err}")
     if second.returncode == 0:
@@ -53,7 +63,7 @@ def main():
         problems.append(f"{len(err.splitlines())} lines on stderr")
     if first.poll() is not None:
         problems.append("the first run ended before the second was tried (test too short)")
-    o, e = first.communicate(timeout=600)
+    o, e = first.communicate()
     print(f"first run: exit {first.returncode}")
     if first.returncode != 0:
         problems.append(f"the first run failed: {e.strip()[-500:]}")
@@ -66,9 +76,7 @@ def main():
 
     # A killed run: the kernel drops its lock; the next run proceeds.
     killed = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    t0 = time.time()
-    while not os.path.exists(lock) and killed.poll() is None and time.time() - t0 < 60:
-        time.sleep(0.02)
+    wait_for_lock(lock, killed)
     killed.send_signal(signal.SIGKILL)
     killed.wait()
     third = subprocess.run(cmd, env=env, capture_output=True, text=True)

@@ -18,6 +18,8 @@ import subprocess
 import sys
 import time
 
+from csvcompare import compare_files
+
 
 def rows(path):
     return list(csv.DictReader(open(path)))
@@ -62,18 +64,13 @@ def main():
     worst = 0.0
     if not problems:
         for k in range(1, 5):
-            A = rows(os.path.join(a.work, "serial", f"case_{k:03d}", "pipe.csv"))
-            B = rows(os.path.join(a.work, "mpi", f"case_{k:03d}", "pipe.csv"))
-            if len(A) != len(B):
-                problems.append(f"case {k}: {len(A)} vs {len(B)} steps")
-                continue
-            for ra, rb in zip(A, B):
-                for c in ra:
-                    if c == "wall_time":
-                        continue
-                    x, y = float(ra[c]), float(rb[c])
-                    if x != y and not (x != x and y != y):
-                        worst = max(worst, abs(x - y) / max(abs(x), abs(y), 1e-300))
+            # every column but the wall time; NaN against a number fails
+            # (tests/csvcompare.py)
+            c = compare_files(os.path.join(a.work, "serial", f"case_{k:03d}", "pipe.csv"),
+                              os.path.join(a.work, "mpi", f"case_{k:03d}", "pipe.csv"),
+                              name=f"case {k} pipe.csv")
+            problems += [f"case {k}: {p}" for p in c.problems]
+            worst = max(worst, c.worst)
         finals = [float(x["final_displacement"]) for x in rows(os.path.join(a.work, "serial", "study.csv"))]
         print(f"final w by A_eta {values}: {[round(1e3 * w, 4) for w in finals]} mm")
         if len(set(finals)) != 4:

@@ -4,21 +4,17 @@
 Runs COMMAND SCENE serially and under MPI into two folders, then compares
 every number of the named CSV files: |a - b| <= rtol * max(|a|, |b|, floor),
 with floor = rtol-scale of the column's largest magnitude (so values that are
-zero up to round-off compare sensibly). Prints the largest difference found.
+zero up to round-off compare sensibly), NaN against a number a failure
+(tests/csvcompare.py). Prints the largest difference found.
 """
 import argparse
-import csv
 import os
 import shlex
 import shutil
 import subprocess
 import sys
 
-
-def read(path):
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    return rows[0], [[float(x) for x in r] for r in rows[1:]]
+from csvcompare import compare_files
 
 
 def main():
@@ -40,21 +36,14 @@ def main():
     subprocess.run(shlex.split(a.mpirun) + base + ["--out", parallel], check=True, env=env)
     failed = False
     for name in a.files:
-        h1, r1 = read(os.path.join(serial, name))
-        h2, r2 = read(os.path.join(parallel, name))
-        if h1 != h2 or len(r1) != len(r2):
-            print(f"{name}: header or row count differs ({len(r1)} vs {len(r2)} rows)")
-            failed = True
-            continue
-        worst = 0.0
-        wanted = a.columns.split(",") if a.columns else h1
-        for j in (h1.index(c) for c in wanted):
-            scale = max(max(abs(r[j]) for r in r1), 1e-300)
-            for x, y in zip((r[j] for r in r1), (r[j] for r in r2)):
-                d = abs(x - y) / max(abs(x), abs(y), 1e-6 * scale)
-                worst = max(worst, d)
-        print(f"{name}: {len(r1)} rows, largest relative difference {worst:.3e} (tol {a.rtol:g})")
-        failed |= worst > a.rtol
+        # relative to max(|a|, |b|, 1e-6 of the column's largest value), so
+        # values that are zero up to round-off compare sensibly; NaN against
+        # a number fails (tests/csvcompare.py)
+        c = compare_files(os.path.join(serial, name), os.path.join(parallel, name),
+                          columns=a.columns.split(",") if a.columns else None,
+                          relative_floor=1e-6, name=name)
+        print(c.report(a.rtol))
+        failed |= not c.ok(a.rtol)
     sys.exit(1 if failed else 0)
 
 

@@ -4,6 +4,7 @@
 #include <flow/MeshAdaptation.h>
 #include <io/FlowScene.h>
 #include <io/Scene.h>
+#include <common/Reproducibility.h>
 
 #include "catch_dolfinx.h"
 #include <cmath>
@@ -53,6 +54,58 @@ double drag_of(const std::array<double, 2>& reaction, const Box& b)
 {
   return -reaction[0] / (b.tau_y * b.D);
 }
+
+/// The margin by which the adaptive sequence must beat the uniform mesh:
+/// 3x the scatter of its result under a different start (0.047 points over
+/// pipe_segments 14-18, test [adaptivity_scatter]).
+constexpr double scatter_margin = 0.0015;
+
+struct Adaptive
+{
+  std::int64_t unknowns = 0;
+  double F = 0, error = 0; ///< F/(tau_y D), and relative to `converged`
+  int meshes = 0;
+};
+
+/// The adaptive sequence of the test: from a coarse start (`segments` pipe
+/// edges, far size 8 D) in 4 cycles to about 9 500 unknowns, the last one at
+/// the target size; exponent 4, the default size ladder and gradation limit.
+Adaptive adaptive_plastic_limit(const Box& b, int segments, double perturbation = 0,
+                                std::uint64_t seed = 0)
+{
+  const CaseSetup setup = [&](FlowSolver& f)
+  {
+    f.set_uniform_rheology(b.eta, b.tau_y);
+    f.set_pipe_velocity({b.U, 0});
+    f.set_regularization_parameter(b.flow.regularization_parameter);
+  };
+  Box start = b;
+  start.domain.tank.pipe_segments = segments;
+  start.domain.tank.far_size = 8.0;
+  const MeshBuilder build = [&](double factor, const SizeMap* map)
+  { return io::build_domain(MPI_COMM_SELF, start.domain, factor, map); };
+  MeshSequenceParameters adapt;
+  adapt.adapt_cycles = 4;
+  adapt.repeat_final = 1;
+  adapt.target_unknowns = 9500;
+  adapt.sizes.exponent = 4;
+  adapt.intermediate_rtol = 1e-2;
+  adapt.sizes.min_size = std::numbers::pi / 100000;
+  adapt.sizes.max_size = start.domain.tank.far_size;
+  adapt.sizes.indicator_perturbation = perturbation;
+  adapt.sizes.perturbation_seed = seed;
+  FlowParameters automatic = b.flow;
+  automatic.linearization = Linearization::automatic;
+  SequencedSolve s = solve_sequence(build, io::build_domain(MPI_COMM_SELF, start.domain),
+                                    automatic, adapt, setup);
+  REQUIRE(s.converged);
+  Adaptive a;
+  a.unknowns = s.levels.back().unknowns;
+  a.F = drag_of(s.levels.back().reaction, b);
+  a.error = a.F / converged - 1;
+  a.meshes = int(s.levels.size());
+  return a;
+}
 } // namespace
 
 TEST_CASE("Mesh sequencing and adaptive meshes on the plastic-limit drag",
@@ -100,36 +153,61 @@ TEST_CASE("Mesh sequencing and adaptive meshes on the plastic-limit drag",
   CHECK(std::abs(F_seq / F_cold - 1) <= 1e-8);
 
   // 3. Adaptive meshes from a coarse start (16 pipe edges, far size 8 D):
-  //    the same accuracy as the uniform mesh with at least 4x fewer unknowns.
-  Box start = b;
-  start.domain.tank.pipe_segments = 16;
-  start.domain.tank.far_size = 8.0;
-  const MeshBuilder build_start = [&](double factor, const SizeMap* map)
-  { return io::build_domain(MPI_COMM_SELF, start.domain, factor, map); };
-  MeshSequenceParameters adapt;
-  adapt.adapt_cycles = 4;
-  adapt.repeat_final = 1;
-  adapt.target_unknowns = 7000;
-  adapt.sizes.exponent = 3;
-  adapt.intermediate_rtol = 1e-2;
-  adapt.sizes.min_size = std::numbers::pi / 100000;
-  adapt.sizes.max_size = start.domain.tank.far_size;
-  FlowParameters automatic = b.flow;
-  automatic.linearization = Linearization::automatic;
-  SequencedSolve adaptive = solve_sequence(
-      build_start, io::build_domain(MPI_COMM_SELF, start.domain), automatic, adapt, setup);
-  REQUIRE(adaptive.converged);
-  const double F_adaptive = drag_of(adaptive.levels.back().reaction, b);
+  //    at least 4x fewer unknowns than the uniform mesh at a better accuracy,
+  //    by a margin 3x the scatter that test [adaptivity_scatter] measures
+  //    (0.047 percentage points over pipe_segments 14-18 at the start).
+  const Adaptive a = adaptive_plastic_limit(b, 16);
   const double N_uniform = double(cold.num_dofs());
-  const double N_adaptive = double(adaptive.levels.back().unknowns);
   const double e_uniform = std::abs(F_cold / converged - 1);
-  const double e_adaptive = std::abs(F_adaptive / converged - 1);
   std::printf("vs the converged %.2f: uniform %.0f unknowns %+.3f %%, adaptive "
-              "(%zu meshes) %.0f unknowns %+.3f %%: %.1fx fewer unknowns "
-              "(need >= 4) at %s accuracy\n",
-              converged, N_uniform, 100 * (F_cold / converged - 1),
-              adaptive.levels.size(), N_adaptive, 100 * (F_adaptive / converged - 1),
-              N_uniform / N_adaptive, e_adaptive <= e_uniform ? "better" : "WORSE");
-  CHECK(N_uniform >= 4 * N_adaptive);
-  CHECK(e_adaptive <= e_uniform);
+              "(%d meshes) %lld unknowns %+.3f %%: %.2fx fewer unknowns (need >= 4) "
+              "at %.3f %% better accuracy (need >= the margin %.2f %%)\n",
+              converged, N_uniform, 100 * (F_cold / converged - 1), a.meshes,
+              (long long)a.unknowns, 100 * a.error, N_uniform / double(a.unknowns),
+              100 * (e_uniform - std::abs(a.error)), 100 * scatter_margin);
+  CHECK(N_uniform >= 4 * double(a.unknowns));
+  CHECK(std::abs(a.error) + scatter_margin <= e_uniform);
 }
+
+TEST_CASE("The adaptive sequence is robust: round-off does not change the mesh, "
+          "a different start changes the drag by less than the margin",
+          "[adaptivity_scatter]")
+{
+  Box b = plastic_limit_box();
+  const Adaptive base = adaptive_plastic_limit(b, 16);
+  std::printf("start 16 pipe edges: %lld unknowns, F/(tau_y D) %.12f (%+.4f %%)\n",
+              (long long)base.unknowns, base.F, 100 * base.error);
+  // Round-off: two BLAS threads inside MUMPS (other factor bits), and the
+  // indicator perturbed by 1e-10 relative (three seeds): the same mesh and
+  // the same drag to round-off (before the size ladder and the gradation
+  // limit: 8 169 / 8 741 / 9 439 / 8 500 unknowns and +0.85 / +0.82 /
+  // +0.80 / +0.96 %, demos/drag/README.md).
+  const int threads = set_blas_threads(2);
+  const Adaptive two_threads = adaptive_plastic_limit(b, 16);
+  set_blas_threads(std::max(threads, 1));
+  std::printf("2 BLAS threads: %lld unknowns, %+.4f %%\n", (long long)two_threads.unknowns,
+              100 * two_threads.error);
+  CHECK(two_threads.unknowns == base.unknowns);
+  CHECK(std::abs(two_threads.F / base.F - 1) <= 1e-10);
+  for (std::uint64_t seed : {1, 2, 3})
+  {
+    const Adaptive p = adaptive_plastic_limit(b, 16, 1e-10, seed);
+    std::printf("indicator x (1 + 1e-10 u), seed %d: %lld unknowns, %+.4f %%\n", int(seed),
+                (long long)p.unknowns, 100 * p.error);
+    CHECK(p.unknowns == base.unknowns);
+    CHECK(std::abs(p.F / base.F - 1) <= 1e-10);
+  }
+  // A different start (pipe_segments +-1): another mesh, the same accuracy
+  // class: within half the margin that flow.adaptivity asserts (measured
+  // 0.004 / 0.033 percentage points).
+  for (int segments : {15, 17})
+  {
+    const Adaptive p = adaptive_plastic_limit(b, segments);
+    std::printf("start %d pipe edges: %lld unknowns, %+.4f %% (%+.4f points from 16)\n",
+                segments, (long long)p.unknowns, 100 * p.error,
+                100 * (p.error - base.error));
+    CHECK(std::abs(p.error - base.error) <= scatter_margin / 2);
+    CHECK(std::abs(double(p.unknowns) / double(base.unknowns) - 1) <= 0.1);
+  }
+}
+

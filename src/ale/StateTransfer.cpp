@@ -14,6 +14,7 @@
 #include <dolfinx/geometry/BoundingBoxTree.h>
 #include <dolfinx/geometry/utils.h>
 #include <dolfinx/la/Vector.h>
+#include <dolfinx/mesh/Geometry.h>
 #include <dolfinx/mesh/Mesh.h>
 
 namespace liquepipe
@@ -191,6 +192,39 @@ PointEvaluator::PointEvaluator(const dolfinx::mesh::Mesh& source,
                                "source mesh?)");
 }
 
+void PointEvaluator::evaluate_one_by_one(const dolfinx::fem::Function<double>& f,
+                                        std::span<double> values) const
+{
+  const auto& geometry = f.function_space()->mesh()->geometry();
+  std::span<const double> x = geometry.x();
+  const std::size_t vs = f.function_space()->element()->value_size();
+  for (std::size_t p = 0; p < _cells.size(); ++p)
+  {
+    std::span<const double> point(_recv_points.data() + 3 * p, 3);
+    const std::int32_t cell[1] = {_cells[p]};
+    std::span<double> value(values.data() + vs * p, vs);
+    try
+    {
+      f.eval(point, {1, 3}, cell, value, {1, vs});
+    }
+    catch (const std::exception&)
+    {
+      // The cell's node nearest to the point (its pull-back is exact).
+      auto nodes = geometry.dofmap().links(_cells[p]);
+      std::int32_t nearest = nodes[0];
+      double best = std::numeric_limits<double>::infinity();
+      for (auto n : nodes)
+      {
+        const double d = std::hypot(x[3 * n] - point[0], x[3 * n + 1] - point[1]);
+        if (d < best)
+          best = d, nearest = n;
+      }
+      f.eval(std::span<const double>(x.data() + 3 * nearest, 3), {1, 3}, cell, value,
+             {1, vs});
+    }
+  }
+}
+
 std::vector<double>
 PointEvaluator::evaluate(const dolfinx::fem::Function<double>& f) const
 {
@@ -199,17 +233,29 @@ PointEvaluator::evaluate(const dolfinx::fem::Function<double>& f) const
   const int vs = f.function_space()->element()->value_size();
   const std::size_t m = _cells.size();
   std::vector<double> values(m * vs, 0.0);
-  // eval can throw (a pull-back that does not converge for a point far
-  // outside a curved cell): agree on it before the exchange.
+  // eval can throw: the pull-back of a point far outside a curved cell
+  // (one that no cell of this rank holds, sent here because it lies in this
+  // rank's bounding box) need not converge. Then the points are evaluated
+  // one by one, and a point whose pull-back fails takes the value at the
+  // cell's node nearest to it: such a point is almost always held by
+  // another rank's cell, whose exact answer wins the choice below. Any
+  // other failure is agreed on before the exchange.
   std::string error;
   try
   {
     if (m > 0)
       f.eval(_recv_points, {m, 3}, _cells, values, {m, std::size_t(vs)});
   }
-  catch (const std::exception& e)
+  catch (const std::exception&)
   {
-    error = e.what();
+    try
+    {
+      evaluate_one_by_one(f, values);
+    }
+    catch (const std::exception& e)
+    {
+      error = e.what();
+    }
   }
   int failed = !error.empty(), any = 0;
   MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, _comm);

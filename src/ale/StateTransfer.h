@@ -44,6 +44,10 @@ public:
   double max_distance() const { return _max_distance; }
 
 private:
+  /// evaluate()'s fall-back when a pull-back fails: point by point.
+  void evaluate_one_by_one(const dolfinx::fem::Function<double>& f,
+                           std::span<double> values) const;
+
   MPI_Comm _comm;
   std::size_t _n;
   // Points received from each rank (in rank order) and their cells here.

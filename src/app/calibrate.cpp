@@ -12,6 +12,7 @@
 // other parameters refitted (linearised), moves the curve by less than the
 // data's resolution, or when its confidence interval is wider than ±50 %.
 #include "cases.h"
+#include "../calibration/Statistics.h"
 #include "commands.h"
 
 #include "../io/Results.h"
@@ -516,92 +517,6 @@ void symmetric_eigen(Matrix A, std::vector<double>& l, Matrix& V)
   l.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     l[i] = A[i][i];
-}
-
-/// Standard normal quantile (Acklam's rational approximation, |rel. err| < 1.2e-9).
-double normal_quantile(double p)
-{
-  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,
-                             -2.759285104469687e+02, 1.383577518672690e+02,
-                             -3.066479806614716e+01, 2.506628277459239e+00};
-  static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02,
-                             -1.556989798598866e+02, 6.680131188771972e+01,
-                             -1.328068155288572e+01};
-  static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01,
-                             -2.400758277161838e+00, -2.549732539343734e+00,
-                             4.374664141464968e+00,  2.938163982698783e+00};
-  static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01,
-                             2.445134137142996e+00, 3.754408661907416e+00};
-  const double pl = 0.02425;
-  if (p < pl)
-  {
-    const double q = std::sqrt(-2 * std::log(p));
-    return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
-           / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
-  }
-  if (p > 1 - pl)
-    return -normal_quantile(1 - p);
-  const double q = p - 0.5, r = q * q;
-  return (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q
-         / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
-}
-
-/// Continued fraction of the incomplete beta function (modified Lentz).
-double beta_fraction(double a, double b, double x)
-{
-  const double tiny = 1e-300;
-  double c = 1, d = 1 - (a + b) * x / (a + 1);
-  d = 1 / (std::abs(d) < tiny ? tiny : d);
-  double h = d;
-  for (int m = 1; m <= 500; ++m)
-  {
-    const double m2 = 2.0 * m;
-    double aa = m * (b - m) * x / ((a + m2 - 1) * (a + m2));
-    d = 1 + aa * d;
-    d = 1 / (std::abs(d) < tiny ? tiny : d);
-    c = 1 + aa / c;
-    c = std::abs(c) < tiny ? tiny : c;
-    h *= d * c;
-    aa = -(a + m) * (a + b + m) * x / ((a + m2) * (a + m2 + 1));
-    d = 1 + aa * d;
-    d = 1 / (std::abs(d) < tiny ? tiny : d);
-    c = 1 + aa / c;
-    c = std::abs(c) < tiny ? tiny : c;
-    const double del = d * c;
-    h *= del;
-    if (std::abs(del - 1) < 1e-15)
-      break;
-  }
-  return h;
-}
-
-/// Regularised incomplete beta function I_x(a, b).
-double incomplete_beta(double a, double b, double x)
-{
-  if (x <= 0)
-    return 0;
-  if (x >= 1)
-    return 1;
-  const double bt = std::exp(std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b)
-                             + a * std::log(x) + b * std::log(1 - x));
-  return x < (a + 1) / (a + b + 2) ? bt * beta_fraction(a, b, x) / a
-                                   : 1 - bt * beta_fraction(b, a, 1 - x) / b;
-}
-
-/// Student-t quantile with nu degrees of freedom, p > 1/2: the CDF
-/// 1 - I_{nu/(nu+t^2)}(nu/2, 1/2)/2 inverted by bisection (to 1e-12).
-double t_quantile(double p, double nu)
-{
-  auto cdf = [nu](double t) { return 1 - 0.5 * incomplete_beta(nu / 2, 0.5, nu / (nu + t * t)); };
-  double lo = 0, hi = 1;
-  while (cdf(hi) < p and hi < 1e12)
-    hi *= 2;
-  for (int it = 0; it < 200 and hi - lo > 1e-12 * hi; ++it)
-  {
-    const double mid = 0.5 * (lo + hi);
-    (cdf(mid) < p ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
 }
 
 /// One evaluation of the model (one `liquepipe run`).
@@ -1227,8 +1142,10 @@ int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size)
   Matrix corr(n, std::vector<double>(n, nan));
   std::vector<std::string> poor(n);
   double condition = nan;
-  const double tq = s.sigma > 0 ? normal_quantile(0.5 + s.confidence / 2)
-                                : t_quantile(0.5 + s.confidence / 2, std::max(nu, 1.0));
+  const double tq = s.sigma > 0
+                        ? calibration::normal_quantile(0.5 + s.confidence / 2)
+                        : calibration::student_t_quantile(0.5 + s.confidence / 2,
+                                                          std::max(nu, 1.0));
   if (have_jacobian and current.ok())
   {
     // In physical units: ∂r/∂p = ∂r/∂x / scale. Eigen-decomposition of the

@@ -1,6 +1,7 @@
 // liquepipe — the CLI subcommands as library functions (main.cpp only parses).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -30,6 +31,9 @@ struct CommonOptions
   /// calibrate --resume: reuse the completed runs of an earlier calibration
   /// into the same folder whose scene is the same.
   bool resume = false;
+  /// --stop-after-steps / --stop-after-cases N: raise SIGTERM after N time
+  /// steps (run, consolidate) or cases (drag); 0: never (io::stop_after).
+  std::int64_t stop_after = 0;
 };
 
 /// @brief `liquepipe consolidate SCENE.toml`: 1D re-consolidation (Eqs. 10–14).

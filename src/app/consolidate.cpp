@@ -142,6 +142,7 @@ int consolidate(MPI_Comm comm, const CommonOptions& options)
                    solver.max_excess_pore_pressure(), solver.settlement(),
                    solver.settlement_small_strain(), solver.expelled_water(),
                    double(reconsolidated)});
+      io::work_unit_done();
       if ((interrupted = io::stop_requested(comm)) or reconsolidated)
         break;
     }

@@ -455,6 +455,7 @@ int drag(MPI_Comm comm, const CommonOptions& options)
                   k + 1, 100 * rel, 100 * options.verify_tolerance);
       }
     }
+    io::work_unit_done(); // --stop-after-cases
   }
   if (file)
   {

@@ -4,6 +4,7 @@
 
 #include "../io/Results.h"
 #include "../io/Scene.h"
+#include "../common/Reproducibility.h"
 #include "../../meshing/PipeMeshes.h"
 
 #include <limits>
@@ -43,12 +44,25 @@ int main(int argc, char* argv[])
         ->check(CLI::Range(1, 1 << 20));
   };
 
+  // Interrupting at a known point, whatever the machine's speed (tests).
+  auto add_stop_after = [&opts](CLI::App* sub, const std::string& unit)
+  {
+    sub->add_option("--stop-after-" + unit, opts.stop_after,
+                    "raise SIGTERM in the process after N " + unit
+                        + ": it stops as if interrupted (results and, for run, a "
+                          "checkpoint committed; exit 143)")
+        ->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 40))
+        ->type_name("N");
+  };
+
   auto* consolidate = cli.add_subcommand(
       "consolidate", "1D post-liquefaction re-consolidation (paper Eqs. 10-14)");
   add_common(consolidate);
+  add_stop_after(consolidate, "steps");
   auto* drag = cli.add_subcommand(
       "drag", "steady Bingham flow around a pipe moving at prescribed speeds");
   add_common(drag);
+  add_stop_after(drag, "cases");
   drag->add_flag("--verify", opts.verify,
                  "estimate each force's error: reruns on a coarser and a finer "
                  "mesh and with a 3x sharper regularisation (verify.csv)");
@@ -60,6 +74,7 @@ int main(int argc, char* argv[])
       "run", "coupled pipe flotation in re-consolidating liquefied sand "
              "(rigid pipe, Bingham flow, ALE mesh)");
   add_common(run);
+  add_stop_after(run, "steps");
   run->add_flag("--verify", opts.verify,
                 "estimate the error of the result (w at the end, or the final drag "
                 "force): reruns on a finer mesh and with a 3x sharper regularisation "
@@ -116,18 +131,38 @@ int main(int argc, char* argv[])
     setenv("OMPI_MCA_btl", "self,vader", 0);
   }
 
+  // Same input, same numbers: the BLAS inside MUMPS on one thread unless
+  // LIQUEPIPE_BLAS_THREADS says otherwise (OPENBLAS_NUM_THREADS is
+  // overridden; README, "Reproducibility").
+  try
+  {
+    liquepipe::pin_library_threads();
+  }
+  catch (const std::exception& e)
+  {
+    std::fprintf(stderr, "liquepipe: error: %s\n", e.what());
+    return 1;
+  }
+
   // dolfinx's own logging (loguru) stays at warnings; PETSc gets no options
   // from the command line (CLI11 owns it) but reads PETSC_OPTIONS.
   int fake_argc = 1;
   char** fake_argv = argv;
   dolfinx::init_logging(fake_argc, fake_argv);
-  PetscInitialize(&fake_argc, &fake_argv, nullptr, nullptr);
+  if (const PetscErrorCode ierr = PetscInitialize(&fake_argc, &fake_argv, nullptr, nullptr))
+  {
+    std::fprintf(stderr, "liquepipe: error: PETSc failed to initialise (PetscInitialize "
+                         "returned %d); check PETSC_OPTIONS and the MPI installation\n",
+                 int(ierr));
+    return 1;
+  }
   int code = 1;
   {
     MPI_Comm comm = MPI_COMM_WORLD;
     int rank;
     MPI_Comm_rank(comm, &rank);
     liquepipe::io::init_logging(comm, opts.quiet);
+    liquepipe::io::stop_after(opts.stop_after);
     try
     {
       if (*consolidate)
@@ -149,6 +184,10 @@ int main(int argc, char* argv[])
       code = 1;
     }
   }
-  PetscFinalize();
+  if (const PetscErrorCode ierr = PetscFinalize())
+  {
+    std::fprintf(stderr, "liquepipe: error: PetscFinalize returned %d\n", int(ierr));
+    return code == 0 ? 1 : code;
+  }
   return code;
 }

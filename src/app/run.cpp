@@ -431,6 +431,7 @@ int run(MPI_Comm comm, const CommonOptions& options)
                     iteration_kind, rec.newton_iterations, steps, eta,
                     rec.arrested ? "  (arrested)" : "");
       }
+      io::work_unit_done(); // --stop-after-steps
     }
   }
   catch (const StepFailure& e)

@@ -4,6 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <queue>
+#include <set>
+#include <tuple>
 #include <sstream>
 #include <stdexcept>
 
@@ -21,6 +24,79 @@ using clock = std::chrono::steady_clock;
 double seconds_since(clock::time_point t0)
 {
   return std::chrono::duration<double>(clock::now() - t0).count();
+}
+
+/// Rows of `stride` values whose first 3 are a triangle's vertex numbers:
+/// put them in the lexicographic order of the sorted numbers, an order
+/// that does not depend on how the mesh was partitioned or gathered.
+void sort_by_vertex_numbers(std::vector<double>& rows, int stride)
+{
+  const std::size_t n = rows.size() / stride;
+  std::vector<std::array<double, 3>> keys(n);
+  for (std::size_t k = 0; k < n; ++k)
+  {
+    keys[k] = {rows[stride * k], rows[stride * k + 1], rows[stride * k + 2]};
+    std::sort(keys[k].begin(), keys[k].end());
+  }
+  std::vector<std::size_t> order(n);
+  for (std::size_t k = 0; k < n; ++k)
+    order[k] = k;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return keys[a] < keys[b]; });
+  std::vector<double> sorted(rows.size());
+  for (std::size_t k = 0; k < n; ++k)
+    std::copy_n(rows.data() + stride * order[k], stride, sorted.data() + stride * k);
+  rows.swap(sorted);
+}
+
+/// Sizes that grow by at most `g` per unit length along the mesh edges:
+/// h_v <= h_w + g |x_v - x_w| (a shortest-path sweep from the smallest sizes
+/// outwards). A refined band then keeps a margin on either side, so that a
+/// layer that moves by a cell on the next mesh is still resolved.
+void limit_gradation(std::vector<double>& h,
+                     const std::vector<std::tuple<std::int32_t, std::int32_t, double>>& edges,
+                     double g)
+{
+  std::vector<std::vector<std::pair<std::int32_t, double>>> near(h.size());
+  for (auto [a, b, l] : edges)
+  {
+    near[a].emplace_back(b, l);
+    near[b].emplace_back(a, l);
+  }
+  using entry = std::pair<double, std::int32_t>;
+  std::priority_queue<entry, std::vector<entry>, std::greater<entry>> queue;
+  for (std::size_t v = 0; v < h.size(); ++v)
+    queue.emplace(h[v], std::int32_t(v));
+  while (!queue.empty())
+  {
+    auto [hv, v] = queue.top();
+    queue.pop();
+    if (hv > h[v])
+      continue;
+    for (auto [w, l] : near[v])
+      if (hv + g * l < h[w])
+      {
+        h[w] = hv + g * l;
+        queue.emplace(h[w], w);
+      }
+  }
+}
+
+/// A number in [-1, 1) from a triangle's vertex numbers (row[0..2]) and a
+/// seed (splitmix64): the same for the same cell on any partition.
+double unit_hash(const double* row, std::uint64_t seed)
+{
+  std::array<double, 3> ids = {row[0], row[1], row[2]};
+  std::sort(ids.begin(), ids.end());
+  std::uint64_t z = seed;
+  for (double id : ids)
+  {
+    z += 0x9e3779b97f4a7c15ULL + std::uint64_t(id);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+  }
+  return double(z >> 11) * 0x1.0p-52 - 1.0;
 }
 } // namespace
 
@@ -71,6 +147,7 @@ SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indica
   if (rank == 0)
   {
     const std::size_t n = all.size() / stride;
+    sort_by_vertex_numbers(all, stride);
     std::vector<double> h(n), eta(n);
     double eta_max = 0, eta_sum = 0;
     for (std::size_t k = 0; k < n; ++k)
@@ -81,6 +158,8 @@ SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indica
       // Edge of the equilateral triangle of that area: gmsh's notion of size.
       h[k] = std::sqrt(4 * area / std::sqrt(3.0));
       eta[k] = std::max(row[9], 0.0);
+      if (p.indicator_perturbation != 0)
+        eta[k] *= 1 + p.indicator_perturbation * unit_hash(row, p.perturbation_seed);
       eta_max = std::max(eta_max, eta[k]);
       eta_sum += eta[k];
     }
@@ -90,6 +169,16 @@ SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indica
                                 : p.max_coarsening;
       ratio = std::clamp(ratio, 1 / p.max_refinement, p.max_coarsening);
       return std::clamp(h[k] * ratio, p.min_size, p.max_size);
+    };
+    // The rungs of the size ladder (monotone, so the minimum over the
+    // cells around a vertex commutes with it).
+    const double L = p.steps_per_octave;
+    auto on_ladder = [&](double size)
+    {
+      if (L <= 0)
+        return size;
+      return std::clamp(std::exp2(std::round(L * std::log2(size)) / L), p.min_size,
+                        p.max_size);
     };
     // Vertices numbered 0..nv-1 once (input ids are global and unique).
     std::map<std::int64_t, std::int32_t> index;
@@ -102,6 +191,26 @@ SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indica
         cell_vertices[3 * k + v] = it->second;
       }
     std::vector<double> vertex_size(index.size());
+    // The old mesh's edges (vertex pairs, each once, in a fixed order) with
+    // their lengths, for the gradation limit.
+    std::vector<std::tuple<std::int32_t, std::int32_t, double>> edges;
+    if (p.gradation > 0)
+    {
+      std::vector<std::array<double, 2>> xv(index.size());
+      for (std::size_t k = 0; k < n; ++k)
+        for (int v = 0; v < 3; ++v)
+          xv[cell_vertices[3 * k + v]] = {all[stride * k + 3 + 2 * v], all[stride * k + 4 + 2 * v]};
+      std::set<std::pair<std::int32_t, std::int32_t>> seen;
+      for (std::size_t k = 0; k < n; ++k)
+        for (int v = 0; v < 3; ++v)
+        {
+          std::int32_t a = cell_vertices[3 * k + v], b = cell_vertices[3 * k + (v + 1) % 3];
+          if (a > b)
+            std::swap(a, b);
+          if (seen.emplace(a, b).second)
+            edges.emplace_back(a, b, std::hypot(xv[a][0] - xv[b][0], xv[a][1] - xv[b][1]));
+        }
+    }
     // Vertex sizes: the minimum over the adjacent cells (gmsh interpolates
     // them linearly); the predicted count integrates 1/h^2 over the old
     // cells: a cell of size h covers sqrt(3)/4 h^2.
@@ -116,6 +225,10 @@ SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indica
           vertex_size[cell_vertices[3 * k + v]]
               = std::min(vertex_size[cell_vertices[3 * k + v]], hk);
       }
+      if (p.gradation > 0)
+        limit_gradation(vertex_size, edges, p.gradation);
+      for (double& hv : vertex_size)
+        hv = on_ladder(hv);
       double cells = 0;
       for (std::size_t k = 0; k < n; ++k)
       {
@@ -129,15 +242,45 @@ SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indica
       }
       return cells;
     };
-    // The predicted count falls monotonically with theta: bisect in log.
-    const double top = std::log(std::max(eta_max, 1e-300));
-    double lo = top - 200, hi = top + 50;
-    for (int it = 0; it < 80; ++it)
+    // The predicted count falls monotonically with theta.
+    const double target = double(target_cells);
+    double theta;
+    if (L <= 0)
     {
-      const double mid = 0.5 * (lo + hi);
-      (sizes_and_count(std::exp(mid)) > double(target_cells) ? lo : hi) = mid;
+      // Bisect log theta to the exact target.
+      const double top = std::log(std::max(eta_max, 1e-300));
+      double lo = top - 200, hi = top + 50;
+      for (int it = 0; it < 80; ++it)
+      {
+        const double mid = 0.5 * (lo + hi);
+        (sizes_and_count(std::exp(mid)) > target ? lo : hi) = mid;
+      }
+      theta = std::exp(0.5 * (lo + hi));
     }
-    const double theta = std::exp(0.5 * (lo + hi));
+    else
+    {
+      // theta on its own ladder 2^(j/J): an integer bisection for the first
+      // rung at or below the target, then the nearer (in log) of it and the
+      // rung before. The bracket may depend on eta_max; the rung found does
+      // not (the predicate is monotone in j).
+      const double J = 4 * L;
+      auto theta_of = [&](std::int64_t j) { return std::exp2(double(j) / J); };
+      const double top = std::log2(std::max(eta_max, 1e-300));
+      std::int64_t lo = std::int64_t(std::floor(J * (top - 290)));
+      std::int64_t hi = std::int64_t(std::ceil(J * (top + 75)));
+      if (sizes_and_count(theta_of(lo)) <= target)
+        hi = lo;
+      while (hi - lo > 1)
+      {
+        const std::int64_t mid = lo + (hi - lo) / 2;
+        (sizes_and_count(theta_of(mid)) > target ? lo : hi) = mid;
+      }
+      const double above = sizes_and_count(theta_of(hi - 1));
+      const double at = sizes_and_count(theta_of(hi));
+      theta = theta_of(std::abs(std::log(above / target)) < std::abs(std::log(at / target))
+                           ? hi - 1
+                           : hi);
+    }
     const double predicted = sizes_and_count(theta);
 
     double pipe_size = std::numeric_limits<double>::infinity();
@@ -187,10 +330,14 @@ void MeshSequenceParameters::validate() const
          "sequence already starts on a coarse mesh (the scene's)");
   if (target_unknowns < 0)
     fail("target_unknowns = " + std::to_string(target_unknowns) + " must be >= 0");
+  if (!(count_tolerance >= 0.01 and count_tolerance <= 1))
+    fail("count_tolerance must lie in [0.01, 1]");
   if (!(intermediate_rtol > 0 and intermediate_rtol < 1))
     fail("intermediate_rtol must lie in (0, 1)");
   if (!(sizes.exponent >= 0.5 and sizes.exponent <= 8))
     fail("exponent must lie in [0.5, 8]");
+  if (sizes.steps_per_octave < 0 or sizes.steps_per_octave > 64)
+    fail("size steps per octave must lie in [0, 64]");
   if (!(sizes.max_refinement >= 1 and sizes.max_refinement <= 16)
       or !(sizes.max_coarsening >= 1 and sizes.max_coarsening <= 16))
     fail("max_refinement and max_coarsening must lie in [1, 16]");
@@ -254,6 +401,14 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
   SequencedSolve result;
   FlowParameters loose = flow;
   loose.newton_rtol = std::max(flow.newton_rtol, seq.intermediate_rtol);
+  // 3 V + 2 E: the P2/P1 Taylor-Hood unknowns of a mesh (collective).
+  auto entities_of = [](const meshing::Domain& d)
+  {
+    auto& topology = d.mesh->topology_mutable();
+    topology.create_entities(1);
+    return 3 * topology.index_map(0)->size_global()
+           + 2 * topology.index_map(1)->size_global();
+  };
   auto cells_of = [](const meshing::Domain& d)
   {
     std::int64_t n = d.mesh->topology().index_map(2)->size_local();
@@ -302,7 +457,6 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
     run_level(start, 0.0, "adapted", false);
     meshing::Domain domain = start;
     const std::int64_t n0 = result.levels.back().unknowns;
-    const std::int64_t c0 = result.levels.back().cells;
     double overshoot = 1;
     for (int cycle = 1; cycle <= seq.adapt_cycles; ++cycle)
     {
@@ -321,16 +475,36 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
           = seq.target_unknowns > 0
                 ? std::pow(double(seq.target_unknowns) / n0, 1.0 / growing)
                 : 2.0;
-      const double unknowns_per_cell = double(n0) / double(c0);
       const double target_unknowns = n0 * std::pow(growth, std::min(cycle, growing));
-      // gmsh makes more or fewer cells than the size map predicts; the
-      // ratio seen on the last cycle corrects the next request.
-      const auto target_cells = std::max<std::int64_t>(
-          8, std::llround(target_unknowns / unknowns_per_cell / overshoot));
-      SizeMap map = size_map(*domain.mesh, eta, target_cells, domain.pipe_centre,
-                             domain.pipe_radius, seq.sizes);
-      domain = build(1.0, &map);
-      overshoot = double(cells_of(domain)) / double(std::max<std::int64_t>(map.predicted_cells, 1));
+      // Unknowns per cell and per vertex-and-edge of the latest mesh: the
+      // cell count to ask gmsh for, and the unknowns a new mesh will have
+      // before a solver is built on it (3 V + 2 E are the Taylor-Hood P2/P1
+      // dofs; the ratio covers other formulations).
+      const MeshLevel& last = result.levels.back();
+      const double unknowns_per_cell = double(last.unknowns) / double(last.cells);
+      const double unknowns_per_entity = double(last.unknowns) / double(entities_of(domain));
+      const double target_cells = std::max(8.0, target_unknowns / unknowns_per_cell);
+      // gmsh makes more or fewer cells than the size map predicts (by up to
+      // 10 %, varying from mesh to mesh): the ratio seen last corrects the
+      // request, and a mesh whose unknowns fall outside the band
+      // count_tolerance around the target is made again at once with the
+      // request corrected by what gmsh made (meshing is cheap next to a
+      // solve). The final count is then a property of the target, not of
+      // the last cycle's ratio.
+      const meshing::Domain old = domain;
+      double request = target_cells / overshoot;
+      for (int attempt = 1;; ++attempt)
+      {
+        SizeMap map = size_map(*old.mesh, eta, std::max<std::int64_t>(8, std::llround(request)),
+                               old.pipe_centre, old.pipe_radius, seq.sizes);
+        domain = build(1.0, &map);
+        overshoot = double(cells_of(domain))
+                    / double(std::max<std::int64_t>(map.predicted_cells, 1));
+        const double made = unknowns_per_entity * double(entities_of(domain));
+        if (attempt == 3 or std::abs(made / target_unknowns - 1) <= seq.count_tolerance)
+          break;
+        request *= target_unknowns / made;
+      }
       run_level(domain, seconds_since(t0), "adapted", cycle == seq.adapt_cycles);
     }
     result.domain = domain;

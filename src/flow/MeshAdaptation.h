@@ -30,6 +30,23 @@ struct SizeMapParameters
   double max_coarsening = 4; ///< and grows at most this much
   double min_size = 0;       ///< [m]
   double max_size = std::numeric_limits<double>::infinity(); ///< [m]
+  /// Target sizes are rounded to the ladder 2^(k/steps_per_octave) and the
+  /// equidistribution level theta to 2^(j/(4 steps_per_octave)), so that a
+  /// perturbation in the last digits of the indicator (another BLAS kernel,
+  /// another rank count) gives the same sizes, and gmsh the same mesh,
+  /// except in the rare case that a value lies within that perturbation of
+  /// a rung. The cell count then meets the target within a band of about
+  /// +-1.5 % instead of exactly. 0: sizes and theta as computed (the
+  /// behaviour before; a 1e-12 change could give another mesh).
+  int steps_per_octave = 4;
+  /// Target sizes grow by at most this much per unit length (h_v <= h_w +
+  /// gradation |x_v - x_w| along the old mesh's edges); 0: no limit.
+  double gradation = 0.7;
+  /// For robustness measurements only: multiply each cell's indicator by
+  /// (1 + indicator_perturbation u), u in [-1, 1) a hash of the cell's
+  /// vertex numbers and `perturbation_seed` (partition independent).
+  double indicator_perturbation = 0;
+  std::uint64_t perturbation_seed = 0;
 };
 
 /// @brief Target sizes for the next mesh (gmsh "ST" list data on rank 0).
@@ -45,9 +62,12 @@ struct SizeMap
 
 /// @brief Equidistribute the indicator: h_new = h_K (theta/eta_K^2)^(1/exponent),
 /// clamped per cycle and to [min_size, max_size], with theta chosen so that
-/// the predicted cell count sum (h_K/h_new)^2 equals `target_cells`.
-/// Collective (data gathered to rank 0, where gmsh runs); independent of
-/// the partition.
+/// the predicted cell count sum (h_K/h_new)^2 meets `target_cells` (within
+/// the band of the size ladder, SizeMapParameters::steps_per_octave).
+/// Collective (data gathered to rank 0, where gmsh runs). The triangles are
+/// put in the order of their vertices' input numbers before anything is
+/// summed, so the map does not depend on the partition beyond the
+/// indicator's own round-off, which the ladder absorbs.
 /// @param[in] mesh The mesh the indicator lives on
 /// @param[in] indicator eta_K^2 per owned cell (BinghamStokes::cell_error_indicator)
 /// @param[in] pipe_centre, pipe_radius To find the pipe boundary's vertices
@@ -71,6 +91,10 @@ struct MeshSequenceParameters
   /// Of the adaptive cycles, this many last ones remesh at the target size
   /// (re-placing the unknowns from a solution on a mesh of that size).
   int repeat_final = 0;
+  /// An adaptive mesh whose cell count is off its cycle's target by more
+  /// than this fraction is made again (up to 3 meshes per cycle) with the
+  /// request corrected by the count gmsh made.
+  double count_tolerance = 0.05;
   /// Newton tolerance of every solve but the last (the last uses the
   /// flow's newton_rtol).
   double intermediate_rtol = 1e-4;

@@ -198,6 +198,12 @@ MeshSequenceParameters read_mesh_sequence(Scene& s, const DomainSpec& domain)
                                     Range::between(1, 16));
   q.sizes.max_coarsening = s.number("adaptivity.max_coarsening", q.sizes.max_coarsening,
                                     Range::between(1, 16));
+  q.sizes.gradation = s.number("adaptivity.gradation", q.sizes.gradation,
+                               Range::between(0, 100));
+  q.sizes.steps_per_octave = int(s.integer("adaptivity.size_steps_per_octave",
+                                           q.sizes.steps_per_octave, Range::between(0, 64)));
+  q.count_tolerance = s.number("adaptivity.count_tolerance", q.count_tolerance,
+                               Range::between(0.01, 1));
   if (q.coarse_levels > 0 and q.adapt_cycles > 0)
     s.fail("adaptivity.coarse_levels",
            "cannot be combined with adaptivity.cycles (an adaptive sequence "

@@ -1,6 +1,7 @@
 #include "Results.h"
 
 #include <cerrno>
+#include <charconv>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -190,9 +191,20 @@ void CsvWriter::row(const std::vector<double>& values)
     return;
   if (values.size() != _ncols)
     throw std::logic_error("CsvWriter: row size does not match the header");
+  // The shortest text that reads back as the same double: tables are exact
+  // (two runs are the same run only if their files are the same bytes) and
+  // no longer than they need to be (0.1, not 0.100000000000).
+  std::string line;
+  char buffer[32];
   for (std::size_t i = 0; i < values.size(); ++i)
-    std::fprintf(_f, "%s%.12g", i ? "," : "", values[i]);
-  std::fprintf(_f, "\n");
+  {
+    if (i)
+      line += ',';
+    auto [end, ec] = std::to_chars(buffer, buffer + sizeof(buffer), values[i]);
+    line.append(buffer, end);
+  }
+  line += '\n';
+  std::fputs(line.c_str(), _f);
   std::fflush(_f);
 }
 
@@ -232,6 +244,23 @@ int stop_requested(MPI_Comm comm)
   int sig = caught_signal;
   MPI_Allreduce(MPI_IN_PLACE, &sig, 1, MPI_INT, MPI_MAX, comm);
   return sig;
+}
+
+namespace
+{
+std::int64_t units_before_stop = 0, units_done = 0;
+} // namespace
+
+void stop_after(std::int64_t units)
+{
+  units_before_stop = units;
+  units_done = 0;
+}
+
+void work_unit_done()
+{
+  if (units_before_stop > 0 and ++units_done == units_before_stop)
+    std::raise(SIGTERM);
 }
 
 std::string signal_name(int sig)

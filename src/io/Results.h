@@ -1,6 +1,7 @@
 // liquepipe — results directories written atomically, CSV tables, logging.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -86,6 +87,19 @@ void catch_interrupts();
 /// @brief The signal caught on any rank (SIGINT, SIGTERM), or 0. Collective
 /// (one reduction), so that all ranks stop at the same step.
 int stop_requested(MPI_Comm comm);
+
+/// @brief Stop after `units` units of work (time steps of `run` and
+/// `consolidate`, cases of `drag`; 0: never): the `units`-th call of
+/// work_unit_done() raises SIGTERM in this process, which then stops exactly
+/// as if the signal had come from outside (--stop-after-steps,
+/// --stop-after-cases). Every rank counts the same units, so all ranks stop
+/// after the same one. For tests that must interrupt a run at a known
+/// point whatever the machine's speed, and for scripted runs.
+void stop_after(std::int64_t units);
+
+/// @brief One unit of work is done (see stop_after).
+/// @pre catch_interrupts() was called
+void work_unit_done();
 
 /// @brief "SIGINT", "SIGTERM" or "signal N".
 std::string signal_name(int signal);
