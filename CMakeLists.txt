@@ -1,5 +1,5 @@
-cmake_minimum_required(VERSION 3.16)
-project(liquepipe LANGUAGES C CXX)
+cmake_minimum_required(VERSION 3.18)
+project(liquepipe VERSION 0.20.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -30,70 +30,196 @@ find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(MPI REQUIRED)
 find_package(Boost REQUIRED) # header-only: Boost.Math's distributions
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_library(GMSH_LIBRARY NAMES gmsh REQUIRED)
 find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
+include(GNUInstallDirs)
 
 # --- UFL forms -> C (ffcx), one file per physics, generated into the build tree
 find_program(FFCX ffcx REQUIRED)
-set(LIQUEPIPE_FORMS consolidation bingham_stokes augmented_lagrangian mesh_motion)
-set(LIQUEPIPE_FORM_SOURCES "")
-foreach(form ${LIQUEPIPE_FORMS})
+function(liquepipe_form form)
   add_custom_command(
-    OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/forms/${form}.c ${CMAKE_CURRENT_BINARY_DIR}/forms/${form}.h
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/forms
-    COMMAND ${FFCX} ${CMAKE_CURRENT_SOURCE_DIR}/forms/${form}.py -o ${CMAKE_CURRENT_BINARY_DIR}/forms
-    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/forms/${form}.py
+    OUTPUT ${CMAKE_BINARY_DIR}/forms/${form}.c ${CMAKE_BINARY_DIR}/forms/${form}.h
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/forms
+    # forms/ on PYTHONPATH: form files import the laws they share
+    # (consolidation_laws.py).
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_SOURCE_DIR}/forms
+            ${FFCX} ${CMAKE_SOURCE_DIR}/forms/${form}.py -o ${CMAKE_BINARY_DIR}/forms
+    DEPENDS ${CMAKE_SOURCE_DIR}/forms/${form}.py ${ARGN}
     COMMENT "ffcx: compiling forms/${form}.py"
     VERBATIM)
-  list(APPEND LIQUEPIPE_FORM_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/forms/${form}.c)
+  set_source_files_properties(${CMAKE_BINARY_DIR}/forms/${form}.c PROPERTIES COMPILE_FLAGS "-O2 -w")
+endfunction()
+foreach(form bingham_stokes augmented_lagrangian mesh_motion)
+  liquepipe_form(${form})
+endforeach()
+# The column and plane consolidation share their constitutive laws.
+foreach(form consolidation)
+  liquepipe_form(${form} ${CMAKE_SOURCE_DIR}/forms/consolidation_laws.py)
 endforeach()
 
-# --- the library
-add_library(liquepipe_core
-  src/common/NewtonSystem.cpp
-  src/common/Reproducibility.cpp
-  src/common/petsc_check.cpp
-  src/consolidation/Reconsolidation1D.cpp
-  src/rheology/EnhancedBingham.cpp
-  src/io/Scene.cpp
-  src/io/ConsolidationScene.cpp
-  src/io/Results.cpp
-  src/io/XdmfTimeSeries.cpp
-  src/io/StateArchive.cpp
-  src/io/FlowScene.cpp
-  src/flow/FlowProblem.cpp
-  src/flow/FlowSolver.cpp
-  src/flow/BinghamStokes.cpp
-  src/flow/AugmentedLagrangian.cpp
-  src/flow/MeshAdaptation.cpp
-  src/consolidation/ConsolidationHistory.cpp
-  src/pipe/RigidPipe.cpp
-  src/pipe/PipeMotion.cpp
-  src/ale/MeshPolicy.cpp
-  src/ale/StateTransfer.cpp
-  src/pipe/PipeSoilInteraction.cpp
-  src/ale/MeshMotion.cpp
-  src/io/RunScene.cpp
-  src/app/run.cpp
-  meshing/PipeMeshes.cpp
-  src/app/consolidate.cpp
-  src/app/drag.cpp
-  src/app/study.cpp
-  src/app/cases.cpp
-  src/app/calibrate.cpp
-  src/calibration/Statistics.cpp
-  ${LIQUEPIPE_FORM_SOURCES})
-target_include_directories(liquepipe_core PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}
-  ${CMAKE_CURRENT_BINARY_DIR}/forms ${GMSH_INCLUDE_DIR})
-target_link_libraries(liquepipe_core PUBLIC dolfinx tomlplusplus::tomlplusplus
-  CLI11::CLI11 spdlog::spdlog MPI::MPI_CXX Boost::headers ${GMSH_LIBRARY} ${CMAKE_DL_LIBS})
-target_compile_definitions(liquepipe_core PRIVATE
-  LIQUEPIPE_SCRIPTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scripts")
-set_source_files_properties(${LIQUEPIPE_FORM_SOURCES} PROPERTIES COMPILE_FLAGS "-O2 -w")
+# --- Layering: one library per module, on floors (ARCHITECTURE in README.md)
+#
+#   common, format, calibration -> meshing -> ale, consolidation, flow
+#   -> rheology -> pipe -> scene -> app
+#
+# Every module includes the others rooted, as "flow/FlowSolver.h". Each
+# module is compiled against an include tree of its own (build/layers/<m>/)
+# that holds links to itself and to the modules below it that it depends on,
+# and to nothing else: an upward include ("pipe/..." from consolidation) is a
+# compile error ("No such file or directory"), not a convention. A relative
+# include ("../") would get round it, so CMake refuses them (below).
+set(LIQUEPIPE_DIR_meshing ${CMAKE_SOURCE_DIR}/meshing)
+foreach(m common format calibration ale consolidation flow rheology pipe scene app)
+  set(LIQUEPIPE_DIR_${m} ${CMAKE_SOURCE_DIR}/src/${m})
+endforeach()
+
+function(liquepipe_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPENDS;FORMS;LINK" ${ARGN})
+  set(visible ${name})
+  foreach(d ${M_DEPENDS})
+    list(APPEND visible ${d} ${LIQUEPIPE_VISIBLE_${d}})
+  endforeach()
+  list(REMOVE_DUPLICATES visible)
+  set(LIQUEPIPE_VISIBLE_${name} ${visible} CACHE INTERNAL "modules visible to ${name}")
+  set(root ${CMAKE_BINARY_DIR}/layers/${name})
+  file(REMOVE_RECURSE ${root})
+  file(MAKE_DIRECTORY ${root})
+  foreach(v ${visible})
+    file(CREATE_LINK ${LIQUEPIPE_DIR_${v}} ${root}/${v} SYMBOLIC)
+  endforeach()
+  set(form_sources "")
+  foreach(f ${M_FORMS})
+    list(APPEND form_sources ${CMAKE_BINARY_DIR}/forms/${f}.c)
+  endforeach()
+  add_library(liquepipe_${name} STATIC ${M_SOURCES} ${form_sources})
+  target_include_directories(liquepipe_${name} PRIVATE ${root} ${CMAKE_BINARY_DIR}/forms)
+  foreach(d ${M_DEPENDS})
+    target_link_libraries(liquepipe_${name} PUBLIC liquepipe_${d})
+  endforeach()
+  target_link_libraries(liquepipe_${name} PUBLIC ${M_LINK})
+endfunction()
+
+# No relative includes: they would step round the layers.
+file(GLOB_RECURSE LIQUEPIPE_SOURCES CONFIGURE_DEPENDS
+     ${CMAKE_SOURCE_DIR}/src/*.h ${CMAKE_SOURCE_DIR}/src/*.cpp
+     ${CMAKE_SOURCE_DIR}/meshing/*.h ${CMAKE_SOURCE_DIR}/meshing/*.cpp)
+foreach(f ${LIQUEPIPE_SOURCES})
+  file(STRINGS ${f} relative REGEX "^[ \t]*#[ \t]*include[ \t]*\"\\.\\./")
+  if(relative)
+    message(FATAL_ERROR "${f}: a relative include (${relative}); include other modules "
+                        "rooted, as \"flow/FlowSolver.h\" (layering, README ARCHITECTURE)")
+  endif()
+endforeach()
+
+liquepipe_module(common
+  SOURCES src/common/NewtonSystem.cpp src/common/Reproducibility.cpp src/common/petsc_check.cpp
+          src/common/Log.cpp
+  LINK dolfinx spdlog::spdlog MPI::MPI_CXX ${CMAKE_DL_LIBS})
+liquepipe_module(format
+  SOURCES src/format/Results.cpp src/format/StateArchive.cpp src/format/XdmfTimeSeries.cpp
+          src/format/CsvTable.cpp src/format/Summary.cpp
+  DEPENDS common
+  LINK tomlplusplus::tomlplusplus)
+liquepipe_module(calibration
+  SOURCES src/calibration/Statistics.cpp src/calibration/LeastSquares.cpp
+          src/calibration/ModelRuns.cpp
+  DEPENDS common
+  LINK Boost::headers Eigen3::Eigen)
+liquepipe_module(meshing
+  SOURCES meshing/PipeMeshes.cpp
+  DEPENDS common
+  LINK ${GMSH_LIBRARY})
+target_include_directories(liquepipe_meshing PUBLIC ${GMSH_INCLUDE_DIR})
+liquepipe_module(ale
+  SOURCES src/ale/MeshMotion.cpp src/ale/MeshPolicy.cpp src/ale/StateTransfer.cpp
+  DEPENDS common meshing
+  FORMS mesh_motion)
+liquepipe_module(consolidation
+  SOURCES src/consolidation/Reconsolidation1D.cpp src/consolidation/ConsolidationHistory.cpp
+  DEPENDS common format
+  FORMS consolidation)
+liquepipe_module(flow
+  SOURCES src/flow/FlowProblem.cpp src/flow/FlowSolver.cpp src/flow/BinghamStokes.cpp
+          src/flow/AugmentedLagrangian.cpp src/flow/MeshAdaptation.cpp src/flow/Verification.cpp
+  DEPENDS common format meshing ale
+  FORMS bingham_stokes augmented_lagrangian
+  LINK Eigen3::Eigen)
+liquepipe_module(rheology
+  SOURCES src/rheology/EnhancedBingham.cpp
+  DEPENDS consolidation)
+liquepipe_module(pipe
+  SOURCES src/pipe/PipeMotion.cpp src/pipe/RigidPipe.cpp src/pipe/PipeSoilInteraction.cpp
+          src/pipe/PipeTable.cpp
+  DEPENDS rheology flow ale consolidation format)
+liquepipe_module(scene
+  SOURCES src/scene/Scene.cpp src/scene/ConsolidationScene.cpp src/scene/FlowScene.cpp
+          src/scene/RunScene.cpp src/scene/DragScene.cpp src/scene/CaseFiles.cpp
+          src/scene/StudyFile.cpp src/scene/CalibrationFile.cpp
+  DEPENDS pipe flow consolidation meshing format
+  LINK tomlplusplus::tomlplusplus)
+liquepipe_module(app
+  SOURCES src/app/run.cpp src/app/consolidate.cpp src/app/drag.cpp src/app/study.cpp
+          src/app/cases.cpp src/app/calibrate.cpp
+  DEPENDS scene calibration
+  LINK CLI11::CLI11)
+target_compile_definitions(liquepipe_format PRIVATE
+  LIQUEPIPE_SCRIPTS_DIR="${CMAKE_SOURCE_DIR}/scripts"
+  LIQUEPIPE_INSTALL_SCRIPTS_DIR="${CMAKE_INSTALL_DATADIR}/liquepipe/scripts")
+target_compile_definitions(liquepipe_app PRIVATE LIQUEPIPE_VERSION="${PROJECT_VERSION}")
 
 add_executable(liquepipe src/app/main.cpp)
-target_link_libraries(liquepipe PRIVATE liquepipe_core)
+target_include_directories(liquepipe PRIVATE ${CMAKE_BINARY_DIR}/layers/app)
+target_compile_definitions(liquepipe PRIVATE LIQUEPIPE_VERSION="${PROJECT_VERSION}")
+target_link_libraries(liquepipe PRIVATE liquepipe_app)
+
+# --- install: the program, its plotting and helper scripts, the scenes
+# (README, "Install").
+install(TARGETS liquepipe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/liquepipe/scripts
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+install(DIRECTORY demos/ DESTINATION ${CMAKE_INSTALL_DATADIR}/liquepipe/demos
+        FILES_MATCHING PATTERN "*.toml" PATTERN "*.csv" PATTERN "*.md" PATTERN "*.png")
+
+# The modules as a CMake package, for programs of one's own on liquepipe's
+# solvers: find_package(liquepipe) gives liquepipe::<module> (static
+# libraries, headers under include/liquepipe/<module>/, included rooted as
+# here: "consolidation/Reconsolidation1D.h"). Installed, every module sees
+# all headers; the floors are enforced where liquepipe itself is built.
+set(LIQUEPIPE_MODULES common format calibration meshing ale consolidation flow rheology pipe
+                      scene app)
+foreach(m ${LIQUEPIPE_MODULES})
+  target_include_directories(liquepipe_${m}
+    INTERFACE $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/liquepipe>)
+  set_target_properties(liquepipe_${m} PROPERTIES EXPORT_NAME ${m})
+  install(DIRECTORY ${LIQUEPIPE_DIR_${m}}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/liquepipe/${m}
+          FILES_MATCHING PATTERN "*.h")
+  install(TARGETS liquepipe_${m} EXPORT liquepipeTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endforeach()
+set(LIQUEPIPE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/liquepipe)
+install(EXPORT liquepipeTargets NAMESPACE liquepipe:: DESTINATION ${LIQUEPIPE_CMAKE_DIR})
+# The config finds what the modules link (the same Debian packages as here).
+file(CONFIGURE OUTPUT ${CMAKE_BINARY_DIR}/liquepipeConfig.cmake @ONLY CONTENT [=[
+# liquepipe @PROJECT_VERSION@: find_package(liquepipe) -> liquepipe::<module>
+# (common format calibration meshing ale consolidation flow rheology pipe
+# scene app).
+include(CMakeFindDependencyMacro)
+find_dependency(DOLFINX)
+find_dependency(tomlplusplus)
+find_dependency(CLI11)
+find_dependency(spdlog)
+find_dependency(MPI)
+find_dependency(Boost)
+find_dependency(Eigen3 3.3 NO_MODULE)
+include(${CMAKE_CURRENT_LIST_DIR}/liquepipeTargets.cmake)
+]=])
+include(CMakePackageConfigHelpers)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/liquepipeConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/liquepipeConfig.cmake
+              ${CMAKE_BINARY_DIR}/liquepipeConfigVersion.cmake
+        DESTINATION ${LIQUEPIPE_CMAKE_DIR})
 
 # --- tests
 include(CTest)

@@ -24,9 +24,10 @@
 # stress in E_oed is the regularisation of the degenerate start (E_oed -> 0 at
 # sigma'_v = 0, Eq. 14); the driver documents its default.
 import numpy
-from ufl import (Coefficient, Constant, FiniteElement, SpatialCoordinate,
-                 TestFunction, TrialFunction, conditional, derivative,
-                 dx, eq, exp, grad, inner, interval, le, ln, lt, max_value)
+from ufl import (FiniteElement, SpatialCoordinate, TestFunction, TrialFunction,
+                 derivative, dx, grad, inner, interval)
+
+from consolidation_laws import ConsolidationLaws
 
 cell = interval
 element = FiniteElement("Lagrange", cell, 1)
@@ -34,40 +35,23 @@ element = FiniteElement("Lagrange", cell, 1)
 v = TestFunction(element)
 du = TrialFunction(element)
 
-u = Coefficient(element)           # u_e at t_{n+1} [Pa]
-u_previous = Coefficient(element)  # u_e at t_n [Pa]
-u_initial = Coefficient(element)   # u_e at t = 0 [Pa]
-
-# Compliance integral Psi at the nodes of the last accepted step and of t = 0
-# (the storage term is integrated with the nodal rule, so nodal values are
-# exact there; this keeps the costly power laws out of the Newton loop).
-psi_previous = Coefficient(element)
-psi_initial = Coefficient(element)
-
-dt = Constant(cell)                # time step [s]
-gamma_sat = Constant(cell)         # saturated unit weight of the soil [N/m^3]
-gamma_w = Constant(cell)           # unit weight of pore water [N/m^3]
-e_initial = Constant(cell)         # void ratio at t = 0 [-]
-
-# Permeability law: 0 = Eq. (13) (Adamidis & Madabhushi 2016), 1 = constant.
-permeability_law = Constant(cell)
-C_T = Constant(cell)                   # Eq. (13) [m/s]
-permeability_constant = Constant(cell) # [m/s], law 1 only
-
-# Stiffness, Eq. (14) (Janbu 1963 / Muir Wood 2009). A constant stiffness E is
-# the case alpha = 0, chi = E/sigma_ref, set by the C++ parameter struct, which
-# also precomputes the constant factors below (once, not per quadrature point).
-chi = Constant(cell)           # [-]
-alpha = Constant(cell)         # [-]
-sigma_ref = Constant(cell)     # [Pa]
-sigma_floor = Constant(cell)   # [Pa] regularisation of the degenerate start
-compliance_floor = Constant(cell)        # 1/E_oed(sigma_floor) [1/Pa]
-compliance_coefficient = Constant(cell)  # sigma_ref^(alpha-1)/chi [Pa^(alpha-1)]
-floor_power = Constant(cell)             # sigma_floor^(1-alpha)
-inverse_one_minus_alpha = Constant(cell) # 1/(1-alpha), 0 when alpha = 1
-log_branch = Constant(cell)              # 1 when alpha = 1: Psi has a log
-
+# Depth z below the surface is the 1D coordinate.
 z = SpatialCoordinate(cell)[0]
+laws = ConsolidationLaws(cell, element, z)
+# The names the C++ binds (coefficients and constants, Eqs. 12-14: see
+# forms/consolidation_laws.py).
+u, u_previous, u_initial = laws.u, laws.u_previous, laws.u_initial
+psi_previous, psi_initial = laws.psi_previous, laws.psi_initial
+dt, gamma_sat, gamma_w, e_initial = laws.dt, laws.gamma_sat, laws.gamma_w, laws.e_initial
+permeability_law, C_T = laws.permeability_law, laws.C_T
+permeability_constant = laws.permeability_constant
+chi, alpha, sigma_ref, sigma_floor = laws.chi, laws.alpha, laws.sigma_ref, laws.sigma_floor
+compliance_floor, compliance_coefficient = laws.compliance_floor, laws.compliance_coefficient
+floor_power, inverse_one_minus_alpha = laws.floor_power, laws.inverse_one_minus_alpha
+log_branch = laws.log_branch
+sigma_v_eff_of, oedometer_stiffness_of = laws.sigma_v_eff_of, laws.oedometer_stiffness_of
+compliance_integral_of, void_ratio_of = laws.compliance_integral_of, laws.void_ratio_of
+permeability_of = laws.permeability_of
 
 # Storage terms use the nodal (trapezoidal) rule: a lumped, diagonal storage
 # matrix makes the scheme monotone (u_e never rises above its initial value or
@@ -80,43 +64,6 @@ dx_nodal = dx(metadata={"quadrature_rule": "custom",
                         "quadrature_weights": numpy.array([0.5, 0.5])})
 # Diffusion term: 2-point Gauss (k varies smoothly within a cell).
 dxq = dx(metadata={"quadrature_degree": 3})
-gamma_buoyant = gamma_sat - gamma_w
-
-
-def sigma_v_eff_of(ue):
-    """Vertical effective stress [Pa]; total stress is constant in time."""
-    return gamma_buoyant * z - ue
-
-
-def oedometer_stiffness_of(s):
-    """Eq. (14) with the stress floored at sigma_floor [Pa]."""
-    return chi * sigma_ref * (max_value(s, sigma_floor) / sigma_ref)**alpha
-
-
-def compliance_integral_of(s):
-    """Psi(s) = int_0^s ds'/E_oed(max(s', floor)) [-]: natural strain."""
-    s_m = max_value(s, sigma_floor)
-    power_part = conditional(eq(log_branch, 1.0), ln(s_m / sigma_floor),
-                             (s_m**(1.0 - alpha) - floor_power)
-                             * inverse_one_minus_alpha)
-    return conditional(le(s, sigma_floor), s * compliance_floor,
-                       sigma_floor * compliance_floor
-                       + compliance_coefficient * power_part)
-
-
-def void_ratio_of(ue):
-    """Eq. (12) integrated in closed form at fixed depth [-]."""
-    return (1.0 + e_initial) * exp(
-        -(compliance_integral_of(sigma_v_eff_of(ue)) - psi_initial)) - 1.0
-
-
-def permeability_of(ue):
-    """Eq. (13), with sigma'_v in kPa inside the exponential [m/s]."""
-    s_kPa = max_value(sigma_v_eff_of(ue), 0.0) / 1000.0
-    factor = 1.0 + 0.2 * exp(-100.0 * s_kPa)
-    e = void_ratio_of(ue)
-    k13 = C_T * e**3 / (1.0 + e) * factor
-    return conditional(eq(permeability_law, 1.0), permeability_constant, k13)
 
 
 sigma_v_eff = sigma_v_eff_of(u)

@@ -1,5 +1,5 @@
 // liquepipe — gmsh-generated 2D meshes of a rigid pipe in a fluid domain.
-#include "PipeMeshes.h"
+#include "meshing/PipeMeshes.h"
 
 #include <algorithm>
 #include <array>

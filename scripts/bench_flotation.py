@@ -21,7 +21,7 @@ import time
 import tomllib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scene_edit import apply_overrides, run_command  # noqa: E402
+from liquepipe_tools.scene import apply_overrides, run_command  # noqa: E402
 
 
 def main():

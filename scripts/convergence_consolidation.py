@@ -14,29 +14,16 @@ Usage: scripts/convergence_consolidation.py [--liquepipe build/liquepipe]
 import argparse
 import csv
 import os
-import re
 import subprocess
 import sys
 import tempfile
 import time
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from liquepipe_tools.scene import apply_overrides, value  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-
-
-def set_key(text, table, key, value):
-    """Set `key = value` in [table] (appending the table or key if absent)."""
-    m = re.search(rf"^\[{re.escape(table)}\]\s*$", text, re.M)
-    line = f"{key} = {value}"
-    if not m:
-        return text + f"\n[{table}]\n{line}\n"
-    start = m.end()
-    nxt = re.search(r"^\[", text[start:], re.M)
-    end = start + nxt.start() if nxt else len(text)
-    body = text[start:end]
-    pat = re.compile(rf"^{re.escape(key)}\s*=.*$", re.M)
-    body = pat.sub(line, body, count=1) if pat.search(body) else "\n" + line + body
-    return text[:start] + body + text[end:]
 
 
 def read_isochrones(path):
@@ -49,11 +36,11 @@ def read_isochrones(path):
 
 
 def run(exe, scene_text, cells, target, work, tag):
-    text = set_key(scene_text, "consolidation_mesh", "cells", cells)
-    text = set_key(text, "consolidation_time", "time_tolerance", repr(target))
-    text = set_key(text, "consolidation_time", "initial_step", repr(1e-3 * min(1.0, target / 1e-4)))
-    text = set_key(text, "output", "xdmf", "false")
-    text = set_key(text, "output", "plots", "false")
+    text = apply_overrides(scene_text, [
+        f"consolidation_mesh.cells={cells}",
+        f"consolidation_time.time_tolerance={target!r}",
+        f"consolidation_time.initial_step={1e-3 * min(1.0, target / 1e-4)!r}",
+        "output.xdmf=false", "output.plots=false"])
     path = os.path.join(work, tag + ".toml")
     with open(path, "w") as f:
         f.write(text)
@@ -62,15 +49,6 @@ def run(exe, scene_text, cells, target, work, tag):
     subprocess.run([exe, "consolidate", path, "--out", out, "--quiet"], check=True)
     wall = time.perf_counter() - t0
     return read_isochrones(os.path.join(out, "isochrones.csv")), wall
-
-
-def scalar(text, table, key, default=None):
-    m = re.search(rf"^\[{re.escape(table)}\]\s*$(.*?)(?=^\[|\Z)", text, re.M | re.S)
-    if m:
-        k = re.search(rf"^{re.escape(key)}\s*=\s*([^#\n]+)", m.group(1), re.M)
-        if k:
-            return float(k.group(1))
-    return default
 
 
 def main():
@@ -88,10 +66,10 @@ def main():
     for scene in a.scenes:
         text = open(scene).read()
         name = os.path.basename(scene).replace(".toml", "")
-        cells0 = int(scalar(text, "consolidation_mesh", "cells", 200))
-        target0 = scalar(text, "consolidation_time", "time_tolerance", 1e-4)
-        gb = scalar(text, "soil", "unit_weight_saturated") - scalar(text, "soil", "unit_weight_water", 9810)
-        H = scalar(text, "soil", "layer_thickness")
+        cells0 = int(value(text, "consolidation_mesh.cells", 200))
+        target0 = value(text, "consolidation_time.time_tolerance", 1e-4)
+        gb = value(text, "soil.unit_weight_saturated") - value(text, "soil.unit_weight_water", 9810)
+        H = value(text, "soil.layer_thickness")
         with tempfile.TemporaryDirectory() as work:
             def res(f):
                 fc = f if a.vary in ("both", "cells") else a.reference

@@ -23,8 +23,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from plotting import plt, save  # noqa: E402  (Agg backend, atomic PNGs)
-from scene_edit import interpolate as at, max_relative_difference, run_scene  # noqa: E402
+from liquepipe_tools.plotting import plt, save  # noqa: E402  (Agg backend, atomic PNGs)
+from liquepipe_tools.scene import interpolate as at, max_relative_difference, run_scene  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEMOS = os.path.join(HERE, "..", "demos", "dragging")

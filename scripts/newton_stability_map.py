@@ -44,8 +44,8 @@ import tomllib
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
-from plotting import plt, save  # noqa: E402  (Agg backend, atomic PNGs)
-from scene_edit import apply_overrides, run_command, write_csv  # noqa: E402
+from liquepipe_tools.plotting import plt, save  # noqa: E402  (Agg backend, atomic PNGs)
+from liquepipe_tools.scene import apply_overrides, run_command, write_csv  # noqa: E402
 
 # name in the CSV -> (panel title, [solver] overrides)
 STRATEGIES = {

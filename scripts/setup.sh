@@ -15,14 +15,15 @@ packages=(
   libgmsh-dev
   # config, CLI, logging, tests
   libtomlplusplus-dev libcli11-dev libspdlog-dev catch2
-  # numerics: Boost.Math (quantiles of the calibration statistics)
-  libboost-dev
+  # numerics: Boost.Math (quantiles of the calibration statistics), Eigen
+  # (the calibration's least squares and SVD)
+  libboost-dev libeigen3-dev
   # MPI launcher
   openmpi-bin
   # optimised BLAS/LAPACK: without it MUMPS factorises ~2.3x slower (reference BLAS)
   libopenblas0-pthread
-  # plots
-  python3-matplotlib python3-numpy python3-h5py
+  # plots and the Python tools (scripts/liquepipe_tools: tomlkit edits scenes)
+  python3-matplotlib python3-numpy python3-h5py python3-tomlkit
 )
 for arg in "$@"; do
   case "$arg" in

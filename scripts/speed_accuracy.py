@@ -36,7 +36,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scene_edit import run_scene, write_csv  # noqa: E402
+from liquepipe_tools.scene import remove, run_scene, write_csv  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 DRAG = os.path.join(ROOT, "demos", "drag")
@@ -105,12 +105,10 @@ def pipe3_cases(full):
 
 
 def without(path, keys, work, name):
-    """A copy of the scene at PATH without the lines of KEYS (TABLE.NAME)."""
-    import re
+    """A copy of the scene at PATH without KEYS (TABLE.NAME)."""
     text = open(path).read()
     for key in keys:
-        table, leaf = key.rsplit(".", 1)
-        text = re.sub(rf"^{re.escape(leaf)}\s*=.*\n", "", text, count=1, flags=re.M)
+        text = remove(text, key)
     out = os.path.join(work, name + "_base.toml")
     open(out, "w").write(text)
     return out
@@ -179,7 +177,7 @@ def pareto(points):
 
 
 def plot(rows, png):
-    from plotting import plt, save
+    from liquepipe_tools.plotting import plt, save
     dragging = os.path.join(ROOT, "demos", "dragging", "speed_accuracy.csv")
     panels = [("plastic_limit", "(a) plastic limit, Bi = 10$^4$ (vs 12.02)"),
               ("box40_bi100", "(b) Bi = 100, 40 D box (vs 13.04)"),

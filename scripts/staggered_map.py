@@ -26,8 +26,8 @@ import sys
 import tomllib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from plotting import plt, save  # noqa: E402  (Agg backend, atomic PNGs)
-from scene_edit import override, run_command, write_csv  # noqa: E402
+from liquepipe_tools.plotting import plt, save  # noqa: E402  (Agg backend, atomic PNGs)
+from liquepipe_tools.scene import override, run_command, write_csv  # noqa: E402
 
 FIELDS = ["mass_factor", "M", "dt", "K", "c", "G", "c_over_G", "staggered",
           "staggered_iterations", "staggered_exit", "implicit", "implicit_newton_iterations",

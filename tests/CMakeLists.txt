@@ -1,32 +1,16 @@
 find_package(Catch2 REQUIRED)
 
-add_executable(test_units test_main.cpp test_units.cpp)
-target_link_libraries(test_units PRIVATE liquepipe_core Catch2::Catch2)
-
-add_executable(test_consolidation test_main.cpp test_consolidation.cpp)
-target_link_libraries(test_consolidation PRIVATE liquepipe_core Catch2::Catch2)
-target_compile_definitions(test_consolidation PRIVATE
-  LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-
-add_executable(test_flow test_main.cpp test_flow.cpp)
-target_link_libraries(test_flow PRIVATE liquepipe_core Catch2::Catch2)
-target_compile_definitions(test_flow PRIVATE
-  LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-
-add_executable(test_exact_yield test_main.cpp test_exact_yield.cpp)
-target_link_libraries(test_exact_yield PRIVATE liquepipe_core Catch2::Catch2)
-target_compile_definitions(test_exact_yield PRIVATE
-  LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_executable(test_flotation test_main.cpp test_flotation.cpp)
-target_link_libraries(test_flotation PRIVATE liquepipe_core Catch2::Catch2)
-
-add_executable(test_adaptivity test_main.cpp test_adaptivity.cpp)
-target_link_libraries(test_adaptivity PRIVATE liquepipe_core Catch2::Catch2)
-target_compile_definitions(test_adaptivity PRIVATE
-  LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-
-add_executable(test_dragging test_main.cpp test_dragging.cpp)
-target_link_libraries(test_dragging PRIVATE liquepipe_core Catch2::Catch2)
+# A Catch2 test executable: sees every module (the app layer's include tree).
+function(liquepipe_test name)
+  add_executable(${name} test_main.cpp ${name}.cpp)
+  target_include_directories(${name} PRIVATE ${CMAKE_BINARY_DIR}/layers/app)
+  target_link_libraries(${name} PRIVATE liquepipe_app Catch2::Catch2)
+  target_compile_definitions(${name} PRIVATE LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endfunction()
+foreach(t test_units test_consolidation test_flow test_exact_yield test_flotation
+          test_adaptivity test_dragging)
+  liquepipe_test(${t})
+endforeach()
 
 set(PY /usr/bin/python3)
 # Open MPI refuses to run as root (CI runs as root) and to place 2 ranks on a
@@ -329,9 +313,12 @@ add_test(NAME drag.interrupt
           --work ${CMAKE_CURRENT_BINARY_DIR}/drag_interrupt)
 set_tests_properties(drag.interrupt PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 
-# The unit tier: small pieces against known values (quantiles, CSV tables,
-# signals, PETSc error checks, library threads, Eqs. 13-14, the size map).
-foreach(case quantiles csv signals petsc threads laws size_map)
+# The unit tier: small pieces against known values (quantiles, CSV tables
+# and their text cells, summary.toml, signals, PETSc error checks, library
+# threads, Eqs. 13-14, the size map, least squares, the covariance, the
+# error estimator).
+foreach(case quantiles csv csv_text summary signals petsc threads laws size_map
+        least_squares covariance estimator)
   add_test(NAME unit.${case} COMMAND test_units "[${case}]")
 endforeach()
 add_test(NAME unit.csvcompare
@@ -436,6 +423,11 @@ tier(unit.threads 1 unit)
 tier(unit.laws 1 unit)
 tier(unit.size_map 1 unit)
 tier(unit.csvcompare 1 unit)
+tier(unit.csv_text 1 unit)
+tier(unit.summary 1 unit)
+tier(unit.least_squares 1 unit)
+tier(unit.covariance 1 unit)
+tier(unit.estimator 1 unit)
 tier(consolidation.eq13 1 unit)
 tier(dragging.table 1 unit)
 tier(dragging.transfer 1 unit)
@@ -515,3 +507,29 @@ tier(exact.refinement_full 240 full)
 tier(flotation.refinement_full 300 full)
 tier(dragging.remeshing_full 60 full)
 tier(cli.fuzz_scenes_full 900 full)
+
+# Layering enforced by the build (issue 20): the consolidation module's
+# include tree holds its own floor and those below, so an upward include does
+# not compile. Two object libraries outside `all`, built by the tests.
+foreach(probe upward control)
+  add_library(layering_${probe} OBJECT EXCLUDE_FROM_ALL layering/${probe}.cpp)
+  target_include_directories(layering_${probe} PRIVATE ${CMAKE_BINARY_DIR}/layers/consolidation)
+  target_link_libraries(layering_${probe} PRIVATE liquepipe_consolidation)
+endforeach()
+add_test(NAME layering.upward_include
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target layering_upward)
+set_tests_properties(layering.upward_include PROPERTIES
+  PASS_REGULAR_EXPRESSION "pipe/PipeMotion.h: No such file or directory")
+add_test(NAME layering.control
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target layering_control)
+tier(layering.upward_include 5 unit)
+tier(layering.control 10 unit)
+
+# `cmake --install` into a fresh prefix, used as a user would (no source
+# path): the installed program runs pipe 3 with its plots, and a program of
+# one's own builds on the installed modules through find_package(liquepipe).
+add_test(NAME install.prefix
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_install.py
+          --build ${PROJECT_BINARY_DIR} --version ${PROJECT_VERSION}
+          --work ${CMAKE_CURRENT_BINARY_DIR}/install_prefix)
+tier(install.prefix 40 cli)

@@ -25,7 +25,7 @@ import sys
 import tomllib
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
-from scene_edit import interpolate as at, max_relative_difference as max_difference, run_scene  # noqa: E402,E501
+from liquepipe_tools.scene import interpolate as at, max_relative_difference as max_difference, run_scene  # noqa: E402,E501
 
 DEMOS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "demos", "dragging")
 # Reduced for CI: coarse mesh, 1 s of rest, 10 s of dragging at full speed.

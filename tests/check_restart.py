@@ -24,7 +24,7 @@ import tomllib
 from csvcompare import compare_files
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
-from scene_edit import apply_overrides  # noqa: E402
+from liquepipe_tools.scene import apply_overrides  # noqa: E402
 
 
 def rows(path):

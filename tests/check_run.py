@@ -11,7 +11,7 @@ import tomllib
 
 # The scene-editing helpers of the flotation scripts.
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
-from scene_edit import apply_overrides, run_command  # noqa: E402
+from liquepipe_tools.scene import apply_overrides, run_command  # noqa: E402
 
 
 def main():

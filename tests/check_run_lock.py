@@ -18,7 +18,7 @@ import time
 import tomllib
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
-from scene_edit import apply_overrides  # noqa: E402
+from liquepipe_tools.scene import apply_overrides  # noqa: E402
 
 
 def wait_for_lock(lock, process):

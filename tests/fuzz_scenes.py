@@ -57,7 +57,7 @@ import tomllib
 
 # The scene-editing helpers of the scripts.
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
-from scene_edit import apply_overrides  # noqa: E402
+from liquepipe_tools.scene import apply_overrides  # noqa: E402
 
 SOURCE = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 

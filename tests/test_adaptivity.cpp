@@ -2,8 +2,8 @@
 // adaptive meshes and mesh sequencing on the plastic-limit drag.
 #include <flow/BinghamStokes.h>
 #include <flow/MeshAdaptation.h>
-#include <io/FlowScene.h>
-#include <io/Scene.h>
+#include <scene/FlowScene.h>
+#include <scene/Scene.h>
 #include <common/Reproducibility.h>
 
 #include "catch_dolfinx.h"

@@ -2,8 +2,8 @@
 #include "reference.h"
 
 #include <consolidation/Reconsolidation1D.h>
-#include <io/ConsolidationScene.h>
-#include <io/Scene.h>
+#include <scene/ConsolidationScene.h>
+#include <scene/Scene.h>
 
 #include "catch_dolfinx.h"
 #include <cmath>

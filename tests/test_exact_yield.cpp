@@ -5,8 +5,8 @@
 #include <flow/AugmentedLagrangian.h>
 #include <flow/BinghamStokes.h>
 #include <flow/MeshAdaptation.h>
-#include <io/FlowScene.h>
-#include <io/Scene.h>
+#include <scene/FlowScene.h>
+#include <scene/Scene.h>
 #include <pipe/PipeSoilInteraction.h>
 
 #include "catch_dolfinx.h"

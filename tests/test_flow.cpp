@@ -2,10 +2,10 @@
 #include <consolidation/Reconsolidation1D.h>
 #include <flow/BinghamStokes.h>
 #include <flow/MeshAdaptation.h>
-#include <io/ConsolidationScene.h>
+#include <scene/ConsolidationScene.h>
 #include <rheology/EnhancedBingham.h>
-#include <io/FlowScene.h>
-#include <io/Scene.h>
+#include <scene/FlowScene.h>
+#include <scene/Scene.h>
 
 #include "catch_dolfinx.h"
 #include <dolfinx/fem/Function.h>
@@ -143,7 +143,7 @@ TEST_CASE("Plastic limit: rough pipe at high Bingham number approaches "
   SequencedSolve result = solve_sequence(
       build, io::build_domain(MPI_COMM_SELF, s.domain), s.flow, sequence, setup);
   REQUIRE(result.converged);
-  BinghamStokes& flow = *result.flow;
+  FlowSolver& flow = *result.flow;
   const PipeForce F = flow.pipe_force();
   const double N = -F.reaction[0] / (tau_y * D);
   const double limit = 2 * std::numbers::pi + 4 * std::sqrt(2.0);

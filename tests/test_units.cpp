@@ -1,11 +1,15 @@
 // liquepipe — the unit tier: small pieces checked against known values, each
 // in well under a second (ctest -L unit).
+#include <calibration/LeastSquares.h>
 #include <calibration/Statistics.h>
 #include <common/Reproducibility.h>
 #include <common/petsc_check.h>
 #include <consolidation/Reconsolidation1D.h>
 #include <flow/MeshAdaptation.h>
-#include <io/Results.h>
+#include <flow/Verification.h>
+#include <format/CsvTable.h>
+#include <format/Results.h>
+#include <format/Summary.h>
 #include <meshing/PipeMeshes.h>
 
 #include "catch_dolfinx.h"
@@ -55,10 +59,14 @@ TEST_CASE("CSV tables hold the shortest text that reads back as the same double"
   const double inf = std::numeric_limits<double>::infinity();
   const std::vector<double> values = {0.1, 1.0 / 3.0, 1e-300, -0.0, 5e-324, 123456789.123456789,
                                       2.0 / 3.0 * 1e22, 1.0, 0.020835123456789, nan, inf, -inf};
+  const std::vector<std::string> names = {"a", "b", "c", "d", "e", "f", "g", "h", "i", "j",
+                                          "k", "l"};
   {
-    io::CsvWriter table(MPI_COMM_SELF, file, {"a", "b", "c", "d", "e", "f", "g", "h", "i", "j",
-                                             "k", "l"});
-    table.row(values);
+    io::CsvTable table(MPI_COMM_SELF, file, names);
+    auto row = table.row();
+    for (std::size_t i = 0; i < names.size(); ++i)
+      row.set(names[i], values[i]);
+    table.write(row);
   }
   std::ifstream in(file);
   std::string header, line;
@@ -240,4 +248,202 @@ TEST_CASE("Size map: sizes on the ladder 2^(k/4), the count within its band, "
               sp.gradation);
   CHECK(worst <= sp.gradation * (1 + 1e-12));
   CHECK(worst >= 0.5 * sp.gradation); // the limit is active on this map
+}
+
+TEST_CASE("CSV text cells with quotes, commas, backslashes and line breaks "
+          "read back as written",
+          "[csv_text]")
+{
+  const std::filesystem::path file
+      = std::filesystem::temp_directory_path() / "liquepipe_unit_text.csv";
+  const std::vector<std::string> names = {"pipe \"3\", reduced", "C:\\scenes\\pipe3",
+                                          "two\nlines", "plain", ""};
+  {
+    io::CsvTable table(MPI_COMM_SELF, file, {"scene", "w"});
+    for (std::size_t i = 0; i < names.size(); ++i)
+    {
+      auto row = table.row();
+      row.set_text("scene", names[i]).set("w", double(i) + 0.5);
+      table.write(row);
+    }
+  }
+  CHECK(io::csv_cell("pipe \"3\", reduced") == "\"pipe \"\"3\"\", reduced\"");
+  CHECK(io::csv_cell("C:\\scenes\\pipe3") == "C:\\scenes\\pipe3"); // no escapes in CSV
+  const io::CsvData data = io::CsvData::read(file);
+  REQUIRE(data.rows() == names.size());
+  for (std::size_t i = 0; i < names.size(); ++i)
+  {
+    CHECK(data.text(i, data.column("scene")) == names[i]);
+    CHECK(data.number(i, data.column("w")) == double(i) + 0.5);
+  }
+  CHECK(data.line(3) == 6); // the record after the two-line one (lines 4-5)
+  std::filesystem::remove(file);
+}
+
+TEST_CASE("summary.toml: strings escaped, numbers exact, dotted keys nested",
+          "[summary]")
+{
+  const std::string name = "pipe \"3\"\\reduced\nsecond line\ttab";
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  io::Summary s;
+  s.set("scene", name)
+      .set("pipe.final_displacement", 0.020835123456789)
+      .set("pipe.third", 1.0 / 3.0)
+      .set("pipe.tiny", 5e-324)
+      .set("pipe.steps", 32)
+      .set("pipe.not_measured", nan)
+      .set("names", std::vector<std::string>{"a,b", "c\"d"});
+  const toml::table back = toml::parse(s.text({"a comment"}));
+  CHECK(back["scene"].value<std::string>() == name);
+  CHECK(back["pipe"]["final_displacement"].value<double>() == 0.020835123456789);
+  CHECK(back["pipe"]["third"].value<double>() == 1.0 / 3.0);
+  CHECK(back["pipe"]["tiny"].value<double>() == 5e-324);
+  CHECK(back["pipe"]["steps"].value<std::int64_t>() == 32);
+  CHECK(std::isnan(back["pipe"]["not_measured"].value<double>().value_or(0)));
+  CHECK(back["names"][1].value<std::string>() == "c\"d");
+}
+
+namespace
+{
+/// r_i = y_i - a exp(-b t_i) with y from (a, b) = (2, 0.7): a least-squares
+/// model whose minimum is known exactly (zero residual).
+calibration::LeastSquaresModel exponential_model(int& evaluations)
+{
+  calibration::LeastSquaresModel m;
+  m.evaluate = [&evaluations](const std::vector<calibration::Point>& points)
+  {
+    std::vector<calibration::Residual> out;
+    for (const auto& p : points)
+    {
+      ++evaluations;
+      calibration::Residual r;
+      r.r.resize(12);
+      for (int i = 0; i < 12; ++i)
+      {
+        const double t = 0.25 * i;
+        r.r[i] = 2 * std::exp(-0.7 * t) - p.x[0] * std::exp(-p.x[1] * t);
+      }
+      r.ok = true;
+      out.push_back(r);
+    }
+    return out;
+  };
+  return m;
+}
+} // namespace
+
+TEST_CASE("Bounded Levenberg-Marquardt finds a known minimum, and stops at a bound",
+          "[least_squares]")
+{
+  calibration::LeastSquaresOptions o;
+  o.difference_step = 1e-6;
+  o.tolerance = 1e-8;
+  o.max_evaluations = 200;
+  int evaluations = 0;
+  const auto model = exponential_model(evaluations);
+  const Eigen::Vector2d lower(0.1, 0.1), upper(5, 5);
+  const auto free = calibration::bounded_levenberg_marquardt(model, Eigen::Vector2d(1, 2),
+                                                             lower, upper, o);
+  std::printf("LM: status %s after %d iterations, %d evaluations: a = %.10f, b = %.10f\n",
+              free.status.c_str(), free.iterations, evaluations, free.x[0], free.x[1]);
+  CHECK(free.status == "converged");
+  CHECK(free.x[0] == Approx(2).epsilon(1e-6));
+  CHECK(free.x[1] == Approx(0.7).epsilon(1e-6));
+  CHECK(free.cost < 1e-12 * free.cost_start);
+  REQUIRE(free.has_jacobian);
+  // The Jacobian at the fit against ∂r/∂a = -exp(-bt), ∂r/∂b = a t exp(-bt)
+  // (forward differences: error ~ h).
+  for (int i = 0; i < 12; ++i)
+  {
+    const double t = 0.25 * i;
+    CHECK(free.jacobian(i, 0) == Approx(-std::exp(-0.7 * t)).margin(1e-5));
+    CHECK(free.jacobian(i, 1) == Approx(2 * t * std::exp(-0.7 * t)).margin(1e-5));
+  }
+  // b held below its true value by the upper bound 0.5: the fit sits on the
+  // bound, a refitted for b = 0.5 (the 1D least-squares minimum in a).
+  const Eigen::Vector2d upper_b(5, 0.5);
+  const auto held = calibration::bounded_levenberg_marquardt(model, Eigen::Vector2d(1, 0.2),
+                                                             lower, upper_b, o);
+  CHECK(held.x[1] == 0.5);
+  double num = 0, den = 0;
+  for (int i = 0; i < 12; ++i)
+  {
+    const double t = 0.25 * i, g = std::exp(-0.5 * t);
+    num += 2 * std::exp(-0.7 * t) * g, den += g * g;
+  }
+  // The method stops when a step would lower the misfit by less than 1e-6
+  // of it: the misfit is met to that, a (quadratic about its minimum) to
+  // about sqrt(1e-6) of its spread.
+  const double a_best = num / den;
+  double best = 0;
+  for (int i = 0; i < 12; ++i)
+  {
+    const double t = 0.25 * i;
+    best += 0.5 * std::pow(2 * std::exp(-0.7 * t) - a_best * std::exp(-0.5 * t), 2);
+  }
+  std::printf("LM at a bound: a = %.8f (best %.8f), misfit %.10e (best %.10e)\n", held.x[0],
+              a_best, held.cost, best);
+  CHECK(held.status == "converged");
+  CHECK(held.cost >= best * (1 - 1e-12));
+  CHECK(held.cost <= best * (1 + 2e-6));
+  CHECK(held.x[0] == Approx(a_best).epsilon(1e-3));
+}
+
+TEST_CASE("Covariance from the SVD of an ill-conditioned Jacobian",
+          "[covariance]")
+{
+  // J = U Σ Vᵀ with known factors: singular values 1 and 1e-6 (cond(J) =
+  // 1e6, cond(JᵀJ) = 1e12), so (JᵀJ)^-1 = V Σ^-2 Vᵀ exactly. Forming JᵀJ
+  // loses about 12 of 16 digits; the SVD of J keeps about 10.
+  const double c = std::cos(0.6), s = std::sin(0.6);
+  Eigen::MatrixXd U(3, 2);
+  U << 1 / std::sqrt(3.0), 1 / std::sqrt(2.0), 1 / std::sqrt(3.0), -1 / std::sqrt(2.0),
+      1 / std::sqrt(3.0), 0;
+  Eigen::Matrix2d V;
+  V << c, -s, s, c;
+  const Eigen::Vector2d sigma(1, 1e-6);
+  const Eigen::MatrixXd J = U * sigma.asDiagonal() * V.transpose();
+  const Eigen::Matrix2d exact = V * sigma.array().pow(-2).matrix().asDiagonal() * V.transpose();
+  const calibration::NormalInverse ni = calibration::normal_inverse(J);
+  const Eigen::MatrixXd naive = (J.transpose() * J).ldlt().solve(Eigen::Matrix2d::Identity());
+  const double err_svd = (ni.inverse - exact).norm() / exact.norm();
+  const double err_naive = (naive - exact).norm() / exact.norm();
+  std::printf("covariance: relative error %.2e by the SVD of J, %.2e through JᵀJ; "
+              "condition %.3e\n", err_svd, err_naive, ni.condition);
+  CHECK(err_svd <= 1e-8);
+  CHECK_FALSE(ni.unbounded[0]);
+  CHECK_FALSE(ni.unbounded[1]);
+  CHECK(ni.condition > 1e11);
+  // A column that is a multiple of another: no information on the direction
+  // between them, both variances unbounded.
+  Eigen::MatrixXd K(3, 2);
+  K << 1, 2, 0.5, 1, 0.25, 0.5;
+  const calibration::NormalInverse nk = calibration::normal_inverse(K);
+  CHECK(nk.unbounded[0]);
+  CHECK(nk.unbounded[1]);
+}
+
+TEST_CASE("Error estimate: Richardson in the unknowns and in the regularisation "
+          "on synthetic results",
+          "[estimator]")
+{
+  // Q(N, m) = 1 + 0.5 N^-0.8 + 0.01 (m0/m): the mesh rate 0.8, the
+  // regularisation error 0.01 at m0 and 0.01/3 three times sharper.
+  auto Q = [](double N, double sharpen) { return 1 + 0.5 * std::pow(N, -0.8) + 0.01 / sharpen; };
+  const MeshValue coarse{Q(1000, 1), 1000}, own{Q(2500, 1), 2500}, fine{Q(6000, 1), 6000};
+  const ErrorEstimate e = estimate_error(own, fine, coarse, 0.65, Q(2500, 3), 3);
+  CHECK(e.rate_observed);
+  CHECK(e.rate == Approx(0.8).epsilon(1e-10));
+  CHECK(e.mesh_error == Approx(0.5 * std::pow(2500, -0.8)).epsilon(1e-8));
+  CHECK(e.regularization_error == Approx(0.01).epsilon(1e-10));
+  CHECK(e.error == Approx(Q(2500, 1) - 1).epsilon(1e-8));
+  // Values that are not monotone: the rate cannot be seen, the assumed one is used.
+  const MeshValue wiggle{own.value - 1e-3, 1000};
+  const ErrorEstimate a = estimate_error(own, fine, wiggle, 0.65, Q(2500, 3), 3);
+  CHECK_FALSE(a.rate_observed);
+  CHECK(a.rate == 0.65);
+  // Two meshes only: the assumed rate.
+  const ErrorEstimate b = estimate_error(own, fine, std::nullopt, 0.8, Q(2500, 3), 3);
+  CHECK_FALSE(b.rate_observed);
+  CHECK(b.mesh_error == Approx(0.5 * std::pow(2500, -0.8)).epsilon(1e-10));
 }

@@ -2,7 +2,7 @@
 // smooth, stiffened harmonic extension of its translation (forms/mesh_motion.py).
 #pragma once
 
-#include "../../meshing/PipeMeshes.h"
+#include "meshing/PipeMeshes.h"
 
 #include <array>
 #include <string>

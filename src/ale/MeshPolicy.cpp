@@ -1,4 +1,4 @@
-#include "MeshPolicy.h"
+#include "ale/MeshPolicy.h"
 
 #include <cmath>
 #include <sstream>

@@ -2,7 +2,7 @@
 // it: the frame of the run (ALE or a fixed mesh) and the remeshing triggers.
 #pragma once
 
-#include "MeshMotion.h"
+#include "ale/MeshMotion.h"
 
 #include <string>
 

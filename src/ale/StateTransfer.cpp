@@ -1,4 +1,4 @@
-#include "StateTransfer.h"
+#include "ale/StateTransfer.h"
 
 #include <algorithm>
 #include <cmath>
@@ -24,12 +24,20 @@ PointEvaluator::PointEvaluator(const dolfinx::mesh::Mesh& source,
                                std::span<const double> points)
     : _comm(source.comm()), _n(points.size() / 3)
 {
-  int size, rank;
+  const std::vector<double> boxes = rank_boxes(source);
+  const std::vector<std::int32_t> sent_index = send_points(points, boxes);
+  const std::vector<double> distance = locate(source);
+  choose(distance, sent_index);
+}
+
+/// Bounding boxes of every rank's part of the source mesh (every geometry
+/// node, so curved cells are covered): (x0, y0, x1, y1) per rank.
+std::vector<double> PointEvaluator::rank_boxes(const dolfinx::mesh::Mesh& source) const
+{
+  int size;
   MPI_Comm_size(_comm, &size);
-  MPI_Comm_rank(_comm, &rank);
   const int tdim = source.topology().dim();
   const std::int32_t num_cells = source.topology().index_map(tdim)->size_local();
-
   // Bounding box of this rank's part of the source mesh (every geometry
   // node, so curved cells are covered), padded so that points on a shared
   // boundary reach both sides.
@@ -50,12 +58,23 @@ PointEvaluator::PointEvaluator(const dolfinx::mesh::Mesh& source,
   }
   std::vector<double> boxes(4 * size);
   MPI_Allgather(box.data(), 4, MPI_DOUBLE, boxes.data(), 4, MPI_DOUBLE, _comm);
+  return boxes;
+}
+
+/// Each point to every rank whose box (padded, so that points on a shared
+/// boundary reach both sides) holds it, or to all ranks if none does;
+/// returns, per sent point, its index here.
+std::vector<std::int32_t> PointEvaluator::send_points(std::span<const double> points,
+                                                      const std::vector<double>& boxes)
+{
+  int size;
+  MPI_Comm_size(_comm, &size);
   double extent = 0;
   for (int r = 0; r < size; ++r)
     if (boxes[4 * r + 2] >= boxes[4 * r])
       extent = std::max({extent, boxes[4 * r + 2] - boxes[4 * r],
                          boxes[4 * r + 3] - boxes[4 * r + 1]});
-  const double pad = 1e-6 * extent;
+  const double pad = _pad = 1e-6 * extent;
 
   // Candidate ranks of each point (all ranks if no box holds it).
   std::vector<std::vector<std::int32_t>> to(size);
@@ -109,9 +128,17 @@ PointEvaluator::PointEvaluator(const dolfinx::mesh::Mesh& source,
     MPI_Alltoallv(send_points.data(), sc.data(), so.data(), MPI_DOUBLE,
                   _recv_points.data(), rc.data(), ro.data(), MPI_DOUBLE, _comm);
   }
+  return sent_index;
+}
 
-  // Locate the received points in this rank's cells; the closest cell (and
-  // its distance) for those no cell holds.
+/// The received points in this rank's cells; the closest cell (and its
+/// distance) for those no cell holds. Returns the distances (0: inside).
+std::vector<double> PointEvaluator::locate(const dolfinx::mesh::Mesh& source)
+{
+  int size;
+  MPI_Comm_size(_comm, &size);
+  const int tdim = source.topology().dim();
+  const std::int32_t num_cells = source.topology().index_map(tdim)->size_local();
   const std::size_t m = _recv_offsets[size];
   _cells.assign(m, -1);
   std::vector<double> distance(m, std::numeric_limits<double>::infinity());
@@ -119,7 +146,7 @@ PointEvaluator::PointEvaluator(const dolfinx::mesh::Mesh& source,
   {
     std::vector<std::int32_t> cells(num_cells);
     std::iota(cells.begin(), cells.end(), 0);
-    dolfinx::geometry::BoundingBoxTree tree(source, tdim, cells, pad);
+    dolfinx::geometry::BoundingBoxTree tree(source, tdim, cells, _pad);
     auto candidates = dolfinx::geometry::compute_collisions(tree, _recv_points);
     auto colliding = dolfinx::geometry::compute_colliding_cells(
         source, candidates, _recv_points);
@@ -153,7 +180,16 @@ PointEvaluator::PointEvaluator(const dolfinx::mesh::Mesh& source,
         }
     }
   }
+  return distance;
+}
 
+/// The nearest cell's answer for each point (exact hits first), ties to the
+/// lowest rank; counted and thrown on every rank.
+void PointEvaluator::choose(const std::vector<double>& distance,
+                            const std::vector<std::int32_t>& sent_index)
+{
+  int size;
+  MPI_Comm_size(_comm, &size);
   // Distances back to the asking ranks; each point takes the answer of the
   // nearest cell (exact hits first), ties to the lowest rank.
   std::vector<double> answer(_send_offsets[size]);

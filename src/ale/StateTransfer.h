@@ -3,7 +3,7 @@
 // the flow state carried across a regenerated mesh as Newton's initial guess.
 #pragma once
 
-#include "../common/dolfinx_fwd.h"
+#include "common/dolfinx_fwd.h"
 
 #include <array>
 #include <cstdint>
@@ -44,12 +44,18 @@ public:
   double max_distance() const { return _max_distance; }
 
 private:
+  std::vector<double> rank_boxes(const dolfinx::mesh::Mesh& source) const;
+  std::vector<std::int32_t> send_points(std::span<const double> points,
+                                        const std::vector<double>& boxes);
+  std::vector<double> locate(const dolfinx::mesh::Mesh& source);
+  void choose(const std::vector<double>& distance, const std::vector<std::int32_t>& sent_index);
   /// evaluate()'s fall-back when a pull-back fails: point by point.
   void evaluate_one_by_one(const dolfinx::fem::Function<double>& f,
                            std::span<double> values) const;
 
   MPI_Comm _comm;
   std::size_t _n;
+  double _pad = 0; ///< of the bounding boxes: 1e-6 of the largest rank's extent
   // Points received from each rank (in rank order) and their cells here.
   std::vector<int> _recv_counts, _recv_offsets, _send_counts, _send_offsets;
   std::vector<double> _recv_points;  // (m, 3)

@@ -8,6 +8,8 @@
 
 #include <mpi.h>
 
+#include "common/Log.h"
+
 namespace liquepipe::app
 {
 
@@ -16,7 +18,10 @@ struct CommonOptions
 {
   std::filesystem::path scene_file;
   std::optional<std::filesystem::path> out_dir; ///< default results/<scene name>
-  bool quiet = false;
+  /// --quiet: warnings and errors only; --verbose: also the solvers'
+  /// iteration traces (Newton, ALG2).
+  Verbosity verbosity = Verbosity::normal;
+  bool quiet() const { return verbosity == Verbosity::quiet; }
   bool plots = true; ///< --no-plots turns the matplotlib step off
   /// --force: mesh domains estimated above meshing::default_max_cells
   bool force = false;

@@ -1,25 +1,33 @@
-#include "commands.h"
+// liquepipe run: the coupled problem of a rigid pipe in re-consolidating
+// liquefied sand (PipeSoilInteraction: flow, consolidation, rheology, mesh,
+// pipe). read (scene/RunScene) → set up (or restart from a checkpoint) →
+// the time loop (pipe.csv, fields.xdmf, checkpoints, progress lines) →
+// --verify → summary.toml → report → plots.
+#include "app/commands.h"
+#include "common/Clock.h"
 
-#include "../io/Results.h"
-#include "../io/XdmfTimeSeries.h"
-#include "../io/RunScene.h"
-#include "../io/Scene.h"
-#include "../pipe/PipeSoilInteraction.h"
-
-#include "../io/StateArchive.h"
+#include "flow/Verification.h"
+#include "format/CsvTable.h"
+#include "format/Results.h"
+#include "format/StateArchive.h"
+#include "format/Summary.h"
+#include "format/XdmfTimeSeries.h"
+#include "pipe/PipeSoilInteraction.h"
+#include "pipe/PipeTable.h"
+#include "scene/RunScene.h"
+#include "scene/Scene.h"
 
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 
-#include <fmt/format.h>
-#include <toml++/toml.h>
-
 #include <dolfinx/fem/Function.h>
 #include <dolfinx/fem/FunctionSpace.h>
 #include <dolfinx/io/XDMFFile.h>
 #include <dolfinx/mesh/Mesh.h>
+#include <fmt/format.h>
+#include <toml++/toml.h>
 
 namespace liquepipe::app
 {
@@ -27,6 +35,47 @@ namespace liquepipe::app
 namespace
 {
 namespace fs = std::filesystem;
+
+/// The loop's own counters, checkpointed by name (loop.<name>) with the
+/// solver state so that a restarted run continues them.
+struct LoopCounters
+{
+  int steps = 0, rejected = 0, remeshes = 0, outputs = 0;
+  double t_flow = 0, t_output = 0, max_speed = 0, next_output = 0;
+  /// Drag statistics of a prescribed motion (NaN: nothing measured): the
+  /// force at the first step at full speed, the largest, and the largest
+  /// force jump at a remesh.
+  double F_start = std::nan(""), F_max = 0, max_jump = std::nan("");
+
+  void save(io::StateArchive& a) const
+  {
+    for (auto& [name, v] : named())
+      a.put("loop." + name, v);
+  }
+  void load(const io::StateArchive& a)
+  {
+    steps = int(a.scalar("loop.steps"));
+    rejected = int(a.scalar("loop.rejected"));
+    remeshes = int(a.scalar("loop.remeshes"));
+    outputs = int(a.scalar("loop.outputs"));
+    t_flow = a.scalar("loop.t_flow");
+    t_output = a.scalar("loop.t_output");
+    max_speed = a.scalar("loop.max_speed");
+    next_output = a.scalar("loop.next_output");
+    F_start = a.scalar("loop.F_start");
+    F_max = a.scalar("loop.F_max");
+    max_jump = a.scalar("loop.max_jump");
+  }
+
+private:
+  std::vector<std::pair<std::string, double>> named() const
+  {
+    return {{"steps", steps},         {"rejected", rejected},   {"remeshes", remeshes},
+            {"outputs", outputs},     {"t_flow", t_flow},       {"t_output", t_output},
+            {"max_speed", max_speed}, {"next_output", next_output}, {"F_start", F_start},
+            {"F_max", F_max},         {"max_jump", max_jump}};
+  }
+};
 
 /// What `run --restart DIR` continues from: the checkpoint of the run in DIR.
 struct RestartPoint
@@ -60,11 +109,12 @@ std::string read_file(const fs::path& file)
   return s.str();
 }
 
-RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& scene,
-                          const std::string& pipe_header, bool xdmf)
+/// checkpoint.toml of DIR: it must exist, be the same scene (but the end
+/// time) and the same number of ranks.
+void check_restart_scene(MPI_Comm comm, const fs::path& dir, const io::Scene& scene,
+                         RestartPoint& r)
 {
-  int rank, ranks;
-  MPI_Comm_rank(comm, &rank);
+  int ranks;
   MPI_Comm_size(comm, &ranks);
   const fs::path meta = dir / "checkpoint.toml";
   if (!fs::exists(meta))
@@ -74,7 +124,6 @@ RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& s
           "interrupted (SIGINT/SIGTERM), unless output.checkpoints = false; a "
           "killed run (SIGKILL) leaves its partial results in "
         + (dir / ".incomplete").string() + " without one");
-  RestartPoint r;
   toml::table t;
   try
   {
@@ -82,17 +131,16 @@ RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& s
   }
   catch (const toml::parse_error& e)
   {
-    throw std::runtime_error(meta.string() + " is not valid TOML: "
-                             + std::string(e.description()));
+    throw std::runtime_error(meta.string() + " is not valid TOML: " + std::string(e.description()));
   }
   r.time = t["time"].value_or(-1.0);
   r.steps = t["steps"].value_or(-1);
-  const int written_ranks = t["ranks"].value_or(0);
-  if (written_ranks != ranks)
+  const int written = t["ranks"].value_or(0);
+  if (written != ranks)
     throw std::runtime_error(fmt::format(
         "--restart {}: the checkpoint was written by {} MPI rank(s), this run has {}: "
         "restart with mpirun -np {} (the mesh partition must be the same)",
-        dir.string(), written_ranks, ranks, written_ranks));
+        dir.string(), written, ranks, written));
   const auto old_scene = comparable_lines(read_file(dir / "scene.toml"));
   const auto new_scene = comparable_lines(scene.resolved_text());
   if (old_scene != new_scene)
@@ -106,20 +154,22 @@ RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& s
         dir.string(), scene.file(), k < old_scene.size() ? old_scene[k] : "",
         k < new_scene.size() ? new_scene[k] : "", (dir / "scene.toml").string()));
   }
-  r.state = io::StateArchive::load(dir / fmt::format("checkpoint.rank{}.bin", rank));
-  if (r.state.scalar("run.time") != r.time)
-    throw std::runtime_error("--restart " + dir.string() + ": " + meta.string()
-                             + " and the checkpoint files are of different times "
-                               "(a run killed while writing them?)");
-  // pipe.csv on rank 0; a problem is reported on every rank (all must stop).
+}
+
+/// pipe.csv of DIR up to the checkpoint (rank 0; a problem is reported on
+/// every rank, all must stop).
+void read_restart_rows(MPI_Comm comm, const fs::path& dir, const std::string& header,
+                       RestartPoint& r)
+{
+  int rank;
+  MPI_Comm_rank(comm, &rank);
   std::string problem;
   if (rank == 0)
   {
     std::ifstream in(dir / "pipe.csv");
     std::string line;
-    if (!in or !std::getline(in, line) or line != pipe_header)
+    if (!in or !std::getline(in, line) or line != header)
       problem = "--restart " + dir.string() + ": pipe.csv is missing or has other columns";
-    // (Its times have 12 significant digits.)
     while (problem.empty() and std::getline(in, line))
     {
       const double t_row = std::strtod(line.c_str(), nullptr);
@@ -128,9 +178,9 @@ RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& s
       r.pipe_rows.push_back(line);
     }
     if (problem.empty() and int(r.pipe_rows.size()) != r.steps)
-      problem = fmt::format(
-          "--restart {}: pipe.csv has {} steps up to t = {:.9g} s, the checkpoint {}",
-          dir.string(), r.pipe_rows.size(), r.time, r.steps);
+      problem = fmt::format("--restart {}: pipe.csv has {} steps up to t = {:.9g} s, the "
+                            "checkpoint {}",
+                            dir.string(), r.pipe_rows.size(), r.time, r.steps);
   }
   int n = int(problem.size());
   MPI_Bcast(&n, 1, MPI_INT, 0, comm);
@@ -140,6 +190,23 @@ RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& s
     MPI_Bcast(problem.data(), n, MPI_CHAR, 0, comm);
     throw std::runtime_error(problem);
   }
+}
+
+RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& scene, bool xdmf)
+{
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  RestartPoint r;
+  check_restart_scene(comm, dir, scene, r);
+  r.state = io::StateArchive::load(dir / fmt::format("checkpoint.rank{}.bin", rank));
+  if (r.state.scalar("run.time") != r.time)
+    throw std::runtime_error("--restart " + dir.string() + ": " + (dir / "checkpoint.toml").string()
+                             + " and the checkpoint files are of different times "
+                               "(a run killed while writing them?)");
+  std::string header;
+  for (auto& c : pipe_table_columns())
+    header += (header.empty() ? "" : ",") + c;
+  read_restart_rows(comm, dir, header, r);
   if (xdmf and fs::exists(dir / "fields.xdmf") and fs::exists(dir / "fields.h5"))
   {
     int part = 1;
@@ -150,505 +217,506 @@ RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& s
   }
   return r;
 }
-} // namespace
 
-int run(MPI_Comm comm, const CommonOptions& options)
+/// A run in progress.
+class RunCommand
 {
-  using clock = std::chrono::steady_clock;
-  const auto t_start = clock::now();
-  auto log = io::logger();
-  auto seconds_since = [](clock::time_point t)
-  { return std::chrono::duration<double>(clock::now() - t).count(); };
+public:
+  RunCommand(MPI_Comm comm, const CommonOptions& options);
+  void announce() const;
+  void set_up();
+  void open_results();
+  void loop();
+  void verify();
+  void write_summary();
+  int report();
 
-  // SIGINT/SIGTERM from here on stop the run after the step in progress
-  // (meshing included), with the steps done committed; a second one ends it.
-  io::catch_interrupts();
+private:
+  MPI_Comm _comm;
+  const CommonOptions& _options;
+  int _rank = 0, _ranks = 1;
+  io::Scene _scene;
+  std::string _name;
+  io::RunSpec _spec;
+  fs::path _dir;
+  std::optional<RestartPoint> _restart;
+  std::unique_ptr<PipeSoilInteraction> _sim;
+  std::unique_ptr<io::ResultsDirectory> _results;
+  std::unique_ptr<io::CsvTable> _table;
+  std::unique_ptr<dolfinx::io::XDMFFile> _file;
+  std::string _mesh_name;
+  LoopCounters _c;
+  StepRecord _last;
+  double _checkpoint_time = -1;
+  std::int64_t _unknowns = 0;
+  int _interrupted = 0, _code = 0;
+  std::string _failure;
+  Clock::time_point _start = Clock::now();
+
+  bool dragging() const { return _sim->pipe().motion().prescribed_motion(); }
+  std::string iteration_kind() const
+  {
+    return _spec.flow.method == FlowMethod::augmented_lagrangian ? "ALG2" : "Newton";
+  }
+  void record(const StepRecord& rec);
+  void write_fields(double t);
+  void write_checkpoint();
+  void progress(const StepRecord& rec, Clock::time_point t_loop, Clock::time_point& last);
+  double rerun(const io::RunSpec& s, const std::string& label, std::int64_t& unknowns) const;
+};
+
+RunCommand::RunCommand(MPI_Comm comm, const CommonOptions& options)
+    : _comm(comm), _options(options), _scene(io::Scene::from_file(options.scene_file))
+{
+  MPI_Comm_rank(comm, &_rank);
+  MPI_Comm_size(comm, &_ranks);
   // Read and validate everything before meshing or touching the results.
-  io::Scene scene = io::Scene::from_file(options.scene_file);
-  const std::string name = io::read_scene_name(scene);
-  io::RunSpec spec = io::read_run(scene);
-  scene.check_no_unknown_keys();
+  _name = io::read_scene_name(_scene);
+  _spec = io::read_run(_scene);
+  _scene.check_no_unknown_keys();
   if (options.restart_dir and options.out_dir
       and fs::weakly_canonical(*options.out_dir) != fs::weakly_canonical(*options.restart_dir))
     throw std::runtime_error("--restart " + options.restart_dir->string()
                              + " continues the run in that folder: leave out --out ("
                              + options.out_dir->string() + ")");
-  const std::filesystem::path dir
-      = options.restart_dir ? *options.restart_dir
-        : options.out_dir   ? *options.out_dir
-                            : std::filesystem::path("results") / name;
-  const std::vector<std::string> pipe_columns
-      = {"t", "w_x", "w_y", "v_x", "v_y", "F_fluid_x", "F_fluid_y", "F_struct_x",
-         "F_struct_y", "p_eff_pipe", "tau_y_pipe", "eta_pipe", "newton_iterations",
-         "dt", "coupling_iterations", "rejected", "remeshed", "mesh_quality",
-         "error_estimate", "arrested", "wall_time", "F_drag", "remesh_reason",
-         "remesh_jump", "u_e_pipe_top", "mesh", "travel"};
-  std::optional<RestartPoint> restart;
+  _dir = options.restart_dir ? *options.restart_dir
+         : options.out_dir   ? *options.out_dir
+                             : fs::path("results") / _name;
   if (options.restart_dir)
+    _restart = read_restart(comm, _dir, _scene, _spec.output.xdmf);
+}
+
+void RunCommand::announce() const
+{
+  auto log = logger();
+  log->info("liquepipe run: scene '{}' from {}", _name, _options.scene_file.string());
+  log->info("{}", _spec.flow.describe());
+  log->info("{}", _spec.pipe.describe());
+  log->info("{}", _spec.rheology.describe());
+  if (_spec.consolidation)
+    log->info("{}", _spec.consolidation->describe());
+  log->info("{}", _spec.interaction.describe());
+}
+
+void RunCommand::set_up()
+{
+  auto log = logger();
+  const auto t0 = Clock::now();
+  _sim = std::make_unique<PipeSoilInteraction>(_comm, _spec.tank, _spec.flow, _spec.rheology,
+                                               _spec.pipe, _spec.consolidation, _spec.motion,
+                                               _spec.interaction);
+  _unknowns = _sim->flow().num_dofs();
+  log->info("{} mesh: D = {} m, pipe centre at {:.4f} m, {} unknowns (P2/P1) on {} MPI "
+            "rank(s); set up in {:.2f} s",
+            _spec.tank.half ? "half-tank" : "tank", _spec.tank.pipe_diameter,
+            _sim->pipe_centre()[1], _unknowns, _ranks, seconds_since(t0));
+  const auto w_eq = _sim->no_soil_equilibrium();
+  if (_sim->pipe().motion().any_free())
+    log->info("net upward force without soil strength: buoyancy {:.2f} - weight {:.2f} = "
+              "{:.2f} N/m; K = {:.1f} N/m2 -> no-soil equilibrium w = {:.2f} mm",
+              _sim->buoyancy()[1], -_spec.pipe.weight()[1],
+              _sim->buoyancy()[1] + _spec.pipe.weight()[1],
+              _spec.pipe.structural_stiffness(), 1e3 * w_eq[1]);
+  const auto e = _sim->drag_direction();
+  if (dragging())
+    log->info("drag force F_drag = -(F_fluid - buoyancy) . ({:.3g}, {:.3g}) per unit length "
+              "[N/m]; pipe element size {:.3g} mm",
+              e[0], e[1], 1e3 * _sim->pipe_element_size());
+  if (_restart)
   {
-    std::string header;
-    for (auto& c : pipe_columns)
-      header += (header.empty() ? "" : ",") + c;
-    restart = read_restart(comm, dir, scene, header, spec.output.xdmf);
+    _sim->load_state(_restart->state);
+    _c.load(_restart->state);
+    const auto& l = _restart->state.array("loop.last", 6);
+    _last.t = l[0];
+    _last.w = {l[1], l[2]};
+    _last.v = {l[3], l[4]};
+    _last.F_drag = l[5];
+    log->info("restart: continuing from t = {:.6g} s (step {}, mesh {} generated at x = "
+              "{:.4f} m) of the run in {}",
+              _sim->time(), _sim->steps(), _sim->meshes(), _sim->pipe_centre()[0], _dir.string());
   }
-  int rank;
-  MPI_Comm_rank(comm, &rank);
+}
 
-  log->info("liquepipe run: scene '{}' from {}", name, options.scene_file.string());
-  log->info("{}", spec.flow.describe());
-  // Progress lines count the flow method's iterations.
-  const std::string iteration_kind
-      = spec.flow.method == FlowMethod::augmented_lagrangian ? "ALG2" : "Newton";
-  log->info("{}", spec.pipe.describe());
-  log->info("{}", spec.rheology.describe());
-  if (spec.consolidation)
-    log->info("{}", spec.consolidation->describe());
-  log->info("{}", spec.interaction.describe());
-
-  const auto t_setup = clock::now();
-  PipeSoilInteraction sim(comm, spec.tank, spec.flow, spec.rheology, spec.pipe,
-                          spec.consolidation, spec.motion, spec.interaction);
-  const auto w_eq = sim.no_soil_equilibrium();
-  const double K = spec.pipe.structural_stiffness();
-  int ranks;
-  MPI_Comm_size(comm, &ranks);
-  log->info("{} mesh: D = {} m, pipe centre at {:.4f} m, {} unknowns (P2/P1) on "
-            "{} MPI rank(s); set up in {:.2f} s",
-            spec.tank.half ? "half-tank" : "tank", spec.tank.pipe_diameter,
-            sim.pipe_centre()[1], sim.flow().num_dofs(), ranks,
-            seconds_since(t_setup));
-  const PipeMotionParameters& motion = sim.pipe().motion();
-  // Dragging-style output (force along the motion) when the motion is
-  // prescribed; flotation-style (vertical displacement) otherwise.
-  const bool dragging = motion.prescribed_motion();
-  const auto e = sim.drag_direction();
-  if (motion.any_free())
-    log->info("net upward force without soil strength: buoyancy {:.2f} - weight "
-              "{:.2f} = {:.2f} N/m; K = {:.1f} N/m2 -> no-soil equilibrium "
-              "w = {:.2f} mm",
-              sim.buoyancy()[1], -spec.pipe.weight()[1],
-              sim.buoyancy()[1] + spec.pipe.weight()[1], K, 1e3 * w_eq[1]);
-  if (dragging)
-    log->info("drag force F_drag = -(F_fluid - buoyancy) . ({:.3g}, {:.3g}) per "
-              "unit length [N/m]; pipe element size {:.3g} mm",
-              e[0], e[1], 1e3 * sim.pipe_element_size());
-
-  const std::int64_t unknowns = sim.flow().num_dofs();
-  if (restart)
+void RunCommand::open_results()
+{
+  _results = std::make_unique<io::ResultsDirectory>(_comm, _dir);
+  io::write_text(_comm, _results->staged("scene.toml"), _scene.resolved_text());
+  _table = std::make_unique<io::CsvTable>(_comm, _results->staged("pipe.csv"),
+                                          pipe_table_columns());
+  if (_restart)
   {
-    sim.load_state(restart->state);
-    log->info("restart: continuing from t = {:.6g} s (step {}, mesh {} generated at "
-              "x = {:.4f} m) of the run in {}",
-              sim.time(), sim.steps(), sim.meshes(), sim.pipe_centre()[0], dir.string());
-  }
-  io::ResultsDirectory results(comm, dir);
-  io::write_text(comm, results.staged("scene.toml"), scene.resolved_text());
-  io::CsvWriter table(comm, results.staged("pipe.csv"), pipe_columns);
-  if (restart)
-  {
-    for (auto& row : restart->pipe_rows)
-      table.raw_line(row);
+    for (auto& row : _restart->pipe_rows)
+      _table->write_line(row);
     // The earlier fields stay where they are, under a new name: a link (no
     // copy) in the staging folder, so the earlier file is never touched.
-    if (restart->fields and rank == 0)
+    if (_restart->fields and _rank == 0)
     {
       std::error_code ec;
-      fs::create_hard_link(dir / "fields.h5", results.staged(restart->fields->h5_to), ec);
+      fs::create_hard_link(_dir / "fields.h5", _results->staged(_restart->fields->h5_to), ec);
       if (ec)
-        fs::copy_file(dir / "fields.h5", results.staged(restart->fields->h5_to));
+        fs::copy_file(_dir / "fields.h5", _results->staged(_restart->fields->h5_to));
     }
   }
-  std::unique_ptr<dolfinx::io::XDMFFile> file;
-  if (spec.output.xdmf)
-    file = std::make_unique<dolfinx::io::XDMFFile>(
-        comm, results.staged("fields.xdmf"), "w");
-  int outputs = 0;
-  double next_output = 0;
-  std::string mesh_name;
-  auto write_fields = [&](double t)
-  {
-    if (!file)
-      return;
-    // A moving (or regenerated) mesh: a new mesh grid per output time, each
-    // function attached to it (see ../shared notes; ParaView plays it with
-    // the right geometry at every time). A mesh that has not changed since
-    // the last output (fixed mesh) is written once.
-    sim.prepare_output();
-    auto mesh = sim.flow().mesh();
-    if (sim.mesh_changed() or mesh_name.empty())
-    {
-      mesh_name = "mesh_" + std::to_string(outputs++);
-      mesh->name = mesh_name;
-      file->write_mesh(*mesh);
-    }
-    const std::string xpath = "/Xdmf/Domain/Grid[@Name='" + mesh_name + "']";
-    const auto fields = sim.flow().output_fields();
-    for (auto& f : fields)
-      file->write_function(*f, t, xpath);
-    dolfinx::fem::Function<double> p(fields[1]->function_space()); // P2, as the geometry
-    p.interpolate(*sim.p_eff_field());
-    p.name = "p_eff";
-    file->write_function(p, t, xpath);
-  };
+  if (_spec.output.xdmf)
+    _file = std::make_unique<dolfinx::io::XDMFFile>(_comm, _results->staged("fields.xdmf"), "w");
+}
 
-  double t_flow = 0, t_output = 0;
-  double max_speed = 0;
-  int steps = 0, rejected = 0, remeshes = 0;
-  // Drag force statistics of a prescribed motion: at the first step at full
-  // speed, at the end, the largest; the largest force jump at a remesh.
-  const double full_speed = motion.max_prescribed_speed(0, spec.interaction.end_time);
-  // (NaN when nothing was measured.)
-  double F_start = std::nan(""), F_max = 0, max_jump = std::nan("");
-  StepRecord rec;
-  if (restart)
+/// A moving (or regenerated) mesh: a new mesh grid per output time, each
+/// function attached to it (ParaView plays it with the right geometry at
+/// every time); a mesh that has not changed since the last output is
+/// written once.
+void RunCommand::write_fields(double t)
+{
+  if (!_file)
+    return;
+  _sim->prepare_output();
+  auto mesh = _sim->flow().mesh();
+  if (_sim->mesh_changed() or _mesh_name.empty())
   {
-    const auto& c = restart->state.array("loop.counters", 11);
-    steps = int(c[0]);
-    rejected = int(c[1]);
-    remeshes = int(c[2]);
-    t_flow = c[3];
-    t_output = c[4];
-    max_speed = c[5];
-    F_start = c[6];
-    F_max = c[7];
-    max_jump = c[8];
-    next_output = c[9];
-    outputs = int(c[10]);
-    const auto& l = restart->state.array("loop.last", 6);
-    rec.t = l[0];
-    rec.w = {l[1], l[2]};
-    rec.v = {l[3], l[4]};
-    rec.F_drag = l[5];
+    _mesh_name = "mesh_" + std::to_string(_c.outputs++);
+    mesh->name = _mesh_name;
+    _file->write_mesh(*mesh);
   }
-  // A checkpoint: the state of every rank, then checkpoint.toml (rank 0),
-  // whose time names the state (a restart checks both agree).
-  double checkpoint_time = -1;
-  auto write_checkpoint = [&]()
+  const std::string xpath = "/Xdmf/Domain/Grid[@Name='" + _mesh_name + "']";
+  const auto fields = _sim->flow().output_fields();
+  for (auto& f : fields)
+    _file->write_function(*f, t, xpath);
+  dolfinx::fem::Function<double> p(fields[1]->function_space()); // P2, as the geometry
+  p.interpolate(*_sim->p_eff_field());
+  p.name = "p_eff";
+  _file->write_function(p, t, xpath);
+}
+
+/// The state of every rank, then checkpoint.toml (rank 0), whose time names
+/// the state (a restart checks both agree).
+void RunCommand::write_checkpoint()
+{
+  if (!_spec.output.checkpoints or _sim->time() == _checkpoint_time)
+    return;
+  io::StateArchive a;
+  _sim->save_state(a);
+  a.put("run.time", _sim->time());
+  _c.save(a);
+  a.put("loop.last", std::vector<double>{_last.t, _last.w[0], _last.w[1], _last.v[0],
+                                         _last.v[1], _last.F_drag});
+  a.save(_results->staged(fmt::format("checkpoint.rank{}.bin", _rank)));
+  MPI_Barrier(_comm);
+  io::write_text(_comm, _results->staged("checkpoint.toml.tmp"),
+                 fmt::format("# liquepipe run checkpoint: continue with\n"
+                             "#   liquepipe run scene.toml --restart DIR\n"
+                             "time = {:.17g}\nsteps = {}\nranks = {}\n",
+                             _sim->time(), _c.steps, _ranks));
+  if (_rank == 0)
+    fs::rename(_results->staged("checkpoint.toml.tmp"), _results->staged("checkpoint.toml"));
+  _checkpoint_time = _sim->time();
+}
+
+/// A completed step: its row, the drag statistics, the outputs due.
+void RunCommand::record(const StepRecord& rec)
+{
+  _last = rec;
+  ++_c.steps;
+  _c.rejected += rec.rejected;
+  _c.remeshes += rec.remeshed;
+  _c.t_flow += rec.wall_time;
+  _c.max_speed = std::max(_c.max_speed, std::hypot(rec.v[0], rec.v[1]));
+  const auto t0 = Clock::now();
+  _table->write(pipe_table_row(*_table, rec));
+  if (dragging())
   {
-    if (!spec.output.checkpoints or sim.time() == checkpoint_time)
-      return;
-    io::StateArchive a;
-    sim.save_state(a);
-    a.put("run.time", sim.time());
-    a.put("loop.counters",
-          std::vector<double>{double(steps), double(rejected), double(remeshes), t_flow,
-                              t_output, max_speed, F_start, F_max, max_jump,
-                              next_output, double(outputs)});
-    a.put("loop.last", std::vector<double>{rec.t, rec.w[0], rec.w[1], rec.v[0],
-                                           rec.v[1], rec.F_drag});
-    a.save(results.staged(fmt::format("checkpoint.rank{}.bin", rank)));
-    MPI_Barrier(comm);
-    io::write_text(comm, results.staged("checkpoint.toml.tmp"),
-                   fmt::format("# liquepipe run checkpoint: continue with\n"
-                               "#   liquepipe run scene.toml --restart DIR\n"
-                               "time = {:.17g}\nsteps = {}\nranks = {}\n",
-                               sim.time(), steps, ranks));
-    if (rank == 0)
-      fs::rename(results.staged("checkpoint.toml.tmp"), results.staged("checkpoint.toml"));
-    checkpoint_time = sim.time();
-  };
-  int interrupted = 0;
-  auto last_progress = clock::now();
-  const auto t_loop = clock::now();
-  std::string failure;
-  int code = 0;
+    const auto v = _sim->pipe().motion().prescribed_velocity(rec.t);
+    const double full = _sim->pipe().motion().max_prescribed_speed(0, _spec.interaction.end_time);
+    if (std::isnan(_c.F_start) and std::hypot(v[0], v[1]) >= full * (1 - 1e-9))
+      _c.F_start = rec.F_drag;
+    _c.F_max = std::max(_c.F_max, rec.F_drag);
+  }
+  if (std::isfinite(rec.remesh_jump))
+    _c.max_jump = std::isnan(_c.max_jump) ? rec.remesh_jump : std::max(_c.max_jump, rec.remesh_jump);
+  if (rec.t >= _c.next_output - 1e-12 or _sim->finished())
+  {
+    write_fields(rec.t);
+    while (_c.next_output <= rec.t + 1e-12)
+      _c.next_output += _spec.output.interval;
+    _c.t_output += seconds_since(t0);
+    write_checkpoint();
+  }
+  else
+    _c.t_output += seconds_since(t0);
+  if (rec.remeshed)
+    logger()->info("t = {:.4g} s: mesh {} generated around the pipe at x = {:.4f} m ({}){}",
+                   rec.t, _sim->meshes(), _sim->pipe_centre()[0], to_string(rec.remesh_reason),
+                   std::isfinite(rec.remesh_jump)
+                       ? fmt::format("; force jump {:.2e} of the hydrodynamic force",
+                                     rec.remesh_jump)
+                       : "");
+}
+
+void RunCommand::progress(const StepRecord& rec, Clock::time_point t_loop,
+                          Clock::time_point& last)
+{
+  if (!(seconds_since(last) >= _spec.output.progress_interval or _sim->finished()))
+    return;
+  last = Clock::now();
+  const double elapsed = seconds_since(t_loop);
+  // Steps grow as the pipe slows down, so a rate-based estimate is
+  // pessimistic early on: show it once 5 % of the time is done.
+  const double done = rec.t / _spec.interaction.end_time;
+  const std::string eta = _sim->finished() ? "0 s"
+                          : done < 0.05    ? "?"
+                                           : fmt::format("{:.0f} s", elapsed / done * (1 - done));
+  const auto e = _sim->drag_direction();
+  if (dragging())
+    logger()->info("t = {:7.3f} s ({:3.0f} %)  x = {:8.2f} mm  v = {:7.3f} mm/s  F_drag = "
+                   "{:9.4g} N/m  step {:.3g} s  {} {:2d}  mesh {}  steps {}  ETA {}",
+                   rec.t, 100 * done, 1e3 * (rec.w[0] * e[0] + rec.w[1] * e[1]),
+                   1e3 * (rec.v[0] * e[0] + rec.v[1] * e[1]), rec.F_drag, rec.dt,
+                   iteration_kind(), rec.newton_iterations, rec.mesh, _c.steps, eta);
+  else
+    logger()->info("t = {:7.3f} s ({:3.0f} %)  w = {:8.3f} mm  v = {:9.3e} m/s  step {:.3g} s  "
+                   "{} {:2d}  steps {}  ETA {}{}",
+                   rec.t, 100 * done, 1e3 * rec.w[1], rec.v[1], rec.dt, iteration_kind(),
+                   rec.newton_iterations, _c.steps, eta, rec.arrested ? "  (arrested)" : "");
+}
+
+/// The time loop. SIGINT/SIGTERM stop it after the step in progress; a
+/// failed step ends it; either way the steps done are kept.
+void RunCommand::loop()
+{
+  auto last = Clock::now();
+  const auto t_loop = Clock::now();
   try
   {
-    while (!sim.finished())
+    while (!_sim->finished())
     {
-      if ((interrupted = io::stop_requested(comm)))
+      if ((_interrupted = io::stop_requested(_comm)))
         break;
-      // Into a fresh record first: `rec` must keep the last completed step
-      // if this one throws (GCC may build a returned aggregate in place).
-      const StepRecord completed = sim.step();
-      rec = completed;
-      ++steps;
-      rejected += rec.rejected;
-      remeshes += rec.remeshed;
-      t_flow += rec.wall_time;
-      max_speed = std::max(max_speed, std::hypot(rec.v[0], rec.v[1]));
-      const auto t_out0 = clock::now();
-      table.row({rec.t, rec.w[0], rec.w[1], rec.v[0], rec.v[1], rec.F_fluid[0],
-                 rec.F_fluid[1], rec.F_struct[0], rec.F_struct[1], rec.p_eff_pipe,
-                 rec.tau_y_pipe, rec.eta_pipe, double(rec.newton_iterations), rec.dt,
-                 double(rec.coupling_iterations), double(rec.rejected),
-                 double(rec.remeshed), rec.mesh_quality, rec.error_estimate,
-                 double(rec.arrested), rec.wall_time, rec.F_drag,
-                 double(int(rec.remesh_reason)), rec.remesh_jump, rec.u_e_pipe_top,
-                 double(rec.mesh), rec.travel});
-      if (dragging)
-      {
-        const auto v = motion.prescribed_velocity(rec.t);
-        if (std::isnan(F_start) and std::hypot(v[0], v[1]) >= full_speed * (1 - 1e-9))
-          F_start = rec.F_drag;
-        F_max = std::max(F_max, rec.F_drag);
-      }
-      if (std::isfinite(rec.remesh_jump))
-        max_jump = std::isnan(max_jump) ? rec.remesh_jump
-                                        : std::max(max_jump, rec.remesh_jump);
-      if (rec.t >= next_output - 1e-12 or sim.finished())
-      {
-        write_fields(rec.t);
-        while (next_output <= rec.t + 1e-12)
-          next_output += spec.output.interval;
-        t_output += seconds_since(t_out0);
-        write_checkpoint();
-      }
-      else
-        t_output += seconds_since(t_out0);
-      if (rec.remeshed)
-        log->info("t = {:.4g} s: mesh {} generated around the pipe at x = {:.4f} m "
-                  "({}){}",
-                  rec.t, sim.meshes(), sim.pipe_centre()[0],
-                  to_string(rec.remesh_reason),
-                  std::isfinite(rec.remesh_jump)
-                      ? fmt::format("; force jump {:.2e} of the hydrodynamic force",
-                                    rec.remesh_jump)
-                      : "");
-      if (seconds_since(last_progress) >= spec.output.progress_interval
-          or sim.finished())
-      {
-        last_progress = clock::now();
-        const double elapsed = seconds_since(t_loop);
-        // Steps grow as the pipe slows down, so a rate-based estimate is
-        // pessimistic early on: show it once 5 % of the time is done.
-        const double done = rec.t / spec.interaction.end_time;
-        const std::string eta
-            = sim.finished() ? "0 s"
-              : done < 0.05  ? "?"
-                             : fmt::format("{:.0f} s", elapsed / done * (1 - done));
-        if (dragging)
-          log->info("t = {:7.3f} s ({:3.0f} %)  x = {:8.2f} mm  v = {:7.3f} mm/s  "
-                    "F_drag = {:9.4g} N/m  step {:.3g} s  {} {:2d}  mesh {}  "
-                    "steps {}  ETA {}",
-                    rec.t, 100 * done, 1e3 * (rec.w[0] * e[0] + rec.w[1] * e[1]),
-                    1e3 * (rec.v[0] * e[0] + rec.v[1] * e[1]), rec.F_drag, rec.dt,
-                    iteration_kind, rec.newton_iterations, rec.mesh, steps, eta);
-        else
-          log->info("t = {:7.3f} s ({:3.0f} %)  w = {:8.3f} mm  v = {:9.3e} m/s  "
-                    "step {:.3g} s  {} {:2d}  steps {}  ETA {}{}",
-                    rec.t, 100 * done, 1e3 * rec.w[1], rec.v[1], rec.dt,
-                    iteration_kind, rec.newton_iterations, steps, eta,
-                    rec.arrested ? "  (arrested)" : "");
-      }
+      // Into a fresh record first: `_last` must keep the last completed
+      // step if this one throws.
+      const StepRecord rec = _sim->step();
+      record(rec);
+      progress(rec, t_loop, last);
       io::work_unit_done(); // --stop-after-steps
     }
   }
   catch (const StepFailure& e)
   {
-    failure = e.what();
-    code = dynamic_cast<const CouplingDivergence*>(&e) ? 3 : 2;
+    _failure = e.what();
+    _code = dynamic_cast<const CouplingDivergence*>(&e) ? 3 : 2;
   }
   catch (const std::exception& e)
   {
     // E.g. a regenerated mesh that gmsh cannot build (the pipe reached the
     // surface): still a failed run whose steps so far are kept.
-    failure = e.what();
-    code = 2;
+    _failure = e.what();
+    _code = 2;
   }
-  if (!interrupted and failure.empty())
-    interrupted = io::stop_requested(comm);
-  if (interrupted)
+  if (!_interrupted and _failure.empty())
+    _interrupted = io::stop_requested(_comm);
+  if (_interrupted)
     write_checkpoint();
-  if (file)
+  if (_file)
   {
-    file->close();
-    io::merge_xdmf_time_series(comm, results.staged("fields.xdmf"),
-                               restart and restart->fields ? &*restart->fields : nullptr);
+    _file->close();
+    io::merge_xdmf_time_series(_comm, _results->staged("fields.xdmf"),
+                               _restart and _restart->fields ? &*_restart->fields : nullptr);
   }
+}
 
-  // --verify: the same scene on a finer mesh and with a sharper
-  // regularisation; the estimated error of the result (w at the end, or the
-  // final drag force) goes to verify.csv and the log. A failed rerun is
-  // reported, never costs the results of the run itself.
-  if (options.verify and failure.empty() and !interrupted)
-  {
-    const auto t_verify = clock::now();
-    const double Q = dragging ? rec.F_drag : sim.pipe().displacement()[1];
-    const char* what = dragging ? "final drag force [N/m]" : "final displacement w [m]";
-    auto rerun = [&](io::RunSpec s, const std::string& label, std::int64_t& n)
-    {
-      const auto t0 = clock::now();
-      PipeSoilInteraction v(comm, s.tank, s.flow, s.rheology, s.pipe, s.consolidation,
-                            s.motion, s.interaction);
-      n = v.flow().num_dofs();
-      StepRecord last;
-      while (!v.finished())
-        last = v.step();
-      const double q = dragging ? last.F_drag : v.pipe().displacement()[1];
-      log->info("verify: {}: {} unknowns, {} = {:.6g} ({:.1f} s)", label, n, what, q,
-                seconds_since(t0));
-      return q;
-    };
-    try
-    {
-      io::RunSpec finer = spec;
-      finer.tank.pipe_segments
-          = std::max(8, 4 * int(std::lround(spec.tank.pipe_segments * std::sqrt(2.0) / 4)));
-      finer.tank.far_size /= std::sqrt(2.0);
-      io::RunSpec sharper = spec;
-      const bool pap = spec.flow.regularization == Regularization::papanastasiou;
-      sharper.flow.regularization_parameter
-          = pap ? 3 * spec.flow.regularization_parameter
-                : spec.flow.regularization_parameter / 3;
-      std::int64_t n_finer = 0, n_sharper = 0;
-      const double Q_finer = rerun(finer, fmt::format("mesh with {} pipe edges",
-                                                      finer.tank.pipe_segments),
-                                   n_finer);
-      const double Q_sharper = rerun(sharper, fmt::format("regularisation {:.4g}",
-                                                          sharper.flow.regularization_parameter),
-                                     n_sharper);
-      // Two meshes only: an assumed first-order rate in the unknowns (the
-      // refined mesh has about twice as many), error = 2 (Q - Q_finer);
-      // regularisation error ~ 1/m: (Q - Q_sharper)/(1 - 1/3).
-      const double ratio = double(n_finer) / double(unknowns);
-      const double mesh_error = (Q - Q_finer) / (1 - 1 / ratio);
-      const double regularization_error = (Q - Q_sharper) / (1 - 1.0 / 3);
-      const double error = mesh_error + regularization_error;
-      const double rel = std::abs(error) / std::max(std::abs(Q), 1e-300);
-      const bool ok = rel <= options.verify_tolerance;
-      io::CsvWriter table(comm, results.staged("verify.csv"),
-                          {"value", "unknowns", "value_finer", "unknowns_finer",
-                           "value_sharper", "regularization_sharper", "mesh_error",
-                           "regularization_error", "error_estimate",
-                           "relative_error_estimate", "tolerance", "within_tolerance",
-                           "wall_time"});
-      table.row({Q, double(unknowns), Q_finer, double(n_finer), Q_sharper,
-                 sharper.flow.regularization_parameter, mesh_error,
-                 regularization_error, error, rel, options.verify_tolerance,
-                 double(ok), seconds_since(t_verify)});
-      log->info("verify: {} = {:.6g}, estimated error {:+.3g} ({:.2g} %: mesh {:+.3g}, "
-                "regularisation {:+.3g})",
-                what, Q, error, 100 * rel, mesh_error, regularization_error);
-      if (!ok)
-        log->warn("verify: the estimated error {:.2g} % exceeds the tolerance {:.2g} %: "
-                  "refine the mesh (domain.pipe_segments, domain.far_size) or sharpen "
-                  "the regularisation",
-                  100 * rel, 100 * options.verify_tolerance);
-    }
-    catch (const std::exception& e)
-    {
-      log->warn("verify: a rerun failed ({}); the run's own results are kept", e.what());
-    }
-  }
+/// The scene rerun to its end (a --verify run): the result's value.
+double RunCommand::rerun(const io::RunSpec& s, const std::string& label,
+                         std::int64_t& unknowns) const
+{
+  const auto t0 = Clock::now();
+  PipeSoilInteraction v(_comm, s.tank, s.flow, s.rheology, s.pipe, s.consolidation, s.motion,
+                        s.interaction);
+  unknowns = v.flow().num_dofs();
+  StepRecord last;
+  while (!v.finished())
+    last = v.step();
+  const double q = dragging() ? last.F_drag : v.pipe().displacement()[1];
+  logger()->info("verify: {}: {} unknowns, {} = {:.6g} ({:.1f} s)", label, unknowns,
+                 dragging() ? "final drag force [N/m]" : "final displacement w [m]", q,
+                 seconds_since(t0));
+  return q;
+}
 
-  const double wall = seconds_since(t_start);
-  std::ostringstream summary;
-  summary << "# liquepipe run summary (SI units)\n"
-          << "scene = \"" << name << "\"\n"
-          << "status = \""
-          << (!failure.empty() ? "failed" : interrupted ? "interrupted" : "completed")
-          << "\"\n";
-  if (interrupted)
-    summary << "interrupted_by = \"" << io::signal_name(interrupted) << "\"\n";
-  if (restart)
-    summary << fmt::format("restarted_from = {:.17g}\n", restart->time);
-  if (!failure.empty())
+/// --verify: the same scene on a finer mesh (pipe edges x sqrt 2, far size
+/// / sqrt 2) and with a 3x sharper regularisation; estimate_error() with an
+/// assumed first-order rate in the unknowns (two meshes show no rate). A
+/// failed rerun is reported, never costs the results of the run itself.
+void RunCommand::verify()
+{
+  if (!(_options.verify and _failure.empty() and !_interrupted))
+    return;
+  const auto t0 = Clock::now();
+  const double Q = dragging() ? _last.F_drag : _sim->pipe().displacement()[1];
+  try
   {
-    std::string f = failure;
-    for (auto& c : f)
-      if (c == '"')
-        c = '\'';
-    summary << "failure = \"" << f << "\"\n";
+    io::RunSpec finer = _spec, sharper = _spec;
+    finer.tank.pipe_segments
+        = std::max(8, 4 * int(std::lround(_spec.tank.pipe_segments * std::sqrt(2.0) / 4)));
+    finer.tank.far_size /= std::sqrt(2.0);
+    const bool pap = _spec.flow.regularization == Regularization::papanastasiou;
+    sharper.flow.regularization_parameter = pap ? verify_sharpening * _spec.flow.regularization_parameter
+                                                : _spec.flow.regularization_parameter / verify_sharpening;
+    std::int64_t n_finer = 0, n_sharper = 0;
+    const double Q_finer
+        = rerun(finer, fmt::format("mesh with {} pipe edges", finer.tank.pipe_segments), n_finer);
+    const double Q_sharper = rerun(
+        sharper, fmt::format("regularisation {:.4g}", sharper.flow.regularization_parameter),
+        n_sharper);
+    const ErrorEstimate e = estimate_error({Q, double(_unknowns)}, {Q_finer, double(n_finer)},
+                                           std::nullopt, 1.0, Q_sharper, verify_sharpening);
+    const double rel = std::abs(e.error) / std::max(std::abs(Q), 1e-300);
+    const bool ok = rel <= _options.verify_tolerance;
+    io::CsvTable t(_comm, _results->staged("verify.csv"),
+                   {"value", "unknowns", "value_finer", "unknowns_finer", "value_sharper",
+                    "regularization_sharper", "mesh_error", "regularization_error",
+                    "error_estimate", "relative_error_estimate", "tolerance", "within_tolerance",
+                    "wall_time"});
+    t.write(t.row().set("value", Q).set("unknowns", double(_unknowns)).set("value_finer", Q_finer)
+                .set("unknowns_finer", double(n_finer)).set("value_sharper", Q_sharper)
+                .set("regularization_sharper", sharper.flow.regularization_parameter)
+                .set("mesh_error", e.mesh_error).set("regularization_error", e.regularization_error)
+                .set("error_estimate", e.error).set("relative_error_estimate", rel)
+                .set("tolerance", _options.verify_tolerance).set("within_tolerance", ok)
+                .set("wall_time", seconds_since(t0)));
+    logger()->info("verify: {} = {:.6g}, estimated error {:+.3g} ({:.2g} %: mesh {:+.3g}, "
+                   "regularisation {:+.3g})",
+                   dragging() ? "final drag force [N/m]" : "final displacement w [m]", Q, e.error,
+                   100 * rel, e.mesh_error, e.regularization_error);
+    if (!ok)
+      logger()->warn("verify: the estimated error {:.2g} % exceeds the tolerance {:.2g} %: "
+                     "refine the mesh (domain.pipe_segments, domain.far_size) or sharpen the "
+                     "regularisation",
+                     100 * rel, 100 * _options.verify_tolerance);
   }
-  summary << fmt::format("end_time = {:.9g}\nfinal_displacement = {:.9g}\n"
-                         "final_velocity = {:.9g}\nmax_speed = {:.9g}\n"
-                         "no_soil_equilibrium = {:.9g}\narrest_time = {:.9g}\n"
-                         "arrest_speed = {:.9g}\narrest_criterion = \"{}\"\n"
-                         "arrest_time_lower = {:.9g}\n"
-                         "steps = {}\nrejected_steps = {}\n"
-                         "newton_iterations = {}\nmeshes = {}\n"
-                         "consolidation_steps = {}\nunknowns = {}\n"
-                         "wall_time = {:.4g}\nwall_time_steps = {:.4g}\n"
-                         "wall_time_output = {:.4g}\n",
-                         sim.time(), sim.pipe().displacement()[1],
-                         sim.pipe().velocity()[1], max_speed, w_eq[1],
-                         sim.arrest_time(), spec.interaction.arrest_speed,
-                         spec.flow.method == FlowMethod::augmented_lagrangian
-                             ? "held rigidly: no yielded strain point in the cells "
-                               "touching the pipe, |v| within the solver tolerance"
-                             : "|v| < arrest_speed (regularised: the pipe creeps)",
-                         sim.arrest_time_lower(), steps,
-                         rejected, sim.total_newton_iterations(), sim.meshes(),
-                         sim.consolidation_steps(), unknowns, wall,
-                         t_flow, t_output);
+  catch (const std::exception& e)
+  {
+    logger()->warn("verify: a rerun failed ({}); the run's own results are kept", e.what());
+  }
+}
+
+void RunCommand::write_summary()
+{
+  const PipeSoilInteraction& sim = *_sim;
   const LoopTimings& tm = sim.timings();
-  summary << fmt::format(
-      "wall_time_flow = {:.4g}\nwall_time_remesh = {:.4g}\n"
-      "wall_time_transfer = {:.4g}\nwall_time_remesh_jump = {:.4g}\n"
-      "wall_time_consolidation = {:.4g}\n"
-      "wall_time_rheology = {:.4g}\nwall_time_mesh_motion = {:.4g}\n"
-      "frame = \"{}\"\nmax_remesh_jump = {:.6g}\nfinal_displacement_x = {:.9g}\n"
-      "transfer_failures = {}\n",
-      tm.flow, tm.remesh, tm.transfer, tm.jump, tm.consolidation, tm.rheology,
-      tm.motion,
-      spec.interaction.mesh_policy.frame == MeshFrame::ale ? "ale" : "fixed_mesh",
-      max_jump, sim.pipe().displacement()[0], sim.transfer_failures());
+  io::Summary s;
+  s.set("scene", _name);
+  s.set("status", !_failure.empty() ? "failed" : _interrupted ? "interrupted" : "completed");
+  if (_interrupted)
+    s.set("interrupted_by", io::signal_name(_interrupted));
+  if (_restart)
+    s.set("restarted_from", _restart->time);
+  if (!_failure.empty())
+    s.set("failure", _failure);
+  s.set("end_time", sim.time()).set("final_displacement", sim.pipe().displacement()[1]);
+  s.set("final_velocity", sim.pipe().velocity()[1]).set("max_speed", _c.max_speed);
+  s.set("no_soil_equilibrium", sim.no_soil_equilibrium()[1]);
+  s.set("arrest_time", sim.arrest_time()).set("arrest_speed", _spec.interaction.arrest_speed);
+  s.set("arrest_criterion", _spec.flow.method == FlowMethod::augmented_lagrangian
+                                ? "held rigidly: no yielded strain point in the cells touching "
+                                  "the pipe, |v| within the solver tolerance"
+                                : "|v| < arrest_speed (regularised: the pipe creeps)");
+  s.set("arrest_time_lower", sim.arrest_time_lower()).set("steps", _c.steps);
+  s.set("rejected_steps", _c.rejected).set("newton_iterations", sim.total_newton_iterations());
+  s.set("meshes", sim.meshes()).set("consolidation_steps", sim.consolidation_steps());
+  s.set("unknowns", _unknowns).set("wall_time", seconds_since(_start));
+  s.set("wall_time_steps", _c.t_flow).set("wall_time_output", _c.t_output);
+  s.set("wall_time_flow", tm.flow).set("wall_time_remesh", tm.remesh);
+  s.set("wall_time_transfer", tm.transfer).set("wall_time_remesh_jump", tm.jump);
+  s.set("wall_time_consolidation", tm.consolidation).set("wall_time_rheology", tm.rheology);
+  s.set("wall_time_mesh_motion", tm.motion);
+  s.set("frame", _spec.interaction.mesh_policy.frame == MeshFrame::ale ? "ale" : "fixed_mesh");
+  s.set("max_remesh_jump", _c.max_jump).set("final_displacement_x", sim.pipe().displacement()[0]);
+  s.set("transfer_failures", sim.transfer_failures());
+  if (dragging())
+  {
+    const auto e = sim.drag_direction();
+    s.set("drag_direction", std::vector<double>{e[0], e[1]});
+    s.set("drag_force_at_full_speed", _c.F_start).set("drag_force_final", _last.F_drag);
+    s.set("drag_force_max", _c.F_max);
+    s.set("travel", sim.pipe().displacement()[0] * e[0] + sim.pipe().displacement()[1] * e[1]);
+  }
+  s.write(_comm, _results->staged("summary.toml"), {"liquepipe run summary (SI units)"});
   if (sim.transfer_failures() > 0)
-    log->warn("{} regeneration(s) could not carry the flow over and started "
-              "Newton from rest",
-              sim.transfer_failures());
-  if (dragging)
-    summary << fmt::format("drag_direction = [{:.9g}, {:.9g}]\n"
-                           "drag_force_at_full_speed = {:.9g}\n"
-                           "drag_force_final = {:.9g}\ndrag_force_max = {:.9g}\n"
-                           "travel = {:.9g}\n",
-                           e[0], e[1], F_start, rec.F_drag, F_max,
-                           sim.pipe().displacement()[0] * e[0]
-                               + sim.pipe().displacement()[1] * e[1]);
-  io::write_text(comm, results.staged("summary.toml"), summary.str());
+    logger()->warn("{} regeneration(s) could not carry the flow over and started Newton from rest",
+                   sim.transfer_failures());
   // Results already written are kept, also when the run failed.
-  results.commit();
+  _table.reset();
+  _results->commit();
+}
 
-  if (interrupted)
+int RunCommand::report()
+{
+  auto log = logger();
+  const double wall = seconds_since(_start);
+  if (_interrupted)
   {
     log->warn("interrupted by {} at t = {:.6g} s: the {} step(s) done are in {} "
-              "(summary.toml: status = \"interrupted\"); continue with: liquepipe run "
-              "{} --restart {}",
-              io::signal_name(interrupted), sim.time(), steps, dir.string(),
-              options.scene_file.string(), dir.string());
-    code = 128 + interrupted;
+              "(summary.toml: status = \"interrupted\"); continue with: liquepipe run {} "
+              "--restart {}",
+              io::signal_name(_interrupted), _sim->time(), _c.steps, _dir.string(),
+              _options.scene_file.string(), _dir.string());
+    _code = 128 + _interrupted;
   }
-  else if (!failure.empty())
+  else if (!_failure.empty())
   {
-    log->error("run stopped at t = {:.6g} s: {}", sim.time(), failure);
-    log->error("the {} step(s) done are in {}/pipe.csv (summary.toml: status = "
-               "\"failed\")",
-               steps, dir.string());
+    log->error("run stopped at t = {:.6g} s: {}", _sim->time(), _failure);
+    log->error("the {} step(s) done are in {}/pipe.csv (summary.toml: status = \"failed\")",
+               _c.steps, _dir.string());
   }
-  else if (dragging)
-    log->info("drag force {:.4g} N/m at full speed, {:.4g} N/m at the end (max "
-              "{:.4g}); travel {:.1f} mm; {} steps ({} rejected), {} {} "
-              "iterations, {} mesh(es){}; wall {:.2f} s (steps {:.2f} s, output "
-              "{:.2f} s)",
-              F_start, rec.F_drag, F_max,
-              1e3 * (rec.w[0] * e[0] + rec.w[1] * e[1]), steps, rejected,
-              sim.total_newton_iterations(), iteration_kind, sim.meshes(),
-              remeshes > 0 ? fmt::format(", largest force jump at a remesh {:.2e}",
-                                         max_jump)
-                           : "",
-              wall, t_flow, t_output);
+  else if (dragging())
+  {
+    const auto e = _sim->drag_direction();
+    log->info("drag force {:.4g} N/m at full speed, {:.4g} N/m at the end (max {:.4g}); travel "
+              "{:.1f} mm; {} steps ({} rejected), {} {} iterations, {} mesh(es){}; wall {:.2f} "
+              "s (steps {:.2f} s, output {:.2f} s)",
+              _c.F_start, _last.F_drag, _c.F_max, 1e3 * (_last.w[0] * e[0] + _last.w[1] * e[1]),
+              _c.steps, _c.rejected, _sim->total_newton_iterations(), iteration_kind(),
+              _sim->meshes(),
+              _c.remeshes > 0 ? fmt::format(", largest force jump at a remesh {:.2e}", _c.max_jump)
+                              : "",
+              wall, _c.t_flow, _c.t_output);
+  }
   else
   {
-    if (sim.arrest_time() >= 0 and spec.flow.method == FlowMethod::augmented_lagrangian)
-      log->info("pipe held rigidly by unyielded soil from t = {:.3f} s (it stopped "
-                "after t = {:.3f} s; exact yield)",
-                sim.arrest_time(), sim.arrest_time_lower());
-    else if (sim.arrest_time() >= 0)
+    if (_sim->arrest_time() >= 0 and _spec.flow.method == FlowMethod::augmented_lagrangian)
+      log->info("pipe held rigidly by unyielded soil from t = {:.3f} s (it stopped after t = "
+                "{:.3f} s; exact yield)",
+                _sim->arrest_time(), _sim->arrest_time_lower());
+    else if (_sim->arrest_time() >= 0)
       log->info("pipe arrested (|v| < {:.1e} m/s) from t = {:.3f} s",
-                spec.interaction.arrest_speed, sim.arrest_time());
+                _spec.interaction.arrest_speed, _sim->arrest_time());
     else
-      log->info("pipe still moving at t = {:.3f} s (v = {:.3e} m/s)", rec.t, rec.v[1]);
-    log->info("final displacement {:.3f} mm (no-soil equilibrium {:.3f} mm); "
-              "{} steps ({} rejected), {} {} iterations, {} mesh(es); "
-              "wall {:.2f} s (steps {:.2f} s, output {:.2f} s)",
-              1e3 * rec.w[1], 1e3 * w_eq[1], steps, rejected,
-              sim.total_newton_iterations(), iteration_kind, sim.meshes(), wall, t_flow, t_output);
+      log->info("pipe still moving at t = {:.3f} s (v = {:.3e} m/s)", _last.t, _last.v[1]);
+    log->info("final displacement {:.3f} mm (no-soil equilibrium {:.3f} mm); {} steps ({} "
+              "rejected), {} {} iterations, {} mesh(es); wall {:.2f} s (steps {:.2f} s, output "
+              "{:.2f} s)",
+              1e3 * _last.w[1], 1e3 * _sim->no_soil_equilibrium()[1], _c.steps, _c.rejected,
+              _sim->total_newton_iterations(), iteration_kind(), _sim->meshes(), wall,
+              _c.t_flow, _c.t_output);
   }
-  if (spec.output.plots and options.plots)
-    io::run_plot_script(comm, dragging ? "plot_dragging.py" : "plot_flotation.py",
-                        dir, options.quiet);
-  return code;
+  if (_spec.output.plots and _options.plots)
+    io::run_plot(_comm, dragging() ? "dragging" : "flotation", _dir,
+                        _options.quiet());
+  return _code;
+}
+} // namespace
+
+int run(MPI_Comm comm, const CommonOptions& options)
+{
+  // SIGINT/SIGTERM from here on stop the run after the step in progress
+  // (meshing included), with the steps done committed; a second one ends it.
+  io::catch_interrupts();
+  RunCommand command(comm, options);
+  command.announce();
+  command.set_up();
+  command.open_results();
+  command.loop();
+  command.verify();
+  command.write_summary();
+  return command.report();
 }
 
 } // namespace liquepipe::app

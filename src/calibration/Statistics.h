@@ -1,6 +1,12 @@
-// liquepipe — the statistics of a least-squares fit: quantiles of the normal
-// and Student-t distributions (Boost.Math).
+// liquepipe — the statistics of a least-squares fit: the linearised
+// covariance from an SVD of the Jacobian, confidence intervals (Boost.Math
+// quantiles), correlations and identifiability.
 #pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
 
 namespace liquepipe::calibration
 {
@@ -13,5 +19,54 @@ double normal_quantile(double p);
 /// degrees of freedom (nu > 0, not necessarily whole).
 /// @pre 0 < p < 1, nu > 0
 double student_t_quantile(double p, double nu);
+
+/// (JᵀJ)⁺ of a Jacobian, from the SVD of J with its columns normalised:
+/// JᵀJ itself is never formed, so no digits are lost to its squared
+/// condition number.
+struct NormalInverse
+{
+  Eigen::MatrixXd inverse;     ///< (JᵀJ)⁺, directions below 1e-7 of the largest singular value dropped
+  std::vector<bool> unbounded; ///< a dropped direction involves the parameter: its variance is infinite
+  double condition = 0;        ///< of the column-normalised JᵀJ: (s_max / s_min)²
+};
+
+/// @brief (JᵀJ)⁺ by a bidiagonal divide-and-conquer SVD (Eigen's BDCSVD) of
+/// J D⁻¹, D the column norms (zero columns: unbounded, condition infinite).
+NormalInverse normal_inverse(const Eigen::MatrixXd& J);
+
+/// What the statistics need besides the Jacobian.
+struct FitData
+{
+  std::vector<double> value, lower, upper; ///< fitted parameters and bounds
+  double cost = 0;            ///< 1/2 |r|² at the fit
+  std::size_t points = 0;     ///< m data points
+  double sigma = 0;           ///< measurement standard deviation; 0: from the residual
+  double confidence = 0.95;   ///< of the intervals
+  double resolution = 0;      ///< of the curve [quantity units]
+  std::string unit;           ///< of the quantity (messages)
+};
+
+/// Per parameter and for the fit.
+struct FitStatistics
+{
+  double sigma = 0;           ///< used: given, or sqrt(2 S / (m - n))
+  double quantile = 0;        ///< t (or z) of the confidence level
+  double condition = 0;
+  std::vector<double> standard_error, ci_lower, ci_upper;
+  /// rms change of the curve for a 10 % change of the parameter, the
+  /// others refitted (linearised) [quantity units]
+  std::vector<double> change_10_percent;
+  std::vector<std::vector<double>> correlation;
+  std::vector<std::string> poorly_determined; ///< why ("" if determined)
+};
+
+/// @brief Linearised statistics at a fit: covariance σ² (JᵀJ)⁺ with J =
+/// ∂r/∂p in physical units; Student-t intervals (normal when σ is given);
+/// a parameter is poorly determined when the curve does not depend on it
+/// (singular), when a 10 % change of it moves the curve by less than the
+/// resolution, or when its interval is wider than ±50 %. A J without
+/// columns (no Jacobian at the fit) gives NaN statistics but σ and the
+/// quantile.
+FitStatistics fit_statistics(const Eigen::MatrixXd& J, const FitData& data);
 
 } // namespace liquepipe::calibration

@@ -1,6 +1,6 @@
-#include "NewtonSystem.h"
-#include "Reproducibility.h"
-#include "petsc_check.h"
+#include "common/NewtonSystem.h"
+#include "common/Reproducibility.h"
+#include "common/petsc_check.h"
 
 #include <algorithm>
 

@@ -1,7 +1,7 @@
 // liquepipe — the linear algebra of a Newton iteration on dolfinx forms.
 #pragma once
 
-#include "dolfinx_fwd.h"
+#include "common/dolfinx_fwd.h"
 
 #include <memory>
 #include <span>

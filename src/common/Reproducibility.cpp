@@ -1,4 +1,4 @@
-#include "Reproducibility.h"
+#include "common/Reproducibility.h"
 
 #include <cstdlib>
 #include <dlfcn.h>

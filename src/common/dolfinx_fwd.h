@@ -17,6 +17,7 @@ class Expression;
 template <typename T>
 class DirichletBC;
 class FunctionSpace;
+enum class IntegralType : std::int8_t;
 } // namespace dolfinx::fem
 namespace dolfinx::mesh
 {

@@ -1,4 +1,4 @@
-#include "petsc_check.h"
+#include "common/petsc_check.h"
 
 #include <cstdio>
 #include <filesystem>

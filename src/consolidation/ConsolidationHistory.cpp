@@ -1,4 +1,4 @@
-#include "ConsolidationHistory.h"
+#include "consolidation/ConsolidationHistory.h"
 
 #include <algorithm>
 #include <cassert>

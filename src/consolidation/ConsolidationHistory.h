@@ -4,7 +4,7 @@
 // reached (a rejected coupled step may go back in time).
 #pragma once
 
-#include "Reconsolidation1D.h"
+#include "consolidation/Reconsolidation1D.h"
 
 #include <memory>
 #include <vector>

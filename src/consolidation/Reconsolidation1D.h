@@ -1,10 +1,11 @@
 // liquepipe — 1D nonlinear post-liquefaction re-consolidation (Eqs. 10–14).
 #pragma once
 
-#include "../io/StateArchive.h"
+#include "format/StateArchive.h"
 
-#include "../common/dolfinx_fwd.h"
+#include "common/dolfinx_fwd.h"
 
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -221,6 +222,18 @@ public:
   }
 
 private:
+  using Coefficients
+      = std::map<std::string, std::shared_ptr<const dolfinx::fem::Function<double>>>;
+  using Constants = std::map<std::string, std::shared_ptr<const dolfinx::fem::Constant<double>>>;
+  /// Geometric grading: cell sizes grow by a constant ratio from the
+  /// drained top (steep gradients early on) to the base.
+  void grade_mesh();
+  /// Node depths gathered once, sorted (the ordering of owned dofs is fixed).
+  void order_nodes();
+  /// Output fields, filled by compiled UFL expressions (one source of truth
+  /// for the constitutive laws).
+  void create_output_fields(const Coefficients& coefficients, const Constants& constants);
+
   /// One backward-Euler step of size dt from the current state; returns the
   /// number of Newton iterations, or -1 on failure (state restored).
   int try_step(double dt, double& max_change, double& error_estimate);

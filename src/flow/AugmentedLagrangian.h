@@ -3,12 +3,14 @@
 // regularisation, rigid plugs with exactly zero strain rate.
 #pragma once
 
-#include "FlowProblem.h"
-#include "FlowSolver.h"
+#include "flow/FlowProblem.h"
+#include "flow/FlowSolver.h"
 
 #include <array>
 #include <memory>
 #include <optional>
+#include <span>
+#include <utility>
 #include <vector>
 
 namespace liquepipe
@@ -85,6 +87,16 @@ public:
 
 private:
   FlowSolveStats iterate(const std::optional<PipeVelocityLaw>& law);
+  void follow_pipe_law(const PipeVelocityLaw& law, std::array<double, 2>& R,
+                       std::span<double> x, std::int32_t n_owned);
+  std::pair<double, double> project(const std::vector<double>& E, const std::vector<double>& rheo,
+                                    const std::vector<double>& l_hat,
+                                    const std::vector<double>& d_hat, std::vector<double>& d_new,
+                                    std::vector<double>& l_new) const;
+  double work_gap(const std::array<double, 2>& R, double floor);
+  double extrapolate(double combined, double& alpha, double& c_prev, std::vector<double>& d_hat,
+                     std::vector<double>& l_hat, std::vector<double>& d_new,
+                     std::vector<double>& l_new);
   /// The residual, operator and LU solver of the Stokes step (a).
   void make_system();
   /// Choose r, assemble and factorise the Stokes operator, unit responses.

@@ -2,10 +2,11 @@
 // Eqs. 1–3, 8 without inertia), Taylor–Hood P2/P1, Newton with continuation.
 #pragma once
 
-#include "FlowProblem.h"
-#include "FlowSolver.h"
+#include "flow/FlowProblem.h"
+#include "flow/FlowSolver.h"
 
 #include <array>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -115,7 +116,7 @@ public:
   /// continuous recovery (forms/bingham_stokes.py), an estimate of each
   /// cell's share of the error in the dissipation rate F_drag U. Collective.
   /// @pre primal formulation
-  std::vector<double> cell_error_indicator();
+  std::vector<double> cell_error_indicator() override;
 
   /// @brief Output fields of the current state (collective): velocity (P2),
   /// pressure (P2 interpolation of P1, matching the geometry for XDMF),
@@ -135,6 +136,22 @@ public:
 private:
   /// Newton at the current constants; returns iterations, or minus the
   /// iterations spent on failure.
+  using Coefficients
+      = std::map<std::string, std::shared_ptr<const dolfinx::fem::Function<double>>>;
+  using Constants = std::map<std::string, std::shared_ptr<const dolfinx::fem::Constant<double>>>;
+  using Subdomains
+      = std::map<dolfinx::fem::IntegralType, const dolfinx::mesh::MeshTags<int>*>;
+  void create_forms(bool mixed, const char* state);
+  void create_primal_forms(const Coefficients& coefficients, const Constants& constants,
+                           const Subdomains& subdomains);
+  void create_solver(bool mixed);
+  double residual_norm(std::array<double, 2>& R);
+  bool start_dual();
+  KSPConvergedReason solve_linearised();
+  std::string linear_failure(KSPConvergedReason reason);
+  std::array<double, 6> increment_norms() const;
+  double line_search(bool converged, double r, double& r_new, const std::array<double, 2>& dU,
+                     std::array<double, 2>& R);
   int newton(double rtol, std::string& why, int patience);
   void set_sharpness(double s);
   double sharpness_of(double parameter) const;

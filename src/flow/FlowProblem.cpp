@@ -1,6 +1,7 @@
-#include "FlowProblem.h"
+#include "flow/FlowProblem.h"
 
-#include "../ale/StateTransfer.h"
+#include "ale/StateTransfer.h"
+#include "common/fem_names.h"
 
 #include <algorithm>
 #include <limits>
@@ -20,10 +21,6 @@
 
 namespace liquepipe
 {
-using dolfinx::fem::Constant;
-using dolfinx::fem::Function;
-using dolfinx::fem::FunctionSpace;
-using T = double;
 
 BlockTransfer::BlockTransfer(MPI_Comm comm, const dolfinx::mesh::Mesh& source)
     : _comm(comm), _source(source)
@@ -128,88 +125,99 @@ FlowProblem::FlowProblem(const meshing::Domain& domain,
         pipe_dofs[i].push_back(d);
   }
 
+  // A velocity component held at 0 on the facets of a tag.
+  auto hold = [&](int component, int tag)
+  {
+    auto Wc = W->sub({0})->sub({component});
+    auto f = facets(tag);
+    auto dofs
+        = dolfinx::fem::locate_dofs_topological(*Wc, tdim - 1, std::span<const std::int32_t>(f));
+    bcs.push_back(std::make_shared<const dolfinx::fem::DirichletBC<T>>(
+        std::make_shared<const Constant<T>>(0.0), dofs, Wc));
+  };
+  // The symmetry line of a half tank: u_x = 0.
   half = count(BoundaryTag::symmetry) > 0;
   if (half)
-  {
-    auto W00 = W->sub({0})->sub({0});
-    auto f = facets(BoundaryTag::symmetry);
-    auto dofs = dolfinx::fem::locate_dofs_topological(
-        *W00, tdim - 1, std::span<const std::int32_t>(f));
-    bcs.push_back(std::make_shared<const dolfinx::fem::DirichletBC<T>>(
-        std::make_shared<const Constant<T>>(0.0), dofs, W00));
-  }
-
+    hold(0, BoundaryTag::symmetry);
   // A rigid lid: the surface stays flat (u_y = 0) and shear-free.
   const bool lid = parameters.surface == SurfaceCondition::rigid_lid
                    and count(BoundaryTag::free_surface) > 0;
   if (lid)
-  {
-    auto W01 = W->sub({0})->sub({1});
-    auto f = facets(BoundaryTag::free_surface);
-    auto dofs = dolfinx::fem::locate_dofs_topological(
-        *W01, tdim - 1, std::span<const std::int32_t>(f));
-    bcs.push_back(std::make_shared<const dolfinx::fem::DirichletBC<T>>(
-        std::make_shared<const Constant<T>>(0.0), dofs, W01));
-  }
+    hold(1, BoundaryTag::free_surface);
 
-  // Without a traction-free surface the pressure is defined up to a
-  // constant: fix it at one point of the surface (p = 0 there, as on a
-  // traction-free one; the hydrostatic datum is unchanged) or of the outer
-  // boundary.
   if (count(BoundaryTag::free_surface) == 0 or lid)
-  {
-    auto W1 = W->sub({1});
-    auto [Q, map] = W1->collapse();
-    auto f = facets(lid ? BoundaryTag::free_surface : BoundaryTag::outer_wall);
-    if (!lid and count(BoundaryTag::outer_wall) == 0)
-      f = facets(BoundaryTag::side_wall);
-    auto Qs = std::make_shared<FunctionSpace>(std::move(Q));
-    auto dofs = dolfinx::fem::locate_dofs_topological(
-        {*W1, *Qs}, tdim - 1, std::span<const std::int32_t>(f));
-    // Keep the dof with the smallest global index (same on every partition).
-    std::int64_t best = std::numeric_limits<std::int64_t>::max();
-    auto imap = W1->dofmap()->index_map;
-    std::vector<std::int64_t> global(dofs[0].size());
-    imap->local_to_global(std::span<const std::int32_t>(dofs[0]), global);
-    for (std::size_t k = 0; k < dofs[0].size(); ++k)
-      if (dofs[0][k] < imap->size_local())
-        best = std::min(best, global[k]);
-    std::int64_t best_all;
-    MPI_Allreduce(&best, &best_all, 1, MPI_INT64_T, MPI_MIN, comm);
-    std::array<std::vector<std::int32_t>, 2> pin;
-    for (std::size_t k = 0; k < dofs[0].size(); ++k)
-      if (global[k] == best_all)
-      {
-        pin[0].push_back(dofs[0][k]);
-        pin[1].push_back(dofs[1][k]);
-      }
-    auto zero_pressure = std::make_shared<Function<T>>(Qs);
-    bcs.push_back(
-        std::make_shared<const dolfinx::fem::DirichletBC<T>>(zero_pressure,
-                                                             std::move(pin), W1));
+    pin_pressure(lid);
+  index_dofs();
+}
+
+/// Without a traction-free surface the pressure is defined up to a constant:
+/// fix it at one point of the surface (p = 0 there, as on a traction-free
+/// one; the hydrostatic datum is unchanged) or of the outer boundary: the dof
+/// with the smallest global index (the same on every partition).
+void FlowProblem::pin_pressure(bool lid)
+{
+  auto W1 = W->sub({1});
+  auto [Q, map] = W1->collapse();
+  using meshing::BoundaryTag;
+  const int tdim = mesh->topology().dim();
+  auto facets = [&](int tag) { return facet_tags->find(tag); };
+  std::int64_t n_outer = facets(BoundaryTag::outer_wall).size(), outer = 0;
+  MPI_Allreduce(&n_outer, &outer, 1, MPI_INT64_T, MPI_SUM, comm);
+  auto f = facets(lid ? BoundaryTag::free_surface : BoundaryTag::outer_wall);
+  if (!lid and outer == 0)
+    f = facets(BoundaryTag::side_wall);
+  auto Qs = std::make_shared<FunctionSpace>(std::move(Q));
+  auto dofs = dolfinx::fem::locate_dofs_topological(
+      {*W1, *Qs}, tdim - 1, std::span<const std::int32_t>(f));
+  // Keep the dof with the smallest global index (same on every partition).
+  std::int64_t best = std::numeric_limits<std::int64_t>::max();
+  auto imap = W1->dofmap()->index_map;
+  std::vector<std::int64_t> global(dofs[0].size());
+  imap->local_to_global(std::span<const std::int32_t>(dofs[0]), global);
+  for (std::size_t k = 0; k < dofs[0].size(); ++k)
+    if (dofs[0][k] < imap->size_local())
+      best = std::min(best, global[k]);
+  std::int64_t best_all;
+  MPI_Allreduce(&best, &best_all, 1, MPI_INT64_T, MPI_MIN, comm);
+  std::array<std::vector<std::int32_t>, 2> pin;
+  for (std::size_t k = 0; k < dofs[0].size(); ++k)
+    if (global[k] == best_all)
+    {
+      pin[0].push_back(dofs[0][k]);
+      pin[1].push_back(dofs[1][k]);
+    }
+  auto zero_pressure = std::make_shared<Function<T>>(Qs);
+  bcs.push_back(
+      std::make_shared<const dolfinx::fem::DirichletBC<T>>(zero_pressure,
+                                                           std::move(pin), W1));
   }
 
+/// The Dirichlet dofs (bc_dofs, is_bc) and the owned dofs of the velocity
+/// and pressure blocks (the convergence checks).
+void FlowProblem::index_dofs()
+{
+  auto W0 = W->sub({0});
   is_bc.assign(W->dofmap()->index_map->size_local()
-                    + W->dofmap()->index_map->num_ghosts(),
-                0);
+                  + W->dofmap()->index_map->num_ghosts(),
+              0);
   for (auto& bc : bcs)
   {
-    auto [dofs, n] = bc->dof_indices();
-    bc_dofs.insert(bc_dofs.end(), dofs.begin(), dofs.end());
-    for (auto d : dofs)
-      is_bc[d] = 1;
+  auto [dofs, n] = bc->dof_indices();
+  bc_dofs.insert(bc_dofs.end(), dofs.begin(), dofs.end());
+  for (auto d : dofs)
+    is_bc[d] = 1;
   }
 
   const std::int32_t n_owned_W = W->dofmap()->index_map->size_local();
   {
-    auto [V0, map0] = W0->collapse();
-    for (auto d : map0)
-      if (d < n_owned_W)
-        velocity_dofs.push_back(d);
-    auto [Q0, map1] = W->sub({1})->collapse();
-    for (auto d : map1)
-      if (d < n_owned_W)
-        pressure_dofs.push_back(d);
+  auto [V0, map0] = W0->collapse();
+  for (auto d : map0)
+    if (d < n_owned_W)
+      velocity_dofs.push_back(d);
+  auto [Q0, map1] = W->sub({1})->collapse();
+  for (auto d : map1)
+    if (d < n_owned_W)
+      pressure_dofs.push_back(d);
   }
 }
 
@@ -353,6 +361,15 @@ std::span<const std::int64_t> FlowProblem::cell_keys() const
 std::span<const std::int64_t> FlowProblem::node_keys() const
 {
   return mesh->geometry().input_global_indices();
+}
+
+//-----------------------------------------------------------------------------
+std::map<std::string, std::shared_ptr<const Constant<T>>>
+body_force_constants(const FlowParameters& p)
+{
+  return {{"density", std::make_shared<Constant<T>>(p.density)},
+          {"gravity", std::make_shared<Constant<T>>(std::vector<T>{p.gravity[0], p.gravity[1]},
+                                                    std::vector<std::size_t>{2})}};
 }
 
 } // namespace liquepipe

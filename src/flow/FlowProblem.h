@@ -5,11 +5,13 @@
 // AugmentedLagrangian (exact yield) both solve on a FlowProblem.
 #pragma once
 
-#include "FlowSolver.h"
+#include "flow/FlowSolver.h"
 
 #include <array>
+#include <map>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <mpi.h>
@@ -114,6 +116,15 @@ struct FlowProblem
   std::vector<std::int32_t> velocity_dofs, pressure_dofs;   ///< owned dofs of W
   bool half = false;     ///< half tank (symmetry line)
   double pipe_diameter;  ///< [m]
+
+private:
+  void pin_pressure(bool lid);
+  void index_dofs();
 };
+
+/// @brief The form constants of the body force, ρ g (Eq. 8), by the names
+/// the UFL forms give them ("density", "gravity"); a method adds its own.
+std::map<std::string, std::shared_ptr<const dolfinx::fem::Constant<double>>>
+body_force_constants(const FlowParameters& parameters);
 
 } // namespace liquepipe

@@ -6,15 +6,16 @@
 // The drivers (drag, run, the pipe coupling) see only this interface.
 #pragma once
 
-#include "../common/dolfinx_fwd.h"
+#include "common/dolfinx_fwd.h"
 
-#include "../../meshing/PipeMeshes.h"
+#include "meshing/PipeMeshes.h"
 
-#include "../io/StateArchive.h"
+#include "format/StateArchive.h"
 
 #include <array>
 #include <memory>
 #include <string>
+#include <stdexcept>
 #include <vector>
 
 namespace liquepipe
@@ -271,6 +272,16 @@ public:
   /// of the same domain (collective).
   virtual void initial_guess_from(const FlowSolver& other) = 0;
 
+  /// @brief A posteriori error indicator per owned cell, eta_K^2 [W/m]: each
+  /// cell's share of the error in the dissipation rate (the adaptive meshes'
+  /// size map). Collective.
+  /// @throws std::logic_error for a method without one (exact yield)
+  virtual std::vector<double> cell_error_indicator()
+  {
+    throw std::logic_error("this flow method has no error indicator (adaptive meshes use "
+                           "the regularised solver)");
+  }
+
   /// @brief Output fields of the current state (collective): velocity (P2),
   /// pressure (P2), cell fields shear_rate, effective_viscosity, yielded,
   /// and the rheology eta, tau_y.
@@ -286,6 +297,13 @@ public:
   /// True if the domain is the half tank (forces are doubled to the full pipe).
   virtual bool half_domain() const = 0;
 };
+
+/// @brief Archimedes: the hydrostatic force on a full pipe of `diameter` [m]
+/// in a fluid of `density` [kg/m^3] under `gravity` [m/s^2], -rho (pi D^2/4) g
+/// [N/m]; the force of a fluid at rest, and so the buoyancy that drag
+/// forces are measured from.
+std::array<double, 2> hydrostatic_force(double density, double diameter,
+                                        std::array<double, 2> gravity);
 
 /// @brief The solver of `parameters.method` on `domain`.
 std::unique_ptr<FlowSolver> make_flow_solver(const meshing::Domain& domain,

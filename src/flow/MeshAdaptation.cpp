@@ -1,4 +1,7 @@
-#include "MeshAdaptation.h"
+#include "flow/MeshAdaptation.h"
+
+#include "flow/BinghamStokes.h"
+#include "common/Clock.h"
 
 #include <algorithm>
 #include <chrono>
@@ -20,12 +23,6 @@ namespace liquepipe
 {
 namespace
 {
-using clock = std::chrono::steady_clock;
-double seconds_since(clock::time_point t0)
-{
-  return std::chrono::duration<double>(clock::now() - t0).count();
-}
-
 /// Rows of `stride` values whose first 3 are a triangle's vertex numbers:
 /// put them in the lexicographic order of the sorted numbers, an order
 /// that does not depend on how the mesh was partitioned or gathered.
@@ -101,28 +98,27 @@ double unit_hash(const double* row, std::uint64_t seed)
 } // namespace
 
 //-----------------------------------------------------------------------------
-SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indicator,
-                 std::int64_t target_cells, std::array<double, 2> centre,
-                 double radius, const SizeMapParameters& p)
+namespace
+{
+/// Rows of the cells of all ranks on rank 0 (empty elsewhere): per cell its
+/// 3 vertex ids (input numbering: partition independent), the vertex
+/// coordinates and the indicator.
+constexpr int cell_stride = 10;
+std::vector<double> gather_cells(const dolfinx::mesh::Mesh& mesh,
+                                 std::span<const double> indicator)
 {
   MPI_Comm comm = mesh.comm();
-  const int rank = dolfinx::MPI::rank(comm);
-  const auto& geometry = mesh.geometry();
-  const auto& dofmap = geometry.dofmap();
-  std::span<const double> x = geometry.x();
-  const std::vector<std::int64_t>& input_ids = geometry.input_global_indices();
+  const auto& dofmap = mesh.geometry().dofmap();
+  std::span<const double> x = mesh.geometry().x();
+  const std::vector<std::int64_t>& input_ids = mesh.geometry().input_global_indices();
   const std::int32_t n_cells = mesh.topology().index_map(2)->size_local();
   if (static_cast<std::int32_t>(indicator.size()) != n_cells)
     throw std::invalid_argument("size_map: one indicator value per owned cell expected");
-
-  // Per cell: 3 vertex ids (input numbering: partition independent), the
-  // vertex coordinates and the indicator.
-  constexpr int stride = 10;
-  std::vector<double> local(stride * n_cells);
+  std::vector<double> local(cell_stride * n_cells);
   for (std::int32_t c = 0; c < n_cells; ++c)
   {
     auto nodes = dofmap.links(c); // P2 triangle: vertices first
-    double* row = local.data() + stride * c;
+    double* row = local.data() + cell_stride * c;
     for (int v = 0; v < 3; ++v)
     {
       row[v] = double(input_ids[nodes[v]]);
@@ -137,175 +133,219 @@ SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indica
   MPI_Gather(&n_local, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
   for (int r = 0; r < size; ++r)
     offsets[r + 1] = offsets[r] + counts[r];
-  std::vector<double> all(rank == 0 ? offsets[size] : 0);
-  MPI_Gatherv(local.data(), n_local, MPI_DOUBLE, all.data(), counts.data(),
-              offsets.data(), MPI_DOUBLE, 0, comm);
+  std::vector<double> all(dolfinx::MPI::rank(comm) == 0 ? offsets[size] : 0);
+  MPI_Gatherv(local.data(), n_local, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+              MPI_DOUBLE, 0, comm);
+  return all;
+}
 
+/// The equidistribution of the gathered cells (rank 0): new sizes from the
+/// indicator, the size ladder, the gradation limit and the count.
+class Equidistribution
+{
+public:
+  Equidistribution(std::vector<double> rows, const SizeMapParameters& p);
+  /// Vertex sizes for level theta; returns the predicted cell count.
+  double count(double theta);
+  /// theta whose count meets `target` (on the ladder, or bisected exactly).
+  double find_theta(double target);
+  /// The "ST" list of the old triangles with their vertex sizes; the
+  /// smallest size on the pipe circle.
+  std::vector<double> triangles(std::array<double, 2> centre, double radius,
+                                double& pipe_size) const;
+  double indicator_sum = 0;
+
+private:
+  std::vector<double> _rows;
+  const SizeMapParameters& _p;
+  std::size_t _n;
+  std::vector<double> _h, _eta, _vertex_size;
+  double _eta_max = 0;
+  std::vector<std::int32_t> _cell_vertices;
+  std::vector<std::tuple<std::int32_t, std::int32_t, double>> _edges;
+
+  double new_size(std::size_t k, double theta) const
+  {
+    double ratio = _eta[k] > 0 ? std::pow(theta / _eta[k], 1 / _p.exponent) : _p.max_coarsening;
+    ratio = std::clamp(ratio, 1 / _p.max_refinement, _p.max_coarsening);
+    return std::clamp(_h[k] * ratio, _p.min_size, _p.max_size);
+  }
+  /// The rungs of the size ladder (monotone, so the minimum over the cells
+  /// around a vertex commutes with it).
+  double on_ladder(double size) const
+  {
+    const double L = _p.steps_per_octave;
+    if (L <= 0)
+      return size;
+    return std::clamp(std::exp2(std::round(L * std::log2(size)) / L), _p.min_size, _p.max_size);
+  }
+  void number_vertices();
+};
+
+Equidistribution::Equidistribution(std::vector<double> rows, const SizeMapParameters& p)
+    : _rows(std::move(rows)), _p(p), _n(_rows.size() / cell_stride), _h(_n), _eta(_n)
+{
+  sort_by_vertex_numbers(_rows, cell_stride);
+  for (std::size_t k = 0; k < _n; ++k)
+  {
+    const double* row = _rows.data() + cell_stride * k;
+    const double area = 0.5 * std::abs((row[5] - row[3]) * (row[8] - row[4])
+                                       - (row[7] - row[3]) * (row[6] - row[4]));
+    // Edge of the equilateral triangle of that area: gmsh's notion of size.
+    _h[k] = std::sqrt(4 * area / std::sqrt(3.0));
+    _eta[k] = std::max(row[9], 0.0);
+    if (p.indicator_perturbation != 0)
+      _eta[k] *= 1 + p.indicator_perturbation * unit_hash(row, p.perturbation_seed);
+    _eta_max = std::max(_eta_max, _eta[k]);
+    indicator_sum += _eta[k];
+  }
+  number_vertices();
+}
+
+/// Vertices numbered 0..nv-1 once (input ids are global and unique), and
+/// the old mesh's edges (each once, in a fixed order) for the gradation.
+void Equidistribution::number_vertices()
+{
+  std::map<std::int64_t, std::int32_t> index;
+  _cell_vertices.resize(3 * _n);
+  for (std::size_t k = 0; k < _n; ++k)
+    for (int v = 0; v < 3; ++v)
+    {
+      auto [it, fresh] = index.emplace(std::int64_t(_rows[cell_stride * k + v]),
+                                       std::int32_t(index.size()));
+      _cell_vertices[3 * k + v] = it->second;
+    }
+  _vertex_size.resize(index.size());
+  if (!(_p.gradation > 0))
+    return;
+  std::vector<std::array<double, 2>> xv(index.size());
+  for (std::size_t k = 0; k < _n; ++k)
+    for (int v = 0; v < 3; ++v)
+      xv[_cell_vertices[3 * k + v]]
+          = {_rows[cell_stride * k + 3 + 2 * v], _rows[cell_stride * k + 4 + 2 * v]};
+  std::set<std::pair<std::int32_t, std::int32_t>> seen;
+  for (std::size_t k = 0; k < _n; ++k)
+    for (int v = 0; v < 3; ++v)
+    {
+      std::int32_t a = _cell_vertices[3 * k + v], b = _cell_vertices[3 * k + (v + 1) % 3];
+      if (a > b)
+        std::swap(a, b);
+      if (seen.emplace(a, b).second)
+        _edges.emplace_back(a, b, std::hypot(xv[a][0] - xv[b][0], xv[a][1] - xv[b][1]));
+    }
+}
+
+/// Vertex sizes: the minimum over the adjacent cells (gmsh interpolates them
+/// linearly), the gradation limit, the ladder; the predicted count
+/// integrates 1/h^2 over the old cells (a cell of size h covers sqrt(3)/4 h^2).
+double Equidistribution::count(double theta)
+{
+  std::fill(_vertex_size.begin(), _vertex_size.end(), std::numeric_limits<double>::infinity());
+  for (std::size_t k = 0; k < _n; ++k)
+  {
+    const double hk = new_size(k, theta);
+    for (int v = 0; v < 3; ++v)
+      _vertex_size[_cell_vertices[3 * k + v]] = std::min(_vertex_size[_cell_vertices[3 * k + v]], hk);
+  }
+  if (_p.gradation > 0)
+    limit_gradation(_vertex_size, _edges, _p.gradation);
+  for (double& hv : _vertex_size)
+    hv = on_ladder(hv);
+  double cells = 0;
+  for (std::size_t k = 0; k < _n; ++k)
+  {
+    double inv = 0;
+    for (int v = 0; v < 3; ++v)
+    {
+      const double hv = _vertex_size[_cell_vertices[3 * k + v]];
+      inv += 1 / (3 * hv * hv);
+    }
+    cells += _h[k] * _h[k] * inv; // area * 4/sqrt(3) * mean(1/h^2)
+  }
+  return cells;
+}
+
+/// The predicted count falls monotonically with theta. Without the ladder:
+/// bisect log theta to the exact target. With it: theta on its own ladder
+/// 2^(j/J), an integer bisection for the first rung at or below the target,
+/// then the nearer (in log) of it and the rung before; the bracket may depend
+/// on eta_max, the rung found does not (the predicate is monotone in j).
+double Equidistribution::find_theta(double target)
+{
+  const double L = _p.steps_per_octave;
+  if (L <= 0)
+  {
+    const double top = std::log(std::max(_eta_max, 1e-300));
+    double lo = top - 200, hi = top + 50;
+    for (int it = 0; it < 80; ++it)
+    {
+      const double mid = 0.5 * (lo + hi);
+      (count(std::exp(mid)) > target ? lo : hi) = mid;
+    }
+    return std::exp(0.5 * (lo + hi));
+  }
+  const double J = 4 * L;
+  auto theta_of = [&](std::int64_t j) { return std::exp2(double(j) / J); };
+  const double top = std::log2(std::max(_eta_max, 1e-300));
+  std::int64_t lo = std::int64_t(std::floor(J * (top - 290)));
+  std::int64_t hi = std::int64_t(std::ceil(J * (top + 75)));
+  if (count(theta_of(lo)) <= target)
+    hi = lo;
+  while (hi - lo > 1)
+  {
+    const std::int64_t mid = lo + (hi - lo) / 2;
+    (count(theta_of(mid)) > target ? lo : hi) = mid;
+  }
+  const double above = count(theta_of(hi - 1));
+  const double at = count(theta_of(hi));
+  return theta_of(std::abs(std::log(above / target)) < std::abs(std::log(at / target)) ? hi - 1
+                                                                                       : hi);
+}
+
+std::vector<double> Equidistribution::triangles(std::array<double, 2> centre, double radius,
+                                                double& pipe_size) const
+{
+  pipe_size = std::numeric_limits<double>::infinity();
+  std::vector<double> t;
+  t.reserve(12 * _n);
+  for (std::size_t k = 0; k < _n; ++k)
+  {
+    const double* row = _rows.data() + cell_stride * k;
+    for (int v = 0; v < 3; ++v)
+      t.push_back(row[3 + 2 * v]);
+    for (int v = 0; v < 3; ++v)
+      t.push_back(row[4 + 2 * v]);
+    for (int v = 0; v < 3; ++v)
+      t.push_back(0.0);
+    for (int v = 0; v < 3; ++v)
+    {
+      const double hv = _vertex_size[_cell_vertices[3 * k + v]];
+      t.push_back(hv);
+      const double d = std::hypot(row[3 + 2 * v] - centre[0], row[4 + 2 * v] - centre[1]);
+      if (std::abs(d - radius) <= 1e-6 * radius)
+        pipe_size = std::min(pipe_size, hv);
+    }
+  }
+  return t;
+}
+} // namespace
+
+SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indicator,
+                 std::int64_t target_cells, std::array<double, 2> centre, double radius,
+                 const SizeMapParameters& p)
+{
+  MPI_Comm comm = mesh.comm();
+  std::vector<double> rows = gather_cells(mesh, indicator);
   SizeMap out;
   double header[3] = {0, 0, 0}; // pipe size, predicted cells, indicator sum
   auto triangles = std::make_shared<std::vector<double>>();
-  if (rank == 0)
+  if (dolfinx::MPI::rank(comm) == 0)
   {
-    const std::size_t n = all.size() / stride;
-    sort_by_vertex_numbers(all, stride);
-    std::vector<double> h(n), eta(n);
-    double eta_max = 0, eta_sum = 0;
-    for (std::size_t k = 0; k < n; ++k)
-    {
-      const double* row = all.data() + stride * k;
-      const double area = 0.5 * std::abs((row[5] - row[3]) * (row[8] - row[4])
-                                         - (row[7] - row[3]) * (row[6] - row[4]));
-      // Edge of the equilateral triangle of that area: gmsh's notion of size.
-      h[k] = std::sqrt(4 * area / std::sqrt(3.0));
-      eta[k] = std::max(row[9], 0.0);
-      if (p.indicator_perturbation != 0)
-        eta[k] *= 1 + p.indicator_perturbation * unit_hash(row, p.perturbation_seed);
-      eta_max = std::max(eta_max, eta[k]);
-      eta_sum += eta[k];
-    }
-    auto new_size = [&](std::size_t k, double theta)
-    {
-      double ratio = eta[k] > 0 ? std::pow(theta / eta[k], 1 / p.exponent)
-                                : p.max_coarsening;
-      ratio = std::clamp(ratio, 1 / p.max_refinement, p.max_coarsening);
-      return std::clamp(h[k] * ratio, p.min_size, p.max_size);
-    };
-    // The rungs of the size ladder (monotone, so the minimum over the
-    // cells around a vertex commutes with it).
-    const double L = p.steps_per_octave;
-    auto on_ladder = [&](double size)
-    {
-      if (L <= 0)
-        return size;
-      return std::clamp(std::exp2(std::round(L * std::log2(size)) / L), p.min_size,
-                        p.max_size);
-    };
-    // Vertices numbered 0..nv-1 once (input ids are global and unique).
-    std::map<std::int64_t, std::int32_t> index;
-    std::vector<std::int32_t> cell_vertices(3 * n);
-    for (std::size_t k = 0; k < n; ++k)
-      for (int v = 0; v < 3; ++v)
-      {
-        auto [it, fresh] = index.emplace(std::int64_t(all[stride * k + v]),
-                                         std::int32_t(index.size()));
-        cell_vertices[3 * k + v] = it->second;
-      }
-    std::vector<double> vertex_size(index.size());
-    // The old mesh's edges (vertex pairs, each once, in a fixed order) with
-    // their lengths, for the gradation limit.
-    std::vector<std::tuple<std::int32_t, std::int32_t, double>> edges;
-    if (p.gradation > 0)
-    {
-      std::vector<std::array<double, 2>> xv(index.size());
-      for (std::size_t k = 0; k < n; ++k)
-        for (int v = 0; v < 3; ++v)
-          xv[cell_vertices[3 * k + v]] = {all[stride * k + 3 + 2 * v], all[stride * k + 4 + 2 * v]};
-      std::set<std::pair<std::int32_t, std::int32_t>> seen;
-      for (std::size_t k = 0; k < n; ++k)
-        for (int v = 0; v < 3; ++v)
-        {
-          std::int32_t a = cell_vertices[3 * k + v], b = cell_vertices[3 * k + (v + 1) % 3];
-          if (a > b)
-            std::swap(a, b);
-          if (seen.emplace(a, b).second)
-            edges.emplace_back(a, b, std::hypot(xv[a][0] - xv[b][0], xv[a][1] - xv[b][1]));
-        }
-    }
-    // Vertex sizes: the minimum over the adjacent cells (gmsh interpolates
-    // them linearly); the predicted count integrates 1/h^2 over the old
-    // cells: a cell of size h covers sqrt(3)/4 h^2.
-    auto sizes_and_count = [&](double theta)
-    {
-      std::fill(vertex_size.begin(), vertex_size.end(),
-                std::numeric_limits<double>::infinity());
-      for (std::size_t k = 0; k < n; ++k)
-      {
-        const double hk = new_size(k, theta);
-        for (int v = 0; v < 3; ++v)
-          vertex_size[cell_vertices[3 * k + v]]
-              = std::min(vertex_size[cell_vertices[3 * k + v]], hk);
-      }
-      if (p.gradation > 0)
-        limit_gradation(vertex_size, edges, p.gradation);
-      for (double& hv : vertex_size)
-        hv = on_ladder(hv);
-      double cells = 0;
-      for (std::size_t k = 0; k < n; ++k)
-      {
-        double inv = 0;
-        for (int v = 0; v < 3; ++v)
-        {
-          const double hv = vertex_size[cell_vertices[3 * k + v]];
-          inv += 1 / (3 * hv * hv);
-        }
-        cells += h[k] * h[k] * inv; // area * 4/sqrt(3) * mean(1/h^2)
-      }
-      return cells;
-    };
-    // The predicted count falls monotonically with theta.
-    const double target = double(target_cells);
-    double theta;
-    if (L <= 0)
-    {
-      // Bisect log theta to the exact target.
-      const double top = std::log(std::max(eta_max, 1e-300));
-      double lo = top - 200, hi = top + 50;
-      for (int it = 0; it < 80; ++it)
-      {
-        const double mid = 0.5 * (lo + hi);
-        (sizes_and_count(std::exp(mid)) > target ? lo : hi) = mid;
-      }
-      theta = std::exp(0.5 * (lo + hi));
-    }
-    else
-    {
-      // theta on its own ladder 2^(j/J): an integer bisection for the first
-      // rung at or below the target, then the nearer (in log) of it and the
-      // rung before. The bracket may depend on eta_max; the rung found does
-      // not (the predicate is monotone in j).
-      const double J = 4 * L;
-      auto theta_of = [&](std::int64_t j) { return std::exp2(double(j) / J); };
-      const double top = std::log2(std::max(eta_max, 1e-300));
-      std::int64_t lo = std::int64_t(std::floor(J * (top - 290)));
-      std::int64_t hi = std::int64_t(std::ceil(J * (top + 75)));
-      if (sizes_and_count(theta_of(lo)) <= target)
-        hi = lo;
-      while (hi - lo > 1)
-      {
-        const std::int64_t mid = lo + (hi - lo) / 2;
-        (sizes_and_count(theta_of(mid)) > target ? lo : hi) = mid;
-      }
-      const double above = sizes_and_count(theta_of(hi - 1));
-      const double at = sizes_and_count(theta_of(hi));
-      theta = theta_of(std::abs(std::log(above / target)) < std::abs(std::log(at / target))
-                           ? hi - 1
-                           : hi);
-    }
-    const double predicted = sizes_and_count(theta);
-
-    double pipe_size = std::numeric_limits<double>::infinity();
-    triangles->reserve(12 * n);
-    for (std::size_t k = 0; k < n; ++k)
-    {
-      const double* row = all.data() + stride * k;
-      for (int v = 0; v < 3; ++v)
-        triangles->push_back(row[3 + 2 * v]);
-      for (int v = 0; v < 3; ++v)
-        triangles->push_back(row[4 + 2 * v]);
-      for (int v = 0; v < 3; ++v)
-        triangles->push_back(0.0);
-      for (int v = 0; v < 3; ++v)
-      {
-        const double hv = vertex_size[cell_vertices[3 * k + v]];
-        triangles->push_back(hv);
-        const double d = std::hypot(row[3 + 2 * v] - centre[0], row[4 + 2 * v] - centre[1]);
-        if (std::abs(d - radius) <= 1e-6 * radius)
-          pipe_size = std::min(pipe_size, hv);
-      }
-    }
-    header[0] = pipe_size;
-    header[1] = predicted;
-    header[2] = eta_sum;
+    Equidistribution e(std::move(rows), p);
+    const double theta = e.find_theta(double(target_cells));
+    header[1] = e.count(theta);
+    *triangles = e.triangles(centre, radius, header[0]);
+    header[2] = e.indicator_sum;
   }
   MPI_Bcast(header, 3, MPI_DOUBLE, 0, comm);
   out.triangles = triangles;
@@ -370,14 +410,14 @@ int SequencedSolve::total_iterations() const
 }
 
 //-----------------------------------------------------------------------------
-MeshLevel solve_on(const meshing::Domain& domain, const BinghamStokes& from,
+MeshLevel solve_on(const meshing::Domain& domain, const FlowSolver& from,
                    const FlowParameters& flow, const CaseSetup& setup,
-                   std::unique_ptr<BinghamStokes>& solver)
+                   std::unique_ptr<FlowSolver>& solver)
 {
   MeshLevel level;
   solver = std::make_unique<BinghamStokes>(domain, flow);
   setup(*solver);
-  const auto t0 = clock::now();
+  const auto t0 = Clock::now();
   solver->initial_guess_from(from);
   // The case (velocity, regularisation) is the setup's, not the source's.
   setup(*solver);
@@ -416,11 +456,11 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
     return n;
   };
   // One level: mesh (unless given), initial guess from the last level, solve.
-  std::unique_ptr<BinghamStokes> previous;
+  std::unique_ptr<FlowSolver> previous;
   auto run_level = [&](const meshing::Domain& domain, double mesh_seconds,
                        const std::string& kind, bool last)
   {
-    std::unique_ptr<BinghamStokes> solver;
+    std::unique_ptr<FlowSolver> solver;
     MeshLevel level;
     if (previous)
       level = solve_on(domain, *previous, last ? flow : loose, setup, solver);
@@ -445,7 +485,7 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
   {
     for (int k = seq.coarse_levels; k >= 1; --k)
     {
-      const auto t0 = clock::now();
+      const auto t0 = Clock::now();
       meshing::Domain d = build(std::ldexp(1.0, k), nullptr);
       run_level(d, seconds_since(t0), "coarse", false);
     }
@@ -460,7 +500,7 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
     double overshoot = 1;
     for (int cycle = 1; cycle <= seq.adapt_cycles; ++cycle)
     {
-      const auto t0 = clock::now();
+      const auto t0 = Clock::now();
       std::vector<double> eta = previous->cell_error_indicator();
       double sum = 0;
       for (double e : eta)

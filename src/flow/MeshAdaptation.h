@@ -4,8 +4,8 @@
 // adapted ones first), each started from the solution on the one before.
 #pragma once
 
-#include "../common/dolfinx_fwd.h"
-#include "BinghamStokes.h"
+#include "common/dolfinx_fwd.h"
+#include "flow/FlowSolver.h"
 
 #include <array>
 #include <cstdint>
@@ -69,7 +69,7 @@ struct SizeMap
 /// summed, so the map does not depend on the partition beyond the
 /// indicator's own round-off, which the ladder absorbs.
 /// @param[in] mesh The mesh the indicator lives on
-/// @param[in] indicator eta_K^2 per owned cell (BinghamStokes::cell_error_indicator)
+/// @param[in] indicator eta_K^2 per owned cell (FlowSolver::cell_error_indicator)
 /// @param[in] pipe_centre, pipe_radius To find the pipe boundary's vertices
 SizeMap size_map(const dolfinx::mesh::Mesh& mesh, std::span<const double> indicator,
                  std::int64_t target_cells, std::array<double, 2> pipe_centre,
@@ -129,7 +129,7 @@ struct MeshLevel
 /// The result of solve_sequence: the final solver and the levels.
 struct SequencedSolve
 {
-  std::unique_ptr<BinghamStokes> flow; ///< on the final mesh
+  std::unique_ptr<FlowSolver> flow;    ///< on the final mesh (the regularised solver)
   meshing::Domain domain;              ///< the final mesh
   std::vector<MeshLevel> levels;       ///< in order; the last is the final mesh
   bool converged = false;              ///< the final solve converged
@@ -151,8 +151,8 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
 
 /// @brief One more solve started from `from` on a new mesh (collective),
 /// to newton_rtol: the refined or coarsened mesh of a verification.
-MeshLevel solve_on(const meshing::Domain& domain, const BinghamStokes& from,
+MeshLevel solve_on(const meshing::Domain& domain, const FlowSolver& from,
                    const FlowParameters& flow, const CaseSetup& setup,
-                   std::unique_ptr<BinghamStokes>& solver);
+                   std::unique_ptr<FlowSolver>& solver);
 
 } // namespace liquepipe

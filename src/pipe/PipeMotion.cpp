@@ -1,4 +1,4 @@
-#include "PipeMotion.h"
+#include "pipe/PipeMotion.h"
 
 #include <algorithm>
 #include <cmath>

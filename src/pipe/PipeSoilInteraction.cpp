@@ -1,4 +1,4 @@
-#include "PipeSoilInteraction.h"
+#include "pipe/PipeSoilInteraction.h"
 
 #include <algorithm>
 #include <chrono>
@@ -319,10 +319,8 @@ void PipeSoilInteraction::fill_rheology(double t)
 
 std::array<double, 2> PipeSoilInteraction::buoyancy() const
 {
-  const double D = _tank.pipe_diameter;
-  const double A = std::numbers::pi * D * D / 4;
-  return {-_flow_parameters.density * A * _flow_parameters.gravity[0],
-          -_flow_parameters.density * A * _flow_parameters.gravity[1]};
+  return hydrostatic_force(_flow_parameters.density, _tank.pipe_diameter,
+                           _flow_parameters.gravity);
 }
 
 std::array<double, 2> PipeSoilInteraction::no_soil_equilibrium() const
@@ -474,99 +472,157 @@ double PipeSoilInteraction::limit_prescribed_step(double dt)
   return dt;
 }
 
+/// The step size: dt (or the fixed step), limited for a prescribed motion
+/// and landed on the next velocity-table time and on the end time; `target`
+/// is the time it lands on exactly (NaN: none), so the clock has no
+/// rounding sliver before a breakpoint or the end.
+double PipeSoilInteraction::choose_step(double& target)
+{
+  const bool fixed = _p.fixed_step > 0;
+  const PipeMotionParameters& motion = _pipe->motion();
+  double dt = fixed ? _p.fixed_step : _dt;
+  target = std::numeric_limits<double>::quiet_NaN();
+  auto land = [&](double t_target, bool adaptive)
+  {
+    const double remaining = t_target - _t;
+    const double landed = land_on(dt, remaining, adaptive);
+    if (landed == remaining)
+      target = t_target;
+    else if (landed != dt) // shortened to half way: no target reached
+      target = std::numeric_limits<double>::quiet_NaN();
+    dt = landed;
+  };
+  if (!fixed and motion.prescribed_motion())
+  {
+    dt = limit_prescribed_step(dt);
+    land(motion.next_breakpoint(_t), true);
+  }
+  land(_p.end_time, !fixed);
+  _dt = dt;
+  return dt;
+}
+
+/// The mesh moved (ALE) to the predicted pipe position; regenerated around
+/// the pipe (at most once per step: `remesh`) when the mesh policy says so.
+MeshQuality PipeSoilInteraction::move_mesh_to(const std::array<double, 2>& w_pred,
+                                              RemeshReason& remesh, StepRecord& rec)
+{
+  auto seconds = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  auto d = [&](const std::array<double, 2>& w)
+  { return std::array<double, 2>{w[0] - _w_mesh[0], w[1] - _w_mesh[1]}; };
+  auto tm = clock::now();
+  MeshQuality q = _motion->move(d(w_pred));
+  _timings.motion += seconds(tm);
+  if (remesh == RemeshReason::none)
+  {
+    const auto dw = d(w_pred);
+    const RemeshReason why = _p.mesh_policy.reason(_steps_on_mesh, std::hypot(dw[0], dw[1]), q);
+    if (why != RemeshReason::none)
+    {
+      rec.remesh_jump = regenerate();
+      remesh = why;
+      tm = clock::now();
+      q = _motion->move(d(w_pred));
+      _timings.motion += seconds(tm);
+    }
+  }
+  if (q.inverted)
+    throw StepFailure(fmt::format(
+        "t = {:.6g} s: the mesh would invert even after regeneration (pipe displacement step "
+        "{:.3g} m); the pipe may be leaving the soil",
+        _t, std::hypot(w_pred[0] - _pipe->displacement()[0], w_pred[1] - _pipe->displacement()[1])));
+  return q;
+}
+
+/// Initial guess: the last flow scaled to the predicted pipe speed, the
+/// prescribed components at their exact values.
+void PipeSoilInteraction::guess_flow(const PipeVelocityLaw& law, double dt)
+{
+  const auto v = _pipe->velocity();
+  const auto vp = _pipe->predicted_velocity(dt);
+  const double s0 = std::hypot(v[0], v[1]), s1 = std::hypot(vp[0], vp[1]);
+  if (s0 > 0 and s1 > 0 and _flow->has_solution())
+    _flow->scale_velocity(std::clamp(s1 / s0, 0.2, 5.0));
+  auto U = _flow->pipe_velocity();
+  for (int i = 0; i < 2; ++i)
+    if (!law.free[i])
+      U[i] = vp[i];
+  _flow->set_pipe_velocity(U);
+}
+
+/// The step's record after it was accepted: state, forces, p' and the
+/// rheology at the pipe, counters, arrest.
+void PipeSoilInteraction::record_step(StepRecord& rec, double dt, const PipeForce& F,
+                                      const MeshQuality& q, bool rest, double err)
+{
+  rec.step = _step;
+  rec.t = _t;
+  rec.dt = dt;
+  rec.w = _pipe->displacement();
+  rec.v = _pipe->velocity();
+  rec.F_fluid = F.reaction;
+  rec.F_struct = _pipe->structural_force();
+  const auto B = buoyancy();
+  rec.F_drag = -((F.reaction[0] - B[0]) * _drag_direction[0]
+                 + (F.reaction[1] - B[1]) * _drag_direction[1]);
+  const double z_pipe = _tank.height - pipe_centre()[1];
+  rec.p_eff_pipe = p_eff_at(z_pipe, _t);
+  rec.tau_y_pipe = _rheology.yield_stress(rec.p_eff_pipe);
+  rec.eta_pipe = _rheology.viscosity(rec.p_eff_pipe);
+  rec.u_e_pipe_top = _consolidation ? _consolidation->excess_pore_pressure(
+                                          z_pipe - 0.5 * _tank.pipe_diameter, _t)
+                                    : 0.0;
+  rec.mesh_quality = q.worst();
+  rec.error_estimate = err;
+  rec.mesh = _meshes;
+  const std::array<double, 2> dw = {rec.w[0] - _w_mesh[0], rec.w[1] - _w_mesh[1]};
+  rec.travel = std::hypot(dw[0], dw[1]);
+  double speed = 0;
+  for (int i = 0; i < 2; ++i)
+    if (_pipe->free()[i])
+      speed = std::hypot(speed, rec.v[i]);
+  // Exact yield: arrested when the soil holds the pipe rigidly (no yielded
+  // point next to it); regularised: when it creeps slower than arrest_speed.
+  rec.arrested = _pipe->motion().any_free()
+                 and (_flow_parameters.method == FlowMethod::augmented_lagrangian
+                          ? (rest or _flow->pipe_rigidly_held())
+                          : speed < _p.arrest_speed);
+  if (rec.arrested and _arrest_time < 0)
+  {
+    _arrest_time = _t;
+    _arrest_lower = _t - dt;
+  }
+  else if (!rec.arrested)
+    _arrest_time = -1;
+}
+
 StepRecord PipeSoilInteraction::step()
 {
-  using clock = std::chrono::steady_clock;
-  auto seconds = [](clock::time_point t)
-  { return std::chrono::duration<double>(clock::now() - t).count(); };
+  auto seconds = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
   const auto t0 = clock::now();
   if (finished())
     throw std::logic_error("PipeSoilInteraction::step() called after end_time");
   StepRecord rec;
   const bool fixed = _p.fixed_step > 0;
   const bool ale = _p.mesh_policy.frame == MeshFrame::ale;
-  const PipeMotionParameters& motion = _pipe->motion();
-  const bool any_free = motion.any_free();
+  const bool any_free = _pipe->motion().any_free();
   // Free components: the displacement-error estimate sets the step; fully
   // prescribed motion has none (its displacement is exact).
   const bool error_control = !fixed and any_free;
   const int order_exponent = _pipe->order() + 1;
   int failures = 0, total_newton = 0;
   RemeshReason remesh = RemeshReason::none;
-  auto d = [&](const std::array<double, 2>& w)
-  { return std::array<double, 2>{w[0] - _w_mesh[0], w[1] - _w_mesh[1]}; };
   while (true)
   {
-    double dt = fixed ? _p.fixed_step : _dt;
-    // A step that lands on a target time sets the clock to it exactly (no
-    // rounding sliver before a velocity-table time or the end).
-    double target = std::numeric_limits<double>::quiet_NaN();
-    auto land = [&](double t_target, bool adaptive)
-    {
-      const double remaining = t_target - _t;
-      const double landed = land_on(dt, remaining, adaptive);
-      if (landed == remaining)
-        target = t_target;
-      else if (landed != dt) // shortened to half way: no target reached
-        target = std::numeric_limits<double>::quiet_NaN();
-      dt = landed;
-    };
-    if (!fixed and motion.prescribed_motion())
-    {
-      dt = limit_prescribed_step(dt);
-      land(motion.next_breakpoint(_t), true);
-    }
-    land(_p.end_time, !fixed);
-    _dt = dt;
-
-    // Geometry at the predicted position; regenerated around the pipe (at
-    // most once per step) when the mesh policy says so.
-    const auto w_pred = _pipe->predicted_displacement(dt);
+    double target;
+    const double dt = choose_step(target);
     MeshQuality q;
     if (ale)
-    {
-      auto tm = clock::now();
-      q = _motion->move(d(w_pred));
-      _timings.motion += seconds(tm);
-      if (remesh == RemeshReason::none)
-      {
-        const auto dw = d(w_pred);
-        const RemeshReason why = _p.mesh_policy.reason(
-            _steps_on_mesh, std::hypot(dw[0], dw[1]), q);
-        if (why != RemeshReason::none)
-        {
-          rec.remesh_jump = regenerate();
-          remesh = why;
-          tm = clock::now();
-          q = _motion->move(d(w_pred));
-          _timings.motion += seconds(tm);
-        }
-      }
-      if (q.inverted)
-        throw StepFailure(fmt::format(
-            "t = {:.6g} s: the mesh would invert even after regeneration (pipe "
-            "displacement step {:.3g} m); the pipe may be leaving the soil",
-            _t, std::hypot(w_pred[0] - _pipe->displacement()[0],
-                           w_pred[1] - _pipe->displacement()[1])));
-    }
+      q = move_mesh_to(_pipe->predicted_displacement(dt), remesh, rec);
     fill_rheology(_t + dt);
-
     const PipeVelocityLaw law = _pipe->velocity_law(dt);
     _flow->checkpoint();
-    // Initial guess: the last flow scaled to the predicted pipe speed, the
-    // prescribed components at their exact values.
-    {
-      const auto v = _pipe->velocity();
-      const auto vp = _pipe->predicted_velocity(dt);
-      const double s0 = std::hypot(v[0], v[1]), s1 = std::hypot(vp[0], vp[1]);
-      if (s0 > 0 and s1 > 0 and _flow->has_solution())
-        _flow->scale_velocity(std::clamp(s1 / s0, 0.2, 5.0));
-      auto U = _flow->pipe_velocity();
-      for (int i = 0; i < 2; ++i)
-        if (!law.free[i])
-          U[i] = vp[i];
-      _flow->set_pipe_velocity(U);
-    }
+    guess_flow(law, dt);
     FlowSolveStats st;
     int coupling_its = 1;
     const auto t_flow = clock::now();
@@ -589,10 +645,9 @@ StepRecord PipeSoilInteraction::step()
       ++failures;
       ++rec.rejected;
       if (fixed or failures >= _p.max_step_failures or dt / 4 < _p.min_step)
-        throw StepFailure(fmt::format(
-            "t = {:.6g} s: the coupled solve failed {} time(s), last with step "
-            "{:.3g} s: {}",
-            _t, failures, dt, st.message));
+        throw StepFailure(fmt::format("t = {:.6g} s: the coupled solve failed {} time(s), last "
+                                      "with step {:.3g} s: {}",
+                                      _t, failures, dt, st.message));
       _dt = dt / 4;
       continue;
     }
@@ -600,8 +655,7 @@ StepRecord PipeSoilInteraction::step()
     const auto w_new = _pipe->displacement_after(dt, v_new);
     const double err = any_free ? _pipe->error_estimate(dt, w_new) : 0.0;
     const double tol = _p.displacement_tolerance;
-    const double factor
-        = err > 0 ? 0.9 * std::pow(tol / err, 1.0 / order_exponent) : 1e300;
+    const double factor = err > 0 ? 0.9 * std::pow(tol / err, 1.0 / order_exponent) : 1e300;
     if (error_control and err > tol and dt > _p.min_step * 1.0001)
     {
       // Retry from the last step's flow; on a regenerated mesh keep this
@@ -612,7 +666,6 @@ StepRecord PipeSoilInteraction::step()
       _dt = std::max(_p.min_step, dt * std::clamp(factor, 0.2, 0.9));
       continue;
     }
-
     // Accept.
     _pipe->accept(dt, v_new, target);
     _t = std::isnan(target) ? _t + dt : target;
@@ -633,59 +686,19 @@ StepRecord PipeSoilInteraction::step()
     if (ale)
     {
       const auto tm = clock::now();
-      q = _motion->move(d(_pipe->displacement()));
+      q = _motion->move({_pipe->displacement()[0] - _w_mesh[0],
+                         _pipe->displacement()[1] - _w_mesh[1]});
       _timings.motion += seconds(tm);
       _mesh_changed = true;
     }
     if (!fixed)
-      _dt = std::min(_p.max_step,
-                     dt * std::clamp(factor, 0.5, _p.max_step_growth));
-    rec.step = _step;
-    rec.t = _t;
-    rec.dt = dt;
-    rec.w = _pipe->displacement();
-    rec.v = _pipe->velocity();
-    rec.F_fluid = F.reaction;
-    rec.F_struct = _pipe->structural_force();
-    const auto B = buoyancy();
-    rec.F_drag = -((F.reaction[0] - B[0]) * _drag_direction[0]
-                   + (F.reaction[1] - B[1]) * _drag_direction[1]);
-    const double z_pipe = _tank.height - pipe_centre()[1];
-    rec.p_eff_pipe = p_eff_at(z_pipe, _t);
-    rec.tau_y_pipe = _rheology.yield_stress(rec.p_eff_pipe);
-    rec.eta_pipe = _rheology.viscosity(rec.p_eff_pipe);
-    rec.u_e_pipe_top = _consolidation ? _consolidation->excess_pore_pressure(
-                                            z_pipe - 0.5 * _tank.pipe_diameter, _t)
-                                      : 0.0;
+      _dt = std::min(_p.max_step, dt * std::clamp(factor, 0.5, _p.max_step_growth));
+    record_step(rec, dt, F, q, rest, err);
     rec.newton_iterations = st.newton_iterations;
     rec.total_newton_iterations = total_newton;
     rec.coupling_iterations = coupling_its;
     rec.remeshed = remesh != RemeshReason::none;
     rec.remesh_reason = remesh;
-    rec.mesh_quality = q.worst();
-    rec.error_estimate = err;
-    rec.mesh = _meshes;
-    {
-      const auto dw = d(_pipe->displacement());
-      rec.travel = std::hypot(dw[0], dw[1]);
-    }
-    double speed = 0;
-    for (int i = 0; i < 2; ++i)
-      if (_pipe->free()[i])
-        speed = std::hypot(speed, rec.v[i]);
-    // Exact yield: arrested when the soil holds the pipe rigidly (no yielded
-    // point next to it); regularised: when it creeps slower than arrest_speed.
-    rec.arrested = any_free
-                   and (_flow_parameters.method == FlowMethod::augmented_lagrangian
-                            ? (rest or _flow->pipe_rigidly_held())
-                            : speed < _p.arrest_speed);
-    if (rec.arrested and _arrest_time < 0)
-    {
-      _arrest_time = _t;
-      _arrest_lower = _t - dt;
-    }
-    else if (!rec.arrested)
-      _arrest_time = -1;
     _total_newton += total_newton;
     _last_force = F.reaction;
     if (_consolidation)

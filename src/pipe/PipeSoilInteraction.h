@@ -3,16 +3,17 @@
 // 1D re-consolidation (Eqs. 4-7, 10-14), on a mesh that follows the pipe.
 #pragma once
 
-#include "../../meshing/PipeMeshes.h"
-#include "../ale/MeshMotion.h"
-#include "../ale/MeshPolicy.h"
-#include "../consolidation/ConsolidationHistory.h"
-#include "../flow/FlowSolver.h"
-#include "../rheology/EnhancedBingham.h"
-#include "PipeMotion.h"
-#include "RigidPipe.h"
+#include "meshing/PipeMeshes.h"
+#include "ale/MeshMotion.h"
+#include "ale/MeshPolicy.h"
+#include "consolidation/ConsolidationHistory.h"
+#include "flow/FlowSolver.h"
+#include "rheology/EnhancedBingham.h"
+#include "pipe/PipeMotion.h"
+#include "pipe/RigidPipe.h"
 
 #include <array>
+#include <chrono>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -231,6 +232,14 @@ public:
   void load_state(const io::StateArchive& archive);
 
 private:
+  using clock = std::chrono::steady_clock;
+  double choose_step(double& target);
+  MeshQuality move_mesh_to(const std::array<double, 2>& w_pred, RemeshReason& remesh,
+                           StepRecord& rec);
+  void guess_flow(const PipeVelocityLaw& law, double dt);
+  void record_step(StepRecord& rec, double dt, const PipeForce& F, const MeshQuality& q,
+                   bool rest, double err);
+
   /// At the current pipe position, or at displacement `w` if given.
   void build_mesh(std::optional<std::array<double, 2>> w = std::nullopt);
   /// Regenerate around the current pipe position, carry the flow over and

@@ -1,4 +1,4 @@
-#include "RigidPipe.h"
+#include "pipe/RigidPipe.h"
 
 #include <cmath>
 #include <numbers>
@@ -22,6 +22,16 @@ double RigidPipeParameters::mass() const
   const double bore
       = std::numbers::pi * outer_diameter * outer_diameter / 4 - wall_area;
   return density * wall_area + contents_density * bore;
+}
+
+double RigidPipeParameters::net_upward_force(double fluid_density) const
+{
+  return hydrostatic_force(fluid_density, outer_diameter, gravity)[1] + weight()[1];
+}
+
+double RigidPipeParameters::stiffness_for_equilibrium(double w_eq, double fluid_density) const
+{
+  return net_upward_force(fluid_density) / w_eq;
 }
 
 std::array<double, 2> RigidPipeParameters::weight() const

@@ -2,10 +2,10 @@
 // fluid force and an elastic restoring force, discretised in time.
 #pragma once
 
-#include "../io/StateArchive.h"
+#include "format/StateArchive.h"
 
-#include "../flow/BinghamStokes.h"
-#include "PipeMotion.h"
+#include "flow/FlowSolver.h"
+#include "pipe/PipeMotion.h"
 
 #include <array>
 #include <limits>
@@ -43,6 +43,14 @@ struct RigidPipeParameters
   double inertial_mass() const { return mass_factor * mass(); }
   /// Weight per unit length (W_i of Eq. 9) [N/m].
   std::array<double, 2> weight() const;
+  /// @brief The K_struct [N/m^2] that puts the pipe at rest at `w_eq` [m]
+  /// above its start without soil strength: (buoyancy + weight)_y / w_eq,
+  /// the buoyancy of a fluid of `fluid_density` (hydrostatic_force).
+  /// @pre the net upward force is > 0 (check net_upward_force first)
+  double stiffness_for_equilibrium(double w_eq, double fluid_density) const;
+  /// @brief Buoyancy in a fluid of `fluid_density` plus the weight, upward
+  /// component [N/m].
+  double net_upward_force(double fluid_density) const;
   /// @brief Throws std::invalid_argument naming the field.
   void validate() const;
   std::string describe() const;

@@ -1,6 +1,6 @@
-#include "EnhancedBingham.h"
+#include "rheology/EnhancedBingham.h"
 
-#include "../consolidation/Reconsolidation1D.h"
+#include "consolidation/Reconsolidation1D.h"
 
 #include <algorithm>
 #include <sstream>

@@ -2,7 +2,7 @@
 // Eqs. 4–7): yield stress and viscosity grow linearly with p'.
 #pragma once
 
-#include "../common/dolfinx_fwd.h"
+#include "common/dolfinx_fwd.h"
 
 #include <functional>
 #include <string>

@@ -1,0 +1,106 @@
+#!/usr/bin/env python3
+"""Plots of a `liquepipe run` (pipe flotation) result.
+
+Usage: python3 -m liquepipe_tools.plot flotation RESULTS_DIR [--compare DIR ...] [--labels A,B,...]
+                         [--out FILE]
+
+displacement.png: upward pipe displacement w(t) [mm] with the scene's
+  'no-soil equilibrium' (dashed), as the paper's Figs. 7-9; the arrest time
+  is marked.
+velocity.png: pipe speed |v(t)| [m/s] on a log axis with the arrest speed.
+rheology.png: p', tau_y and eta at the pipe centre depth against time.
+With --compare, displacement curves of several runs share one plot (e.g. the
+A_eta study of Fig. 7), written to --out (default RESULTS_DIR/compare.png).
+"""
+import argparse
+import csv
+import os
+import tomllib
+
+from .plotting import plt, save  # Agg backend, atomic PNGs
+
+
+
+def load(d):
+    rows = list(csv.DictReader(open(os.path.join(d, "pipe.csv"))))
+    col = lambda k: [float(r[k]) for r in rows]
+    summary = {}
+    p = os.path.join(d, "summary.toml")
+    if os.path.exists(p):
+        summary = tomllib.load(open(p, "rb"))
+    return col, summary
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("results")
+    ap.add_argument("--compare", nargs="*", default=[])
+    ap.add_argument("--labels", default="")
+    ap.add_argument("--out", default="")
+    a = ap.parse_args()
+    col, s = load(a.results)
+    t = [0.0] + col("t")
+    w = [0.0] + [1e3 * x for x in col("w_y")]
+    name = s.get("scene", os.path.basename(os.path.normpath(a.results)))
+
+    if a.compare:
+        fig, ax = plt.subplots(figsize=(7, 4.2))
+        labels = a.labels.split(",") if a.labels else []
+        for i, d in enumerate([a.results] + a.compare):
+            c, sd = load(d)
+            lab = labels[i] if i < len(labels) else sd.get("scene", d)
+            ax.plot([0.0] + c("t"), [0.0] + [1e3 * x for x in c("w_y")], label=lab)
+        weq = s.get("no_soil_equilibrium")
+        if weq is not None:
+            ax.axhline(1e3 * weq, ls="--", c="k", lw=1, label="no-soil equilibrium")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("upward displacement w [mm]")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        save(fig, a.out or os.path.join(a.results, "compare.png"))
+        return
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    ax.plot(t, w, "-", c="C0", label=f"liquepipe ({name})")
+    weq = s.get("no_soil_equilibrium")
+    if weq is not None and weq == weq and abs(weq) < 1e3:
+        ax.axhline(1e3 * weq, ls="--", c="k", lw=1,
+                   label=f"no-soil equilibrium {1e3 * weq:.1f} mm")
+    ta = s.get("arrest_time", -1)
+    if ta is not None and ta >= 0:
+        ax.axvline(ta, ls=":", c="C3", lw=1, label=f"arrest (|v| < {s.get('arrest_speed', 1e-6):g} m/s) at {ta:.1f} s")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("upward displacement w [mm]")
+    ax.set_title("Pipe flotation (cf. paper Figs. 7-9)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    save(fig, os.path.join(a.results, "displacement.png"))
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    v = [abs(x) for x in col("v_y")]
+    ax.semilogy(col("t"), [max(x, 1e-14) for x in v], c="C0", label="|v|")
+    ax.axhline(s.get("arrest_speed", 1e-6), ls="--", c="C3", lw=1, label="arrest speed")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("pipe speed [m/s]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    save(fig, os.path.join(a.results, "velocity.png"))
+
+    fig, ax1 = plt.subplots(figsize=(7, 4.2))
+    ax1.plot(col("t"), col("p_eff_pipe"), c="C0", label="p' [Pa]")
+    ax1.plot(col("t"), col("tau_y_pipe"), c="C1", label="tau_y [Pa]")
+    ax1.set_xlabel("t [s]")
+    ax1.set_ylabel("p', tau_y at the pipe centre depth [Pa]")
+    ax2 = ax1.twinx()
+    ax2.plot(col("t"), col("eta_pipe"), c="C2", label="eta [Pa s]")
+    ax2.set_ylabel("eta [Pa s]")
+    h1, l1 = ax1.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax1.legend(h1 + h2, l1 + l2, loc="upper left")
+    ax1.grid(alpha=0.3)
+    ax1.set_title("Re-consolidation at the pipe (Eqs. 4-7, 10-14)")
+    save(fig, os.path.join(a.results, "rheology.png"))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,58 @@
+#include "scene/DragScene.h"
+
+#include <cmath>
+#include <optional>
+
+namespace liquepipe::io
+{
+
+DragSpec read_drag(Scene& scene)
+{
+  DragSpec s;
+  s.name = read_scene_name(scene);
+  s.domain = read_domain(scene);
+  s.flow = read_flow_parameters(scene);
+  s.fluid = read_fluid(scene);
+  const double D = s.domain.pipe_diameter();
+  auto direction = scene.numbers("drag.direction", std::vector<double>{1.0, 0.0},
+                                 Range{-1, 1, true, true, ""});
+  if (direction.size() != 2 or std::hypot(direction[0], direction[1]) < 1e-12)
+    scene.fail("drag.direction", "must be a non-zero 2-vector [x, y]");
+  const double dn = std::hypot(direction[0], direction[1]);
+  s.direction = {direction[0] / dn, direction[1] / dn};
+  if (s.domain.kind == "half_tank" and std::abs(s.direction[0]) > 0)
+    scene.fail("drag.direction", "must be vertical [0, +-1] on a half_tank (symmetry line)");
+  const std::vector<double> speeds = scene.numbers(
+      "drag.speeds", std::nullopt, Range::between(0.0, 100.0, "m/s (pipes in soil: mm/s to m/s)"));
+  if (speeds.empty())
+    scene.fail("drag.speeds", "needs at least one speed");
+  const std::vector<double> bingham
+      = scene.numbers("drag.bingham_numbers", std::vector<double>{}, Range::between(0.0, 1e9));
+  const std::vector<double> sweep = scene.numbers("drag.regularization_values",
+                                                  std::vector<double>{},
+                                                  Range{0.0, 1e10, false, true, ""});
+  if (!bingham.empty() and !sweep.empty())
+    scene.fail("drag.regularization_values",
+               "cannot be combined with drag.bingham_numbers (one sweep at a time)");
+  if ((!bingham.empty() or !sweep.empty()) and speeds.size() != 1)
+    scene.fail("drag.speeds", "must hold exactly one speed when sweeping Bingham "
+                              "numbers or regularization values");
+  s.sequence = read_mesh_sequence(scene, s.domain);
+  s.xdmf = scene.flag("output.xdmf", true);
+  s.plots = scene.flag("output.plots", true);
+  scene.check_no_unknown_keys();
+  // The cases: (U, tau_y, m-or-epsilon); Bi = tau_y D / (eta U).
+  const double reg = s.flow.regularization_parameter;
+  if (!bingham.empty())
+    for (double Bi : bingham)
+      s.cases.push_back({speeds[0], Bi * s.fluid.viscosity * speeds[0] / D, reg});
+  else if (!sweep.empty())
+    for (double r : sweep)
+      s.cases.push_back({speeds[0], s.fluid.yield_stress, r});
+  else
+    for (double U : speeds)
+      s.cases.push_back({U, s.fluid.yield_stress, reg});
+  return s;
+}
+
+} // namespace liquepipe::io

@@ -1,0 +1,252 @@
+#include "scene/FlowScene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace liquepipe::io
+{
+
+std::string scene_keys(std::string m)
+{
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"AnnulusGeometry.inner_segments",
+                                            "domain.pipe_segments"}})
+    for (std::size_t at; (at = m.find(from)) != std::string::npos;)
+      m.replace(at, from.size(), to);
+  for (const std::string from : {"TankGeometry.", "AnnulusGeometry."})
+    for (std::size_t at; (at = m.find(from)) != std::string::npos;)
+      m.replace(at, from.size(), "domain.");
+  return m;
+}
+
+DomainSpec read_domain(Scene& s)
+{
+  DomainSpec d;
+  d.kind = s.choice("domain.kind", std::nullopt, {"tank", "half_tank", "annulus"});
+  const Range pos = Range::positive("m");
+  if (d.kind == "annulus")
+  {
+    auto& a = d.annulus;
+    a.inner_radius = 0.5 * s.number("domain.pipe_diameter", std::nullopt, pos);
+    a.outer_radius = s.number("domain.outer_radius", std::nullopt, pos);
+    a.inner_segments = int(s.integer("domain.pipe_segments", a.inner_segments,
+                                     Range::between(8, 4000, "(pi D/4000 on the pipe: finer than any study here needs)")));
+    a.outer_size = s.number("domain.outer_size", std::nullopt, pos);
+    a.order = 2;
+    try
+    {
+      meshing::validate(a);
+    }
+    catch (const std::invalid_argument& e)
+    {
+      throw SceneError(s.file() + ": [domain]: " + scene_keys(e.what()));
+    }
+  }
+  else
+  {
+    auto& t = d.tank;
+    t.width = s.number("domain.width", std::nullopt, pos);
+    t.height = s.number("domain.height", std::nullopt, pos);
+    t.pipe_diameter = s.number("domain.pipe_diameter", std::nullopt, pos);
+    t.pipe_x = s.number("domain.pipe_x", t.width / 2, Range{});
+    t.pipe_y = s.number("domain.pipe_y", std::nullopt, Range{});
+    t.half = d.kind == "half_tank";
+    t.pipe_segments = int(s.integer("domain.pipe_segments", t.pipe_segments,
+                                    Range::between(8, 4000, "(pi D/4000 on the pipe: finer than any study here needs)")));
+    t.far_size = s.number("domain.far_size", std::nullopt, pos);
+    t.grading_distance = s.number("domain.grading_distance", 0.0,
+                                  Range::at_least(0.0, "m (0: 2 D)"));
+    t.order = 2;
+    try
+    {
+      meshing::validate(t);
+    }
+    catch (const std::invalid_argument& e)
+    {
+      throw SceneError(s.file() + ": [domain]: " + scene_keys(e.what()));
+    }
+  }
+  return d;
+}
+
+FlowParameters read_flow_parameters(Scene& s)
+{
+  FlowParameters p;
+  p.density = s.number("fluid.density", p.density,
+                       Range::between(0.0, 1e5, "kg/m^3 (soils: ~2000)"));
+  auto g = s.numbers("fluid.gravity", std::vector<double>{0.0, -9.81},
+                     Range{-100, 100, true, true, "m/s^2"});
+  if (g.size() != 2)
+    s.fail("fluid.gravity", "must have 2 components [g_x, g_y]");
+  p.gravity = {g[0], g[1]};
+  p.surface = s.choice("fluid.surface", "traction_free", {"traction_free", "rigid_lid"})
+                      == "rigid_lid"
+                  ? SurfaceCondition::rigid_lid
+                  : SurfaceCondition::traction_free;
+
+  const std::string law = s.choice("regularization.law", "papanastasiou",
+                                   {"papanastasiou", "simple", "sqrt"});
+  if (law == "papanastasiou")
+  {
+    p.regularization = Regularization::papanastasiou;
+    p.regularization_parameter
+        = s.number("regularization.m", 1e3, Range{0.0, 1e10, false, true, "s"});
+  }
+  else
+  {
+    p.regularization = law == "simple" ? Regularization::simple
+                                       : Regularization::sqrt;
+    p.regularization_parameter
+        = s.number("regularization.epsilon", 1e-3, Range::positive("1/s"));
+  }
+  p.strain_rate_floor = s.number("regularization.strain_rate_floor",
+                                 p.strain_rate_floor, Range::positive("1/s"));
+
+  p.method = s.choice("solver.method", "regularized_newton",
+                      {"regularized_newton", "augmented_lagrangian"})
+                     == "augmented_lagrangian"
+                 ? FlowMethod::augmented_lagrangian
+                 : FlowMethod::regularized_newton;
+  {
+    auto& a = p.augmented;
+    a.augmentation = s.number("augmented_lagrangian.augmentation", a.augmentation,
+                              Range{0.0, 1e15, true, true, "Pa s"});
+    a.augmentation_factor = s.number("augmented_lagrangian.augmentation_factor",
+                                     a.augmentation_factor, Range::between(1e-4, 1e4));
+    a.reference_shear_rate = s.number("augmented_lagrangian.reference_shear_rate",
+                                      a.reference_shear_rate, Range::between(1e-9, 1e6, "1/s"));
+    a.max_iterations = int(s.integer("augmented_lagrangian.max_iterations",
+                                     a.max_iterations, Range::between(1, 1000000)));
+    a.tolerance = s.number("augmented_lagrangian.tolerance", a.tolerance,
+                           Range::between(1e-12, 0.5));
+    a.force_tolerance = s.number("augmented_lagrangian.force_tolerance",
+                                 a.force_tolerance, Range::between(1e-14, 0.5));
+    a.window = int(s.integer("augmented_lagrangian.window", a.window,
+                             Range::between(1, 10000)));
+    a.accelerate = s.flag("augmented_lagrangian.accelerate", a.accelerate);
+  }
+  p.formulation = s.choice("solver.formulation", "primal", {"primal", "mixed"})
+                          == "mixed"
+                      ? Formulation::mixed
+                      : Formulation::primal;
+  const std::string lin = s.choice("solver.linearization", "newton",
+                                   {"newton", "primal_dual", "auto"});
+  p.linearization = lin == "primal_dual" ? Linearization::primal_dual
+                    : lin == "auto"      ? Linearization::automatic
+                                         : Linearization::newton;
+  if (lin != "newton" and p.formulation == Formulation::mixed)
+    s.fail("solver.linearization", "\"" + lin + "\" needs solver.formulation = \"primal\"");
+  p.primal_dual_switch = s.number("solver.primal_dual_switch", p.primal_dual_switch,
+                                  Range{0.0, 1.0, true, true, ""});
+  p.newton_max_iterations = int(s.integer(
+      "solver.newton_max_iterations", p.newton_max_iterations, Range::between(1, 1000)));
+  p.newton_patience = int(s.integer("solver.newton_patience", p.newton_patience,
+                                    Range::between(1, 1000)));
+  p.newton_rtol = s.number("solver.newton_rtol", p.newton_rtol,
+                           Range{0.0, 0.1, false, true, ""});
+  p.stage_rtol = s.number("solver.stage_rtol", p.stage_rtol,
+                          Range{0.0, 0.5, false, true, ""});
+  p.line_search = s.flag("solver.line_search", p.line_search);
+  p.continuation = s.flag("solver.continuation", p.continuation);
+  p.direct_first = s.flag("solver.direct_first", p.direct_first);
+  p.continuation_start = s.number("solver.continuation_start",
+                                  p.continuation_start, Range::positive());
+  p.continuation_factor = s.number("solver.continuation_factor",
+                                   p.continuation_factor,
+                                   Range{1.0, 1e6, false, true, ""});
+  p.continuation_max_factor = s.number(
+      "solver.continuation_max_factor", p.continuation_max_factor,
+      Range::at_least(p.continuation_factor, "(>= continuation_factor)"));
+  p.continuation_max_stages = int(s.integer(
+      "solver.continuation_max_stages", p.continuation_max_stages, Range::between(1, 1000)));
+  p.reuse_factorization = s.flag("solver.reuse_factorization", p.reuse_factorization);
+  p.lu_package = s.choice("solver.lu_package", p.lu_package,
+                          {"mumps", "superlu_dist", "petsc", "umfpack", "klu"});
+  return p;
+}
+
+FluidSpec read_fluid(Scene& s)
+{
+  FluidSpec f;
+  f.viscosity = s.number("fluid.viscosity", std::nullopt,
+                         Range{0.0, 1e12, false, true, "Pa s"});
+  f.yield_stress = s.number("fluid.yield_stress", 0.0, Range::between(0.0, 1e9, "Pa"));
+  return f;
+}
+
+meshing::Domain build_domain(MPI_Comm comm, const DomainSpec& spec)
+{
+  return spec.kind == "annulus" ? meshing::build_annulus(comm, spec.annulus)
+                                : meshing::build_tank(comm, spec.tank);
+}
+
+MeshSequenceParameters read_mesh_sequence(Scene& s, const DomainSpec& domain)
+{
+  MeshSequenceParameters q;
+  q.coarse_levels = int(s.integer("adaptivity.coarse_levels", 0, Range::between(0, 6)));
+  q.adapt_cycles = int(s.integer("adaptivity.cycles", 0, Range::between(0, 12)));
+  q.target_unknowns = s.integer("adaptivity.target_unknowns", 0,
+                                Range::between(0, 1000000));
+  q.repeat_final = int(s.integer("adaptivity.repeat_final", 0, Range::between(0, 12)));
+  q.intermediate_rtol = s.number("adaptivity.intermediate_rtol", q.intermediate_rtol,
+                                 Range{0.0, 0.1, false, true, ""});
+  q.sizes.exponent = s.number("adaptivity.exponent", q.sizes.exponent,
+                              Range::between(0.5, 8));
+  q.sizes.max_refinement = s.number("adaptivity.max_refinement", q.sizes.max_refinement,
+                                    Range::between(1, 16));
+  q.sizes.max_coarsening = s.number("adaptivity.max_coarsening", q.sizes.max_coarsening,
+                                    Range::between(1, 16));
+  q.sizes.gradation = s.number("adaptivity.gradation", q.sizes.gradation,
+                               Range::between(0, 100));
+  q.sizes.steps_per_octave = int(s.integer("adaptivity.size_steps_per_octave",
+                                           q.sizes.steps_per_octave, Range::between(0, 64)));
+  q.count_tolerance = s.number("adaptivity.count_tolerance", q.count_tolerance,
+                               Range::between(0.01, 1));
+  if (q.coarse_levels > 0 and q.adapt_cycles > 0)
+    s.fail("adaptivity.coarse_levels",
+           "cannot be combined with adaptivity.cycles (an adaptive sequence "
+           "already starts on the scene's coarse mesh): set one of them to 0");
+  if (q.adapt_cycles > 0 and domain.kind != "tank")
+    s.fail("adaptivity.cycles", "adaptive meshes need domain.kind = \"tank\" (got \""
+                                    + domain.kind + "\"); use coarse_levels instead");
+  if (q.repeat_final >= std::max(q.adapt_cycles, 1))
+    s.fail("adaptivity.repeat_final", "must be smaller than adaptivity.cycles = "
+                                          + std::to_string(q.adapt_cycles));
+  if (q.adapt_cycles == 0 and q.target_unknowns > 0)
+    s.fail("adaptivity.target_unknowns", "needs adaptivity.cycles >= 1");
+  if (domain.kind == "tank")
+  {
+    // Element sizes stay between a 1/100000 pipe edge and the far size.
+    q.sizes.min_size = std::numbers::pi * domain.tank.pipe_diameter / 100000;
+    q.sizes.max_size = domain.tank.far_size;
+  }
+  return q;
+}
+
+meshing::Domain build_domain(MPI_Comm comm, const DomainSpec& spec,
+                             double size_factor, const SizeMap* map)
+{
+  DomainSpec d = spec;
+  auto edges = [&](int n)
+  { return std::max(8, 4 * int(std::lround(n / size_factor / 4))); };
+  if (d.kind == "annulus")
+  {
+    d.annulus.inner_segments = edges(d.annulus.inner_segments);
+    d.annulus.outer_size *= size_factor;
+  }
+  else
+  {
+    d.tank.pipe_segments = edges(d.tank.pipe_segments);
+    d.tank.far_size *= size_factor;
+    if (map)
+    {
+      d.tank.size_map = map->triangles;
+      d.tank.pipe_boundary_size = map->pipe_size;
+    }
+  }
+  return build_domain(comm, d);
+}
+
+} // namespace liquepipe::io

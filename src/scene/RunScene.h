@@ -1,0 +1,44 @@
+// liquepipe — reading a coupled pipe-soil scene (`liquepipe run`).
+#pragma once
+
+#include "pipe/PipeSoilInteraction.h"
+#include "scene/Scene.h"
+
+#include <optional>
+
+namespace liquepipe::io
+{
+
+/// What `run` writes.
+struct RunOutput
+{
+  bool xdmf = true;          ///< fields.xdmf on the moving mesh
+  double interval = 0.5;     ///< XDMF output every this many seconds [s]
+  bool plots = true;         ///< run `python3 -m liquepipe_tools.plot flotation` (or dragging)
+  double progress_interval = 2.0; ///< wall seconds between progress lines
+  /// A checkpoint (checkpoint.toml, checkpoint.rank<k>.bin) at every output
+  /// time and on SIGINT/SIGTERM, for `liquepipe run --restart DIR`.
+  bool checkpoints = true;
+};
+
+/// Everything a coupled run is built from.
+struct RunSpec
+{
+  meshing::TankGeometry tank;
+  FlowParameters flow;
+  EnhancedBinghamParameters rheology;
+  RigidPipeParameters pipe;
+  std::optional<ConsolidationParameters> consolidation;
+  MeshMotionParameters motion;
+  InteractionParameters interaction;
+  RunOutput output;
+};
+
+/// @brief Read [domain] (tank or half_tank), [fluid], [regularization],
+/// [solver], [rheology], [pipe], [initial], [consolidation] with the
+/// re-consolidation tables ([soil], [permeability], [stiffness],
+/// [consolidation_mesh], [consolidation_time]), [time], [coupling],
+/// [mesh_motion] and [output]; SceneError on bad input.
+RunSpec read_run(Scene& scene);
+
+} // namespace liquepipe::io
