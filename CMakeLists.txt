@@ -54,7 +54,7 @@ foreach(form bingham_stokes augmented_lagrangian mesh_motion)
   liquepipe_form(${form})
 endforeach()
 # The column and plane consolidation share their constitutive laws.
-foreach(form consolidation)
+foreach(form consolidation plane_consolidation)
   liquepipe_form(${form} ${CMAKE_SOURCE_DIR}/forms/consolidation_laws.py)
 endforeach()
 
@@ -136,9 +136,11 @@ liquepipe_module(ale
   DEPENDS common meshing
   FORMS mesh_motion)
 liquepipe_module(consolidation
-  SOURCES src/consolidation/Reconsolidation1D.cpp src/consolidation/ConsolidationHistory.cpp
+  SOURCES src/consolidation/ConsolidationParameters.cpp
+          src/consolidation/ConsolidationSolver.cpp src/consolidation/Reconsolidation1D.cpp
+          src/consolidation/ConsolidationHistory.cpp src/consolidation/PlaneConsolidation.cpp
   DEPENDS common format
-  FORMS consolidation)
+  FORMS consolidation plane_consolidation)
 liquepipe_module(flow
   SOURCES src/flow/FlowProblem.cpp src/flow/FlowSolver.cpp src/flow/BinghamStokes.cpp
           src/flow/AugmentedLagrangian.cpp src/flow/MeshAdaptation.cpp src/flow/Verification.cpp
@@ -156,11 +158,12 @@ liquepipe_module(scene
   SOURCES src/scene/Scene.cpp src/scene/ConsolidationScene.cpp src/scene/FlowScene.cpp
           src/scene/RunScene.cpp src/scene/DragScene.cpp src/scene/CaseFiles.cpp
           src/scene/StudyFile.cpp src/scene/CalibrationFile.cpp
+          src/scene/PlaneConsolidationScene.cpp
   DEPENDS pipe flow consolidation meshing format
   LINK tomlplusplus::tomlplusplus)
 liquepipe_module(app
-  SOURCES src/app/run.cpp src/app/consolidate.cpp src/app/drag.cpp src/app/study.cpp
-          src/app/cases.cpp src/app/calibrate.cpp
+  SOURCES src/app/run.cpp src/app/consolidate.cpp src/app/consolidate_plane.cpp
+          src/app/drag.cpp src/app/study.cpp src/app/cases.cpp src/app/calibrate.cpp
   DEPENDS scene calibration
   LINK CLI11::CLI11)
 target_compile_definitions(liquepipe_format PRIVATE

@@ -7,8 +7,8 @@ function(liquepipe_test name)
   target_link_libraries(${name} PRIVATE liquepipe_app Catch2::Catch2)
   target_compile_definitions(${name} PRIVATE LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
-foreach(t test_units test_consolidation test_flow test_exact_yield test_flotation
-          test_adaptivity test_dragging)
+foreach(t test_units test_consolidation test_plane_consolidation test_flow test_exact_yield
+          test_flotation test_adaptivity test_dragging)
   liquepipe_test(${t})
 endforeach()
 
@@ -44,6 +44,25 @@ add_test(NAME cli.bad_scenes
           --good ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/bad_scenes)
 set_tests_properties(consolidation.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
+# Plane (2D) re-consolidation (issue 21): the column model recovered, a 2D
+# analytic solution, the water balance around a pipe; serial = 2 ranks.
+add_test(NAME plane.uniform COMMAND test_plane_consolidation "[plane_uniform]")
+add_test(NAME plane.analytic COMMAND test_plane_consolidation "[plane_analytic]")
+add_test(NAME plane.flux COMMAND test_plane_consolidation "[plane_flux]")
+add_test(NAME plane.mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_reduced.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_plane --rtol 1e-8
+          --ignore pipe_flux # zero through an impervious pipe: round-off (plane.flux)
+          consolidate probes.csv dissipation.csv)
+set_tests_properties(plane.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+add_test(NAME cli.bad_plane_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe> --cases plane
+          --good ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_reduced.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/bad_plane_scenes)
 
 # Bingham flow around a pipe (paper Eqs. 1-3, 8)
 add_test(NAME flow.hydrostatics COMMAND test_flow "[hydrostatics]")
@@ -488,6 +507,11 @@ tier(repro.drag_adaptive 8 cli)
 tier(repro.consolidate 4 cli)
 
 tier(consolidation.mpi 6 mpi)
+tier(plane.uniform 8 physics)
+tier(plane.analytic 10 physics)
+tier(plane.flux 10 physics)
+tier(plane.mpi 4 mpi)
+tier(cli.bad_plane_scenes 5 cli)
 tier(flow.mpi 7 mpi)
 tier(flow.mpi_adaptive 6 mpi)
 tier(exact.mpi 5 mpi)

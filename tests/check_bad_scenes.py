@@ -100,6 +100,8 @@ def main():
          ["stiffness.chi", '"seven hundred"', "not a number"]),
     ]
     run_cases = lambda: [
+        ("plane_consolidation", good.replace("[consolidation]", '[consolidation]\nmodel = "plane"', 1),
+         ["consolidation.model", '"plane"', "liquepipe consolidate", '"column"']),
         ("weightless_soil", mutate(good, "density", "density = 0.0"),
          ["fluid.density", "no buoyancy", "pipe.stiffness"]),
         ("sinking_pipe", mutate(good, "contents_density", "contents_density = 3000.0"),
@@ -145,8 +147,22 @@ def main():
         ("prescribed_initial_velocity", good.replace("[time]", "[initial]\nvelocity = [0.01, 0.0]\n\n[time]"),
          ["initial.velocity", "prescribed"]),
     ]
+    plane_cases = lambda: [
+        ("unknown_model", mutate(good, "model", 'model = "sphere"'),
+         ["consolidation.model", '"sphere"', '"column"', '"plane"']),
+        ("unknown_drainage", mutate(good, "pipe", 'pipe = "porous"'),
+         ["drainage.pipe", '"porous"', '"impervious"', '"drained"']),
+        ("misspelt_drainage", mutate(good, "walls", 'wall = "drained"'),
+         ["drainage.wall", "did you mean 'drainage.walls'"]),
+        ("height_not_layer", mutate(good, "height", "height = 1.0"),
+         ["domain.height", "soil.layer_thickness", "the same value"]),
+        ("annulus", mutate(good, "kind", 'kind = "annulus"\nouter_radius = 1.0\nouter_size = 0.1'),
+         ["domain.kind", '"annulus"', '"tank"', '"half_tank"']),
+        ("pipe_above_surface", mutate(good, "pipe_y", "pipe_y = 1.5"),
+         ["domain.pipe_y"]),
+    ]
     lists = {"drag": drag_cases, "run": run_cases, "dragging": dragging_cases,
-             "consolidate": consolidate_cases}
+             "consolidate": consolidate_cases, "plane": plane_cases}
     cases = lists[a.cases or a.command]() + generic
     out_dir = os.path.join(a.work, "existing_results")
     os.makedirs(out_dir)

@@ -14,7 +14,16 @@ import shutil
 import subprocess
 import sys
 
-from csvcompare import compare_files
+from csvcompare import WALL_TIME, compare_files
+
+
+class _Ignored:
+    """The wall-time columns and the ones given."""
+    def __init__(self, names):
+        self.names = set(names)
+
+    def __contains__(self, column):
+        return column in self.names or column in WALL_TIME
 
 
 def main():
@@ -25,6 +34,9 @@ def main():
     ap.add_argument("--work", required=True)
     ap.add_argument("--rtol", type=float, required=True)
     ap.add_argument("--columns", default="", help="comma-separated columns to compare (default all)")
+    ap.add_argument("--ignore", default="",
+                    help="comma-separated columns not compared (besides the wall times): "
+                         "values that are round-off by design, e.g. a flux that is zero")
     ap.add_argument("command")
     ap.add_argument("files", nargs="+")
     a = ap.parse_args()
@@ -41,7 +53,8 @@ def main():
         # a number fails (tests/csvcompare.py)
         c = compare_files(os.path.join(serial, name), os.path.join(parallel, name),
                           columns=a.columns.split(",") if a.columns else None,
-                          relative_floor=1e-6, name=name)
+                          relative_floor=1e-6, name=name,
+                          ignore=_Ignored(a.ignore.split(",") if a.ignore else []))
         print(c.report(a.rtol))
         failed |= not c.ok(a.rtol)
     sys.exit(1 if failed else 0)

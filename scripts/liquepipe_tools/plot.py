@@ -8,6 +8,7 @@ results folder. KIND is one of the commands' results:
   study          the cases of a study side by side (study)
   calibration    the fit and the history of a calibration (calibrate)
   yielded        the yielded and rigid zones of a drag result
+  plane_consolidation  u_e maps and the pipe's probes (consolidate, plane model)
 """
 import importlib
 import inspect
@@ -21,6 +22,7 @@ KINDS = {
     "study": "plot_study",
     "calibration": "plot_calibration",
     "yielded": "plot_yielded",
+    "plane_consolidation": "plot_plane_consolidation",
 }
 
 

@@ -3,6 +3,7 @@
 // time (isochrones.csv, timeseries.csv, dissipation.csv, fields.xdmf) until
 // the end time or full re-consolidation → summary.toml → plots.
 #include "app/commands.h"
+#include "app/consolidate_plane.h"
 #include "common/Clock.h"
 
 #include "consolidation/Reconsolidation1D.h"
@@ -11,6 +12,7 @@
 #include "format/Summary.h"
 #include "format/XdmfTimeSeries.h"
 #include "scene/ConsolidationScene.h"
+#include "scene/PlaneConsolidationScene.h"
 #include "scene/Scene.h"
 
 #include <chrono>
@@ -35,22 +37,17 @@ std::string depth_column(double z)
   return s.str();
 }
 
-class ConsolidateCommand
+class ConsolidateCommand : SceneCommand
 {
 public:
-  ConsolidateCommand(MPI_Comm comm, const CommonOptions& options);
+  ConsolidateCommand(MPI_Comm comm, const CommonOptions& options, io::Scene scene);
   void open_results();
   void loop();
   int finish();
 
 private:
-  MPI_Comm _comm;
-  const CommonOptions& _options;
-  io::Scene _scene;
-  std::string _name;
   ConsolidationParameters _params;
   io::ConsolidationOutput _out;
-  fs::path _dir;
   std::unique_ptr<Reconsolidation1D> _solver;
   std::unique_ptr<io::ResultsDirectory> _results;
   std::unique_ptr<io::CsvTable> _isochrones, _timeseries, _balance;
@@ -68,8 +65,9 @@ private:
   void advance_to_output(double t_out, int& steps, int& newton, double& last_dt);
 };
 
-ConsolidateCommand::ConsolidateCommand(MPI_Comm comm, const CommonOptions& options)
-    : _comm(comm), _options(options), _scene(io::Scene::from_file(options.scene_file))
+ConsolidateCommand::ConsolidateCommand(MPI_Comm comm, const CommonOptions& options,
+                                       io::Scene scene)
+    : SceneCommand(comm, options, std::move(scene))
 {
   // Read and validate everything before touching the results directory.
   _name = io::read_scene_name(_scene);
@@ -276,13 +274,14 @@ int ConsolidateCommand::finish()
 
 int consolidate(MPI_Comm comm, const CommonOptions& options)
 {
-  ConsolidateCommand command(comm, options);
-  command.open_results();
+  io::Scene scene = io::Scene::from_file(options.scene_file);
+  // The paper's column model, or the plane model (a room of its own).
+  if (io::read_consolidation_model(scene) == "plane")
+    return consolidate_plane(comm, options, std::move(scene));
   // Stop when the layer has fully re-consolidated (the state is final) or
   // at end_time, whichever comes first; SIGINT/SIGTERM stop after the step.
-  io::catch_interrupts();
-  command.loop();
-  return command.finish();
+  ConsolidateCommand command(comm, options, std::move(scene));
+  return open_loop_finish(command);
 }
 
 } // namespace liquepipe::app

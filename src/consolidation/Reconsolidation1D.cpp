@@ -33,89 +33,10 @@
 namespace liquepipe
 {
 
-namespace
-{
-void require(bool ok, const std::string& what)
-{
-  if (!ok)
-    throw std::invalid_argument("consolidation parameters: " + what);
-}
-std::string num(double x)
-{
-  std::ostringstream s;
-  s.precision(6);
-  s << x;
-  return s.str();
-}
-} // namespace
-
-void ConsolidationParameters::validate() const
-{
-  require(layer_thickness > 0, "layer_thickness must be > 0 m, got "
-                                   + num(layer_thickness));
-  require(unit_weight_water > 0, "unit_weight_water must be > 0");
-  require(unit_weight_saturated > unit_weight_water,
-          "unit_weight_saturated (" + num(unit_weight_saturated)
-              + ") must exceed unit_weight_water (" + num(unit_weight_water)
-              + ")");
-  require(initial_void_ratio > 0, "initial_void_ratio must be > 0");
-  require(initial_pore_pressure_ratio > 0 and initial_pore_pressure_ratio <= 1,
-          "initial_pore_pressure_ratio must be in (0, 1]");
-  require(C_T > 0 and permeability > 0, "permeabilities must be > 0");
-  require(alpha >= 0 and alpha <= 1.5, "alpha must be in [0, 1.5], got "
-                                           + num(alpha));
-  require(chi > 0 and reference_stress > 0 and oedometer_stiffness > 0,
-          "stiffness parameters must be > 0");
-  require(sigma_v_eff_floor > 0, "sigma_v_eff_floor must be > 0 Pa");
-  require(cells >= 2, "cells must be >= 2");
-  require(mesh_grading >= 1.0 / 1000 and mesh_grading <= 1000,
-          "mesh_grading must be in [1e-3, 1e3]");
-  require(initial_step > 0 and min_step > 0 and max_step >= initial_step
-              and min_step <= initial_step,
-          "need 0 < min_step <= initial_step <= max_step");
-  require(step_growth > 1, "step_growth must be > 1");
-  require(target_change > 0 and target_change < 1,
-          "target_change must be in (0, 1)");
-  require(time_tolerance > 0 and time_tolerance < 1,
-          "time_tolerance must be in (0, 1)");
-  require(max_step_failures >= 1 and newton_max_iterations >= 1,
-          "iteration limits must be >= 1");
-  require(newton_tolerance > 0, "newton_tolerance must be > 0");
-}
-
-std::string ConsolidationParameters::describe() const
-{
-  std::ostringstream s;
-  s << "re-consolidation parameters (SI):\n"
-    << "  H = " << layer_thickness << " m, gamma_sat = " << unit_weight_saturated
-    << " N/m3, gamma_w = " << unit_weight_water << " N/m3, e0 = "
-    << initial_void_ratio << ", r_u(0) = " << initial_pore_pressure_ratio
-    << "\n";
-  if (permeability_law == PermeabilityLaw::adamidis2016)
-    s << "  permeability: Eq. (13), C_T = " << C_T << " m/s\n";
-  else
-    s << "  permeability: constant k = " << permeability << " m/s\n";
-  if (stiffness_law == StiffnessLaw::janbu)
-    s << "  stiffness: Eq. (14), chi = " << chi << ", alpha = " << alpha
-      << ", sigma_ref = " << reference_stress
-      << " Pa, sigma_v_eff_floor = " << sigma_v_eff_floor << " Pa\n";
-  else
-    s << "  stiffness: constant E_oed = " << oedometer_stiffness << " Pa\n";
-  s << "  mesh: " << cells << " P1 cells, grading " << mesh_grading << "\n"
-    << "  steps: initial " << initial_step << " s, max " << max_step
-    << " s, local error " << time_tolerance << " gamma'H, max change "
-    << target_change << " gamma'H, growth "
-    << step_growth << "\n"
-    << "  Newton: tol " << newton_tolerance << " gamma'H, max "
-    << newton_max_iterations << " iterations";
-  return s.str();
-}
-
 Reconsolidation1D::Reconsolidation1D(MPI_Comm comm,
                                      const ConsolidationParameters& parameters)
-    : _p(parameters), _comm(comm), _next_dt(parameters.initial_step)
+    : ConsolidationSolver(comm, parameters)
 {
-  _p.validate();
   const double H = _p.layer_thickness;
 
   _mesh = std::make_shared<dolfinx::mesh::Mesh>(dolfinx::mesh::create_interval(
@@ -123,17 +44,8 @@ Reconsolidation1D::Reconsolidation1D(MPI_Comm comm,
 
   grade_mesh();
 
-  _V = std::make_shared<dolfinx::fem::FunctionSpace>(
-      dolfinx::fem::create_functionspace(functionspace_form_consolidation_F,
-                                         "u", _mesh));
-  _u = std::make_shared<Function<T>>(_V);
-  _u->name = "u_e";
-  _u_previous = std::make_shared<Function<T>>(_V);
-  _u_initial = std::make_shared<Function<T>>(_V);
-  _du = std::make_shared<Function<T>>(_V);
-  _u_older = std::make_shared<Function<T>>(_V);
-  _psi_previous = std::make_shared<Function<T>>(_V);
-  _psi_initial = std::make_shared<Function<T>>(_V);
+  create_functions(std::make_shared<FunctionSpace>(
+      dolfinx::fem::create_functionspace(functionspace_form_consolidation_F, "u", _mesh)));
 
   const double gamma_b = _p.buoyant_unit_weight();
   const double ru = _p.initial_pore_pressure_ratio;
@@ -145,41 +57,8 @@ Reconsolidation1D::Reconsolidation1D(MPI_Comm comm,
   std::copy(_u_initial->x()->array().begin(), _u_initial->x()->array().end(),
             _u_previous->x()->mutable_array().begin());
 
-  // A constant stiffness is Eq. (14) with alpha = 0, chi = E/sigma_ref.
-  const bool janbu = _p.stiffness_law == StiffnessLaw::janbu;
-  const double chi = janbu ? _p.chi : _p.oedometer_stiffness / _p.reference_stress;
-  const double alpha = janbu ? _p.alpha : 0.0;
-
-  // Constant factors of Psi(s) = int_0^s ds'/E_oed(max(s', floor)).
-  const double floor = _p.sigma_v_eff_floor, sref = _p.reference_stress;
-  const double E_floor = chi * sref * std::pow(floor / sref, alpha);
-  const bool log_branch = std::abs(1.0 - alpha) < 1e-12;
-
-  _dt = std::make_shared<Constant<T>>(_next_dt);
-  auto c = [](double v) { return std::make_shared<const Constant<T>>(v); };
-  const std::map<std::string, std::shared_ptr<const Constant<T>>> constants
-      = {{"dt", _dt},
-         {"gamma_sat", c(_p.unit_weight_saturated)},
-         {"gamma_w", c(_p.unit_weight_water)},
-         {"e_initial", c(_p.initial_void_ratio)},
-         {"permeability_law",
-          c(_p.permeability_law == PermeabilityLaw::constant ? 1.0 : 0.0)},
-         {"C_T", c(_p.C_T)},
-         {"permeability_constant", c(_p.permeability)},
-         {"chi", c(chi)},
-         {"alpha", c(alpha)},
-         {"sigma_ref", c(_p.reference_stress)},
-         {"sigma_floor", c(floor)},
-         {"compliance_floor", c(1.0 / E_floor)},
-         {"compliance_coefficient", c(std::pow(sref, alpha - 1.0) / chi)},
-         {"floor_power", c(std::pow(floor, 1.0 - alpha))},
-         {"inverse_one_minus_alpha", c(log_branch ? 0.0 : 1.0 / (1.0 - alpha))},
-         {"log_branch", c(log_branch ? 1.0 : 0.0)}};
-  const std::map<std::string, std::shared_ptr<const Function<T>>> coefficients
-      = {{"u", _u},
-         {"psi_previous", _psi_previous},
-         {"psi_initial", _psi_initial}};
-
+  const Constants constants = law_constants();
+  const Coefficients coefficients = law_coefficients();
   auto make_form = [&](const ufcx_form* f,
                        std::vector<std::shared_ptr<const dolfinx::fem::FunctionSpace>>
                            spaces)
@@ -197,33 +76,13 @@ Reconsolidation1D::Reconsolidation1D(MPI_Comm comm,
   std::vector<std::int32_t> top = dolfinx::fem::locate_dofs_geometrical(
       *_V, [](auto&& x) -> xt::xtensor<bool, 1>
       { return xt::abs(xt::row(x, 0)) < 1e-12; });
-  _bcs = {std::make_shared<const dolfinx::fem::DirichletBC<T>>(T(0), top, _V)};
   const std::int32_t n_owned = _V->dofmap()->index_map->size_local();
   for (auto d : top)
     if (d < n_owned)
       _top_dofs.push_back(d);
 
-  // Linear algebra. The system is tridiagonal: PETSc's own LU is fastest in
-  // serial, MUMPS in parallel.
-  int size;
-  MPI_Comm_size(comm, &size);
-  _system = std::make_unique<NewtonSystem>(_F, _J, _bcs, _du, "consolidation_",
-                                           size > 1 ? MATSOLVERMUMPS
-                                                    : MATSOLVERPETSC);
-  petsc_check(KSPSetFromOptions(_system->ksp()), "KSPSetFromOptions");
-
   order_nodes();
-
-  // Nodal compliance integral at t = 0 (u = u_initial now).
-  _psi_expression = std::make_shared<dolfinx::fem::Expression<T>>(
-      dolfinx::fem::create_expression<T>(
-          *expression_consolidation_compliance_integral, coefficients,
-          constants, _mesh));
-  _psi_initial->interpolate(*_psi_expression);
-  _psi_initial->x()->scatter_fwd();
-  std::copy(_psi_initial->x()->array().begin(), _psi_initial->x()->array().end(),
-            _psi_previous->x()->mutable_array().begin());
-
+  set_up(_F, _J, top, *expression_consolidation_compliance_integral, coefficients, constants);
   create_output_fields(coefficients, constants);
 
   _u_integral_initial = dolfinx::fem::assemble_scalar(*_u_integral_form);
@@ -285,19 +144,12 @@ void Reconsolidation1D::create_output_fields(const Coefficients& coefficients,
 {
   // Output fields, filled by compiled UFL expressions (one source of truth for
   // the constitutive laws).
-  const std::pair<const ufcx_expression*, const char*> outputs[]
-      = {{expression_consolidation_sigma_v_eff, "sigma_v_eff"},
-         {expression_consolidation_void_ratio, "void_ratio"},
-         {expression_consolidation_permeability, "permeability"},
-         {expression_consolidation_oedometer_stiffness, "oedometer_stiffness"}};
-  for (auto [expr, name] : outputs)
-  {
-    _expressions.push_back(std::make_shared<dolfinx::fem::Expression<T>>(
-        dolfinx::fem::create_expression<T>(*expr, coefficients, constants,
-                                           _mesh)));
-    _fields.push_back(std::make_shared<Function<T>>(_V));
-    _fields.back()->name = name;
-  }
+  add_output_field(*expression_consolidation_sigma_v_eff, "sigma_v_eff", coefficients, constants);
+  add_output_field(*expression_consolidation_void_ratio, "void_ratio", coefficients, constants);
+  add_output_field(*expression_consolidation_permeability, "permeability", coefficients,
+                   constants);
+  add_output_field(*expression_consolidation_oedometer_stiffness, "oedometer_stiffness",
+                   coefficients, constants);
   _fields.push_back(std::make_shared<Function<T>>(_V));
   _fields.back()->name = "p_eff";
 }
@@ -306,11 +158,7 @@ Reconsolidation1D::~Reconsolidation1D() = default;
 
 void Reconsolidation1D::save_state(io::StateArchive& a, const std::string& prefix) const
 {
-  a.put(prefix + "u", _u->x()->array());
-  a.put(prefix + "u_previous", _u_previous->x()->array());
-  a.put(prefix + "u_older", _u_older->x()->array());
-  a.put(prefix + "psi_previous", _psi_previous->x()->array());
-  a.put(prefix + "controller", std::vector<double>{_time, _next_dt, _previous_step});
+  save_stepping(a, prefix);
   a.put(prefix + "diagnostics",
         std::vector<double>{_settlement, _settlement_small, _expelled_water, _degree,
                             _u_integral_initial});
@@ -318,19 +166,7 @@ void Reconsolidation1D::save_state(io::StateArchive& a, const std::string& prefi
 
 void Reconsolidation1D::load_state(const io::StateArchive& a, const std::string& prefix)
 {
-  auto load = [&](const char* name, Function<T>& f)
-  {
-    const auto& v = a.array(prefix + name, f.x()->array().size());
-    std::copy(v.begin(), v.end(), f.x()->mutable_array().begin());
-  };
-  load("u", *_u);
-  load("u_previous", *_u_previous);
-  load("u_older", *_u_older);
-  load("psi_previous", *_psi_previous);
-  const auto& c = a.array(prefix + "controller", 3);
-  _time = c[0];
-  _next_dt = c[1];
-  _previous_step = c[2];
+  load_stepping(a, prefix);
   const auto& d = a.array(prefix + "diagnostics", 5);
   _settlement = d[0];
   _settlement_small = d[1];
@@ -338,11 +174,6 @@ void Reconsolidation1D::load_state(const io::StateArchive& a, const std::string&
   _degree = d[3];
   _u_integral_initial = d[4];
   gather_nodal_values();
-}
-
-std::int64_t Reconsolidation1D::num_dofs() const
-{
-  return _V->dofmap()->index_map->size_global();
 }
 
 std::vector<double> Reconsolidation1D::gather(const Function<T>& f) const
@@ -360,179 +191,10 @@ std::vector<double> Reconsolidation1D::gather(const Function<T>& f) const
 
 void Reconsolidation1D::gather_nodal_values() { _u_nodes = gather(*_u); }
 
-int Reconsolidation1D::try_step(double dt, double& max_change,
-                                double& error_estimate)
+void Reconsolidation1D::step_accepted(double dt)
 {
-  _dt->value = {dt};
-  std::span<T> u = _u->x()->mutable_array();
-  std::span<const T> u_prev = _u_previous->x()->array();
-  const std::int32_t n_owned = _V->dofmap()->index_map->size_local();
-  const double tol = _p.newton_tolerance * _p.buoyant_unit_weight()
-                     * _p.layer_thickness;
-
-  // Predictor: linear extrapolation of the last accepted step (the
-  // consolidation front moves steadily), a better Newton start than u_n.
-  if (_previous_step > 0)
-  {
-    const double w = dt / _previous_step;
-    std::span<const T> u_old = _u_older->x()->array();
-    for (std::size_t i = 0; i < u.size(); ++i)
-      u[i] = u_prev[i] + w * (u_prev[i] - u_old[i]);
-  }
-  double previous_increment = 0;
-  for (int it = 1; it <= _p.newton_max_iterations; ++it)
-  {
-    // Residual with the Dirichlet rows set to (u - 0), so that u -= dx
-    // imposes the drained top exactly.
-    _system->assemble_residual();
-    _system->apply_boundary_conditions(std::span<const T>(u.data(), u.size()));
-    _system->assemble_jacobian();
-    const KSPConvergedReason reason = _system->solve();
-
-    std::span<const T> dx = _du->x()->array();
-    double local[2] = {0.0, 0.0}; // max |dx|, NaN flag
-    for (std::int32_t i = 0; i < n_owned; ++i)
-    {
-      u[i] -= dx[i];
-      local[0] = std::max(local[0], std::abs(dx[i]));
-      if (!std::isfinite(u[i]))
-        local[1] = 1.0;
-    }
-    if (reason < 0)
-      local[1] = 1.0;
-    double global[2];
-    MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, _comm);
-    _u->x()->scatter_fwd();
-    if (global[1] > 0)
-      break; // NaN or failed linear solve: reject the step
-    // Converged when the increment is below tolerance, or when quadratic
-    // convergence predicts the next one to be (|dx_k|^2/|dx_{k-1}| <= tol).
-    const bool predicted = it > 1 and global[0] < 0.1 * previous_increment
-                           and global[0] * global[0] / previous_increment <= tol;
-    previous_increment = global[0];
-    if (global[0] <= tol or predicted)
-    {
-      // Change per step, and the local error of backward Euler estimated by
-      // the distance to the linear predictor: u - u_pred ~ dt^2 u''; the
-      // local error is half of it.
-      double local_max[2] = {0.0, 0.0};
-      const double w = _previous_step > 0 ? dt / _previous_step : 0.0;
-      std::span<const T> u_old = _u_older->x()->array();
-      for (std::int32_t i = 0; i < n_owned; ++i)
-      {
-        local_max[0] = std::max(local_max[0], std::abs(u[i] - u_prev[i]));
-        if (_previous_step > 0)
-        {
-          const double u_pred = u_prev[i] + w * (u_prev[i] - u_old[i]);
-          local_max[1] = std::max(local_max[1], 0.5 * std::abs(u[i] - u_pred));
-        }
-      }
-      double global_max[2];
-      MPI_Allreduce(local_max, global_max, 2, MPI_DOUBLE, MPI_MAX, _comm);
-      max_change = global_max[0];
-      error_estimate = global_max[1];
-      return it;
-    }
-  }
-
-  // Failure: restore the last accepted state.
-  std::copy(u_prev.begin(), u_prev.end(), u.begin());
-  return -1;
-}
-
-AdvanceStats Reconsolidation1D::advance_to(double t_end)
-{
-  AdvanceStats stats;
-  while (_time < t_end)
-  {
-    AdvanceStats s = advance_one_step(t_end);
-    stats.steps += s.steps;
-    stats.rejected += s.rejected;
-    stats.newton_iterations += s.newton_iterations;
-    stats.last_step = s.last_step;
-  }
-  return stats;
-}
-
-AdvanceStats Reconsolidation1D::advance_one_step(double t_end)
-{
-  assert(t_end >= _time);
-  AdvanceStats stats;
-  const double u_ref = _p.buoyant_unit_weight() * _p.layer_thickness;
-  int failures = 0;
-  while (_time < t_end)
-  {
-    const double remaining = t_end - _time;
-    double dt = std::min(_next_dt, remaining);
-    // Avoid a sliver step before the output time.
-    if (remaining - dt < 0.2 * dt)
-      dt = remaining;
-    const bool clipped = dt < _next_dt;
-
-    double max_change = 0, error_estimate = 0;
-    const int its = try_step(dt, max_change, error_estimate);
-    // Two step-size criteria, as ratios to their targets: the local
-    // truncation error (~dt^2) and, as a cap, the change of u_e per step (~dt).
-    const double ratio_change = max_change / (_p.target_change * u_ref);
-    const double ratio_error = error_estimate / (_p.time_tolerance * u_ref);
-    const double shrink = std::max(ratio_change, std::sqrt(ratio_error));
-    const bool accept = its > 0 and shrink <= 2.0;
-    stats.newton_iterations += its > 0 ? its : _p.newton_max_iterations;
-    if (!accept)
-    {
-      if (its > 0) // converged but too large a change: restore, retry smaller
-        std::copy(_u_previous->x()->array().begin(),
-                  _u_previous->x()->array().end(),
-                  _u->x()->mutable_array().begin());
-      ++failures;
-      ++stats.rejected;
-      _next_dt = its < 0 ? 0.25 * dt : dt * std::max(0.1, 0.8 / shrink);
-      if (failures > _p.max_step_failures or _next_dt < _p.min_step)
-      {
-        std::ostringstream s;
-        s << "re-consolidation: time stepping failed at t = " << _time
-          << " s after " << failures << " consecutive rejected steps (last dt = "
-          << dt << " s, "
-          << (its < 0 ? "Newton did not converge in "
-                            + std::to_string(_p.newton_max_iterations)
-                            + " iterations or produced a non-finite value"
-                      : "change per step too large")
-          << "); max u_e = " << max_excess_pore_pressure()
-          << " Pa. Try a smaller consolidation_time.initial_step or "
-             "target_change, more newton_max_iterations, or a larger "
-             "stiffness.sigma_v_eff_floor.";
-        throw ConsolidationError(s.str());
-      }
-      continue;
-    }
-
-    // Accepted: a step that lands on t_end is exact.
-    _time = (dt == remaining) ? t_end : _time + dt;
-    ++stats.steps;
-    stats.last_step = dt;
-    update_diagnostics(dt);
-    std::copy(_u_previous->x()->array().begin(), _u_previous->x()->array().end(),
-              _u_older->x()->mutable_array().begin());
-    std::copy(_u->x()->array().begin(), _u->x()->array().end(),
-              _u_previous->x()->mutable_array().begin());
-    _psi_previous->interpolate(*_psi_expression);
-    _psi_previous->x()->scatter_fwd();
-    _previous_step = dt;
-    gather_nodal_values();
-
-    // Grow after an easy Newton solve, and size the step so that the local
-    // error and the change per step approach their targets (accuracy control).
-    double factor = its <= _p.newton_fast_iterations ? _p.step_growth : 1.0;
-    if (shrink > 0)
-      factor = std::min(factor, 0.9 / shrink);
-    factor = std::max(factor, 0.2);
-    double proposal = dt * factor;
-    if (clipped)
-      proposal = std::max(proposal, _next_dt);
-    _next_dt = std::clamp(proposal, _p.min_step, _p.max_step);
-    break;
-  }
-  return stats;
+  update_diagnostics(dt);
+  gather_nodal_values();
 }
 
 void Reconsolidation1D::update_diagnostics(double dt_step)
@@ -631,11 +293,7 @@ double Reconsolidation1D::min_excess_pore_pressure() const
 ConsolidationProfile Reconsolidation1D::profile()
 {
   // _fields: [sigma_v_eff, void_ratio, permeability, oedometer_stiffness, p_eff]
-  for (std::size_t i = 0; i < _expressions.size(); ++i)
-  {
-    _fields[i]->interpolate(*_expressions[i]);
-    _fields[i]->x()->scatter_fwd();
-  }
+  update_output_fields();
   std::span<T> p_eff = _fields[4]->x()->mutable_array();
   std::span<const T> u = _u->x()->array(), u0 = _u_initial->x()->array();
   for (std::size_t i = 0; i < p_eff.size(); ++i)

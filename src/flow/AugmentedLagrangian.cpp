@@ -308,13 +308,7 @@ FlowSolveStats AugmentedLagrangian::solve() { return iterate(std::nullopt); }
 
 FlowSolveStats AugmentedLagrangian::solve_coupled(const PipeVelocityLaw& law)
 {
-  if (_problem->half and law.free[0])
-    throw std::invalid_argument(
-        "the half tank only allows vertical pipe motion (U_x is not free)");
-  for (int i = 0; i < 2; ++i)
-    if (law.free[i] and !(law.stiffness[i] >= 0 and std::isfinite(law.load[i])))
-      throw std::invalid_argument("pipe velocity law: stiffness must be >= 0 "
-                                  "and the load finite");
+  check_velocity_law(law, _problem->half);
   return iterate(law);
 }
 

@@ -985,13 +985,7 @@ FlowSolveStats BinghamStokes::solve_coupled(const PipeVelocityLaw& law)
   if (_p.formulation != Formulation::primal)
     throw std::invalid_argument(
         "coupled pipe solves need the primal formulation");
-  if (_half and law.free[0])
-    throw std::invalid_argument(
-        "the half tank only allows vertical pipe motion (U_x is not free)");
-  for (int i = 0; i < 2; ++i)
-    if (law.free[i] and !(law.stiffness[i] >= 0 and std::isfinite(law.load[i])))
-      throw std::invalid_argument("pipe velocity law: stiffness must be >= 0 "
-                                  "and the load finite");
+  check_velocity_law(law, _half);
   _law = law;
   FlowSolveStats stats;
   try

@@ -298,6 +298,11 @@ public:
   virtual bool half_domain() const = 0;
 };
 
+/// @brief Check a pipe velocity law before a coupled solve: on the half tank
+/// only U_y may be free; a free component needs stiffness >= 0 and a finite
+/// load. @throws std::invalid_argument saying which
+void check_velocity_law(const PipeVelocityLaw& law, bool half_domain);
+
 /// @brief Archimedes: the hydrostatic force on a full pipe of `diameter` [m]
 /// in a fluid of `density` [kg/m^3] under `gravity` [m/s^2], -rho (pi D^2/4) g
 /// [N/m]; the force of a fluid at rest, and so the buoyancy that drag

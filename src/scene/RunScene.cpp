@@ -159,6 +159,13 @@ void read_consolidation_part(Scene& s, RunSpec& r)
   // [consolidation] and the re-consolidation tables.
   if (s.flag("consolidation.enabled", true))
   {
+    // The plane model around a moving pipe (transport of u_e with the sand,
+    // the rheology from the local p') is not coupled to `run` yet.
+    if (s.choice("consolidation.model", "column", {"column", "plane"}) == "plane")
+      s.fail("consolidation.model",
+             "= \"plane\": the plane (2D) model runs in `liquepipe consolidate` around a pipe "
+             "held in place; `run` couples the pipe to the column model only, for now: "
+             "remove the key or give \"column\"");
     r.consolidation = read_consolidation_parameters(s);
     if (std::abs(r.consolidation->layer_thickness - r.tank.height)
         > 1e-9 * r.tank.height)

@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""Plots of a plane (2D) `liquepipe consolidate` run.
+
+Usage: python3 -m liquepipe_tools.plot plane_consolidation RESULTS_DIR
+
+Reads maps.csv, probes.csv, dissipation.csv and scene.toml from RESULTS_DIR
+and writes
+  u_e_maps.png   u_e near the pipe at the output times closest to 10, 30,
+                 50 and 80 % dissipation, the pipe outlined;
+  probes.png     u_e at the pipe's crown, invert and springline against the
+                 paper's column model at the same depths, and the average
+                 degree of dissipation of both.
+Needs Debian's python3-matplotlib.
+"""
+import csv
+import math
+import os
+import tomllib
+
+from .plotting import plt, save  # Agg backend, atomic PNGs
+
+
+def columns(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], rows[1:]
+    return {h: [float(r[i]) for r in data] for i, h in enumerate(header)}
+
+
+def maps(d, scene):
+    import matplotlib.tri as mtri
+    m = columns(os.path.join(d, "maps.csv"))
+    b = columns(os.path.join(d, "dissipation.csv"))
+    outputs = sorted(set(m["t"]))
+    # The output times closest to 10, 30, 50 and 80 % dissipation.
+    def degree_at(t):
+        return b["degree_of_dissipation"][min(range(len(b["t"])), key=lambda i: abs(b["t"][i] - t))]
+    times = sorted({min(outputs, key=lambda t: abs(degree_at(t) - U)) for U in (0.1, 0.3, 0.5, 0.8)})
+    dom = scene["domain"]
+    xc, yc, r = dom.get("pipe_x", dom["width"] / 2), dom["pipe_y"], dom["pipe_diameter"] / 2
+    half = dom["kind"] == "half_tank"
+    # Within 5 diameters of the pipe, across.
+    x_lo, x_hi = (xc if half else max(0.0, xc - 10 * r)), min(dom["width"], xc + 10 * r)
+    fig, axes = plt.subplots(len(times), 1, figsize=(6, 2.6 * len(times)), sharex=True)
+    axes = [axes] if len(times) == 1 else axes
+    vmax = max(m["u_e"]) / 1e3
+    for ax, t in zip(axes, times):
+        idx = [i for i, tt in enumerate(m["t"]) if tt == t]
+        x = [m["x"][i] for i in idx]
+        y = [m["y"][i] for i in idx]
+        u = [m["u_e"][i] / 1e3 for i in idx]
+        tri = mtri.Triangulation(x, y)
+        # The pipe is a hole: drop the Delaunay triangles that span it.
+        cx = [sum(x[j] for j in t3) / 3 for t3 in tri.triangles]
+        cy = [sum(y[j] for j in t3) / 3 for t3 in tri.triangles]
+        tri.set_mask([math.hypot(a - xc, b - yc) < r for a, b in zip(cx, cy)])
+        cs = ax.tricontourf(tri, u, levels=[vmax * k / 20 for k in range(21)], cmap="viridis")
+        ax.add_patch(plt.Circle((xc, yc), r, fill=False, color="w", lw=1.5))
+        ax.set_xlim(x_lo, x_hi)
+        ax.set_ylim(0, dom["height"])
+        ax.set_aspect("equal")
+        ax.set_ylabel("y [m]")
+        ax.set_title(f"t = {t:g} s (U = {100 * degree_at(t):.0f} %)", fontsize=9)
+    axes[-1].set_xlabel("x [m]")
+    fig.colorbar(cs, ax=axes, label="excess pore pressure u_e [kPa]", shrink=0.9)
+    save(fig, os.path.join(d, "u_e_maps.png"))
+
+
+def probes(d):
+    p = columns(os.path.join(d, "probes.csv"))
+    b = columns(os.path.join(d, "dissipation.csv"))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4))
+    for name, colour in (("crown", "C0"), ("invert", "C1"), ("springline", "C2")):
+        ax.plot(p["t"], [v / 1e3 for v in p["u_e_" + name]], color=colour, label=f"{name}, plane")
+        ax.plot(p["t"], [v / 1e3 for v in p["u_e_column_" + name]], color=colour, ls="--",
+                label=f"{name}, column model")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("u_e [kPa]")
+    ax.set_title("excess pore pressure at the pipe")
+    ax.legend(fontsize=8)
+    ax2.plot(b["t"], [100 * v for v in b["degree_of_dissipation"]], label="plane")
+    ax2.plot(b["t"], [100 * v for v in b["degree_of_dissipation_column"]], ls="--",
+             label="column model")
+    ax2.set_xlabel("t [s]")
+    ax2.set_ylabel("U [%]")
+    ax2.set_title("average degree of dissipation")
+    ax2.legend(fontsize=8)
+    save(fig, os.path.join(d, "probes.png"))
+
+
+def main(d):
+    with open(os.path.join(d, "scene.toml"), "rb") as f:
+        scene = tomllib.load(f)
+    if os.path.exists(os.path.join(d, "maps.csv")):
+        maps(d, scene)
+    probes(d)

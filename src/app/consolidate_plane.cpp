@@ -1,0 +1,337 @@
+// liquepipe consolidate, plane model: the 2D re-consolidation of the soil
+// around a pipe held in place (consolidation.model = "plane"). read
+// (scene/PlaneConsolidationScene) → mesh (gmsh) → step to each output time
+// (probes.csv at the pipe's crown, invert and springline against the column
+// model, dissipation.csv with the water through each boundary, maps.csv,
+// fields.xdmf) → summary.toml → plots.
+#include "app/commands.h"
+#include "app/consolidate_plane.h"
+#include "common/Clock.h"
+
+#include "consolidation/PlaneConsolidation.h"
+#include "consolidation/Reconsolidation1D.h"
+#include "format/CsvTable.h"
+#include "format/Results.h"
+#include "format/Summary.h"
+#include "format/XdmfTimeSeries.h"
+#include "meshing/PipeMeshes.h"
+#include "scene/PlaneConsolidationScene.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <dolfinx/common/IndexMap.h>
+#include <dolfinx/fem/Function.h>
+#include <dolfinx/fem/FunctionSpace.h>
+#include <dolfinx/fem/DirichletBC.h>
+#include <dolfinx/fem/utils.h>
+#include <dolfinx/io/XDMFFile.h>
+#include <dolfinx/la/Vector.h>
+#include <dolfinx/mesh/Mesh.h>
+#include <dolfinx/mesh/MeshTags.h>
+#include <fmt/format.h>
+
+namespace liquepipe::app
+{
+namespace
+{
+namespace fs = std::filesystem;
+using meshing::BoundaryTag;
+
+/// A node of the pipe boundary where u_e is reported (crown, invert,
+/// springline): its owner rank and local dof there.
+struct Probe
+{
+  const char* name;
+  double depth = 0; ///< below the surface [m]
+  int owner = 0;
+  std::int32_t dof = -1;
+};
+
+class PlaneConsolidateCommand : SceneCommand
+{
+public:
+  PlaneConsolidateCommand(MPI_Comm comm, const CommonOptions& options, io::Scene scene);
+  void open_results();
+  void loop();
+  int finish();
+
+private:
+  io::PlaneConsolidationSpec _spec;
+  meshing::Domain _domain;
+  std::unique_ptr<PlaneConsolidation> _plane;
+  std::unique_ptr<Reconsolidation1D> _column; ///< the paper's model, alongside
+  std::array<Probe, 3> _probes{{{"crown"}, {"invert"}, {"springline"}}};
+  std::unique_ptr<io::ResultsDirectory> _results;
+  std::unique_ptr<io::CsvTable> _probe_table, _balance, _maps;
+  std::unique_ptr<dolfinx::io::XDMFFile> _xdmf;
+  int _steps = 0, _newton = 0, _rejected = 0, _interrupted = 0;
+  std::string _failure;
+  Clock::time_point _start = Clock::now();
+
+  void locate_probes();
+  double probe_value(const Probe& p, const dolfinx::fem::Function<double>& f) const;
+  void write_output(double t);
+  void write_balance(double dt, int newton);
+};
+
+PlaneConsolidateCommand::PlaneConsolidateCommand(MPI_Comm comm, const CommonOptions& options,
+                                                 io::Scene scene)
+    : SceneCommand(comm, options, std::move(scene))
+{
+  _name = io::read_scene_name(_scene);
+  _spec = io::read_plane_consolidation(_scene);
+  _scene.check_no_unknown_keys();
+  _dir = options.out_dir ? *options.out_dir : fs::path("results") / _name;
+  auto log = logger();
+  log->info("liquepipe consolidate (plane): scene '{}' from {}", _name,
+            options.scene_file.string());
+  log->info("{}", _spec.soil.describe());
+  std::string drainage;
+  for (auto& [boundary, kind] : _spec.drainage)
+    drainage += fmt::format("{}{} {}", drainage.empty() ? "" : ", ", boundary, kind);
+  log->info("drainage: {}", drainage);
+  _domain = meshing::build_tank(comm, _spec.tank);
+  _plane = std::make_unique<PlaneConsolidation>(_domain.mesh, *_domain.facet_tags, _spec.soil,
+                                                _spec.tank.height, _spec.drained);
+  _column = std::make_unique<Reconsolidation1D>(MPI_COMM_SELF, _spec.soil);
+  log->info("2D mesh: {} P1 nodes ({} x {} m, pipe D = {} m at y = {} m); output to {}",
+            _plane->num_dofs(), _spec.tank.width, _spec.tank.height, _spec.tank.pipe_diameter,
+            _spec.tank.pipe_y, _dir.string());
+  locate_probes();
+}
+
+void PlaneConsolidateCommand::locate_probes()
+{
+  auto V = _plane->excess_pore_pressure_function()->function_space();
+  const auto& tags = *_domain.facet_tags;
+  std::vector<std::int32_t> facets;
+  for (std::size_t i = 0; i < tags.values().size(); ++i)
+    if (tags.values()[i] == BoundaryTag::pipe)
+      facets.push_back(tags.indices()[i]);
+  const std::vector<std::int32_t> dofs = dolfinx::fem::locate_dofs_topological(*V, 1, facets);
+  const std::vector<double> X = V->tabulate_dof_coordinates(false);
+  const std::int32_t n_owned = V->dofmap()->index_map->size_local();
+  int rank;
+  MPI_Comm_rank(_comm, &rank);
+  // crown: highest; invert: lowest; springline: furthest along +x.
+  auto score = [&](int k, std::int32_t d)
+  { return k == 0 ? X[3 * d + 1] : k == 1 ? -X[3 * d + 1] : X[3 * d]; };
+  for (int k = 0; k < 3; ++k)
+  {
+    struct
+    {
+      double value;
+      int rank;
+    } mine{-1e300, rank}, best;
+    for (auto d : dofs)
+      if (d < n_owned and score(k, d) > mine.value)
+        mine.value = score(k, d), _probes[k].dof = d;
+    MPI_Allreduce(&mine, &best, 1, MPI_DOUBLE_INT, MPI_MAXLOC, _comm);
+    _probes[k].owner = best.rank;
+    double y = rank == best.rank ? X[3 * _probes[k].dof + 1] : 0;
+    MPI_Bcast(&y, 1, MPI_DOUBLE, best.rank, _comm);
+    _probes[k].depth = _spec.tank.height - y;
+  }
+}
+
+double PlaneConsolidateCommand::probe_value(const Probe& p,
+                                            const dolfinx::fem::Function<double>& f) const
+{
+  int rank;
+  MPI_Comm_rank(_comm, &rank);
+  double v = rank == p.owner ? f.x()->array()[p.dof] : 0;
+  MPI_Bcast(&v, 1, MPI_DOUBLE, p.owner, _comm);
+  return v;
+}
+
+void PlaneConsolidateCommand::open_results()
+{
+  _results = std::make_unique<io::ResultsDirectory>(_comm, _dir);
+  io::write_text(_comm, _results->staged("scene.toml"), _scene.resolved_text());
+  std::vector<std::string> columns = {"t"};
+  for (auto& p : _probes)
+    for (const char* q : {"u_e_", "p_eff_", "u_e_column_", "p_eff_column_"})
+      columns.push_back(q + std::string(p.name));
+  _probe_table = std::make_unique<io::CsvTable>(_comm, _results->staged("probes.csv"), columns);
+  columns = {"t", "dt", "newton_iterations", "degree_of_dissipation",
+             "degree_of_dissipation_column", "max_u_e", "volume_change", "pipe_flux"};
+  for (auto& [boundary, kind] : _spec.drainage)
+    if (kind == "drained")
+      columns.push_back("expelled_" + boundary);
+  _balance = std::make_unique<io::CsvTable>(_comm, _results->staged("dissipation.csv"), columns);
+  if (_spec.maps)
+    _maps = std::make_unique<io::CsvTable>(_comm, _results->staged("maps.csv"),
+                                           std::vector<std::string>{"t", "x", "y", "u_e", "p_eff"});
+  if (_spec.output.xdmf)
+  {
+    _xdmf = std::make_unique<dolfinx::io::XDMFFile>(_comm, _results->staged("fields.xdmf"), "w");
+    _xdmf->write_mesh(*_domain.mesh);
+  }
+  write_output(0.0);
+  write_balance(0.0, 0);
+}
+
+void PlaneConsolidateCommand::write_output(double t)
+{
+  const auto fields = _plane->output_fields(); // u_e, sigma_v_eff, e, k, E_oed, p_eff
+  auto row = _probe_table->row().set("t", t);
+  for (auto& p : _probes)
+  {
+    row.set("u_e_" + std::string(p.name), probe_value(p, *fields[0]));
+    row.set("p_eff_" + std::string(p.name), probe_value(p, *fields[5]));
+    row.set("u_e_column_" + std::string(p.name), _column->excess_pore_pressure(p.depth));
+    row.set("p_eff_column_" + std::string(p.name), _column->mean_effective_stress(p.depth));
+  }
+  _probe_table->write(row);
+  if (_maps)
+  {
+    // Owned nodes gathered on rank 0 (x, y, u_e, p').
+    auto V = fields[0]->function_space();
+    const std::int32_t n = V->dofmap()->index_map->size_local();
+    const std::vector<double> X = V->tabulate_dof_coordinates(false);
+    std::vector<double> mine;
+    for (std::int32_t i = 0; i < n; ++i)
+      mine.insert(mine.end(), {X[3 * i], X[3 * i + 1], fields[0]->x()->array()[i],
+                               fields[5]->x()->array()[i]});
+    int nranks, count = int(mine.size());
+    MPI_Comm_size(_comm, &nranks);
+    std::vector<int> counts(nranks), displs(nranks, 0);
+    MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, _comm);
+    for (int r = 1; r < nranks; ++r)
+      displs[r] = displs[r - 1] + counts[r - 1];
+    std::vector<double> all(displs.back() + counts.back());
+    MPI_Gatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
+                MPI_DOUBLE, 0, _comm);
+    for (std::size_t i = 0; i + 3 < all.size(); i += 4)
+      _maps->write(_maps->row().set("t", t).set("x", all[i]).set("y", all[i + 1])
+                       .set("u_e", all[i + 2]).set("p_eff", all[i + 3]));
+  }
+  if (_xdmf)
+    for (auto& f : fields)
+      _xdmf->write_function(*f, t);
+}
+
+void PlaneConsolidateCommand::write_balance(double dt, int newton)
+{
+  auto row = _balance->row().set("t", _plane->time()).set("dt", dt)
+                 .set("newton_iterations", newton)
+                 .set("degree_of_dissipation", _plane->degree_of_dissipation())
+                 .set("degree_of_dissipation_column", _column->degree_of_dissipation())
+                 .set("max_u_e", _plane->max_excess_pore_pressure())
+                 .set("volume_change", _plane->volume_change())
+                 .set("pipe_flux", _plane->boundary_flux(BoundaryTag::pipe));
+  const std::pair<const char*, int> tags[] = {{"surface", BoundaryTag::free_surface},
+                                              {"base", BoundaryTag::bottom},
+                                              {"walls", BoundaryTag::side_wall},
+                                              {"pipe", BoundaryTag::pipe}};
+  for (auto [boundary, tag] : tags)
+    if (std::find(_spec.drained.begin(), _spec.drained.end(), tag) != _spec.drained.end())
+      row.set("expelled_" + std::string(boundary), _plane->expelled_water(tag));
+  _balance->write(row);
+}
+
+void PlaneConsolidateCommand::loop()
+{
+  const auto t_loop = Clock::now();
+  double t_prev = 0;
+  const double end = _spec.output.end_time;
+  try
+  {
+    while (_plane->time() < end and !_interrupted)
+    {
+      const double t_out = _spec.output.next_time(t_prev);
+      int steps = 0, newton = 0;
+      double last_dt = 0;
+      while (_plane->time() < t_out and !_interrupted)
+      {
+        if (_steps + steps >= io::ConsolidationOutput::max_steps)
+          throw ConsolidationError(fmt::format("{} steps: stopping (the limit of a run); lower "
+                                               "time.end_time", _steps + steps));
+        const AdvanceStats s = _plane->advance_one_step(t_out);
+        steps += s.steps;
+        newton += s.newton_iterations;
+        _rejected += s.rejected;
+        last_dt = s.last_step;
+        _column->advance_to(_plane->time());
+        write_balance(s.last_step, s.newton_iterations);
+        io::work_unit_done(); // --stop-after-steps
+        _interrupted = io::stop_requested(_comm);
+      }
+      _steps += steps;
+      _newton += newton;
+      t_prev = _plane->time();
+      write_output(t_prev);
+      const double elapsed = seconds_since(t_loop), done = t_prev / end;
+      logger()->info("t = {:9.3f} s  dt = {:8.3g} s  steps {:4d}  Newton {:4d}  max u_e = {:9.2f} "
+                     "Pa  U = {:6.2f} % (column {:6.2f} %)  ETA {:.0f} s",
+                     t_prev, last_dt, steps, newton, _plane->max_excess_pore_pressure(),
+                     100 * _plane->degree_of_dissipation(),
+                     100 * _column->degree_of_dissipation(), elapsed / done * (1 - done));
+    }
+  }
+  catch (const ConsolidationError& e)
+  {
+    _failure = e.what(); // the steps done are kept (committed, status "failed")
+  }
+}
+
+int PlaneConsolidateCommand::finish()
+{
+  auto log = logger();
+  if (_xdmf)
+  {
+    _xdmf->close();
+    io::merge_xdmf_time_series(_comm, _results->staged("fields.xdmf"));
+  }
+  const double expelled = _plane->expelled_water(), change = _plane->volume_change();
+  const double balance = std::abs(expelled - change) / std::max(std::abs(change), 1e-300);
+  log->info("done: {} steps ({} rejected), {} Newton iterations; total {:.2f} s", _steps,
+            _rejected, _newton, seconds_since(_start));
+  log->info("final: U = {:.3f} % (column model {:.3f} %), water expelled {:.6g} m^2/m, volume "
+            "change {:.6g} m^2/m (balance {:.1e})",
+            100 * _plane->degree_of_dissipation(), 100 * _column->degree_of_dissipation(),
+            expelled, change, balance);
+  io::Summary sum;
+  sum.set("status", !_failure.empty() ? "failed" : _interrupted ? "interrupted" : "completed");
+  if (!_failure.empty())
+    sum.set("failure", _failure);
+  sum.set("model", "plane").set("end_time", _plane->time()).set("requested_end_time",
+                                                                 _spec.output.end_time);
+  sum.set("degree_of_dissipation", _plane->degree_of_dissipation())
+      .set("degree_of_dissipation_column", _column->degree_of_dissipation())
+      .set("expelled_water", expelled).set("volume_change", change)
+      .set("water_balance_error", balance).set("steps", _steps);
+  sum.write(_comm, _results->staged("summary.toml"),
+            {"liquepipe consolidate summary, plane model (SI units)"});
+  _probe_table.reset();
+  _balance.reset();
+  _maps.reset();
+  _results->commit();
+  if (!_failure.empty())
+  {
+    log->error("consolidation stopped at t = {:.6g} s: {}", _plane->time(), _failure);
+    return 2;
+  }
+  if (_interrupted)
+  {
+    log->warn("interrupted by {} at t = {:.6g} s: the {} step(s) done are in {}",
+              io::signal_name(_interrupted), _plane->time(), _steps, _dir.string());
+    return 128 + _interrupted;
+  }
+  if (_spec.output.plots and _options.plots
+      and io::run_plot(_comm, "plane_consolidation", _dir, _options.quiet()))
+    log->info("plots written to {}", _dir.string());
+  log->info("results in {}", _dir.string());
+  return 0;
+}
+} // namespace
+
+int consolidate_plane(MPI_Comm comm, const CommonOptions& options, io::Scene scene)
+{
+  PlaneConsolidateCommand command(comm, options, std::move(scene));
+  return open_loop_finish(command);
+}
+
+} // namespace liquepipe::app

@@ -1,0 +1,127 @@
+// liquepipe — what the column (1D) and the plane (2D) re-consolidation have
+// in common: Eqs. (11)-(12) in conservative mixed form on a P1 space,
+// backward Euler with adaptive steps, Newton with the exact UFL Jacobian.
+#pragma once
+
+#include "consolidation/ConsolidationParameters.h"
+
+#include "common/dolfinx_fwd.h"
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <mpi.h>
+
+struct ufcx_expression;
+
+namespace liquepipe
+{
+class NewtonSystem;
+namespace io
+{
+class StateArchive;
+}
+
+/// @brief The time integration shared by Reconsolidation1D and
+/// PlaneConsolidation. A derived class builds its mesh, space and forms
+/// (with law_constants() and the coefficients u, psi_previous,
+/// psi_initial), calls set_up(), and is told of every accepted step
+/// (step_accepted()).
+class ConsolidationSolver
+{
+public:
+  virtual ~ConsolidationSolver();
+  ConsolidationSolver(const ConsolidationSolver&) = delete;
+  ConsolidationSolver& operator=(const ConsolidationSolver&) = delete;
+
+  /// @brief Advance the solution to time `t` [s] with adaptive backward Euler
+  /// steps; `t` is hit exactly. Collective on the communicator.
+  /// @pre t >= time()
+  /// @throws ConsolidationError if the steps cannot be completed.
+  AdvanceStats advance_to(double t);
+
+  /// @brief Take one accepted adaptive step, never past `t` (lands on it
+  /// exactly when it is reached). Collective.
+  /// @pre t > time()
+  AdvanceStats advance_one_step(double t);
+
+  /// Current time [s].
+  double time() const { return _time; }
+
+  /// The parameters the solver was built with.
+  const ConsolidationParameters& parameters() const { return _p; }
+  /// Number of unknowns (nodes).
+  std::int64_t num_dofs() const;
+  /// The mesh the excess pore pressure lives on.
+  std::shared_ptr<dolfinx::mesh::Mesh> mesh() const { return _mesh; }
+  /// u_e as a dolfinx function (P1) [Pa].
+  std::shared_ptr<dolfinx::fem::Function<double>> excess_pore_pressure_function() const
+  {
+    return _u;
+  }
+  /// Largest u_e [Pa] (collective).
+  virtual double max_excess_pore_pressure() const = 0;
+
+protected:
+  using Coefficients
+      = std::map<std::string, std::shared_ptr<const dolfinx::fem::Function<double>>>;
+  using Constants = std::map<std::string, std::shared_ptr<const dolfinx::fem::Constant<double>>>;
+
+  ConsolidationSolver(MPI_Comm comm, const ConsolidationParameters& parameters);
+
+  /// @brief The space's functions (u, its history, psi) on `V`.
+  void create_functions(std::shared_ptr<dolfinx::fem::FunctionSpace> V);
+  /// The form constants of Eqs. (12)-(14) by their UFL names
+  /// (forms/consolidation_laws.py), and dt.
+  Constants law_constants();
+  /// u, u_initial, psi_previous, psi_initial by their UFL names.
+  Coefficients law_coefficients() const;
+  /// @brief With u = u_initial set and the forms built: u_e = 0 at the
+  /// `drained` dofs (local indices), the Newton system, and psi at t = 0
+  /// from the compiled compliance integral.
+  void set_up(std::shared_ptr<const dolfinx::fem::Form<double>> F,
+              std::shared_ptr<const dolfinx::fem::Form<double>> J,
+              const std::vector<std::int32_t>& drained, const ufcx_expression& psi,
+              const Coefficients& coefficients, const Constants& constants);
+  /// @brief Fields filled by compiled expressions (the output fields).
+  void add_output_field(const ufcx_expression& expression, const char* name,
+                        const Coefficients& coefficients, const Constants& constants);
+  /// Refresh the output fields from their expressions.
+  void update_output_fields();
+
+  /// Told of an accepted step of `dt` before the history moves on (the
+  /// residual still holds the step's psi_previous: consistent fluxes).
+  virtual void step_accepted(double dt) = 0;
+
+  /// @brief Store / restore the time integration (u, its history, the step
+  /// controller), this rank's part, under `prefix`.
+  void save_stepping(io::StateArchive& archive, const std::string& prefix) const;
+  void load_stepping(const io::StateArchive& archive, const std::string& prefix);
+
+  ConsolidationParameters _p;
+  MPI_Comm _comm;
+  std::shared_ptr<dolfinx::mesh::Mesh> _mesh;
+  std::shared_ptr<dolfinx::fem::FunctionSpace> _V;
+  std::shared_ptr<dolfinx::fem::Function<double>> _u, _u_previous, _u_initial, _du, _u_older,
+      _psi_previous, _psi_initial;
+  std::shared_ptr<dolfinx::fem::Constant<double>> _dt;
+  std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> _bcs;
+  std::unique_ptr<NewtonSystem> _system;
+  double _time = 0;
+  // Output fields and the compiled expressions that fill them.
+  std::vector<std::shared_ptr<dolfinx::fem::Function<double>>> _fields;
+  std::vector<std::shared_ptr<dolfinx::fem::Expression<double>>> _expressions;
+
+private:
+  /// One backward-Euler step of size dt from the current state; returns the
+  /// number of Newton iterations, or -1 on failure (state restored).
+  int try_step(double dt, double& max_change, double& error_estimate);
+
+  std::shared_ptr<dolfinx::fem::Expression<double>> _psi_expression;
+  double _next_dt;
+  double _previous_step = 0; // last accepted step [s], 0 before the first
+};
+
+} // namespace liquepipe

@@ -1,0 +1,50 @@
+#include "scene/PlaneConsolidationScene.h"
+
+#include "scene/FlowScene.h"
+
+#include <cmath>
+
+namespace liquepipe::io
+{
+
+std::string read_consolidation_model(Scene& s)
+{
+  return s.choice("consolidation.model", "column", {"column", "plane"});
+}
+
+PlaneConsolidationSpec read_plane_consolidation(Scene& s)
+{
+  PlaneConsolidationSpec p;
+  p.soil = read_consolidation_parameters(s);
+  const DomainSpec d = read_domain(s);
+  if (d.kind == "annulus")
+    s.fail("domain.kind", "is \"annulus\"; plane consolidation needs a soil surface: \"tank\" "
+                          "or \"half_tank\"");
+  p.tank = d.tank;
+  // u_e is P1: straight-sided triangles (a P2 geometry would ask XDMF for
+  // P2 output fields).
+  p.tank.order = 1;
+  if (std::abs(p.tank.height - p.soil.layer_thickness) > 1e-9 * p.soil.layer_thickness)
+    s.fail("domain.height", "= " + std::to_string(p.tank.height) + " m differs from "
+           "soil.layer_thickness = " + std::to_string(p.soil.layer_thickness)
+           + " m; the soil fills the tank (its surface, y = height, is drained): give both "
+             "the same value");
+  using meshing::BoundaryTag;
+  p.drained = {BoundaryTag::free_surface};
+  p.drainage.emplace_back("surface", "drained");
+  const std::pair<const char*, int> keys[]
+      = {{"base", BoundaryTag::bottom}, {"walls", BoundaryTag::side_wall}, {"pipe", BoundaryTag::pipe}};
+  for (auto [key, tag] : keys)
+  {
+    const std::string kind
+        = s.choice(std::string("drainage.") + key, "impervious", {"impervious", "drained"});
+    p.drainage.emplace_back(key, kind);
+    if (kind == "drained")
+      p.drained.push_back(tag);
+  }
+  p.output = read_consolidation_output(s, p.soil);
+  p.maps = s.flag("output.maps", true);
+  return p;
+}
+
+} // namespace liquepipe::io

@@ -1,0 +1,40 @@
+// liquepipe — reading a plane (2D) re-consolidation scene: the soil's
+// cross-section around a pipe held in place, with its drainage boundaries.
+#pragma once
+
+#include "consolidation/ConsolidationParameters.h"
+#include "meshing/PipeMeshes.h"
+#include "scene/ConsolidationScene.h"
+#include "scene/Scene.h"
+
+#include <string>
+#include <vector>
+
+namespace liquepipe::io
+{
+
+/// @brief `consolidation.model` of a scene: "column" (the paper's 1D model,
+/// the default) or "plane".
+std::string read_consolidation_model(Scene& scene);
+
+/// What a plane re-consolidation scene asks for.
+struct PlaneConsolidationSpec
+{
+  ConsolidationParameters soil;  ///< laws, time stepping, Newton ([soil] ... [consolidation_time])
+  meshing::TankGeometry tank;    ///< [domain] (straight-sided triangles: u_e is P1)
+  std::vector<int> drained;      ///< meshing::BoundaryTag values with u_e = 0
+  /// [drainage]: the kind of each boundary ("drained" or "impervious"),
+  /// by the key's name (surface, base, walls, pipe)
+  std::vector<std::pair<std::string, std::string>> drainage;
+  ConsolidationOutput output;    ///< [time], [output] (depths unused)
+  bool maps = true;              ///< output.maps: nodal u_e at every output time (maps.csv)
+};
+
+/// @brief Read a `consolidation.model = "plane"` scene: [domain] (kind
+/// "tank" or "half_tank"; height = soil.layer_thickness, the drained
+/// surface at y = height), [drainage] (base, walls, pipe: "impervious" by
+/// default, or "drained"; the surface is always drained), the soil tables
+/// of the column model and [time]/[output]. SceneError on bad input.
+PlaneConsolidationSpec read_plane_consolidation(Scene& scene);
+
+} // namespace liquepipe::io
