@@ -43,7 +43,9 @@ def plane_consolidation(cell):
                             "quadrature_points": numpy.array(vertices),
                             "quadrature_weights": numpy.full(len(vertices), 1.0 / len(vertices))
                             * (0.5 if cell == triangle else 1.0)})
-    dxq = dx(metadata={"quadrature_degree": 3})
+    # Diffusion: 3 points on a triangle (degree 2), 2x2 Gauss on a
+    # quadrilateral (as the column model's 2-point Gauss).
+    dxq = dx(metadata={"quadrature_degree": 2 if cell == triangle else 3})
 
     sigma_v_eff = laws.sigma_v_eff_of(laws.u)
     permeability = laws.permeability_of(laws.u)

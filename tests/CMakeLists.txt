@@ -208,8 +208,12 @@ if(PVPYTHON AND XVFB_RUN)
   add_test(NAME consolidation.paraview
     COMMAND sh -c "rm -rf pv_consolidation && $<TARGET_FILE:liquepipe> consolidate ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml --out pv_consolidation --quiet --no-plots && ${PV_CHECK} pv_consolidation"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  # The plane model's fields, and its plots drawn (probes.png, u_e_maps.png).
+  add_test(NAME plane.paraview
+    COMMAND sh -c "rm -rf pv_plane && $<TARGET_FILE:liquepipe> consolidate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_reduced.toml --out pv_plane --quiet && test -s pv_plane/probes.png && test -s pv_plane/u_e_maps.png && ${PV_CHECK} pv_plane"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(flotation.paraview flotation.paraview_mpi drag.paraview
-    consolidation.paraview PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+    consolidation.paraview plane.paraview PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
 # A flow solve that cannot converge: retried with smaller steps, then reported
 # (exit 2, summary status "failed", the steps done kept).
@@ -500,6 +504,7 @@ tier(calibration.bad 4 cli)
 tier(flotation.paraview 10 cli)
 tier(drag.paraview 5 cli)
 tier(consolidation.paraview 6 cli)
+tier(plane.paraview 6 cli)
 tier(dragging.paraview 8 cli)
 tier(repro.run_flotation 8 cli)
 tier(repro.run_dragging 8 cli)

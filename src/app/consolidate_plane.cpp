@@ -181,8 +181,12 @@ void PlaneConsolidateCommand::write_output(double t)
   {
     row.set("u_e_" + std::string(p.name), probe_value(p, *fields[0]));
     row.set("p_eff_" + std::string(p.name), probe_value(p, *fields[5]));
-    row.set("u_e_column_" + std::string(p.name), _column->excess_pore_pressure(p.depth));
-    row.set("p_eff_column_" + std::string(p.name), _column->mean_effective_stress(p.depth));
+    // The column's p' by the plane model's definition, max(gamma' d - u_e, 0)
+    // (= Eq. 10's -Delta u_e when r_u,0 = 1), so that the two compare.
+    const double u_column = _column->excess_pore_pressure(p.depth);
+    row.set("u_e_column_" + std::string(p.name), u_column);
+    row.set("p_eff_column_" + std::string(p.name),
+            std::max(_spec.soil.buoyant_unit_weight() * p.depth - u_column, 0.0));
   }
   _probe_table->write(row);
   if (_maps)
@@ -246,12 +250,14 @@ void PlaneConsolidateCommand::loop()
       double last_dt = 0;
       while (_plane->time() < t_out and !_interrupted)
       {
-        if (_steps + steps >= io::ConsolidationOutput::max_steps)
+        if (_steps >= io::ConsolidationOutput::max_steps)
           throw ConsolidationError(fmt::format("{} steps: stopping (the limit of a run); lower "
-                                               "time.end_time", _steps + steps));
+                                               "time.end_time", _steps));
         const AdvanceStats s = _plane->advance_one_step(t_out);
         steps += s.steps;
         newton += s.newton_iterations;
+        _steps += s.steps; // (counted at once: a failure later keeps them)
+        _newton += s.newton_iterations;
         _rejected += s.rejected;
         last_dt = s.last_step;
         _column->advance_to(_plane->time());
@@ -259,8 +265,6 @@ void PlaneConsolidateCommand::loop()
         io::work_unit_done(); // --stop-after-steps
         _interrupted = io::stop_requested(_comm);
       }
-      _steps += steps;
-      _newton += newton;
       t_prev = _plane->time();
       write_output(t_prev);
       const double elapsed = seconds_since(t_loop), done = t_prev / end;
@@ -287,8 +291,12 @@ int PlaneConsolidateCommand::finish()
   }
   const double expelled = _plane->expelled_water(), change = _plane->volume_change();
   const double balance = std::abs(expelled - change) / std::max(std::abs(change), 1e-300);
-  log->info("done: {} steps ({} rejected), {} Newton iterations; total {:.2f} s", _steps,
-            _rejected, _newton, seconds_since(_start));
+  const auto& tm = _plane->timings();
+  const double total = seconds_since(_start);
+  log->info("done: {} steps ({} rejected), {} Newton iterations; total {:.2f} s: assembly "
+            "{:.2f} s, linear solves {:.2f} s, the rest (steps, outputs, column model) {:.2f} s",
+            _steps, _rejected, _newton, total, tm.assembly, tm.linear_solve,
+            total - tm.assembly - tm.linear_solve);
   log->info("final: U = {:.3f} % (column model {:.3f} %), water expelled {:.6g} m^2/m, volume "
             "change {:.6g} m^2/m (balance {:.1e})",
             100 * _plane->degree_of_dissipation(), 100 * _column->degree_of_dissipation(),
@@ -302,7 +310,9 @@ int PlaneConsolidateCommand::finish()
   sum.set("degree_of_dissipation", _plane->degree_of_dissipation())
       .set("degree_of_dissipation_column", _column->degree_of_dissipation())
       .set("expelled_water", expelled).set("volume_change", change)
-      .set("water_balance_error", balance).set("steps", _steps);
+      .set("water_balance_error", balance).set("steps", _steps)
+      .set("newton_iterations", _newton).set("wall_time", total)
+      .set("assembly_time", tm.assembly).set("linear_solve_time", tm.linear_solve);
   sum.write(_comm, _results->staged("summary.toml"),
             {"liquepipe consolidate summary, plane model (SI units)"});
   _probe_table.reset();

@@ -1,5 +1,6 @@
 #include "consolidation/ConsolidationSolver.h"
 
+#include "common/Clock.h"
 #include "common/NewtonSystem.h"
 #include "common/fem_names.h"
 #include "common/petsc_check.h"
@@ -183,10 +184,14 @@ int ConsolidationSolver::try_step(double dt, double& max_change,
   {
     // Residual with the Dirichlet rows set to (u - 0), so that u -= dx
     // imposes the drained top exactly.
+    const auto t0 = Clock::now();
     _system->assemble_residual();
     _system->apply_boundary_conditions(std::span<const T>(u.data(), u.size()));
     _system->assemble_jacobian();
+    const auto t1 = Clock::now();
     const KSPConvergedReason reason = _system->solve();
+    _timings.assembly += std::chrono::duration<double>(t1 - t0).count();
+    _timings.linear_solve += seconds_since(t1);
 
     std::span<const T> dx = _du->x()->array();
     double local[2] = {0.0, 0.0}; // max |dx|, NaN flag

@@ -64,6 +64,15 @@ public:
   /// Largest u_e [Pa] (collective).
   virtual double max_excess_pore_pressure() const = 0;
 
+  /// Wall time spent in the Newton iterations so far [s] (reported, never
+  /// used for decisions).
+  struct Timings
+  {
+    double assembly = 0;     ///< residual and Jacobian (the constitutive laws at every point)
+    double linear_solve = 0; ///< LU factorisation and solve
+  };
+  const Timings& timings() const { return _timings; }
+
 protected:
   using Coefficients
       = std::map<std::string, std::shared_ptr<const dolfinx::fem::Function<double>>>;
@@ -120,6 +129,7 @@ private:
   int try_step(double dt, double& max_change, double& error_estimate);
 
   std::shared_ptr<dolfinx::fem::Expression<double>> _psi_expression;
+  Timings _timings;
   double _next_dt;
   double _previous_step = 0; // last accepted step [s], 0 before the first
 };

@@ -16,6 +16,7 @@
 #include <dolfinx/fem/Form.h>
 #include <dolfinx/fem/Function.h>
 #include <dolfinx/fem/FunctionSpace.h>
+#include <dolfinx/fem/CoordinateElement.h>
 #include <dolfinx/fem/assembler.h>
 #include <dolfinx/fem/utils.h>
 #include <dolfinx/la/Vector.h>
@@ -45,6 +46,11 @@ PlaneConsolidation::PlaneConsolidation(std::shared_ptr<dolfinx::mesh::Mesh> mesh
   _mesh = mesh;
   // Triangles (flow meshes) or quadrilaterals: the forms of the cell type,
   // whose names end in "_quadrilateral" for the latter.
+  // The forms assume straight-sided (affine or bilinear) cells.
+  if (_mesh->geometry().cmap().degree() != 1)
+    throw std::invalid_argument("plane consolidation: a mesh of degree 1 (straight-sided "
+                                "cells); this one has geometry degree "
+                                + std::to_string(_mesh->geometry().cmap().degree()));
   const bool quads = _mesh->topology().cell_type() == dolfinx::mesh::CellType::quadrilateral;
   if (!quads and _mesh->topology().cell_type() != dolfinx::mesh::CellType::triangle)
     throw std::invalid_argument("plane consolidation: a mesh of triangles or quadrilaterals");
@@ -145,8 +151,7 @@ PlaneConsolidation::PlaneConsolidation(std::shared_ptr<dolfinx::mesh::Mesh> mesh
       // (an impervious boundary's nodes that are drained belong to the drained one)
       if (d < n_owned and !taken[d])
         mine.push_back(d);
-      if (is_drained)
-        taken[d] = 1;
+      taken[d] = 1; // one boundary per node (drained ones first)
     }
     if (is_drained)
       _expelled[tag] = 0;

@@ -22,7 +22,7 @@ namespace liquepipe
 ///
 /// Boundaries: facets whose tag is in `drained_tags` have u_e = 0; every
 /// other boundary is impervious (zero flux, the natural condition). The
-/// mesh may be the flow mesh (any geometry order; u_e is P1) and may be
+/// mesh (triangles or quadrilaterals of geometry degree 1; u_e is P1) may be
 /// distributed: the solver runs on the mesh's communicator.
 ///
 /// The mean effective stress is the current vertical effective stress,
@@ -42,7 +42,7 @@ public:
   /// `layer_thickness` scales the tolerances, gamma' H)
   /// @param[in] surface_elevation y of the drained surface [m]
   /// @param[in] drained_tags facet tags with u_e = 0
-  /// @pre at least one facet carries a drained tag
+  /// @pre at least one facet carries a drained tag; straight-sided cells
   PlaneConsolidation(std::shared_ptr<dolfinx::mesh::Mesh> mesh,
                      const dolfinx::mesh::MeshTags<std::int32_t>& facets,
                      const ConsolidationParameters& parameters, double surface_elevation,
