@@ -127,7 +127,7 @@ liquepipe_module(calibration
   DEPENDS common
   LINK Boost::headers Eigen3::Eigen)
 liquepipe_module(meshing
-  SOURCES meshing/PipeMeshes.cpp
+  SOURCES meshing/PipeMeshes.cpp meshing/ColumnStrip.cpp
   DEPENDS common
   LINK ${GMSH_LIBRARY})
 target_include_directories(liquepipe_meshing PUBLIC ${GMSH_INCLUDE_DIR})

@@ -48,6 +48,13 @@ set_tests_properties(consolidation.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THRE
 # Plane (2D) re-consolidation (issue 21): the column model recovered, a 2D
 # analytic solution, the water balance around a pipe; serial = 2 ranks.
 add_test(NAME plane.uniform COMMAND test_plane_consolidation "[plane_uniform]")
+add_test(NAME plane.uniform_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_plane_uniform.py
+          --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/plane_uniform
+          ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml
+          ${PROJECT_SOURCE_DIR}/demos/consolidation/adamidis2016_oa2eq2.toml
+          ${PROJECT_SOURCE_DIR}/demos/consolidation/towhata1999.toml)
+set_tests_properties(plane.uniform_scenes PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME plane.analytic COMMAND test_plane_consolidation "[plane_analytic]")
 add_test(NAME plane.flux COMMAND test_plane_consolidation "[plane_flux]")
 add_test(NAME plane.mpi
@@ -374,6 +381,10 @@ add_test(NAME repro.consolidate COMMAND ${REPRO} --command consolidate
   --scene ${PROJECT_SOURCE_DIR}/demos/consolidation/horsten2016_sample2.toml
   --work ${CMAKE_CURRENT_BINARY_DIR}/repro_consolidate --compare isochrones.csv
   --compare timeseries.csv --compare dissipation.csv)
+add_test(NAME repro.plane COMMAND ${REPRO} --command consolidate
+  --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_reduced.toml
+  --work ${CMAKE_CURRENT_BINARY_DIR}/repro_plane --compare probes.csv
+  --compare dissipation.csv --compare maps.csv)
 add_test(NAME repro.study COMMAND ${REPRO} --command study --launcher "${MPIRUN}"
   --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/repro_study.toml
   --work ${CMAKE_CURRENT_BINARY_DIR}/repro_study --compare study.csv
@@ -414,8 +425,14 @@ if(LIQUEPIPE_SANITIZE)
   add_test(NAME sanitize.restart COMMAND ${CLEAN} --expect-exit 143 --out ${SAN_OUT}/restart --
     $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
     --no-plots --quiet --stop-after-steps 5)
+  add_test(NAME sanitize.plane COMMAND ${CLEAN} --out ${SAN_OUT}/plane --
+    $<TARGET_FILE:liquepipe> consolidate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_reduced.toml
+    --no-plots --quiet)
+  add_test(NAME sanitize.plane_unit COMMAND ${CLEAN} -- $<TARGET_FILE:test_plane_consolidation>
+    "[plane_flux]")
   set_tests_properties(sanitize.unit sanitize.consolidate sanitize.drag sanitize.run_flotation
     sanitize.run_dragging sanitize.drag_exact sanitize.study sanitize.calibrate sanitize.restart
+    sanitize.plane sanitize.plane_unit
     PROPERTIES LABELS sanitize TIMEOUT 1800
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endif()
@@ -510,9 +527,11 @@ tier(repro.run_flotation 8 cli)
 tier(repro.run_dragging 8 cli)
 tier(repro.drag_adaptive 8 cli)
 tier(repro.consolidate 4 cli)
+tier(repro.plane 4 cli)
 
 tier(consolidation.mpi 6 mpi)
 tier(plane.uniform 8 physics)
+tier(plane.uniform_scenes 6 physics cli)
 tier(plane.analytic 10 physics)
 tier(plane.flux 10 physics)
 tier(plane.mpi 4 mpi)

@@ -7,7 +7,8 @@ Reads maps.csv, probes.csv, dissipation.csv and scene.toml from RESULTS_DIR
 and writes
   u_e_maps.png   u_e near the pipe at the output times closest to 10, 30,
                  50 and 80 % dissipation, the pipe outlined;
-  probes.png     u_e at the pipe's crown, invert and springline against the
+  probes.png     u_e at the probes (the pipe's crown, invert and springline,
+                 or the output depths of a uniform layer) against the
                  paper's column model at the same depths, and the average
                  degree of dissipation of both.
 Needs Debian's python3-matplotlib.
@@ -70,13 +71,15 @@ def probes(d):
     p = columns(os.path.join(d, "probes.csv"))
     b = columns(os.path.join(d, "dissipation.csv"))
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4))
-    for name, colour in (("crown", "C0"), ("invert", "C1"), ("springline", "C2")):
+    names = [h[4:] for h in p if h.startswith("u_e_") and not h.startswith("u_e_column_")]
+    for k, name in enumerate(names):
+        colour = f"C{k % 10}"
         ax.plot(p["t"], [v / 1e3 for v in p["u_e_" + name]], color=colour, label=f"{name}, plane")
         ax.plot(p["t"], [v / 1e3 for v in p["u_e_column_" + name]], color=colour, ls="--",
                 label=f"{name}, column model")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("u_e [kPa]")
-    ax.set_title("excess pore pressure at the pipe")
+    ax.set_title("excess pore pressure at the probes")
     ax.legend(fontsize=8)
     ax2.plot(b["t"], [100 * v for v in b["degree_of_dissipation"]], label="plane")
     ax2.plot(b["t"], [100 * v for v in b["degree_of_dissipation_column"]], ls="--",
@@ -91,6 +94,6 @@ def probes(d):
 def main(d):
     with open(os.path.join(d, "scene.toml"), "rb") as f:
         scene = tomllib.load(f)
-    if os.path.exists(os.path.join(d, "maps.csv")):
+    if os.path.exists(os.path.join(d, "maps.csv")) and "domain" in scene:
         maps(d, scene)
     probes(d)

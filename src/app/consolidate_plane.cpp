@@ -14,12 +14,14 @@
 #include "format/Results.h"
 #include "format/Summary.h"
 #include "format/XdmfTimeSeries.h"
+#include "meshing/ColumnStrip.h"
 #include "meshing/PipeMeshes.h"
 #include "scene/PlaneConsolidationScene.h"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 
 #include <dolfinx/common/IndexMap.h>
 #include <dolfinx/fem/Function.h>
@@ -43,7 +45,7 @@ using meshing::BoundaryTag;
 /// springline): its owner rank and local dof there.
 struct Probe
 {
-  const char* name;
+  std::string name;
   double depth = 0; ///< below the surface [m]
   int owner = 0;
   std::int32_t dof = -1;
@@ -62,7 +64,7 @@ private:
   meshing::Domain _domain;
   std::unique_ptr<PlaneConsolidation> _plane;
   std::unique_ptr<Reconsolidation1D> _column; ///< the paper's model, alongside
-  std::array<Probe, 3> _probes{{{"crown"}, {"invert"}, {"springline"}}};
+  std::vector<Probe> _probes;
   std::unique_ptr<io::ResultsDirectory> _results;
   std::unique_ptr<io::CsvTable> _probe_table, _balance, _maps;
   std::unique_ptr<dolfinx::io::XDMFFile> _xdmf;
@@ -92,47 +94,83 @@ PlaneConsolidateCommand::PlaneConsolidateCommand(MPI_Comm comm, const CommonOpti
   for (auto& [boundary, kind] : _spec.drainage)
     drainage += fmt::format("{}{} {}", drainage.empty() ? "" : ", ", boundary, kind);
   log->info("drainage: {}", drainage);
-  _domain = meshing::build_tank(comm, _spec.tank);
+  _column = std::make_unique<Reconsolidation1D>(MPI_COMM_SELF, _spec.soil);
+  // A laterally uniform layer: the column's rows in one column of
+  // quadrilaterals (the plane equations are then the column's exactly).
+  _domain = _spec.strip
+                ? meshing::build_column_strip(comm, _spec.tank.width, _column->node_depths())
+                : meshing::build_tank(comm, _spec.tank);
   _plane = std::make_unique<PlaneConsolidation>(_domain.mesh, *_domain.facet_tags, _spec.soil,
                                                 _spec.tank.height, _spec.drained);
-  _column = std::make_unique<Reconsolidation1D>(MPI_COMM_SELF, _spec.soil);
-  log->info("2D mesh: {} P1 nodes ({} x {} m, pipe D = {} m at y = {} m); output to {}",
-            _plane->num_dofs(), _spec.tank.width, _spec.tank.height, _spec.tank.pipe_diameter,
-            _spec.tank.pipe_y, _dir.string());
+  if (_spec.strip)
+    log->info("2D mesh: {} Q1 nodes, a laterally uniform layer {} m wide, {} rows; output to {}",
+              _plane->num_dofs(), _spec.tank.width, _column->node_depths().size() - 1,
+              _dir.string());
+  else
+    log->info("2D mesh: {} P1 nodes ({} x {} m, pipe D = {} m at y = {} m); output to {}",
+              _plane->num_dofs(), _spec.tank.width, _spec.tank.height, _spec.tank.pipe_diameter,
+              _spec.tank.pipe_y, _dir.string());
   locate_probes();
 }
 
 void PlaneConsolidateCommand::locate_probes()
 {
   auto V = _plane->excess_pore_pressure_function()->function_space();
-  const auto& tags = *_domain.facet_tags;
-  std::vector<std::int32_t> facets;
-  for (std::size_t i = 0; i < tags.values().size(); ++i)
-    if (tags.values()[i] == BoundaryTag::pipe)
-      facets.push_back(tags.indices()[i]);
-  const std::vector<std::int32_t> dofs = dolfinx::fem::locate_dofs_topological(*V, 1, facets);
   const std::vector<double> X = V->tabulate_dof_coordinates(false);
   const std::int32_t n_owned = V->dofmap()->index_map->size_local();
   int rank;
   MPI_Comm_rank(_comm, &rank);
-  // crown: highest; invert: lowest; springline: furthest along +x.
-  auto score = [&](int k, std::int32_t d)
-  { return k == 0 ? X[3 * d + 1] : k == 1 ? -X[3 * d + 1] : X[3 * d]; };
-  for (int k = 0; k < 3; ++k)
+  // Candidate nodes and a score per probe (the best node wins): around a
+  // pipe its boundary nodes, highest (crown), lowest (invert), furthest
+  // along +x (springline); in a uniform layer the left edge's nodes closest
+  // to each output depth.
+  std::vector<std::int32_t> candidates;
+  std::vector<std::function<double(std::int32_t)>> scores;
+  const double H = _spec.tank.height;
+  if (_spec.strip)
+  {
+    for (std::int32_t d = 0; d < n_owned; ++d)
+      if (std::abs(X[3 * d]) < 1e-12 * H)
+        candidates.push_back(d);
+    std::vector<double> depths = _spec.output.depths;
+    if (depths.empty())
+      depths = {0.25 * H, 0.5 * H, 0.75 * H};
+    for (double z : depths)
+    {
+      _probes.push_back({fmt::format("z={:g}", z)});
+      scores.push_back([&X, z, H](std::int32_t d) { return -std::abs(H - X[3 * d + 1] - z); });
+    }
+  }
+  else
+  {
+    const auto& tags = *_domain.facet_tags;
+    std::vector<std::int32_t> facets;
+    for (std::size_t i = 0; i < tags.values().size(); ++i)
+      if (tags.values()[i] == BoundaryTag::pipe)
+        facets.push_back(tags.indices()[i]);
+    for (auto d : dolfinx::fem::locate_dofs_topological(*V, 1, facets))
+      if (d < n_owned)
+        candidates.push_back(d);
+    _probes = {{"crown"}, {"invert"}, {"springline"}};
+    scores = {[&X](std::int32_t d) { return X[3 * d + 1]; },
+              [&X](std::int32_t d) { return -X[3 * d + 1]; },
+              [&X](std::int32_t d) { return X[3 * d]; }};
+  }
+  for (std::size_t k = 0; k < _probes.size(); ++k)
   {
     struct
     {
       double value;
       int rank;
     } mine{-1e300, rank}, best;
-    for (auto d : dofs)
-      if (d < n_owned and score(k, d) > mine.value)
-        mine.value = score(k, d), _probes[k].dof = d;
+    for (auto d : candidates)
+      if (scores[k](d) > mine.value)
+        mine.value = scores[k](d), _probes[k].dof = d;
     MPI_Allreduce(&mine, &best, 1, MPI_DOUBLE_INT, MPI_MAXLOC, _comm);
     _probes[k].owner = best.rank;
     double y = rank == best.rank ? X[3 * _probes[k].dof + 1] : 0;
     MPI_Bcast(&y, 1, MPI_DOUBLE, best.rank, _comm);
-    _probes[k].depth = _spec.tank.height - y;
+    _probes[k].depth = H - y;
   }
 }
 
@@ -153,10 +191,12 @@ void PlaneConsolidateCommand::open_results()
   std::vector<std::string> columns = {"t"};
   for (auto& p : _probes)
     for (const char* q : {"u_e_", "p_eff_", "u_e_column_", "p_eff_column_"})
-      columns.push_back(q + std::string(p.name));
+      columns.push_back(q + p.name);
   _probe_table = std::make_unique<io::CsvTable>(_comm, _results->staged("probes.csv"), columns);
   columns = {"t", "dt", "newton_iterations", "degree_of_dissipation",
-             "degree_of_dissipation_column", "max_u_e", "volume_change", "pipe_flux"};
+             "degree_of_dissipation_column", "max_u_e", "volume_change"};
+  if (!_spec.strip)
+    columns.push_back("pipe_flux");
   for (auto& [boundary, kind] : _spec.drainage)
     if (kind == "drained")
       columns.push_back("expelled_" + boundary);
@@ -179,13 +219,13 @@ void PlaneConsolidateCommand::write_output(double t)
   auto row = _probe_table->row().set("t", t);
   for (auto& p : _probes)
   {
-    row.set("u_e_" + std::string(p.name), probe_value(p, *fields[0]));
-    row.set("p_eff_" + std::string(p.name), probe_value(p, *fields[5]));
+    row.set("u_e_" + p.name, probe_value(p, *fields[0]));
+    row.set("p_eff_" + p.name, probe_value(p, *fields[5]));
     // The column's p' by the plane model's definition, max(gamma' d - u_e, 0)
     // (= Eq. 10's -Delta u_e when r_u,0 = 1), so that the two compare.
     const double u_column = _column->excess_pore_pressure(p.depth);
-    row.set("u_e_column_" + std::string(p.name), u_column);
-    row.set("p_eff_column_" + std::string(p.name),
+    row.set("u_e_column_" + p.name, u_column);
+    row.set("p_eff_column_" + p.name,
             std::max(_spec.soil.buoyant_unit_weight() * p.depth - u_column, 0.0));
   }
   _probe_table->write(row);
@@ -224,8 +264,9 @@ void PlaneConsolidateCommand::write_balance(double dt, int newton)
                  .set("degree_of_dissipation", _plane->degree_of_dissipation())
                  .set("degree_of_dissipation_column", _column->degree_of_dissipation())
                  .set("max_u_e", _plane->max_excess_pore_pressure())
-                 .set("volume_change", _plane->volume_change())
-                 .set("pipe_flux", _plane->boundary_flux(BoundaryTag::pipe));
+                 .set("volume_change", _plane->volume_change());
+  if (!_spec.strip)
+    row.set("pipe_flux", _plane->boundary_flux(BoundaryTag::pipe));
   const std::pair<const char*, int> tags[] = {{"surface", BoundaryTag::free_surface},
                                               {"base", BoundaryTag::bottom},
                                               {"walls", BoundaryTag::side_wall},

@@ -16,6 +16,28 @@ PlaneConsolidationSpec read_plane_consolidation(Scene& s)
 {
   PlaneConsolidationSpec p;
   p.soil = read_consolidation_parameters(s);
+  using meshing::BoundaryTag;
+  p.drained = {BoundaryTag::free_surface};
+  p.drainage.emplace_back("surface", "drained");
+  if (!s.has("domain"))
+  {
+    // A laterally uniform layer: the column's rows, a strip H/10 wide.
+    p.strip = true;
+    p.tank.height = p.soil.layer_thickness;
+    p.tank.width = 0.1 * p.soil.layer_thickness;
+    for (const char* key : {"base", "walls"})
+    {
+      const std::string kind
+          = s.choice(std::string("drainage.") + key, "impervious", {"impervious", "drained"});
+      p.drainage.emplace_back(key, kind);
+      if (kind == "drained")
+        p.drained.push_back(std::string(key) == "base" ? BoundaryTag::bottom
+                                                       : BoundaryTag::side_wall);
+    }
+    p.output = read_consolidation_output(s, p.soil);
+    p.maps = s.flag("output.maps", false);
+    return p;
+  }
   const DomainSpec d = read_domain(s);
   if (d.kind == "annulus")
     s.fail("domain.kind", "is \"annulus\"; plane consolidation needs a soil surface: \"tank\" "
@@ -29,9 +51,6 @@ PlaneConsolidationSpec read_plane_consolidation(Scene& s)
            "soil.layer_thickness = " + std::to_string(p.soil.layer_thickness)
            + " m; the soil fills the tank (its surface, y = height, is drained): give both "
              "the same value");
-  using meshing::BoundaryTag;
-  p.drained = {BoundaryTag::free_surface};
-  p.drainage.emplace_back("surface", "drained");
   const std::pair<const char*, int> keys[]
       = {{"base", BoundaryTag::bottom}, {"walls", BoundaryTag::side_wall}, {"pipe", BoundaryTag::pipe}};
   for (auto [key, tag] : keys)

@@ -21,6 +21,9 @@ std::string read_consolidation_model(Scene& scene);
 struct PlaneConsolidationSpec
 {
   ConsolidationParameters soil;  ///< laws, time stepping, Newton ([soil] ... [consolidation_time])
+  /// No [domain]: a laterally uniform layer, one column of quadrilaterals
+  /// at the column model's rows (the plane model then is the column model).
+  bool strip = false;
   meshing::TankGeometry tank;    ///< [domain] (straight-sided triangles: u_e is P1)
   std::vector<int> drained;      ///< meshing::BoundaryTag values with u_e = 0
   /// [drainage]: the kind of each boundary ("drained" or "impervious"),
@@ -32,9 +35,10 @@ struct PlaneConsolidationSpec
 
 /// @brief Read a `consolidation.model = "plane"` scene: [domain] (kind
 /// "tank" or "half_tank"; height = soil.layer_thickness, the drained
-/// surface at y = height), [drainage] (base, walls, pipe: "impervious" by
-/// default, or "drained"; the surface is always drained), the soil tables
-/// of the column model and [time]/[output]. SceneError on bad input.
+/// surface at y = height; no [domain]: a laterally uniform layer),
+/// [drainage] (base, walls, pipe: "impervious" by default, or "drained";
+/// the surface is always drained), the soil tables of the column model and
+/// [time]/[output]. SceneError on bad input.
 PlaneConsolidationSpec read_plane_consolidation(Scene& scene);
 
 } // namespace liquepipe::io
