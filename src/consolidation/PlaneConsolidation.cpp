@@ -99,8 +99,48 @@ PlaneConsolidation::PlaneConsolidation(std::shared_ptr<dolfinx::mesh::Mesh> mesh
                         : form_plane_consolidation_dissipated_pore_pressure_integral,
                   {});
 
-  // The dofs of every tagged boundary; a node on two boundaries (a corner)
-  // counts for the first drained tag only, so fluxes add up.
+  const std::vector<std::int32_t> drained = index_boundaries(facets);
+  // The drained boundaries hold u_e = 0 from t = 0 on (the series solutions'
+  // convention; a drained wall below the surface would otherwise start with
+  // a jump of up to gamma' H at its nodes, which no first step can take).
+  for (auto d : drained)
+    for (auto* f : {_u_initial.get(), _u.get(), _u_previous.get()})
+      f->x()->mutable_array()[d] = 0;
+
+  auto expression = [quads](int i) -> const ufcx_expression&
+  {
+    static const ufcx_expression* const triangle[]
+        = {expression_plane_consolidation_compliance_integral,
+           expression_plane_consolidation_sigma_v_eff, expression_plane_consolidation_void_ratio,
+           expression_plane_consolidation_permeability,
+           expression_plane_consolidation_oedometer_stiffness};
+    static const ufcx_expression* const quadrilateral[]
+        = {expression_plane_consolidation_compliance_integral_quadrilateral,
+           expression_plane_consolidation_sigma_v_eff_quadrilateral,
+           expression_plane_consolidation_void_ratio_quadrilateral,
+           expression_plane_consolidation_permeability_quadrilateral,
+           expression_plane_consolidation_oedometer_stiffness_quadrilateral};
+    return *(quads ? quadrilateral : triangle)[i];
+  };
+  set_up(_F, _J, drained, expression(0), coefficients, constants);
+  const char* names[] = {"sigma_v_eff", "void_ratio", "permeability", "oedometer_stiffness"};
+  for (int i = 0; i < 4; ++i)
+    add_output_field(expression(i + 1), names[i], coefficients, constants);
+  _fields.push_back(std::make_shared<Function<T>>(_V));
+  _fields.back()->name = "p_eff";
+
+  _u_integral_initial = sum_all(_comm, dolfinx::fem::assemble_scalar(*_u_integral_form));
+  _degree = 0;
+}
+
+/// The dofs of every tagged boundary (owned, one boundary per node, the
+/// drained ones first), and all drained dofs (owned and ghosts) for the
+/// boundary condition. Collective.
+std::vector<std::int32_t>
+PlaneConsolidation::index_boundaries(const dolfinx::mesh::MeshTags<std::int32_t>& facets)
+{
+  // A node on two boundaries (a corner) counts for the first only, so
+  // fluxes add up.
   const int tdim = _mesh->topology().dim();
   _mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
   const std::int32_t n_owned = _V->dofmap()->index_map->size_local();
@@ -160,37 +200,7 @@ PlaneConsolidation::PlaneConsolidation(std::shared_ptr<dolfinx::mesh::Mesh> mesh
   drained.erase(std::unique(drained.begin(), drained.end()), drained.end());
   for (auto& [tag, dofs] : _boundary_dofs)
     _last_flux[tag] = 0;
-  // The drained boundaries hold u_e = 0 from t = 0 on (the series solutions'
-  // convention; a drained wall below the surface would otherwise start with
-  // a jump of up to gamma' H at its nodes, which no first step can take).
-  for (auto d : drained)
-    for (auto* f : {_u_initial.get(), _u.get(), _u_previous.get()})
-      f->x()->mutable_array()[d] = 0;
-
-  auto expression = [quads](int i) -> const ufcx_expression&
-  {
-    static const ufcx_expression* const triangle[]
-        = {expression_plane_consolidation_compliance_integral,
-           expression_plane_consolidation_sigma_v_eff, expression_plane_consolidation_void_ratio,
-           expression_plane_consolidation_permeability,
-           expression_plane_consolidation_oedometer_stiffness};
-    static const ufcx_expression* const quadrilateral[]
-        = {expression_plane_consolidation_compliance_integral_quadrilateral,
-           expression_plane_consolidation_sigma_v_eff_quadrilateral,
-           expression_plane_consolidation_void_ratio_quadrilateral,
-           expression_plane_consolidation_permeability_quadrilateral,
-           expression_plane_consolidation_oedometer_stiffness_quadrilateral};
-    return *(quads ? quadrilateral : triangle)[i];
-  };
-  set_up(_F, _J, drained, expression(0), coefficients, constants);
-  const char* names[] = {"sigma_v_eff", "void_ratio", "permeability", "oedometer_stiffness"};
-  for (int i = 0; i < 4; ++i)
-    add_output_field(expression(i + 1), names[i], coefficients, constants);
-  _fields.push_back(std::make_shared<Function<T>>(_V));
-  _fields.back()->name = "p_eff";
-
-  _u_integral_initial = sum_all(_comm, dolfinx::fem::assemble_scalar(*_u_integral_form));
-  _degree = 0;
+  return drained;
 }
 
 PlaneConsolidation::~PlaneConsolidation() = default;

@@ -78,6 +78,7 @@ public:
 
 private:
   void step_accepted(double dt) override;
+  std::vector<std::int32_t> index_boundaries(const dolfinx::mesh::MeshTags<std::int32_t>& facets);
 
   std::shared_ptr<dolfinx::fem::Form<double>> _F, _J, _expelled_form, _u_integral_form,
       _dissipated_form;
