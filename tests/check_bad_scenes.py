@@ -98,6 +98,8 @@ def main():
          ["permeability.law", '"kozeny"', '"adamidis2016"', '"constant"']),
         ("non_numeric", mutate(good, "chi", 'chi = "seven hundred"'),
          ["stiffness.chi", '"seven hundred"', "not a number"]),
+        ("drained_pipe_in_column_model", good + '\n[drainage]\npipe = "drained"\n',
+         ["drainage.pipe", "plane model", 'consolidation.model = "plane"']),
     ]
     run_cases = lambda: [
         ("plane_consolidation", good.replace("[consolidation]", '[consolidation]\nmodel = "plane"', 1),

@@ -71,6 +71,7 @@ ConsolidateCommand::ConsolidateCommand(MPI_Comm comm, const CommonOptions& optio
 {
   // Read and validate everything before touching the results directory.
   _name = io::read_scene_name(_scene);
+  io::refuse_plane_keys(_scene);
   _params = io::read_consolidation_parameters(_scene);
   _out = io::read_consolidation_output(_scene, _params);
   _scene.check_no_unknown_keys();

@@ -12,6 +12,15 @@ std::string read_consolidation_model(Scene& s)
   return s.choice("consolidation.model", "column", {"column", "plane"});
 }
 
+void refuse_plane_keys(const Scene& s)
+{
+  for (const char* key : {"drainage.base", "drainage.walls", "drainage.pipe"})
+    if (s.has(key))
+      s.fail(key, "is a key of the plane model; the column model (consolidation.model = "
+                  "\"column\", the default) drains at the surface only: add "
+                  "consolidation.model = \"plane\" to a consolidate scene, or remove the key");
+}
+
 PlaneConsolidationSpec read_plane_consolidation(Scene& s)
 {
   PlaneConsolidationSpec p;

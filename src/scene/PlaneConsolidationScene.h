@@ -17,6 +17,10 @@ namespace liquepipe::io
 /// the default) or "plane".
 std::string read_consolidation_model(Scene& scene);
 
+/// @brief Refuse the plane model's [drainage] keys in a scene of the column
+/// model (which drains at the top only), naming the key and the fix.
+void refuse_plane_keys(const Scene& scene);
+
 /// What a plane re-consolidation scene asks for.
 struct PlaneConsolidationSpec
 {

@@ -1,5 +1,7 @@
 #include "scene/RunScene.h"
 
+#include "scene/PlaneConsolidationScene.h"
+
 #include "scene/ConsolidationScene.h"
 #include "scene/FlowScene.h"
 
@@ -166,6 +168,7 @@ void read_consolidation_part(Scene& s, RunSpec& r)
              "= \"plane\": the plane (2D) model runs in `liquepipe consolidate` around a pipe "
              "held in place; `run` couples the pipe to the column model only, for now: "
              "remove the key or give \"column\"");
+    refuse_plane_keys(s);
     r.consolidation = read_consolidation_parameters(s);
     if (std::abs(r.consolidation->layer_thickness - r.tank.height)
         > 1e-9 * r.tank.height)
