@@ -12,12 +12,11 @@ rheology.png: p', tau_y and eta at the pipe centre depth against time.
 With --compare, the force histories of several runs share one plot (e.g. the
 A_eta study of Fig. 11b), written to --out (default RESULTS_DIR/compare.png).
 """
-import argparse
 import csv
 import os
 import tomllib
 
-from .plotting import plt, save  # Agg backend, atomic PNGs
+from .plotting import plt, save, results_parser  # Agg backend, atomic PNGs
 
 
 
@@ -58,11 +57,7 @@ def shade(ax, scene):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("results")
-    ap.add_argument("--compare", nargs="*", default=[])
-    ap.add_argument("--labels", default="")
-    ap.add_argument("--out", default="")
+    ap = results_parser()
     ap.add_argument("--title", default="")
     a = ap.parse_args()
     col, s, scene = load(a.results)

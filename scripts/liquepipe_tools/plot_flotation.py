@@ -12,12 +12,11 @@ rheology.png: p', tau_y and eta at the pipe centre depth against time.
 With --compare, displacement curves of several runs share one plot (e.g. the
 A_eta study of Fig. 7), written to --out (default RESULTS_DIR/compare.png).
 """
-import argparse
 import csv
 import os
 import tomllib
 
-from .plotting import plt, save  # Agg backend, atomic PNGs
+from .plotting import plt, save, results_parser  # Agg backend, atomic PNGs
 
 
 
@@ -32,11 +31,7 @@ def load(d):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("results")
-    ap.add_argument("--compare", nargs="*", default=[])
-    ap.add_argument("--labels", default="")
-    ap.add_argument("--out", default="")
+    ap = results_parser()
     a = ap.parse_args()
     col, s = load(a.results)
     t = [0.0] + col("t")
