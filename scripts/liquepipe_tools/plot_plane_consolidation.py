@@ -7,6 +7,8 @@ Reads maps.csv, probes.csv, dissipation.csv and scene.toml from RESULTS_DIR
 and writes
   u_e_maps.png   u_e near the pipe at the output times closest to 10, 30,
                  50 and 80 % dissipation, the pipe outlined;
+  isochrones.png u_e against depth on the vertical through the pipe and at
+                 the far wall (where the layer is as the column model's);
   probes.png     u_e at the probes (the pipe's crown, invert and springline,
                  or the output depths of a uniform layer) against the
                  paper's column model at the same depths, and the average
@@ -67,6 +69,44 @@ def maps(d, scene):
     save(fig, os.path.join(d, "u_e_maps.png"))
 
 
+def isochrones(d, scene):
+    """u_e against depth on the vertical through the pipe and at the far
+    wall, at the map times (linear interpolation on the nodes' Delaunay
+    triangulation, the pipe masked)."""
+    import matplotlib.tri as mtri
+    m = columns(os.path.join(d, "maps.csv"))
+    dom = scene["domain"]
+    xc, yc, r = dom.get("pipe_x", dom["width"] / 2), dom["pipe_y"], dom["pipe_diameter"] / 2
+    H, W = dom["height"], dom["width"]
+    times = sorted(set(m["t"]))
+    if len(times) > 6:
+        times = [times[round(i * (len(times) - 1) / 6)] for i in range(1, 7)]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.5), sharey=True)
+    ys = [H * k / 200 for k in range(201)]
+    for t in times:
+        idx = [i for i, tt in enumerate(m["t"]) if tt == t]
+        x = [m["x"][i] for i in idx]
+        y = [m["y"][i] for i in idx]
+        u = [m["u_e"][i] / 1e3 for i in idx]
+        tri = mtri.Triangulation(x, y)
+        cx = [sum(x[j] for j in t3) / 3 for t3 in tri.triangles]
+        cy = [sum(y[j] for j in t3) / 3 for t3 in tri.triangles]
+        tri.set_mask([math.hypot(a - xc, b - yc) < r for a, b in zip(cx, cy)])
+        f = mtri.LinearTriInterpolator(tri, u)
+        for ax, xl in ((axes[0], xc + 1e-9), (axes[1], W - 1e-9)):
+            v = f([xl] * len(ys), ys).filled(float("nan"))  # NaN inside the pipe
+            ax.plot(v, [H - yy for yy in ys], label=f"t = {t:g} s")
+    for ax, title in ((axes[0], f"through the pipe, x = {xc:g} m"),
+                      (axes[1], f"far from it, x = {W:g} m")):
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("u_e [kPa]")
+    axes[0].axhspan(H - yc - r, H - yc + r, color="0.85", label="pipe")
+    axes[0].set_ylabel("depth below the surface [m]")
+    axes[0].invert_yaxis()
+    axes[1].legend(fontsize=8)
+    save(fig, os.path.join(d, "isochrones.png"))
+
+
 def probes(d):
     p = columns(os.path.join(d, "probes.csv"))
     b = columns(os.path.join(d, "dissipation.csv"))
@@ -96,4 +136,5 @@ def main(d):
         scene = tomllib.load(f)
     if os.path.exists(os.path.join(d, "maps.csv")) and "domain" in scene:
         maps(d, scene)
+        isochrones(d, scene)
     probes(d)
