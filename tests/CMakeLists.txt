@@ -217,7 +217,7 @@ if(PVPYTHON AND XVFB_RUN)
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   # The plane model's fields, and its plots drawn (probes.png, u_e_maps.png).
   add_test(NAME plane.paraview
-    COMMAND sh -c "rm -rf pv_plane && $<TARGET_FILE:liquepipe> consolidate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_reduced.toml --out pv_plane --quiet && test -s pv_plane/probes.png && test -s pv_plane/u_e_maps.png && ${PV_CHECK} pv_plane"
+    COMMAND sh -c "rm -rf pv_plane && $<TARGET_FILE:liquepipe> consolidate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_reduced.toml --out pv_plane --quiet && test -s pv_plane/probes.png && test -s pv_plane/u_e_maps.png && test -s pv_plane/isochrones.png && ${PV_CHECK} pv_plane"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(flotation.paraview flotation.paraview_mpi drag.paraview
     consolidation.paraview plane.paraview PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
