@@ -16,6 +16,7 @@
 #include "format/XdmfTimeSeries.h"
 #include "meshing/ColumnStrip.h"
 #include "meshing/PipeMeshes.h"
+#include "rheology/EnhancedBingham.h"
 #include "scene/PlaneConsolidationScene.h"
 
 #include <algorithm>
@@ -64,6 +65,8 @@ private:
   meshing::Domain _domain;
   std::unique_ptr<PlaneConsolidation> _plane;
   std::unique_ptr<Reconsolidation1D> _column; ///< the paper's model, alongside
+  /// tau_y and eta from the local p' (Eqs. 4-7), when [rheology] is given
+  std::shared_ptr<dolfinx::fem::Function<double>> _yield_stress, _viscosity;
   std::vector<Probe> _probes;
   std::unique_ptr<io::ResultsDirectory> _results;
   std::unique_ptr<io::CsvTable> _probe_table, _balance, _maps;
@@ -111,6 +114,15 @@ PlaneConsolidateCommand::PlaneConsolidateCommand(MPI_Comm comm, const CommonOpti
               _plane->num_dofs(), _spec.tank.width, _spec.tank.height, _spec.tank.pipe_diameter,
               _spec.tank.pipe_y, _dir.string());
   locate_probes();
+  if (_spec.rheology)
+  {
+    auto V = _plane->excess_pore_pressure_function()->function_space();
+    _yield_stress = std::make_shared<dolfinx::fem::Function<double>>(V);
+    _yield_stress->name = "tau_y";
+    _viscosity = std::make_shared<dolfinx::fem::Function<double>>(V);
+    _viscosity->name = "eta";
+    log->info("{}", _spec.rheology->describe());
+  }
 }
 
 void PlaneConsolidateCommand::locate_probes()
@@ -202,8 +214,12 @@ void PlaneConsolidateCommand::open_results()
       columns.push_back("expelled_" + boundary);
   _balance = std::make_unique<io::CsvTable>(_comm, _results->staged("dissipation.csv"), columns);
   if (_spec.maps)
-    _maps = std::make_unique<io::CsvTable>(_comm, _results->staged("maps.csv"),
-                                           std::vector<std::string>{"t", "x", "y", "u_e", "p_eff"});
+  {
+    std::vector<std::string> map_columns = {"t", "x", "y", "u_e", "p_eff"};
+    if (_spec.rheology)
+      map_columns.insert(map_columns.end(), {"tau_y", "eta"});
+    _maps = std::make_unique<io::CsvTable>(_comm, _results->staged("maps.csv"), map_columns);
+  }
   if (_spec.output.xdmf)
   {
     _xdmf = std::make_unique<dolfinx::io::XDMFFile>(_comm, _results->staged("fields.xdmf"), "w");
@@ -215,7 +231,20 @@ void PlaneConsolidateCommand::open_results()
 
 void PlaneConsolidateCommand::write_output(double t)
 {
-  const auto fields = _plane->output_fields(); // u_e, sigma_v_eff, e, k, E_oed, p_eff
+  auto fields = _plane->output_fields(); // u_e, sigma_v_eff, e, k, E_oed, p_eff
+  if (_spec.rheology)
+  {
+    // Eqs. (4)-(7) at every node from the local p' (no communication: the
+    // fields share the space, ghosts included).
+    const EnhancedBingham law(*_spec.rheology);
+    std::span<const double> p_eff = fields[5]->x()->array();
+    std::span<double> tau = _yield_stress->x()->mutable_array(),
+                      eta = _viscosity->x()->mutable_array();
+    for (std::size_t i = 0; i < p_eff.size(); ++i)
+      tau[i] = law.yield_stress(p_eff[i]), eta[i] = law.viscosity(p_eff[i]);
+    fields.push_back(_yield_stress);
+    fields.push_back(_viscosity);
+  }
   auto row = _probe_table->row().set("t", t);
   for (auto& p : _probes)
   {
@@ -236,9 +265,14 @@ void PlaneConsolidateCommand::write_output(double t)
     const std::int32_t n = V->dofmap()->index_map->size_local();
     const std::vector<double> X = V->tabulate_dof_coordinates(false);
     std::vector<double> mine;
+    const std::size_t width = _spec.rheology ? 6 : 4;
     for (std::int32_t i = 0; i < n; ++i)
+    {
       mine.insert(mine.end(), {X[3 * i], X[3 * i + 1], fields[0]->x()->array()[i],
                                fields[5]->x()->array()[i]});
+      if (_spec.rheology)
+        mine.insert(mine.end(), {fields[6]->x()->array()[i], fields[7]->x()->array()[i]});
+    }
     int nranks, count = int(mine.size());
     MPI_Comm_size(_comm, &nranks);
     std::vector<int> counts(nranks), displs(nranks, 0);
@@ -248,9 +282,14 @@ void PlaneConsolidateCommand::write_output(double t)
     std::vector<double> all(displs.back() + counts.back());
     MPI_Gatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
                 MPI_DOUBLE, 0, _comm);
-    for (std::size_t i = 0; i + 3 < all.size(); i += 4)
-      _maps->write(_maps->row().set("t", t).set("x", all[i]).set("y", all[i + 1])
-                       .set("u_e", all[i + 2]).set("p_eff", all[i + 3]));
+    for (std::size_t i = 0; i + width - 1 < all.size(); i += width)
+    {
+      auto row = _maps->row().set("t", t).set("x", all[i]).set("y", all[i + 1])
+                     .set("u_e", all[i + 2]).set("p_eff", all[i + 3]);
+      if (_spec.rheology)
+        row.set("tau_y", all[i + 4]).set("eta", all[i + 5]);
+      _maps->write(row);
+    }
   }
   if (_xdmf)
     for (auto& f : fields)

@@ -1,6 +1,7 @@
 #include "scene/PlaneConsolidationScene.h"
 
 #include "scene/FlowScene.h"
+#include "scene/RunScene.h"
 
 #include <cmath>
 
@@ -72,6 +73,8 @@ PlaneConsolidationSpec read_plane_consolidation(Scene& s)
   }
   p.output = read_consolidation_output(s, p.soil);
   p.maps = s.flag("output.maps", true);
+  if (s.has("rheology"))
+    p.rheology = read_rheology_parameters(s);
   return p;
 }
 

@@ -4,9 +4,11 @@
 
 #include "consolidation/ConsolidationParameters.h"
 #include "meshing/PipeMeshes.h"
+#include "rheology/EnhancedBingham.h"
 #include "scene/ConsolidationScene.h"
 #include "scene/Scene.h"
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,6 +37,9 @@ struct PlaneConsolidationSpec
   std::vector<std::pair<std::string, std::string>> drainage;
   ConsolidationOutput output;    ///< [time], [output] (depths unused)
   bool maps = true;              ///< output.maps: nodal u_e at every output time (maps.csv)
+  /// [rheology] if given: the yield stress and viscosity of Eqs. 4-7 from
+  /// the local p'(x, y) as outputs (fields.xdmf, maps.csv)
+  std::optional<EnhancedBinghamParameters> rheology;
 };
 
 /// @brief Read a `consolidation.model = "plane"` scene: [domain] (kind

@@ -12,12 +12,10 @@
 namespace liquepipe::io
 {
 
-namespace
-{
-void read_rheology(Scene& s, RunSpec& r)
+EnhancedBinghamParameters read_rheology_parameters(Scene& s)
 {
   // [rheology]: Eqs. (4)-(7), defaults Table 3 (pipe flotation).
-  auto& h = r.rheology;
+  EnhancedBinghamParameters h;
   h.yield_stress_liquefied = s.number("rheology.yield_stress_liquefied",
                                       h.yield_stress_liquefied,
                                       Range::between(0.0, 1e9, "Pa"));
@@ -28,7 +26,12 @@ void read_rheology(Scene& s, RunSpec& r)
                                  Range::between(0.0, 10.0));
   h.viscosity_gain = s.number("rheology.viscosity_gain", h.viscosity_gain,
                               Range::between(0.0, 1e6, "Pa s/Pa"));
+  return h;
 }
+
+namespace
+{
+void read_rheology(Scene& s, RunSpec& r) { r.rheology = read_rheology_parameters(s); }
 
 void read_motion(Scene& s, RunSpec& r)
 {

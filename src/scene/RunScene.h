@@ -34,6 +34,9 @@ struct RunSpec
   RunOutput output;
 };
 
+/// @brief Read [rheology] (Eqs. 4-7; defaults Table 3, pipe flotation).
+EnhancedBinghamParameters read_rheology_parameters(Scene& scene);
+
 /// @brief Read [domain] (tank or half_tank), [fluid], [regularization],
 /// [solver], [rheology], [pipe], [initial], [consolidation] with the
 /// re-consolidation tables ([soil], [permeability], [stiffness],
