@@ -30,8 +30,23 @@ def columns(path):
     return {h: [float(r[i]) for r in data] for i, h in enumerate(header)}
 
 
-def maps(d, scene):
+def map_at(m, t, pipe):
+    """The nodes of maps.csv at time t as a Delaunay triangulation with the
+    pipe (xc, yc, r) a hole, and u_e there [kPa]."""
     import matplotlib.tri as mtri
+    xc, yc, r = pipe
+    idx = [i for i, tt in enumerate(m["t"]) if tt == t]
+    x = [m["x"][i] for i in idx]
+    y = [m["y"][i] for i in idx]
+    tri = mtri.Triangulation(x, y)
+    # Drop the triangles that span the pipe.
+    cx = [sum(x[j] for j in t3) / 3 for t3 in tri.triangles]
+    cy = [sum(y[j] for j in t3) / 3 for t3 in tri.triangles]
+    tri.set_mask([math.hypot(a - xc, b - yc) < r for a, b in zip(cx, cy)])
+    return tri, [m["u_e"][i] / 1e3 for i in idx]
+
+
+def maps(d, scene):
     m = columns(os.path.join(d, "maps.csv"))
     b = columns(os.path.join(d, "dissipation.csv"))
     outputs = sorted(set(m["t"]))
@@ -48,15 +63,7 @@ def maps(d, scene):
     axes = [axes] if len(times) == 1 else axes
     vmax = max(m["u_e"]) / 1e3
     for ax, t in zip(axes, times):
-        idx = [i for i, tt in enumerate(m["t"]) if tt == t]
-        x = [m["x"][i] for i in idx]
-        y = [m["y"][i] for i in idx]
-        u = [m["u_e"][i] / 1e3 for i in idx]
-        tri = mtri.Triangulation(x, y)
-        # The pipe is a hole: drop the Delaunay triangles that span it.
-        cx = [sum(x[j] for j in t3) / 3 for t3 in tri.triangles]
-        cy = [sum(y[j] for j in t3) / 3 for t3 in tri.triangles]
-        tri.set_mask([math.hypot(a - xc, b - yc) < r for a, b in zip(cx, cy)])
+        tri, u = map_at(m, t, (xc, yc, r))
         cs = ax.tricontourf(tri, u, levels=[vmax * k / 20 for k in range(21)], cmap="viridis")
         ax.add_patch(plt.Circle((xc, yc), r, fill=False, color="w", lw=1.5))
         ax.set_xlim(x_lo, x_hi)
@@ -84,14 +91,7 @@ def isochrones(d, scene):
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.5), sharey=True)
     ys = [H * k / 200 for k in range(201)]
     for t in times:
-        idx = [i for i, tt in enumerate(m["t"]) if tt == t]
-        x = [m["x"][i] for i in idx]
-        y = [m["y"][i] for i in idx]
-        u = [m["u_e"][i] / 1e3 for i in idx]
-        tri = mtri.Triangulation(x, y)
-        cx = [sum(x[j] for j in t3) / 3 for t3 in tri.triangles]
-        cy = [sum(y[j] for j in t3) / 3 for t3 in tri.triangles]
-        tri.set_mask([math.hypot(a - xc, b - yc) < r for a, b in zip(cx, cy)])
+        tri, u = map_at(m, t, (xc, yc, r))
         f = mtri.LinearTriInterpolator(tri, u)
         for ax, xl in ((axes[0], xc + 1e-9), (axes[1], W - 1e-9)):
             v = f([xl] * len(ys), ys).filled(float("nan"))  # NaN inside the pipe
