@@ -139,6 +139,7 @@ liquepipe_module(consolidation
   SOURCES src/consolidation/ConsolidationParameters.cpp
           src/consolidation/ConsolidationSolver.cpp src/consolidation/Reconsolidation1D.cpp
           src/consolidation/ConsolidationHistory.cpp src/consolidation/PlaneConsolidation.cpp
+          src/consolidation/SoilZones.cpp
   DEPENDS common format
   FORMS consolidation plane_consolidation)
 liquepipe_module(flow
@@ -152,6 +153,7 @@ liquepipe_module(rheology
   DEPENDS consolidation)
 liquepipe_module(pipe
   SOURCES src/pipe/PipeMotion.cpp src/pipe/RigidPipe.cpp src/pipe/PipeSoilInteraction.cpp
+          src/pipe/MovingPlaneConsolidation.cpp
           src/pipe/PipeTable.cpp
   DEPENDS rheology flow ale consolidation format)
 liquepipe_module(scene

@@ -13,14 +13,23 @@ from ufl import Coefficient, Constant, conditional, eq, exp, le, ln, max_value
 
 class ConsolidationLaws:
     """The coefficients, constants and laws of one cell type. `depth(x)` maps
-    the spatial coordinate to the depth d below the surface [m]. Creates,
+    the spatial coordinate to the depth d below the surface [m]; `cell` may
+    be a ufl.Mesh (curved cells) and `element` a ufl.FunctionSpace on it. Creates,
     in this order: u, u_previous, u_initial, psi_previous, psi_initial, dt,
     gamma_sat, gamma_w, e_initial, permeability_law, C_T,
     permeability_constant, chi, alpha, sigma_ref, sigma_floor,
     compliance_floor, compliance_coefficient, floor_power,
     inverse_one_minus_alpha, log_branch (the names the C++ binds)."""
 
-    def __init__(self, cell, element, depth):
+    def __init__(self, cell, element, depth, zones=None):
+        # Soil zones (the flow meshes' curved cells): `zones` = (DG0 space,
+        # DG1 space, P1 space). Every soil parameter is then a cell field
+        # (DG0, one value per zone), Psi is per cell at its vertices (DG1: a
+        # node on a zone boundary has one value per side), and the geostatic
+        # effective stress gamma' d becomes the buoyant overburden, a nodal
+        # field integrated through the zones above each point.
+        parameter = (lambda: Constant(cell)) if zones is None else (lambda: Coefficient(zones[0]))
+        psi_space = element if zones is None else zones[1]
         self.u = Coefficient(element)           # u_e at t_{n+1} [Pa]
         self.u_previous = Coefficient(element)  # u_e at t_n [Pa]
         self.u_initial = Coefficient(element)   # u_e at t = 0 [Pa]
@@ -28,38 +37,43 @@ class ConsolidationLaws:
         # of t = 0 (the storage term is integrated with the nodal rule, so
         # nodal values are exact there; this keeps the costly power laws out
         # of the Newton loop).
-        self.psi_previous = Coefficient(element)
-        self.psi_initial = Coefficient(element)
+        self.psi_previous = Coefficient(psi_space)
+        self.psi_initial = Coefficient(psi_space)
 
         self.dt = Constant(cell)                # time step [s]
-        self.gamma_sat = Constant(cell)         # saturated unit weight [N/m^3]
+        self.gamma_sat = parameter()            # saturated unit weight [N/m^3]
         self.gamma_w = Constant(cell)           # unit weight of pore water [N/m^3]
-        self.e_initial = Constant(cell)         # void ratio at t = 0 [-]
+        self.e_initial = parameter()            # void ratio at t = 0 [-]
 
         # Permeability law: 0 = Eq. (13) (Adamidis & Madabhushi 2016), 1 = constant.
-        self.permeability_law = Constant(cell)
-        self.C_T = Constant(cell)                   # Eq. (13) [m/s]
-        self.permeability_constant = Constant(cell) # [m/s], law 1 only
+        self.permeability_law = parameter()
+        self.C_T = parameter()                   # Eq. (13) [m/s]
+        self.permeability_constant = parameter() # [m/s], law 1 only
 
         # Stiffness, Eq. (14) (Janbu 1963 / Muir Wood 2009). A constant
         # stiffness E is the case alpha = 0, chi = E/sigma_ref, set by the C++
         # parameter struct, which also precomputes the constant factors below
         # (once, not per quadrature point).
-        self.chi = Constant(cell)           # [-]
-        self.alpha = Constant(cell)         # [-]
-        self.sigma_ref = Constant(cell)     # [Pa]
-        self.sigma_floor = Constant(cell)   # [Pa] regularisation of the degenerate start
-        self.compliance_floor = Constant(cell)        # 1/E_oed(sigma_floor) [1/Pa]
-        self.compliance_coefficient = Constant(cell)  # sigma_ref^(alpha-1)/chi [Pa^(alpha-1)]
-        self.floor_power = Constant(cell)             # sigma_floor^(1-alpha)
-        self.inverse_one_minus_alpha = Constant(cell) # 1/(1-alpha), 0 when alpha = 1
-        self.log_branch = Constant(cell)              # 1 when alpha = 1: Psi has a log
+        self.chi = parameter()           # [-]
+        self.alpha = parameter()         # [-]
+        self.sigma_ref = parameter()     # [Pa]
+        self.sigma_floor = parameter()   # [Pa] regularisation of the degenerate start
+        self.compliance_floor = parameter()        # 1/E_oed(sigma_floor) [1/Pa]
+        self.compliance_coefficient = parameter()  # sigma_ref^(alpha-1)/chi [Pa^(alpha-1)]
+        self.floor_power = parameter()             # sigma_floor^(1-alpha)
+        self.inverse_one_minus_alpha = parameter() # 1/(1-alpha), 0 when alpha = 1
+        self.log_branch = parameter()              # 1 when alpha = 1: Psi has a log
 
         self.depth = depth
         self.gamma_buoyant = self.gamma_sat - self.gamma_w
+        # gamma' d, or the buoyant overburden int (gamma_sat - gamma_w) dz of
+        # the zones above the point [Pa]
+        self.overburden = None if zones is None else Coefficient(element)
 
     def sigma_v_eff_of(self, ue):
         """Vertical effective stress [Pa]; total stress is constant in time."""
+        if self.overburden is not None:
+            return self.overburden - ue
         return self.gamma_buoyant * self.depth - ue
 
     def oedometer_stiffness_of(self, s):

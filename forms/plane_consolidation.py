@@ -16,8 +16,9 @@
 # change to the Newton tolerance (the consistent boundary fluxes are the
 # residuals at the drained nodes).
 import numpy
-from ufl import (Constant, FiniteElement, SpatialCoordinate, TestFunction,
-                 TrialFunction, derivative, dx, grad, inner, quadrilateral, triangle)
+from ufl import (Constant, FiniteElement, FunctionSpace, Mesh, SpatialCoordinate,
+                 TestFunction, TrialFunction, VectorElement, derivative, dx, grad, inner,
+                 quadrilateral, triangle)
 
 from consolidation_laws import ConsolidationLaws
 
@@ -30,22 +31,32 @@ VERTICES = {triangle: [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
             quadrilateral: [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]}
 
 
-def plane_consolidation(cell):
+def plane_consolidation(cell, geometry_degree=1):
     element = FiniteElement("Lagrange", cell, 1)
-    v = TestFunction(element)
-    du = TrialFunction(element)
-    surface_elevation = Constant(cell)  # y of the drained surface [m]
-    x = SpatialCoordinate(cell)
-    laws = ConsolidationLaws(cell, element, surface_elevation - x[1])
+    if geometry_degree == 1:
+        domain, space = cell, element
+    else:
+        # The flow meshes: curved 6-node triangles (forms/bingham_stokes.py),
+        # u_e P1 at their vertices (the consolidation on the flow mesh).
+        domain = Mesh(VectorElement("Lagrange", cell, geometry_degree))
+        space = FunctionSpace(domain, element)
+        zones = (FunctionSpace(domain, FiniteElement("DG", cell, 0)),
+                 FunctionSpace(domain, FiniteElement("DG", cell, 1)), space)
+    v = TestFunction(space)
+    du = TrialFunction(space)
+    surface_elevation = Constant(domain)  # y of the drained surface [m]
+    x = SpatialCoordinate(domain)
+    laws = ConsolidationLaws(domain, space, surface_elevation - x[1],
+                             None if geometry_degree == 1 else zones)
     vertices = VERTICES[cell]
     # Nodal (vertex) rule for the storage terms, as in 1D.
-    dx_nodal = dx(metadata={"quadrature_rule": "custom",
+    dx_nodal = dx(domain=domain, metadata={"quadrature_rule": "custom",
                             "quadrature_points": numpy.array(vertices),
                             "quadrature_weights": numpy.full(len(vertices), 1.0 / len(vertices))
                             * (0.5 if cell == triangle else 1.0)})
     # Diffusion: 3 points on a triangle (degree 2), 2x2 Gauss on a
     # quadrilateral (as the column model's 2-point Gauss).
-    dxq = dx(metadata={"quadrature_degree": 2 if cell == triangle else 3})
+    dxq = dx(domain=domain, metadata={"quadrature_degree": 2 if cell == triangle else 3})
 
     sigma_v_eff = laws.sigma_v_eff_of(laws.u)
     permeability = laws.permeability_of(laws.u)
@@ -71,22 +82,33 @@ def plane_consolidation(cell):
     }
     coefficients = {"u": laws.u, "u_previous": laws.u_previous, "u_initial": laws.u_initial,
                     "psi_previous": laws.psi_previous, "psi_initial": laws.psi_initial}
+    soil = ("gamma_sat", "e_initial", "permeability_law", "C_T", "permeability_constant",
+            "chi", "alpha", "sigma_ref", "sigma_floor", "compliance_floor",
+            "compliance_coefficient", "floor_power", "inverse_one_minus_alpha", "log_branch")
     constants = {n: getattr(laws, n) for n in (
         "dt", "gamma_sat", "gamma_w", "e_initial", "permeability_law", "C_T",
         "permeability_constant", "chi", "alpha", "sigma_ref", "sigma_floor",
         "compliance_floor", "compliance_coefficient", "floor_power",
         "inverse_one_minus_alpha", "log_branch")}
+    if laws.overburden is not None:
+        # Zones: the soil parameters are cell fields (coefficients), and the
+        # overburden is a nodal one.
+        for n in soil:
+            coefficients[n] = constants.pop(n)
+        coefficients["overburden"] = laws.overburden
     constants["surface_elevation"] = surface_elevation
     return names, coefficients, constants, vertices
 
 
 # ffcx names forms, expressions, coefficients and constants by the module's
-# variable names: the triangle's are plain (F, J, u, dt, ...), the
-# quadrilateral's end in _quadrilateral (the C++ binds them so).
+# variable names: the straight triangle's are plain (F, J, u, dt, ...), the
+# quadrilateral's end in _quadrilateral, the curved (P2-geometry) triangle's
+# in _curved (the C++ binds them so).
 forms = []
 expressions = []
-for _cell, _suffix in ((triangle, ""), (quadrilateral, "_quadrilateral")):
-    _names, _coefficients, _constants, _vertices = plane_consolidation(_cell)
+for _cell, _degree, _suffix in ((triangle, 1, ""), (quadrilateral, 1, "_quadrilateral"),
+                                (triangle, 2, "_curved")):
+    _names, _coefficients, _constants, _vertices = plane_consolidation(_cell, _degree)
     for _n in ("F", "J", "expelled_water", "excess_pore_pressure_integral",
                "dissipated_pore_pressure_integral"):
         globals()[_n + _suffix] = _names[_n]

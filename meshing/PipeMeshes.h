@@ -36,6 +36,23 @@ enum BoundaryTag : int
   outer_wall = 6    ///< fixed outer circle of the annulus
 };
 
+/// @brief A trapezoidal trench open at the free surface (a backfilled
+/// pipeline trench), symmetric about x = centre_x: `top_width` wide at the
+/// surface, `bottom_width` at its floor, `depth` below the surface [m]. Its
+/// outline is a curve of the mesh (so soil zones follow it exactly); the
+/// pipe lies inside it.
+struct Trench
+{
+  double top_width = 0; ///< 0: no trench
+  double bottom_width = 0;
+  double depth = 0;
+  double centre_x = 0;
+  bool present() const { return top_width > 0; }
+  /// The outline (counter-clockwise: top left, floor left, floor right,
+  /// top right) for a surface at y = surface [m].
+  std::vector<std::array<double, 2>> polygon(double surface) const;
+};
+
 /// @brief Rectangular tank 0 <= x <= width, 0 <= y <= height (y up, free
 /// surface at y = height) with a circular hole for the pipe.
 ///
@@ -74,6 +91,9 @@ struct TankGeometry
   std::shared_ptr<const std::vector<double>> size_map;
   /// Element size on the pipe with a size map [m] (0: pi D/pipe_segments).
   double pipe_boundary_size = 0;
+  /// A trench whose outline the mesh follows (none by default); on the half
+  /// tank its centre is pipe_x.
+  Trench trench;
 };
 
 /// @brief Pipe of radius a centred at the origin inside a concentric,

@@ -7,7 +7,7 @@ function(liquepipe_test name)
   target_link_libraries(${name} PRIVATE liquepipe_app Catch2::Catch2)
   target_compile_definitions(${name} PRIVATE LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
-foreach(t test_units test_consolidation test_plane_consolidation test_flow test_exact_yield
+foreach(t test_units test_consolidation test_plane_consolidation test_plane_transport test_flow test_exact_yield
           test_flotation test_adaptivity test_dragging)
   liquepipe_test(${t})
 endforeach()
@@ -57,6 +57,21 @@ add_test(NAME plane.uniform_scenes
 set_tests_properties(plane.uniform_scenes PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME plane.analytic COMMAND test_plane_consolidation "[plane_analytic]")
 add_test(NAME plane.flux COMMAND test_plane_consolidation "[plane_flux]")
+add_test(NAME plane.transport COMMAND test_plane_transport "[plane_transport]")
+# Coupled to `run` (the 2D re-consolidation on the flow mesh): 2 ranks =
+# serial through a mesh regeneration, and a restart continues bit for bit.
+add_test(NAME plane.flotation_mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_flotation_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_plane_flotation --rtol 1e-8
+          run pipe.csv)
+add_test(NAME plane.restart
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_flotation_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/restart_plane)
+set_tests_properties(plane.flotation_mpi plane.restart PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME plane.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
@@ -179,6 +194,11 @@ add_test(NAME cli.bad_run_scenes
           --liquepipe $<TARGET_FILE:liquepipe> --command run
           --good ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/bad_run_scenes)
+add_test(NAME cli.bad_trench_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe> --command run --cases trench
+          --good ${PROJECT_SOURCE_DIR}/demos/plane_consolidation/trench_permeable.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/bad_trench_scenes)
 # Mesh and time-step refinement of pipe 3 (about 4 minutes: label full).
 add_test(NAME flotation.refinement_full
   COMMAND ${PY} ${PROJECT_SOURCE_DIR}/scripts/convergence_flotation.py
@@ -476,6 +496,7 @@ tier(flotation.history 1 unit)
 tier(meshing.size_bound 2 unit)
 
 tier(consolidation.terzaghi 1 physics)
+tier(plane.transport 10 physics)
 tier(consolidation.terzaghi_order 3 physics)
 tier(consolidation.scenes 2 physics)
 tier(consolidation.refinement 10 physics)
@@ -509,12 +530,14 @@ tier(consolidation.bounded 2 cli)
 tier(cli.bad_scenes 5 cli)
 tier(cli.bad_drag_scenes 9 cli)
 tier(cli.bad_run_scenes 9 cli)
+tier(cli.bad_trench_scenes 4 cli)
 tier(cli.bad_dragging_scenes 8 cli)
 tier(cli.run_lock 14 cli)
 tier(cli.fuzz_scenes 60 cli)
 tier(flotation.staggered_cli 1 cli)
 tier(flotation.failed_solve 2 cli)
 tier(run.restart 5 cli)
+tier(plane.restart 5 cli)
 tier(run.restart_exact 5 cli)
 tier(drag.interrupt 5 cli)
 tier(calibration.bad 4 cli)
@@ -535,6 +558,7 @@ tier(plane.uniform_scenes 6 physics cli)
 tier(plane.analytic 10 physics)
 tier(plane.flux 10 physics)
 tier(plane.mpi 4 mpi)
+tier(plane.flotation_mpi 6 mpi)
 tier(cli.bad_plane_scenes 5 cli)
 tier(flow.mpi 7 mpi)
 tier(flow.mpi_adaptive 6 mpi)

@@ -102,8 +102,13 @@ def main():
          ["drainage.pipe", "plane model", 'consolidation.model = "plane"']),
     ]
     run_cases = lambda: [
-        ("plane_consolidation", good.replace("[consolidation]", '[consolidation]\nmodel = "plane"', 1),
-         ["consolidation.model", '"plane"', "liquepipe consolidate", '"column"']),
+        ("drained_pipe_without_consolidation",
+         mutate(good, "enabled", 'enabled = false') + '\n[drainage]\npipe = "drained"\n',
+         ["drainage.pipe", "consolidation.enabled = false", 'consolidation.model = "plane"']),
+        ("plane_unknown_drainage",
+         good.replace("[consolidation]", '[consolidation]\nmodel = "plane"', 1)
+         + '\n[drainage]\npipe = "porous"\n',
+         ["drainage.pipe", '"porous"', '"impervious"', '"drained"']),
         ("weightless_soil", mutate(good, "density", "density = 0.0"),
          ["fluid.density", "no buoyancy", "pipe.stiffness"]),
         ("sinking_pipe", mutate(good, "contents_density", "contents_density = 3000.0"),
@@ -163,8 +168,28 @@ def main():
         ("pipe_above_surface", mutate(good, "pipe_y", "pipe_y = 1.5"),
          ["domain.pipe_y"]),
     ]
+    trench_cases = lambda: [
+        ("trench_too_wide", mutate(good, "top_width", "top_width = 5.0"),
+         ["trench.top_width", "leaves the tank"]),
+        ("pipe_outside_trench", mutate(good, "depth", "depth = 0.5"),
+         ["trench.depth", "must lie inside the trench"]),
+        ("trench_floor_below_base", mutate(good, "depth", "depth = 1.3"),
+         ["trench.depth", "1.3", "< domain.height"]),
+        ("trench_ru_above_one", good.replace("initial_pore_pressure_ratio = 1.0",
+                                             "initial_pore_pressure_ratio = 1.5"),
+         ["trench.soil.initial_pore_pressure_ratio", "1.5", "0 <= initial_pore_pressure_ratio <= 1"]),
+        ("trench_ru_negative", good.replace("initial_pore_pressure_ratio = 0.0",
+                                            "initial_pore_pressure_ratio = -0.1"),
+         ["soil.initial_pore_pressure_ratio", "-0.1", "0 <= initial_pore_pressure_ratio <= 1"]),
+        ("trench_in_column_model",
+         re.sub(r"\[drainage\].*\n(?:[a-z].*\n)*", "", mutate(good, "model", 'model = "column"')),
+         ["trench.top_width", "plane model", 'consolidation.model = "plane"']),
+        ("misspelt_trench_key", mutate(good, "bottom_width", "botom_width = 0.6"),
+         ["trench.botom_width", "did you mean 'trench.bottom_width'"]),
+    ]
     lists = {"drag": drag_cases, "run": run_cases, "dragging": dragging_cases,
-             "consolidate": consolidate_cases, "plane": plane_cases}
+             "consolidate": consolidate_cases, "plane": plane_cases,
+             "trench": trench_cases}
     cases = lists[a.cases or a.command]() + generic
     out_dir = os.path.join(a.work, "existing_results")
     os.makedirs(out_dir)

@@ -17,6 +17,7 @@ import os
 import tomllib
 
 from .plotting import plt, save, results_parser  # Agg backend, atomic PNGs
+from .plot_plane_consolidation import pipe_pore_pressure, run_maps
 
 
 
@@ -65,13 +66,20 @@ def main():
     t = col("t")
 
     if a.compare:
-        fig, ax = plt.subplots(figsize=(7, 4.2))
+        dirs = [a.results] + a.compare
         labels = a.labels.split(",") if a.labels else []
+        labels = [labels[i] if i < len(labels) else load(d)[1].get("scene", d)
+                  for i, d in enumerate(dirs)]
+        # A second panel with u_e at the pipe for a plane re-consolidation run.
+        if os.path.exists(os.path.join(a.results, "maps.csv")):
+            fig, (ax, ax_u) = plt.subplots(1, 2, figsize=(12, 4.2))
+            pipe_pore_pressure(ax_u, dirs, labels)
+        else:
+            fig, ax = plt.subplots(figsize=(7, 4.2))
         shade(ax, scene)
-        for i, d in enumerate([a.results] + a.compare):
+        for i, d in enumerate(dirs):
             c, sd, _ = load(d)
-            lab = labels[i] if i < len(labels) else sd.get("scene", d)
-            ax.plot(c("t"), c("F_drag"), lw=1.6, label=lab)
+            ax.plot(c("t"), c("F_drag"), lw=1.6, label=labels[i])
         ax.set_xlabel("time t [s]")
         ax.set_ylabel("drag force per unit length [N/m]")
         ax.set_title(a.title or "lateral pipe dragging: drag force")
@@ -83,8 +91,15 @@ def main():
     # Fig. 10: u_e at the pipe crown, the dragging interval shaded.
     fig, ax = plt.subplots(figsize=(7, 4.2))
     shade(ax, scene)
+    plane = s.get("consolidation_model") == "plane"
     ax.plot([0.0] + t, [None] + [1e-3 * x for x in col("u_e_pipe_top")], "C0", lw=1.8,
-            label="u_e at the top of the pipe (1D re-consolidation)")
+            label="u_e at the top of the pipe ("
+                  + ("2D re-consolidation" if plane else "1D re-consolidation") + ")")
+    if plane:
+        for name_, c_, text in (("invert", "C1", "invert"), ("springline_left", "C2", "springline at -x"),
+                                ("springline_right", "C3", "springline at +x")):
+            ax.plot(t, [1e-3 * x for x in col("u_e_pipe_" + name_)], c_, lw=1.2,
+                    label="u_e at the " + text)
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("excess pore pressure u_e [kPa]")
     ax.set_ylim(bottom=0)
@@ -126,6 +141,8 @@ def main():
     ax1.set_title(f"{name}: rheology at the pipe centre depth (Eqs. 4-7)")
     ax1.grid(alpha=0.3)
     save(fig, os.path.join(a.results, "rheology.png"))
+    if os.path.exists(os.path.join(a.results, "maps.csv")):
+        run_maps(a.results)  # plane re-consolidation: u_e around the moving pipe
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ import os
 import tomllib
 
 from .plotting import plt, save, results_parser  # Agg backend, atomic PNGs
+from .plot_plane_consolidation import pipe_pore_pressure, run_maps
 
 
 
@@ -39,12 +40,21 @@ def main():
     name = s.get("scene", os.path.basename(os.path.normpath(a.results)))
 
     if a.compare:
-        fig, ax = plt.subplots(figsize=(7, 4.2))
+        dirs = [a.results] + a.compare
         labels = a.labels.split(",") if a.labels else []
-        for i, d in enumerate([a.results] + a.compare):
+        labels = [labels[i] if i < len(labels) else load(d)[1].get("scene", d)
+                  for i, d in enumerate(dirs)]
+        # A second panel with u_e at the pipe when the runs have it (plane
+        # against column re-consolidation).
+        with_pore = all(os.path.exists(os.path.join(d, "maps.csv")) for d in dirs[:1])
+        if with_pore:
+            fig, (ax, ax_u) = plt.subplots(1, 2, figsize=(12, 4.2))
+            pipe_pore_pressure(ax_u, dirs, labels)
+        else:
+            fig, ax = plt.subplots(figsize=(7, 4.2))
+        for i, d in enumerate(dirs):
             c, sd = load(d)
-            lab = labels[i] if i < len(labels) else sd.get("scene", d)
-            ax.plot([0.0] + c("t"), [0.0] + [1e3 * x for x in c("w_y")], label=lab)
+            ax.plot([0.0] + c("t"), [0.0] + [1e3 * x for x in c("w_y")], label=labels[i])
         weq = s.get("no_soil_equilibrium")
         if weq is not None:
             ax.axhline(1e3 * weq, ls="--", c="k", lw=1, label="no-soil equilibrium")
@@ -95,6 +105,8 @@ def main():
     ax1.grid(alpha=0.3)
     ax1.set_title("Re-consolidation at the pipe (Eqs. 4-7, 10-14)")
     save(fig, os.path.join(a.results, "rheology.png"))
+    if os.path.exists(os.path.join(a.results, "maps.csv")):
+        run_maps(a.results)  # plane re-consolidation: u_e around the moving pipe
 
 
 if __name__ == "__main__":

@@ -131,6 +131,81 @@ def probes(d):
     save(fig, os.path.join(d, "probes.png"))
 
 
+def run_maps(d):
+    """u_e maps of a coupled run (`liquepipe run` with consolidation.model =
+    "plane", maps.csv on the moving mesh) at four output times, the pipe
+    where it was then: run_maps.png."""
+    with open(os.path.join(d, "scene.toml"), "rb") as f:
+        scene = tomllib.load(f)
+    m = columns(os.path.join(d, "maps.csv"))
+    rows = list(csv.DictReader(open(os.path.join(d, "pipe.csv"))))
+    outputs = sorted(set(m["t"]))
+    times = sorted({outputs[round(k * (len(outputs) - 1) / 3)] for k in range(4)})
+    dom = scene["domain"]
+    x0, y0, r = dom.get("pipe_x", dom["width"] / 2), dom["pipe_y"], dom["pipe_diameter"] / 2
+    half = dom["kind"] == "half_tank"
+
+    def centre(t):
+        if t == 0 or not rows:
+            return x0, y0
+        row = min(rows, key=lambda q: abs(float(q["t"]) - t))
+        return x0 + float(row["w_x"]), y0 + float(row["w_y"])
+
+    xs = [centre(t)[0] for t in times]
+    x_lo = x0 if half else max(0.0, min(xs) - 8 * r)
+    x_hi = min(dom["width"], max(xs) + 8 * r)
+    outline = trench_outline(scene)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True, sharey=True)
+    axes = list(axes.flat)[:len(times)]
+    vmax = max(m["u_e"]) / 1e3
+    for ax, t in zip(axes, times):
+        xc, yc = centre(t)
+        tri, u = map_at(m, t, (xc, yc, r))
+        cs = ax.tricontourf(tri, u, levels=[vmax * k / 20 for k in range(21)], cmap="viridis")
+        ax.add_patch(plt.Circle((xc, yc), r, fill=False, color="w", lw=1.5))
+        if outline:
+            ax.plot(*zip(*outline), color="w", lw=1.0, ls="--")
+        ax.set_xlim(x_lo, x_hi)
+        ax.set_ylim(0.0, dom["height"])
+        ax.set_aspect("equal")
+        ax.set_title(f"t = {t:.3g} s, w = {1e3 * (yc - y0):.2f} mm", fontsize=9)
+    for ax in axes:
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    fig.colorbar(cs, ax=axes, label="excess pore pressure u_e [kPa]", shrink=0.8)
+    fig.suptitle(scene.get("scene", {}).get("name", "") + ": u_e around the moving pipe"
+                 + (" (dashed: the trench)" if outline else ""), fontsize=10)
+    save(fig, os.path.join(d, "run_maps.png"))
+
+
+def trench_outline(scene):
+    """The trench's outline [(x, y), ...] from [trench] of a scene, or None."""
+    t = scene.get("trench")
+    if not t:
+        return None
+    dom = scene["domain"]
+    H = dom["height"]
+    c = t.get("centre_x", dom.get("pipe_x", dom["width"] / 2))
+    tw, bw, depth = t["top_width"], t["bottom_width"], t["depth"]
+    return [(c - tw / 2, H), (c - bw / 2, H - depth), (c + bw / 2, H - depth), (c + tw / 2, H)]
+
+
+def pipe_pore_pressure(ax, dirs, labels):
+    """u_e at the pipe's crown and invert of several runs against t."""
+    for i, (d, label) in enumerate(zip(dirs, labels)):
+        rows = list(csv.DictReader(open(os.path.join(d, "pipe.csv"))))
+        if not rows or "u_e_pipe_invert" not in rows[0]:
+            continue
+        t = [float(q["t"]) for q in rows]
+        for name, ls in (("top", "-"), ("invert", "--")):
+            ax.plot(t, [float(q["u_e_pipe_" + name]) / 1e3 for q in rows], ls=ls, color=f"C{i}",
+                    label=f"{label}: {'crown' if name == 'top' else 'invert'}")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("u_e at the pipe [kPa]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+
+
 def main(d):
     with open(os.path.join(d, "scene.toml"), "rb") as f:
         scene = tomllib.load(f)

@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
 #include <functional>
 
@@ -260,36 +261,14 @@ void PlaneConsolidateCommand::write_output(double t)
   _probe_table->write(row);
   if (_maps)
   {
-    // Owned nodes gathered on rank 0 (x, y, u_e, p').
-    auto V = fields[0]->function_space();
-    const std::int32_t n = V->dofmap()->index_map->size_local();
-    const std::vector<double> X = V->tabulate_dof_coordinates(false);
-    std::vector<double> mine;
-    const std::size_t width = _spec.rheology ? 6 : 4;
-    for (std::int32_t i = 0; i < n; ++i)
+    std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>> map = {fields[0], fields[5]};
+    std::vector<std::string> names = {"u_e", "p_eff"};
+    if (_spec.rheology)
     {
-      mine.insert(mine.end(), {X[3 * i], X[3 * i + 1], fields[0]->x()->array()[i],
-                               fields[5]->x()->array()[i]});
-      if (_spec.rheology)
-        mine.insert(mine.end(), {fields[6]->x()->array()[i], fields[7]->x()->array()[i]});
+      map.insert(map.end(), {fields[6], fields[7]});
+      names.insert(names.end(), {"tau_y", "eta"});
     }
-    int nranks, count = int(mine.size());
-    MPI_Comm_size(_comm, &nranks);
-    std::vector<int> counts(nranks), displs(nranks, 0);
-    MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, _comm);
-    for (int r = 1; r < nranks; ++r)
-      displs[r] = displs[r - 1] + counts[r - 1];
-    std::vector<double> all(displs.back() + counts.back());
-    MPI_Gatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
-                MPI_DOUBLE, 0, _comm);
-    for (std::size_t i = 0; i + width - 1 < all.size(); i += width)
-    {
-      auto row = _maps->row().set("t", t).set("x", all[i]).set("y", all[i + 1])
-                     .set("u_e", all[i + 2]).set("p_eff", all[i + 3]);
-      if (_spec.rheology)
-        row.set("tau_y", all[i + 4]).set("eta", all[i + 5]);
-      _maps->write(row);
-    }
+    write_nodal_map(_comm, *_maps, t, map, names);
   }
   if (_xdmf)
     for (auto& f : fields)
@@ -417,6 +396,40 @@ int PlaneConsolidateCommand::finish()
   return 0;
 }
 } // namespace
+
+void write_nodal_map(MPI_Comm comm, io::CsvTable& table, double t,
+                     const std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>& fields,
+                     const std::vector<std::string>& names)
+{
+  assert(fields.size() == names.size() and !fields.empty());
+  auto V = fields[0]->function_space();
+  const std::int32_t n = V->dofmap()->index_map->size_local();
+  const std::vector<double> X = V->tabulate_dof_coordinates(false);
+  const std::size_t width = 2 + fields.size();
+  std::vector<double> mine;
+  for (std::int32_t i = 0; i < n; ++i)
+  {
+    mine.insert(mine.end(), {X[3 * i], X[3 * i + 1]});
+    for (auto& f : fields)
+      mine.push_back(f->x()->array()[i]);
+  }
+  int nranks, count = int(mine.size());
+  MPI_Comm_size(comm, &nranks);
+  std::vector<int> counts(nranks), displs(nranks, 0);
+  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  for (int r = 1; r < nranks; ++r)
+    displs[r] = displs[r - 1] + counts[r - 1];
+  std::vector<double> all(displs.back() + counts.back());
+  MPI_Gatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
+              MPI_DOUBLE, 0, comm);
+  for (std::size_t i = 0; i + width - 1 < all.size(); i += width)
+  {
+    auto row = table.row().set("t", t).set("x", all[i]).set("y", all[i + 1]);
+    for (std::size_t k = 0; k < names.size(); ++k)
+      row.set(names[k], all[i + 2 + k]);
+    table.write(row);
+  }
+}
 
 int consolidate_plane(MPI_Comm comm, const CommonOptions& options, io::Scene scene)
 {

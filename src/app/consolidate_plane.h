@@ -5,8 +5,17 @@
 #include "format/Results.h"
 #include "scene/Scene.h"
 
+#include "common/dolfinx_fwd.h"
+
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <vector>
+
+namespace liquepipe::io
+{
+class CsvTable;
+}
 
 namespace liquepipe::app
 {
@@ -30,6 +39,13 @@ struct SceneCommand
 /// a scene already opened (its consolidation.model read).
 /// @return process exit code (0; 2 if the time stepping failed)
 int consolidate_plane(MPI_Comm comm, const CommonOptions& options, io::Scene scene);
+
+/// @brief Rows (t, x, y, then the fields in order) of maps.csv at time `t`:
+/// the owned nodes of P1 fields sharing one space, gathered on rank 0 (a
+/// plane re-consolidation's u_e map, for the plots). Collective.
+void write_nodal_map(MPI_Comm comm, io::CsvTable& table, double t,
+                     const std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>& fields,
+                     const std::vector<std::string>& names);
 
 /// @brief The order both consolidation commands run in: open the results
 /// folder, catch SIGINT/SIGTERM (they stop after the step in progress), step

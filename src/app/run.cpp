@@ -4,6 +4,7 @@
 // the time loop (pipe.csv, fields.xdmf, checkpoints, progress lines) →
 // --verify → summary.toml → report → plots.
 #include "app/commands.h"
+#include "app/consolidate_plane.h"
 #include "common/Clock.h"
 
 #include "flow/Verification.h"
@@ -218,6 +219,13 @@ RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& s
   return r;
 }
 
+/// The scene's name of a boundary (meshing::BoundaryTag; [drainage] keys).
+std::string boundary_name(int tag)
+{
+  const char* names[] = {"", "base", "walls", "surface", "pipe", "symmetry", "outer_wall"};
+  return tag >= 1 and tag <= 6 ? names[tag] : "boundary_" + std::to_string(tag);
+}
+
 /// A run in progress.
 class RunCommand
 {
@@ -243,6 +251,9 @@ private:
   std::unique_ptr<PipeSoilInteraction> _sim;
   std::unique_ptr<io::ResultsDirectory> _results;
   std::unique_ptr<io::CsvTable> _table;
+  std::unique_ptr<io::CsvTable> _maps; ///< plane re-consolidation: nodal maps
+  std::unique_ptr<io::CsvTable> _drainage; ///< plane re-consolidation: water balance
+  void write_maps(double t);
   std::unique_ptr<dolfinx::io::XDMFFile> _file;
   std::string _mesh_name;
   LoopCounters _c;
@@ -295,6 +306,18 @@ void RunCommand::announce() const
   log->info("{}", _spec.rheology.describe());
   if (_spec.consolidation)
     log->info("{}", _spec.consolidation->describe());
+  if (_spec.plane)
+  {
+    std::string drained;
+    for (int tag : _spec.plane->drained_tags)
+      drained += std::string(drained.empty() ? "" : ", ") + boundary_name(tag);
+    log->info("Re-consolidation model: plane (2D, Eqs. 11-14 on the flow mesh, u_e carried "
+              "with the sand; tau_y, eta from the local p'); drained: {}; every other boundary "
+              "impervious",
+              drained);
+  }
+  else if (_spec.consolidation)
+    log->info("Re-consolidation model: column (the paper's 1D p'(z, t))");
   log->info("{}", _spec.interaction.describe());
 }
 
@@ -304,7 +327,7 @@ void RunCommand::set_up()
   const auto t0 = Clock::now();
   _sim = std::make_unique<PipeSoilInteraction>(_comm, _spec.tank, _spec.flow, _spec.rheology,
                                                _spec.pipe, _spec.consolidation, _spec.motion,
-                                               _spec.interaction);
+                                               _spec.interaction, _spec.plane);
   _unknowns = _sim->flow().num_dofs();
   log->info("{} mesh: D = {} m, pipe centre at {:.4f} m, {} unknowns (P2/P1) on {} MPI "
             "rank(s); set up in {:.2f} s",
@@ -357,8 +380,91 @@ void RunCommand::open_results()
         fs::copy_file(_dir / "fields.h5", _results->staged(_restart->fields->h5_to));
     }
   }
+  // A restart keeps the earlier rows of a table (up to its time).
+  auto keep_earlier = [&](io::CsvTable& table, const char* name)
+  {
+    if (!_restart or _rank != 0)
+      return;
+    std::ifstream in(_dir / name);
+    std::string line;
+    std::getline(in, line); // header
+    while (std::getline(in, line))
+      if (std::strtod(line.c_str(), nullptr) <= _restart->time * (1 + 1e-10))
+        table.write_line(line);
+  };
+  if (_spec.output.maps)
+  {
+    _maps = std::make_unique<io::CsvTable>(
+        _comm, _results->staged("maps.csv"),
+        std::vector<std::string>{"t", "x", "y", "u_e", "p_eff", "tau_y", "eta", "zone"});
+    keep_earlier(*_maps, "maps.csv");
+  }
+  if (_spec.plane)
+  {
+    // The water balance: through each drained boundary, and (zones) the
+    // surface's share above each zone; the average degree of dissipation.
+    std::vector<std::string> columns = {"t", "degree_of_dissipation", "volume_change",
+                                        "expelled_water"};
+    for (int tag : _spec.plane->drained_tags)
+      columns.push_back("expelled_" + boundary_name(tag));
+    if (!_spec.plane->zones.empty())
+    {
+      columns.push_back("expelled_surface_base");
+      for (auto& z : _spec.plane->zones)
+        columns.push_back("expelled_surface_" + z.name);
+    }
+    _drainage = std::make_unique<io::CsvTable>(_comm, _results->staged("drainage.csv"), columns);
+    keep_earlier(*_drainage, "drainage.csv");
+  }
   if (_spec.output.xdmf)
     _file = std::make_unique<dolfinx::io::XDMFFile>(_comm, _results->staged("fields.xdmf"), "w");
+}
+
+/// maps.csv at an output time: u_e, p', tau_y, eta, the zone at the nodes
+/// (all in the re-consolidation's P1 space); drainage.csv's row.
+void RunCommand::write_maps(double t)
+{
+  auto* plane = _sim->plane_consolidation();
+  if (!plane)
+    return;
+  const auto& solver = plane->solver();
+  if (_drainage)
+  {
+    auto row = _drainage->row()
+                   .set("t", t)
+                   .set("degree_of_dissipation", solver.degree_of_dissipation())
+                   .set("volume_change", solver.volume_change())
+                   .set("expelled_water", solver.expelled_water());
+    for (int tag : _spec.plane->drained_tags)
+      row.set("expelled_" + boundary_name(tag), solver.expelled_water(tag));
+    if (!_spec.plane->zones.empty())
+    {
+      row.set("expelled_surface_base",
+              solver.expelled_water(meshing::BoundaryTag::free_surface, 0));
+      for (std::size_t k = 0; k < _spec.plane->zones.size(); ++k)
+        row.set("expelled_surface_" + _spec.plane->zones[k].name,
+                solver.expelled_water(meshing::BoundaryTag::free_surface, int(k) + 1));
+    }
+    _drainage->write(row);
+  }
+  if (!_maps)
+    return;
+  _sim->prepare_output();
+  auto V = plane->solver().space();
+  auto u_e = plane->solver().excess_pore_pressure_function();
+  auto in_space = [&](const dolfinx::fem::Function<double>& f)
+  {
+    auto g = std::make_shared<dolfinx::fem::Function<double>>(V);
+    g->interpolate(f);
+    return g;
+  };
+  std::shared_ptr<const dolfinx::fem::Function<double>> zone = solver.node_zone();
+  if (!zone)
+    zone = std::make_shared<dolfinx::fem::Function<double>>(V); // all 0
+  app::write_nodal_map(_comm, *_maps, t,
+                       {u_e, in_space(*_sim->p_eff_field()), in_space(_sim->flow().yield_stress()),
+                        in_space(_sim->flow().viscosity()), zone},
+                       {"u_e", "p_eff", "tau_y", "eta", "zone"});
 }
 
 /// A moving (or regenerated) mesh: a new mesh grid per output time, each
@@ -385,6 +491,17 @@ void RunCommand::write_fields(double t)
   p.interpolate(*_sim->p_eff_field());
   p.name = "p_eff";
   _file->write_function(p, t, xpath);
+  // The plane re-consolidation's fields (P1 on the vertices), as P2 too.
+  if (auto* plane = _sim->plane_consolidation())
+    for (auto& f : plane->solver().output_fields())
+    {
+      if (f->name == "p_eff")
+        continue;
+      dolfinx::fem::Function<double> g(fields[1]->function_space());
+      g.interpolate(*f);
+      g.name = f->name == "u" ? "u_e" : f->name;
+      _file->write_function(g, t, xpath);
+    }
 }
 
 /// The state of every rank, then checkpoint.toml (rank 0), whose time names
@@ -435,6 +552,7 @@ void RunCommand::record(const StepRecord& rec)
   if (rec.t >= _c.next_output - 1e-12 or _sim->finished())
   {
     write_fields(rec.t);
+    write_maps(rec.t);
     while (_c.next_output <= rec.t + 1e-12)
       _c.next_output += _spec.output.interval;
     _c.t_output += seconds_since(t0);
@@ -484,6 +602,8 @@ void RunCommand::loop()
 {
   auto last = Clock::now();
   const auto t_loop = Clock::now();
+  if (!_restart)
+    write_maps(0.0); // the liquefied start
   try
   {
     while (!_sim->finished())
@@ -528,7 +648,7 @@ double RunCommand::rerun(const io::RunSpec& s, const std::string& label,
 {
   const auto t0 = Clock::now();
   PipeSoilInteraction v(_comm, s.tank, s.flow, s.rheology, s.pipe, s.consolidation, s.motion,
-                        s.interaction);
+                        s.interaction, s.plane);
   unknowns = v.flow().num_dofs();
   StepRecord last;
   while (!v.finished())
@@ -627,6 +747,14 @@ void RunCommand::write_summary()
   s.set("wall_time_transfer", tm.transfer).set("wall_time_remesh_jump", tm.jump);
   s.set("wall_time_consolidation", tm.consolidation).set("wall_time_rheology", tm.rheology);
   s.set("wall_time_mesh_motion", tm.motion);
+  s.set("consolidation_model", _spec.plane ? "plane" : _spec.consolidation ? "column" : "none");
+  if (auto* plane = sim.plane_consolidation())
+  {
+    s.set("wall_time_transport", tm.transport);
+    s.set("max_sand_slip", plane->max_slip());
+    s.set("degree_of_dissipation", plane->solver().degree_of_dissipation());
+    s.set("expelled_water", plane->solver().expelled_water());
+  }
   s.set("frame", _spec.interaction.mesh_policy.frame == MeshFrame::ale ? "ale" : "fixed_mesh");
   s.set("max_remesh_jump", _c.max_jump).set("final_displacement_x", sim.pipe().displacement()[0]);
   s.set("transfer_failures", sim.transfer_failures());
@@ -644,6 +772,8 @@ void RunCommand::write_summary()
                    sim.transfer_failures());
   // Results already written are kept, also when the run failed.
   _table.reset();
+  _maps.reset();
+  _drainage.reset();
   _results->commit();
 }
 

@@ -33,8 +33,9 @@ void ConsolidationParameters::validate() const
               + ") must exceed unit_weight_water (" + num(unit_weight_water)
               + ")");
   require(initial_void_ratio > 0, "initial_void_ratio must be > 0");
-  require(initial_pore_pressure_ratio > 0 and initial_pore_pressure_ratio <= 1,
-          "initial_pore_pressure_ratio must be in (0, 1]");
+  // 0: a soil that did not liquefy (a native zone around a trench).
+  require(initial_pore_pressure_ratio >= 0 and initial_pore_pressure_ratio <= 1,
+          "initial_pore_pressure_ratio must be in [0, 1]");
   require(C_T > 0 and permeability > 0, "permeabilities must be > 0");
   require(alpha >= 0 and alpha <= 1.5, "alpha must be in [0, 1.5], got "
                                            + num(alpha));

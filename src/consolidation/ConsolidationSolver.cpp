@@ -34,50 +34,58 @@ ConsolidationSolver::ConsolidationSolver(MPI_Comm comm, const ConsolidationParam
 
 ConsolidationSolver::~ConsolidationSolver() = default;
 
-void ConsolidationSolver::create_functions(std::shared_ptr<FunctionSpace> V)
+void ConsolidationSolver::create_functions(std::shared_ptr<FunctionSpace> V,
+                                           std::shared_ptr<FunctionSpace> psi_space)
 {
   _V = V;
+  if (!psi_space)
+    psi_space = V;
   _u = std::make_shared<Function<T>>(_V);
   _u->name = "u_e";
   _u_previous = std::make_shared<Function<T>>(_V);
   _u_initial = std::make_shared<Function<T>>(_V);
   _du = std::make_shared<Function<T>>(_V);
   _u_older = std::make_shared<Function<T>>(_V);
-  _psi_previous = std::make_shared<Function<T>>(_V);
-  _psi_initial = std::make_shared<Function<T>>(_V);
+  _psi_previous = std::make_shared<Function<T>>(psi_space);
+  _psi_initial = std::make_shared<Function<T>>(psi_space);
+}
+
+std::map<std::string, double> law_values(const ConsolidationParameters& p)
+{
+  // A constant stiffness is Eq. (14) with alpha = 0, chi = E/sigma_ref.
+  const bool janbu = p.stiffness_law == StiffnessLaw::janbu;
+  const double chi = janbu ? p.chi : p.oedometer_stiffness / p.reference_stress;
+  const double alpha = janbu ? p.alpha : 0.0;
+
+  // Constant factors of Psi(s) = int_0^s ds'/E_oed(max(s', floor)).
+  const double floor = p.sigma_v_eff_floor, sref = p.reference_stress;
+  const double E_floor = chi * sref * std::pow(floor / sref, alpha);
+  const bool log_branch = std::abs(1.0 - alpha) < 1e-12;
+  return {{"gamma_sat", p.unit_weight_saturated},
+          {"gamma_w", p.unit_weight_water},
+          {"e_initial", p.initial_void_ratio},
+          {"permeability_law", p.permeability_law == PermeabilityLaw::constant ? 1.0 : 0.0},
+          {"C_T", p.C_T},
+          {"permeability_constant", p.permeability},
+          {"chi", chi},
+          {"alpha", alpha},
+          {"sigma_ref", p.reference_stress},
+          {"sigma_floor", floor},
+          {"compliance_floor", 1.0 / E_floor},
+          {"compliance_coefficient", std::pow(sref, alpha - 1.0) / chi},
+          {"floor_power", std::pow(floor, 1.0 - alpha)},
+          {"inverse_one_minus_alpha", log_branch ? 0.0 : 1.0 / (1.0 - alpha)},
+          {"log_branch", log_branch ? 1.0 : 0.0}};
 }
 
 ConsolidationSolver::Constants ConsolidationSolver::law_constants()
 {
-  // A constant stiffness is Eq. (14) with alpha = 0, chi = E/sigma_ref.
-  const bool janbu = _p.stiffness_law == StiffnessLaw::janbu;
-  const double chi = janbu ? _p.chi : _p.oedometer_stiffness / _p.reference_stress;
-  const double alpha = janbu ? _p.alpha : 0.0;
-
-  // Constant factors of Psi(s) = int_0^s ds'/E_oed(max(s', floor)).
-  const double floor = _p.sigma_v_eff_floor, sref = _p.reference_stress;
-  const double E_floor = chi * sref * std::pow(floor / sref, alpha);
-  const bool log_branch = std::abs(1.0 - alpha) < 1e-12;
-
+  Constants c;
   _dt = std::make_shared<Constant<T>>(_next_dt);
-  auto c = [](double v) { return std::make_shared<const Constant<T>>(v); };
-  return {{"dt", _dt},
-         {"gamma_sat", c(_p.unit_weight_saturated)},
-         {"gamma_w", c(_p.unit_weight_water)},
-         {"e_initial", c(_p.initial_void_ratio)},
-         {"permeability_law",
-          c(_p.permeability_law == PermeabilityLaw::constant ? 1.0 : 0.0)},
-         {"C_T", c(_p.C_T)},
-         {"permeability_constant", c(_p.permeability)},
-         {"chi", c(chi)},
-         {"alpha", c(alpha)},
-         {"sigma_ref", c(_p.reference_stress)},
-         {"sigma_floor", c(floor)},
-         {"compliance_floor", c(1.0 / E_floor)},
-         {"compliance_coefficient", c(std::pow(sref, alpha - 1.0) / chi)},
-         {"floor_power", c(std::pow(floor, 1.0 - alpha))},
-         {"inverse_one_minus_alpha", c(log_branch ? 0.0 : 1.0 / (1.0 - alpha))},
-         {"log_branch", c(log_branch ? 1.0 : 0.0)}};
+  c.emplace("dt", _dt);
+  for (auto& [name, value] : law_values(_p))
+    c.emplace(name, std::make_shared<const Constant<T>>(value));
+  return c;
 }
 
 ConsolidationSolver::Coefficients ConsolidationSolver::law_coefficients() const
@@ -158,6 +166,23 @@ void ConsolidationSolver::load_stepping(const io::StateArchive& a, const std::st
   _time = c[0];
   _next_dt = c[1];
   _previous_step = c[2];
+}
+
+void ConsolidationSolver::compliance_integral_of(const Function<T>& u, Function<T>& psi)
+{
+  // The compiled expression reads the coefficient u (= _u).
+  std::vector<T> kept(_u->x()->array().begin(), _u->x()->array().end());
+  std::copy(u.x()->array().begin(), u.x()->array().end(), _u->x()->mutable_array().begin());
+  psi.interpolate(*_psi_expression);
+  psi.x()->scatter_fwd();
+  std::copy(kept.begin(), kept.end(), _u->x()->mutable_array().begin());
+}
+
+void ConsolidationSolver::continue_clock_from(const ConsolidationSolver& other)
+{
+  _time = other._time;
+  _next_dt = other._next_dt;
+  _previous_step = other._previous_step;
 }
 
 int ConsolidationSolver::try_step(double dt, double& max_change,

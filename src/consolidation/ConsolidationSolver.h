@@ -15,6 +15,7 @@
 #include <mpi.h>
 
 struct ufcx_expression;
+struct ufcx_function_space;
 
 namespace liquepipe
 {
@@ -23,6 +24,11 @@ namespace io
 {
 class StateArchive;
 }
+
+/// @brief The values of the form constants of Eqs. (12)-(14) for `soil`, by
+/// their UFL names (forms/consolidation_laws.py; dt excluded): the
+/// parameters and the constant factors precomputed from them.
+std::map<std::string, double> law_values(const ConsolidationParameters& soil);
 
 /// @brief The time integration shared by Reconsolidation1D and
 /// PlaneConsolidation. A derived class builds its mesh, space and forms
@@ -80,8 +86,10 @@ protected:
 
   ConsolidationSolver(MPI_Comm comm, const ConsolidationParameters& parameters);
 
-  /// @brief The space's functions (u, its history, psi) on `V`.
-  void create_functions(std::shared_ptr<dolfinx::fem::FunctionSpace> V);
+  /// @brief The space's functions (u, its history, psi) on `V` (psi on
+  /// `psi_space` if given: per cell, where soil zones meet at a node).
+  void create_functions(std::shared_ptr<dolfinx::fem::FunctionSpace> V,
+                        std::shared_ptr<dolfinx::fem::FunctionSpace> psi_space = nullptr);
   /// The form constants of Eqs. (12)-(14) by their UFL names
   /// (forms/consolidation_laws.py), and dt.
   Constants law_constants();
@@ -108,6 +116,13 @@ protected:
   /// controller), this rank's part, under `prefix`.
   void save_stepping(io::StateArchive& archive, const std::string& prefix) const;
   void load_stepping(const io::StateArchive& archive, const std::string& prefix);
+  /// The compliance integral Psi at the nodes for the state `u` (the nodes
+  /// where they are now) into `psi`.
+  void compliance_integral_of(const dolfinx::fem::Function<double>& u,
+                              dolfinx::fem::Function<double>& psi);
+  /// Take over the clock and step controller of `other` (the same soil on
+  /// another mesh).
+  void continue_clock_from(const ConsolidationSolver& other);
 
   ConsolidationParameters _p;
   MPI_Comm _comm;

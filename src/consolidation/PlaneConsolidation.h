@@ -4,8 +4,13 @@
 #pragma once
 
 #include "consolidation/ConsolidationSolver.h"
+#include "consolidation/SoilZones.h"
 
+#include <functional>
+
+#include <cstdint>
 #include <map>
+#include <string>
 #include <memory>
 #include <vector>
 
@@ -22,8 +27,11 @@ namespace liquepipe
 ///
 /// Boundaries: facets whose tag is in `drained_tags` have u_e = 0; every
 /// other boundary is impervious (zero flux, the natural condition). The
-/// mesh (triangles or quadrilaterals of geometry degree 1; u_e is P1) may be
-/// distributed: the solver runs on the mesh's communicator.
+/// mesh (straight triangles or quadrilaterals, or the flow meshes' curved
+/// 6-node triangles; u_e is P1) may be distributed: the solver runs on the
+/// mesh's communicator. On a moving mesh the forms see the current node
+/// positions; what the sand carries when it moves relative to the nodes is
+/// material_state() (MovingPlaneConsolidation does the carrying).
 ///
 /// The mean effective stress is the current vertical effective stress,
 /// p' = max(sigma'_v, 0), sigma'_v = gamma' d - u_e: for a fully liquefied
@@ -35,18 +43,21 @@ namespace liquepipe
 class PlaneConsolidation : public ConsolidationSolver
 {
 public:
-  /// @param[in] mesh the 2D soil domain (triangles)
+  /// @param[in] mesh the 2D soil domain
   /// @param[in] facets facet tags of its boundary
   /// @param[in] parameters the soil, time stepping and Newton settings
   /// (`cells` and `mesh_grading` are the column model's and unused;
   /// `layer_thickness` scales the tolerances, gamma' H)
   /// @param[in] surface_elevation y of the drained surface [m]
   /// @param[in] drained_tags facet tags with u_e = 0
-  /// @pre at least one facet carries a drained tag; straight-sided cells
+  /// @param[in] zones soil zones with their own laws and r_u,0 (the flow
+  /// meshes' curved cells only; the outlines must be mesh curves). Without
+  /// them the soil is `parameters` throughout.
+  /// @pre at least one facet carries a drained tag
   PlaneConsolidation(std::shared_ptr<dolfinx::mesh::Mesh> mesh,
                      const dolfinx::mesh::MeshTags<std::int32_t>& facets,
                      const ConsolidationParameters& parameters, double surface_elevation,
-                     std::vector<int> drained_tags);
+                     std::vector<int> drained_tags, const SoilLayout* zones = nullptr);
   ~PlaneConsolidation();
 
   /// Largest u_e [Pa] (collective).
@@ -63,6 +74,9 @@ public:
   /// Water expelled through the drained facets tagged `tag` since t = 0
   /// [m^2 per metre].
   double expelled_water(int tag) const;
+  /// Water expelled through the drained facets tagged `tag` from the nodes
+  /// of zone `zone` since t = 0 [m^2/m] (0 without zones).
+  double expelled_water(int tag, int zone) const;
   /// Water expelled through all drained boundaries since t = 0 [m^2/m].
   double expelled_water() const;
   /// @brief The volume change of the soil since t = 0 [m^2/m], int ln((1 +
@@ -76,8 +90,63 @@ public:
   /// permeability, oedometer_stiffness, p_eff (SI). Collective.
   std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>> output_fields();
 
+  /// @brief What the sand carries, as P1 functions on the nodes, for the
+  /// state computed with the nodes at `positions` (all dofs, (n, 3); the
+  /// current ones if empty): sigma'_v of u_e at the last accepted step, at
+  /// the step before it and at t = 0 [Pa]. The void ratio follows from them
+  /// (Eq. 12: the compliance integrals Psi(sigma'_v) are recomputed where
+  /// the state is set).
+  ///
+  /// Saturated sand that moves to another depth takes the change of total
+  /// (geostatic) stress undrained, with Skempton's B = 1: its effective
+  /// stress and void ratio stay, its u_e = gamma' d - sigma'_v follows the
+  /// total stress. (Carrying u_e itself would put the moved sand off its
+  /// compression curve, sigma'_v changing by gamma' per metre with no
+  /// volume change, and the storage term would turn that into a spurious
+  /// flow of water.) Collective.
+  std::vector<std::shared_ptr<dolfinx::fem::Function<double>>>
+  material_state(const std::vector<double>& positions = {}) const;
+  /// @brief Set the state from values of material_state() at the owned
+  /// dofs (one array per field, in its order), for the nodes where they are
+  /// now; u_e = 0 stays on the drained boundaries. Collective.
+  void set_material_state(const std::vector<std::vector<double>>& owned_values);
+  /// @brief Continue the time integration of `other` (the same soil on
+  /// another mesh of the same domain, after set_material_state()): its
+  /// clock, step controller and expelled water.
+  void continue_from(const PlaneConsolidation& other);
+  /// Keep a copy of the state in memory / return to it (a coupled step that
+  /// is retried).
+  void checkpoint();
+  void restore();
+  /// @brief Store / restore the state for a restart, this rank's part.
+  void save_state(io::StateArchive& archive, const std::string& prefix) const;
+  void load_state(const io::StateArchive& archive, const std::string& prefix);
+  /// y of the drained surface [m].
+  double surface_elevation() const { return _surface_elevation; }
+  /// The P1 space of u_e.
+  std::shared_ptr<const dolfinx::fem::FunctionSpace> space() const { return _V; }
+  /// Owned dofs on the boundary tagged `tag` (one boundary per node).
+  const std::vector<std::int32_t>& boundary_dofs(int tag) const;
+  /// @brief p' = max(sigma'_v, 0) at every dof (owned and ghosts) [Pa].
+  std::vector<double> effective_stress() const;
+  /// The zone of each node (P1; 0 the base soil, k + 1 the polygon k; a
+  /// node on an outline belongs to the polygon), or null without zones.
+  std::shared_ptr<const dolfinx::fem::Function<double>> node_zone() const { return _node_zone; }
+  /// The soil layout (null on straight-sided meshes, which have one soil).
+  const SoilLayout* layout() const { return _layout.get(); }
+
 private:
   void step_accepted(double dt) override;
+  /// DG0 fields of the soil parameters by UFL name (zones), and the node zones.
+  std::map<std::string, std::shared_ptr<const dolfinx::fem::Function<double>>>
+  zone_fields(ufcx_function_space* (*space)(const char*), const std::string& suffix);
+  /// Mean over the cells around each node of value(zone of the cell).
+  std::vector<double> nodal_mean(const std::vector<int>& cell_zone,
+                                 const std::function<double(int)>& value) const;
+  /// The buoyant overburden at points (n, 3) [Pa].
+  std::vector<double> overburden_at(const std::vector<double>& points) const;
+  /// The overburden coefficient at the nodes where they are now.
+  void refresh_overburden();
   std::vector<std::int32_t> index_boundaries(const dolfinx::mesh::MeshTags<std::int32_t>& facets);
 
   std::shared_ptr<dolfinx::fem::Form<double>> _F, _J, _expelled_form, _u_integral_form,
@@ -86,8 +155,15 @@ private:
   /// owned dofs of each tagged boundary (drained or not)
   std::map<int, std::vector<std::int32_t>> _boundary_dofs;
   std::map<int, double> _expelled; ///< per drained tag [m^2/m]
+  std::map<int, std::vector<double>> _expelled_by_zone; ///< per drained tag and zone [m^2/m]
   std::map<int, double> _last_flux; ///< per tag, over the last step [m^2/s per m]
   double _u_integral_initial = 0, _degree = 0;
+  double _surface_elevation = 0;
+  std::vector<std::int32_t> _drained_dofs; ///< owned and ghosts
+  std::unique_ptr<SoilLayout> _layout;
+  std::vector<int> _cell_zone; ///< local cells
+  std::shared_ptr<dolfinx::fem::Function<double>> _node_zone, _overburden;
+  std::unique_ptr<io::StateArchive> _checkpoint;
 };
 
 } // namespace liquepipe

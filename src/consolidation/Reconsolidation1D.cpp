@@ -208,7 +208,8 @@ void Reconsolidation1D::update_diagnostics(double dt_step)
   _settlement = scalar(*_settlement_form);
   _settlement_small = scalar(*_settlement_small_form);
   const double u_int = scalar(*_u_integral_form);
-  _degree = 1.0 - u_int / _u_integral_initial;
+  // (r_u,0 = 0: nothing to dissipate)
+  _degree = _u_integral_initial > 0 ? 1.0 - u_int / _u_integral_initial : 1.0;
 
   if (dt_step > 0)
   {

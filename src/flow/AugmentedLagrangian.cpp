@@ -801,6 +801,11 @@ bool AugmentedLagrangian::pipe_rigidly_held() const
          and pipe_enclosed_by_plug();
 }
 
+std::shared_ptr<const Function<T>> AugmentedLagrangian::velocity_field() const
+{
+  return std::make_shared<Function<T>>(_w->sub(0).collapse());
+}
+
 std::vector<std::shared_ptr<const Function<T>>> AugmentedLagrangian::output_fields()
 {
   auto out = _problem->velocity_pressure_output(*_w);

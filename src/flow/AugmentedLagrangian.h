@@ -64,6 +64,7 @@ public:
   void set_rest_state(double surface_elevation) override;
   bool has_solution() const override { return _has_solution; }
   void initial_guess_from(const FlowSolver& other) override;
+  std::shared_ptr<const dolfinx::fem::Function<double>> velocity_field() const override;
   std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>
   output_fields() override;
   std::int64_t num_dofs() const override;

@@ -1128,6 +1128,11 @@ std::vector<double> BinghamStokes::cell_error_indicator()
   return out;
 }
 
+std::shared_ptr<const Function<T>> BinghamStokes::velocity_field() const
+{
+  return std::make_shared<Function<T>>(_w->sub(0).collapse());
+}
+
 std::vector<std::shared_ptr<const Function<T>>> BinghamStokes::output_fields()
 {
   auto out = _problem->velocity_pressure_output(*_w);

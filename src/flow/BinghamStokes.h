@@ -121,6 +121,7 @@ public:
   /// @brief Output fields of the current state (collective): velocity (P2),
   /// pressure (P2 interpolation of P1, matching the geometry for XDMF),
   /// and cell fields shear rate, effective viscosity, yielded indicator.
+  std::shared_ptr<const dolfinx::fem::Function<double>> velocity_field() const override;
   std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>
   output_fields() override;
 

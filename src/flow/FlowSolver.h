@@ -282,6 +282,9 @@ public:
                            "the regularised solver)");
   }
 
+  /// The velocity of the current state (P2 vector, a copy) [m/s].
+  virtual std::shared_ptr<const dolfinx::fem::Function<double>> velocity_field() const = 0;
+
   /// @brief Output fields of the current state (collective): velocity (P2),
   /// pressure (P2), cell fields shear_rate, effective_viscosity, yielded,
   /// and the rheology eta, tau_y.

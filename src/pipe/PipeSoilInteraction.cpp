@@ -83,7 +83,8 @@ PipeSoilInteraction::PipeSoilInteraction(
     MPI_Comm comm, const meshing::TankGeometry& tank, const FlowParameters& flow,
     const EnhancedBinghamParameters& rheology, const RigidPipeParameters& pipe,
     std::optional<ConsolidationParameters> consolidation,
-    const MeshMotionParameters& motion, const InteractionParameters& parameters)
+    const MeshMotionParameters& motion, const InteractionParameters& parameters,
+    std::optional<PlaneSoilParameters> plane)
     : _comm(comm), _tank(tank), _flow_parameters(flow), _rheology(rheology),
       _motion_parameters(motion), _p(parameters), _dt(parameters.initial_step)
 {
@@ -103,7 +104,10 @@ PipeSoilInteraction::PipeSoilInteraction(
   _pipe = std::make_unique<RigidPipe>(pipe, _p.pipe_motion, _p.initial_displacement,
                                       _p.initial_velocity);
   _pipe->set_max_order(_p.time_order);
-  if (consolidation)
+  if (plane and !consolidation)
+    throw std::invalid_argument("the plane re-consolidation needs the soil's consolidation "
+                                "parameters");
+  if (consolidation and !plane)
     _consolidation = std::make_unique<ConsolidationHistory>(
         MPI_COMM_SELF, *consolidation, _p.consolidation_start);
   // F_drag is measured along the prescribed motion, else against the net
@@ -120,6 +124,17 @@ PipeSoilInteraction::PipeSoilInteraction(
                             : std::array<double, 2>{0, 1};
   }
   build_mesh();
+  if (plane)
+  {
+    _plane = std::make_unique<MovingPlaneConsolidation>(
+        _domain, *consolidation, _tank.height, *plane, _p.consolidation_start);
+    if (!plane->zones.empty())
+      for (auto& r : _plane->rheology(rheology))
+      {
+        r.validate();
+        _zone_rheology.emplace_back(r);
+      }
+  }
   fill_rheology(0.0);
 }
 
@@ -146,7 +161,14 @@ bool PipeSoilInteraction::mesh_changed()
 void PipeSoilInteraction::build_mesh(std::optional<std::array<double, 2>> w)
 {
   meshing::TankGeometry g = _tank;
-  const auto displacement = w ? *w : _pipe->displacement();
+  // Meshed where the pipe is, to the nanometre: gmsh's mesh is not a
+  // continuous function of the geometry (a 1e-11 m shift can change the
+  // triangulation), so runs whose pipe positions differ by round-off (2
+  // ranks against 1) get the same mesh; the ALE motion takes up the rest
+  // (< 0.5 nm).
+  auto displacement = w ? *w : _pipe->displacement();
+  for (double& d : displacement)
+    d = std::round(d * 1e9) * 1e-9;
   g.pipe_x = _tank.pipe_x + displacement[0];
   g.pipe_y = _tank.pipe_y + _p.initial_elevation_shift + displacement[1];
   // Build everything first and swap it in only when all succeeded: a failed
@@ -166,6 +188,15 @@ void PipeSoilInteraction::build_mesh(std::optional<std::array<double, 2>> w)
   _domain = std::move(domain);
   _p_eff = p_eff;
   _w_mesh = displacement;
+  // The soil's state onto the new mesh (the old one lives on in the solver
+  // until then).
+  if (_plane)
+  {
+    const auto t0 = std::chrono::steady_clock::now();
+    _plane->move_to_mesh(_domain);
+    _timings.transport
+        += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
   ++_meshes;
   _steps_on_mesh = 0;
   _mesh_changed = true;
@@ -253,6 +284,11 @@ void PipeSoilInteraction::save_state(io::StateArchive& a)
   _pipe->save_state(a, "pipe.");
   if (_consolidation)
     _consolidation->save_state(a, "consolidation.");
+  if (_plane)
+  {
+    _plane->save_state(a, "plane.");
+    a.put("plane.pipe", std::vector<double>{_plane_p_eff, _plane_p_eff_rate});
+  }
   _flow->save_state(a, "flow.");
   // A factorisation kept from earlier steps makes the next Newton steps
   // differ (at the Krylov tolerance) from those of a restart, which has none.
@@ -275,6 +311,19 @@ void PipeSoilInteraction::load_state(const io::StateArchive& a)
   if (_motion)
     _motion->move({_pipe->displacement()[0] - _w_mesh[0],
                    _pipe->displacement()[1] - _w_mesh[1]});
+  if (_plane)
+  {
+    if (!a.has("plane.pipe"))
+      throw std::runtime_error("checkpoint: written by a run with the column "
+                               "re-consolidation, this scene has consolidation.model = \"plane\"");
+    _plane->load_state(a, "plane.");
+    const auto& pp = a.array("plane.pipe", 2);
+    _plane_p_eff = pp[0];
+    _plane_p_eff_rate = pp[1];
+  }
+  else if (a.has("plane.pipe"))
+    throw std::runtime_error("checkpoint: written by a run with consolidation.model = "
+                             "\"plane\", this scene has the column model");
   _t = c[0];
   _dt = c[1];
   _step = int(c[2]);
@@ -309,12 +358,66 @@ void PipeSoilInteraction::advance_consolidation(double t)
 
 void PipeSoilInteraction::fill_rheology(double t)
 {
+  if (_plane)
+  {
+    // u_e carried with the sand (the last accepted flow) and dissipated to
+    // t; then tau_y, eta from the local p' at every node (Eqs. 4-7).
+    const auto before = _plane->timings();
+    std::shared_ptr<const dolfinx::fem::Function<double>> v;
+    if (_flow->has_solution())
+      v = _flow->velocity_field();
+    _plane->advance_to(_p.consolidation_start + t, v.get());
+    const auto& after = _plane->timings();
+    _timings.consolidation += after.diffusion - before.diffusion;
+    _timings.transport += after.transport - before.transport;
+    const auto t0 = std::chrono::steady_clock::now();
+    dolfinx::fem::Function<double> p(_plane->solver().space());
+    const std::vector<double> p_eff = _plane->effective_stress();
+    std::copy(p_eff.begin(), p_eff.end(), p.x()->mutable_array().begin());
+    _p_eff->interpolate(p);
+    if (auto zone = _plane->solver().node_zone(); zone and !_zone_rheology.empty())
+    {
+      // Each node's zone's law (a node on an outline takes the polygon's).
+      dolfinx::fem::Function<double> z(_p_eff->function_space());
+      z.interpolate(*zone);
+      std::span<const double> pe = _p_eff->x()->array(), zv = z.x()->array();
+      std::span<double> eta = _flow->viscosity().x()->mutable_array(),
+                        tau = _flow->yield_stress().x()->mutable_array();
+      for (std::size_t i = 0; i < pe.size(); ++i)
+      {
+        const EnhancedBingham& law = _zone_rheology.at(std::size_t(std::lround(zv[i])));
+        eta[i] = law.viscosity(pe[i]);
+        tau[i] = law.yield_stress(pe[i]);
+      }
+    }
+    else
+      _rheology.fill(*_p_eff, _flow->viscosity(), _flow->yield_stress());
+    _timings.rheology
+        += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return;
+  }
   advance_consolidation(t);
   const auto t0 = std::chrono::steady_clock::now();
   _rheology.fill([&](double z) { return p_eff_at(z, t); }, _tank.height,
                  _flow->viscosity(), _flow->yield_stress(), _p_eff.get());
   _timings.rheology
       += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void PipeSoilInteraction::record_plane(StepRecord& rec, double dt)
+{
+  const PipeProbes probes = _plane->probes(pipe_centre(), 0.5 * _tank.pipe_diameter);
+  const auto& u = probes.excess_pore_pressure;
+  rec.u_e_pipe_top = u[0];
+  rec.u_e_pipe_invert = u[1];
+  // The half tank has one springline (at +x; the other is its mirror image).
+  rec.u_e_pipe_springline = {_tank.half ? u[3] : u[2], u[3]};
+  const auto& p = probes.effective_stress;
+  const double p_side = _tank.half ? p[3] : 0.5 * (p[2] + p[3]);
+  if (dt > 0)
+    _plane_p_eff_rate = (p_side - _plane_p_eff) / dt;
+  _plane_p_eff = p_side;
+  rec.p_eff_pipe = p_side;
 }
 
 std::array<double, 2> PipeSoilInteraction::buoyancy() const
@@ -432,7 +535,10 @@ double PipeSoilInteraction::stress_scale(double t, double speed)
 {
   const double z = _tank.height - pipe_centre()[1];
   advance_consolidation(t);
-  const double p = p_eff_at(z, t);
+  // plane: p' at the springlines, extrapolated from the last accepted steps
+  // (advancing the 2D field to every trial time would cost a solve each).
+  const double p = _plane ? std::max(0.0, _plane_p_eff + _plane_p_eff_rate * (t - _t))
+                          : p_eff_at(z, t);
   return _rheology.yield_stress(p) + _rheology.viscosity(p) * speed / _tank.pipe_diameter;
 }
 
@@ -566,12 +672,22 @@ void PipeSoilInteraction::record_step(StepRecord& rec, double dt, const PipeForc
   rec.F_drag = -((F.reaction[0] - B[0]) * _drag_direction[0]
                  + (F.reaction[1] - B[1]) * _drag_direction[1]);
   const double z_pipe = _tank.height - pipe_centre()[1];
-  rec.p_eff_pipe = p_eff_at(z_pipe, _t);
+  if (_plane)
+    record_plane(rec, dt);
+  else
+  {
+    rec.p_eff_pipe = p_eff_at(z_pipe, _t);
+    if (_consolidation)
+    {
+      const double r = 0.5 * _tank.pipe_diameter;
+      rec.u_e_pipe_top = _consolidation->excess_pore_pressure(z_pipe - r, _t);
+      rec.u_e_pipe_invert = _consolidation->excess_pore_pressure(z_pipe + r, _t);
+      const double side = _consolidation->excess_pore_pressure(z_pipe, _t);
+      rec.u_e_pipe_springline = {side, side};
+    }
+  }
   rec.tau_y_pipe = _rheology.yield_stress(rec.p_eff_pipe);
   rec.eta_pipe = _rheology.viscosity(rec.p_eff_pipe);
-  rec.u_e_pipe_top = _consolidation ? _consolidation->excess_pore_pressure(
-                                          z_pipe - 0.5 * _tank.pipe_diameter, _t)
-                                    : 0.0;
   rec.mesh_quality = q.worst();
   rec.error_estimate = err;
   rec.mesh = _meshes;
@@ -668,6 +784,8 @@ StepRecord PipeSoilInteraction::step()
     }
     // Accept.
     _pipe->accept(dt, v_new, target);
+    if (_plane)
+      _plane->commit();
     _t = std::isnan(target) ? _t + dt : target;
     ++_step;
     ++_steps_on_mesh;

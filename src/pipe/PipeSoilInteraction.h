@@ -9,6 +9,7 @@
 #include "consolidation/ConsolidationHistory.h"
 #include "flow/FlowSolver.h"
 #include "rheology/EnhancedBingham.h"
+#include "pipe/MovingPlaneConsolidation.h"
 #include "pipe/PipeMotion.h"
 #include "pipe/RigidPipe.h"
 
@@ -125,6 +126,9 @@ struct StepRecord
   /// -(F_fluid - buoyancy) . e [N/m] (e: PipeSoilInteraction::drag_direction).
   double F_drag = 0;
   double u_e_pipe_top = 0;     ///< excess pore pressure at the pipe crown [Pa] (paper Fig. 10)
+  double u_e_pipe_invert = 0;  ///< ... at the pipe invert [Pa]
+  /// ... at the springlines at -x and +x [Pa]
+  std::array<double, 2> u_e_pipe_springline = {0, 0};
   int mesh = 1;                ///< index of the mesh generation used
   double travel = 0;           ///< distance from where the mesh was generated [m]
 };
@@ -136,7 +140,8 @@ struct LoopTimings
   double transfer = 0;  ///< flow state onto a regenerated mesh
   double jump = 0;      ///< re-solves measuring the remesh jump
   double flow = 0;      ///< coupled flow solves (Newton)
-  double consolidation = 0; ///< the 1D re-consolidation solver
+  double consolidation = 0; ///< the re-consolidation solver (plane: its diffusion steps)
+  double transport = 0; ///< plane: the state carried with the sand and onto new meshes
   double rheology = 0;  ///< tau_y, eta from p' at every mesh node
   double motion = 0;    ///< ALE moves and quality checks
 };
@@ -158,13 +163,17 @@ class PipeSoilInteraction
 {
 public:
   /// @param[in] consolidation if empty, p' = 0 (constant tau_y^0, eta^0)
+  /// @param[in] plane if given (with `consolidation`), the plane (2D)
+  /// re-consolidation on the flow mesh (MovingPlaneConsolidation) instead
+  /// of the column model
   PipeSoilInteraction(MPI_Comm comm, const meshing::TankGeometry& tank,
                       const FlowParameters& flow,
                       const EnhancedBinghamParameters& rheology,
                       const RigidPipeParameters& pipe,
                       std::optional<ConsolidationParameters> consolidation,
                       const MeshMotionParameters& motion,
-                      const InteractionParameters& parameters);
+                      const InteractionParameters& parameters,
+                      std::optional<PlaneSoilParameters> plane = std::nullopt);
   ~PipeSoilInteraction();
 
   /// @brief Take one accepted time step. Collective.
@@ -206,7 +215,13 @@ public:
   /// Total flow Newton iterations so far.
   long total_newton_iterations() const { return _total_newton; }
   /// Consolidation steps so far.
-  int consolidation_steps() const { return _consolidation ? _consolidation->steps() : 0; }
+  int consolidation_steps() const
+  {
+    return _consolidation ? _consolidation->steps() : _plane ? _plane->steps() : 0;
+  }
+  /// The plane re-consolidation on the flow mesh (null with the column model).
+  MovingPlaneConsolidation* plane_consolidation() { return _plane.get(); }
+  const MovingPlaneConsolidation* plane_consolidation() const { return _plane.get(); }
   /// Unit vector along which F_drag is measured: the prescribed motion's
   /// direction, or (free motion) that of the net no-soil load W + buoyancy.
   std::array<double, 2> drag_direction() const { return _drag_direction; }
@@ -246,6 +261,8 @@ private:
   /// (optionally) measure the force jump; returns the jump (or NaN).
   double regenerate();
   void fill_rheology(double t);      // on the current node positions
+  /// plane: u_e, p' at the pipe into `rec` (p_eff_pipe: the springlines' mean)
+  void record_plane(StepRecord& rec, double dt);
   void advance_consolidation(double t);
   FlowSolveStats solve_staggered(const PipeVelocityLaw& law, int& iterations);
   double p_eff_at(double z, double t) const;
@@ -267,6 +284,11 @@ private:
   InteractionParameters _p;
   std::unique_ptr<RigidPipe> _pipe;
   std::unique_ptr<ConsolidationHistory> _consolidation;
+  std::unique_ptr<MovingPlaneConsolidation> _plane;
+  std::vector<EnhancedBingham> _zone_rheology; ///< plane with zones: per zone (0: the base)
+  /// plane: p' at the springlines (mean) at the last accepted step and its
+  /// rate [Pa, Pa/s] (the stress scale of a prescribed motion ahead)
+  double _plane_p_eff = 0, _plane_p_eff_rate = 0;
   meshing::Domain _domain;
   std::unique_ptr<FlowSolver> _flow;
   std::unique_ptr<MeshMotion> _motion;

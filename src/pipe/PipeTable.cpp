@@ -12,7 +12,8 @@ const std::vector<std::string>& pipe_table_columns()
          "F_struct_y", "p_eff_pipe", "tau_y_pipe", "eta_pipe", "newton_iterations",
          "dt", "coupling_iterations", "rejected", "remeshed", "mesh_quality",
          "error_estimate", "arrested", "wall_time", "F_drag", "remesh_reason",
-         "remesh_jump", "u_e_pipe_top", "mesh", "travel"};
+         "remesh_jump", "u_e_pipe_top", "mesh", "travel", "u_e_pipe_invert",
+         "u_e_pipe_springline_left", "u_e_pipe_springline_right"};
   return columns;
 }
 
@@ -20,7 +21,8 @@ const std::vector<std::string>& pipe_curve_columns()
 {
   static const std::vector<std::string> columns
       = {"w_x", "w_y", "v_x", "v_y", "F_fluid_x", "F_fluid_y", "F_struct_x", "F_struct_y",
-         "F_drag", "p_eff_pipe", "tau_y_pipe", "eta_pipe", "u_e_pipe_top", "travel"};
+         "F_drag", "p_eff_pipe", "tau_y_pipe", "eta_pipe", "u_e_pipe_top", "travel",
+         "u_e_pipe_invert", "u_e_pipe_springline_left", "u_e_pipe_springline_right"};
   return columns;
 }
 
@@ -36,7 +38,7 @@ std::string pipe_column_unit(const std::string& q)
     return "Pa s";
   if (q == "t" or q == "dt" or q == "wall_time")
     return "s";
-  if (q == "p_eff_pipe" or q == "tau_y_pipe" or q == "u_e_pipe_top")
+  if (q == "p_eff_pipe" or q == "tau_y_pipe" or q.rfind("u_e_pipe", 0) == 0)
     return "Pa";
   return "";
 }
@@ -53,7 +55,10 @@ io::CsvTable::Row pipe_table_row(const io::CsvTable& table, const StepRecord& r)
          {"mesh_quality", r.mesh_quality}, {"error_estimate", r.error_estimate},
          {"arrested", double(r.arrested)}, {"wall_time", r.wall_time}, {"F_drag", r.F_drag},
          {"remesh_reason", double(int(r.remesh_reason))}, {"remesh_jump", r.remesh_jump},
-         {"u_e_pipe_top", r.u_e_pipe_top}, {"mesh", double(r.mesh)}, {"travel", r.travel}};
+         {"u_e_pipe_top", r.u_e_pipe_top}, {"mesh", double(r.mesh)}, {"travel", r.travel},
+         {"u_e_pipe_invert", r.u_e_pipe_invert},
+         {"u_e_pipe_springline_left", r.u_e_pipe_springline[0]},
+         {"u_e_pipe_springline_right", r.u_e_pipe_springline[1]}};
   io::CsvTable::Row row = table.row();
   for (const auto& [column, value] : cells)
     row.set(column, value);

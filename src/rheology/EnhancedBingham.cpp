@@ -88,4 +88,22 @@ void EnhancedBingham::fill(const std::function<double(double)>& p_eff_at_depth,
   }
 }
 
+void EnhancedBingham::fill(const dolfinx::fem::Function<double>& p_eff,
+                           dolfinx::fem::Function<double>& viscosity_field,
+                           dolfinx::fem::Function<double>& yield_stress_field) const
+{
+  if (p_eff.function_space() != viscosity_field.function_space()
+      or p_eff.function_space() != yield_stress_field.function_space())
+    throw std::invalid_argument("EnhancedBingham::fill: eta, tau_y and p' must "
+                                "share one function space");
+  std::span<const double> p = p_eff.x()->array();
+  std::span<double> eta = viscosity_field.x()->mutable_array();
+  std::span<double> tau = yield_stress_field.x()->mutable_array();
+  for (std::size_t i = 0; i < p.size(); ++i)
+  {
+    eta[i] = viscosity(p[i]);
+    tau[i] = yield_stress(p[i]);
+  }
+}
+
 } // namespace liquepipe

@@ -54,6 +54,13 @@ public:
             dolfinx::fem::Function<double>& yield_stress,
             dolfinx::fem::Function<double>* p_eff = nullptr) const;
 
+  /// @brief As above with p' given at every node, as a function in the
+  /// space of `viscosity` and `yield_stress` (the plane re-consolidation's
+  /// local p'(x, y)).
+  void fill(const dolfinx::fem::Function<double>& p_eff,
+            dolfinx::fem::Function<double>& viscosity,
+            dolfinx::fem::Function<double>& yield_stress) const;
+
   const EnhancedBinghamParameters& parameters() const { return _p; }
 
 private:

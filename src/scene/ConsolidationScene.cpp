@@ -3,65 +3,96 @@
 #include <algorithm>
 #include <fmt/format.h>
 #include <cmath>
+#include <optional>
 
 namespace liquepipe::io
 {
 
-ConsolidationParameters read_consolidation_parameters(Scene& s)
+namespace
 {
-  ConsolidationParameters p;
-  const Range pos_m = Range::positive("m"), pos_nm3 = Range::positive("N/m^3");
+/// The soil's unit weights, e0, r_u,0 and the laws of Eqs. (13)-(14) at the
+/// keys `prefix` + soil.*, permeability.*, stiffness.*. A zone (`zone`
+/// given: the base soil) takes the base's values as defaults; the base soil
+/// must give the keys without defaults.
+void read_soil_laws(Scene& s, const std::string& prefix, ConsolidationParameters& p,
+                    const ConsolidationParameters* zone)
+{
+  auto fb = [&](double base_value) -> std::optional<double>
+  {
+    if (zone)
+      return base_value;
+    return std::nullopt;
+  };
+  const Range pos_nm3 = Range::positive("N/m^3");
   // Upper bounds: the largest values a soil deposit or a test can have (the
   // solver fails at once far beyond them, with a message that cannot name
   // the cause; e.g. 1e300).
-  p.layer_thickness = s.number("soil.layer_thickness", std::nullopt,
-                               Range{0.0, 1000.0, false, true, "m"});
-  p.unit_weight_water = s.number("soil.unit_weight_water", 9.81e3, pos_nm3);
+  if (!zone)
+    p.unit_weight_water = s.number("soil.unit_weight_water", 9.81e3, pos_nm3);
   p.unit_weight_saturated = s.number(
-      "soil.unit_weight_saturated", std::nullopt,
+      prefix + "soil.unit_weight_saturated", fb(p.unit_weight_saturated),
       Range{p.unit_weight_water, 1e6, false, true, "N/m^3 (above unit_weight_water)"});
-  p.initial_void_ratio = s.number("soil.initial_void_ratio", std::nullopt,
+  p.initial_void_ratio = s.number(prefix + "soil.initial_void_ratio", fb(p.initial_void_ratio),
                                   Range::between(0.05, 5.0));
   p.initial_pore_pressure_ratio = s.number(
-      "soil.initial_pore_pressure_ratio", 1.0, Range{0.0, 1.0, false, true, ""});
+      prefix + "soil.initial_pore_pressure_ratio", zone ? p.initial_pore_pressure_ratio : 1.0,
+      Range{0.0, 1.0, true, true, "(0: a soil that did not liquefy)"});
 
-  const std::string klaw = s.choice("permeability.law", "adamidis2016",
-                                    {"adamidis2016", "constant"});
+  const std::string klaw = s.choice(
+      prefix + "permeability.law",
+      p.permeability_law == PermeabilityLaw::constant ? "constant" : "adamidis2016",
+      {"adamidis2016", "constant"});
+  const Range k_range{0.0, 1.0, false, true, "m/s (clean gravel ~1e-2)"};
   if (klaw == "adamidis2016")
   {
     p.permeability_law = PermeabilityLaw::adamidis2016;
-    p.C_T = s.number("permeability.C_T", std::nullopt,
-                     Range{0.0, 1.0, false, true, "m/s (clean gravel ~1e-2)"});
+    p.C_T = s.number(prefix + "permeability.C_T", fb(p.C_T), k_range);
   }
   else
   {
     p.permeability_law = PermeabilityLaw::constant;
-    p.permeability
-        = s.number("permeability.value", std::nullopt,
-                   Range{0.0, 1.0, false, true, "m/s (clean gravel ~1e-2)"});
+    p.permeability = s.number(prefix + "permeability.value", fb(p.permeability), k_range);
   }
 
-  const std::string elaw
-      = s.choice("stiffness.law", "janbu", {"janbu", "constant"});
+  const std::string elaw = s.choice(prefix + "stiffness.law",
+                                    p.stiffness_law == StiffnessLaw::constant ? "constant" : "janbu",
+                                    {"janbu", "constant"});
   if (elaw == "janbu")
   {
     p.stiffness_law = StiffnessLaw::janbu;
     // Ranges from Muir Wood (2009), quoted below Eq. (14).
-    p.chi = s.number("stiffness.chi", std::nullopt, Range::between(1.0, 1e6));
-    p.alpha = s.number("stiffness.alpha", std::nullopt, Range::between(0.0, 1.5));
-    p.reference_stress = s.number("stiffness.reference_stress", 1e5,
+    p.chi = s.number(prefix + "stiffness.chi", fb(p.chi), Range::between(1.0, 1e6));
+    p.alpha = s.number(prefix + "stiffness.alpha", fb(p.alpha), Range::between(0.0, 1.5));
+    p.reference_stress = s.number(prefix + "stiffness.reference_stress", p.reference_stress,
                                   Range{0.0, 1e8, false, true, "Pa"});
     p.sigma_v_eff_floor = s.number(
-        "stiffness.sigma_v_eff_floor", p.sigma_v_eff_floor,
+        prefix + "stiffness.sigma_v_eff_floor", p.sigma_v_eff_floor,
         Range{0.0, 1e6, false, true, "Pa (a floor of the effective stress of a liquefied "
                                      "layer)"});
   }
   else
   {
     p.stiffness_law = StiffnessLaw::constant;
-    p.oedometer_stiffness
-        = s.number("stiffness.value", std::nullopt, Range{0.0, 1e11, false, true, "Pa"});
+    p.oedometer_stiffness = s.number(prefix + "stiffness.value", fb(p.oedometer_stiffness),
+                                     Range{0.0, 1e11, false, true, "Pa"});
   }
+}
+} // namespace
+
+ConsolidationParameters read_zone_soil(Scene& s, const std::string& prefix,
+                                       const ConsolidationParameters& base)
+{
+  ConsolidationParameters p = base;
+  read_soil_laws(s, prefix, p, &base);
+  return p;
+}
+
+ConsolidationParameters read_consolidation_parameters(Scene& s)
+{
+  ConsolidationParameters p;
+  p.layer_thickness = s.number("soil.layer_thickness", std::nullopt,
+                               Range{0.0, 1000.0, false, true, "m"});
+  read_soil_laws(s, "", p, nullptr);
 
   // 200 cells resolve the layer to 1e-4 (demos/consolidation/README.md);
   // 20000 still run in seconds per output.

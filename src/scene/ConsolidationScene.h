@@ -32,6 +32,12 @@ struct ConsolidationOutput
 
 /// @brief Read tables [soil], [permeability], [stiffness], [consolidation_mesh]
 /// and [consolidation_time] into the solver's parameter struct, with defaults
+/// @brief The soil of a zone at `prefix` (e.g. "trench."): its soil.*,
+/// permeability.* and stiffness.* keys, each defaulting to the base soil's
+/// value (the time stepping and mesh settings are the base's).
+ConsolidationParameters read_zone_soil(Scene& scene, const std::string& prefix,
+                                       const ConsolidationParameters& base);
+
 /// and range checks (SceneError on bad input).
 ConsolidationParameters read_consolidation_parameters(Scene& scene);
 

@@ -13,13 +13,36 @@ std::string read_consolidation_model(Scene& s)
   return s.choice("consolidation.model", "column", {"column", "plane"});
 }
 
-void refuse_plane_keys(const Scene& s)
+void refuse_plane_keys(const Scene& s, bool consolidation_enabled)
 {
-  for (const char* key : {"drainage.base", "drainage.walls", "drainage.pipe"})
+  for (const char* key : {"drainage.base", "drainage.walls", "drainage.pipe", "trench.top_width",
+                          "trench.bottom_width", "trench.depth"})
     if (s.has(key))
-      s.fail(key, "is a key of the plane model; the column model (consolidation.model = "
-                  "\"column\", the default) drains at the surface only: add "
-                  "consolidation.model = \"plane\" to a consolidate scene, or remove the key");
+      s.fail(key, consolidation_enabled
+                      ? "is a key of the plane model; the column model (consolidation.model = "
+                        "\"column\", the default) drains at the surface only: add "
+                        "consolidation.model = \"plane\", or remove the key"
+                      : "is a key of the plane re-consolidation, which is off here "
+                        "(consolidation.enabled = false): enable it with "
+                        "consolidation.model = \"plane\", or remove the key");
+}
+
+std::vector<int> read_drainage(Scene& s, std::vector<std::pair<std::string, std::string>>& kinds)
+{
+  using meshing::BoundaryTag;
+  std::vector<int> drained = {BoundaryTag::free_surface};
+  kinds.emplace_back("surface", "drained");
+  const std::pair<const char*, int> keys[] = {
+      {"base", BoundaryTag::bottom}, {"walls", BoundaryTag::side_wall}, {"pipe", BoundaryTag::pipe}};
+  for (auto [key, tag] : keys)
+  {
+    const std::string kind
+        = s.choice(std::string("drainage.") + key, "impervious", {"impervious", "drained"});
+    kinds.emplace_back(key, kind);
+    if (kind == "drained")
+      drained.push_back(tag);
+  }
+  return drained;
 }
 
 PlaneConsolidationSpec read_plane_consolidation(Scene& s)
@@ -61,16 +84,8 @@ PlaneConsolidationSpec read_plane_consolidation(Scene& s)
            "soil.layer_thickness = " + std::to_string(p.soil.layer_thickness)
            + " m; the soil fills the tank (its surface, y = height, is drained): give both "
              "the same value");
-  const std::pair<const char*, int> keys[]
-      = {{"base", BoundaryTag::bottom}, {"walls", BoundaryTag::side_wall}, {"pipe", BoundaryTag::pipe}};
-  for (auto [key, tag] : keys)
-  {
-    const std::string kind
-        = s.choice(std::string("drainage.") + key, "impervious", {"impervious", "drained"});
-    p.drainage.emplace_back(key, kind);
-    if (kind == "drained")
-      p.drained.push_back(tag);
-  }
+  p.drainage.clear();
+  p.drained = read_drainage(s, p.drainage);
   p.output = read_consolidation_output(s, p.soil);
   p.maps = s.flag("output.maps", true);
   if (s.has("rheology"))

@@ -20,8 +20,15 @@ namespace liquepipe::io
 std::string read_consolidation_model(Scene& scene);
 
 /// @brief Refuse the plane model's [drainage] keys in a scene of the column
-/// model (which drains at the top only), naming the key and the fix.
-void refuse_plane_keys(const Scene& scene);
+/// model (which drains at the top only) or without re-consolidation,
+/// naming the key and the fix.
+void refuse_plane_keys(const Scene& scene, bool consolidation_enabled = true);
+
+/// @brief [drainage] of a plane scene: base, walls, pipe "impervious" (the
+/// default) or "drained"; the surface always drains. Returns the drained
+/// meshing::BoundaryTag values and appends each boundary's kind to `kinds`.
+std::vector<int> read_drainage(Scene& scene,
+                               std::vector<std::pair<std::string, std::string>>& kinds);
 
 /// What a plane re-consolidation scene asks for.
 struct PlaneConsolidationSpec

@@ -12,22 +12,63 @@
 namespace liquepipe::io
 {
 
-EnhancedBinghamParameters read_rheology_parameters(Scene& s)
+EnhancedBinghamParameters read_rheology_parameters(Scene& s, const std::string& prefix,
+                                                   EnhancedBinghamParameters h)
 {
-  // [rheology]: Eqs. (4)-(7), defaults Table 3 (pipe flotation).
-  EnhancedBinghamParameters h;
-  h.yield_stress_liquefied = s.number("rheology.yield_stress_liquefied",
-                                      h.yield_stress_liquefied,
+  // [rheology]: Eqs. (4)-(7), defaults Table 3 (pipe flotation), or a
+  // zone's [<zone>.rheology] with the base's values as defaults.
+  const std::string r = prefix + "rheology.";
+  h.yield_stress_liquefied = s.number(r + "yield_stress_liquefied", h.yield_stress_liquefied,
                                       Range::between(0.0, 1e9, "Pa"));
-  h.viscosity_liquefied = s.number("rheology.viscosity_liquefied",
-                                   h.viscosity_liquefied,
+  h.viscosity_liquefied = s.number(r + "viscosity_liquefied", h.viscosity_liquefied,
                                    Range{0.0, 1e12, false, true, "Pa s"});
-  h.yield_stress_gain = s.number("rheology.yield_stress_gain", h.yield_stress_gain,
+  h.yield_stress_gain = s.number(r + "yield_stress_gain", h.yield_stress_gain,
                                  Range::between(0.0, 10.0));
-  h.viscosity_gain = s.number("rheology.viscosity_gain", h.viscosity_gain,
+  h.viscosity_gain = s.number(r + "viscosity_gain", h.viscosity_gain,
                               Range::between(0.0, 1e6, "Pa s/Pa"));
   return h;
 }
+
+namespace
+{
+/// [trench] of a plane scene: a trapezoidal trench around the pipe, its
+/// outline a mesh curve, with its own soil ([trench.soil], .permeability,
+/// .stiffness: the base soil's values by default), r_u,0 and rheology.
+void read_trench(Scene& s, RunSpec& r)
+{
+  meshing::Trench& t = r.tank.trench;
+  const Range width = Range::positive("m");
+  t.top_width = s.number("trench.top_width", std::nullopt, width);
+  t.bottom_width = s.number("trench.bottom_width", std::nullopt,
+                            Range{0.0, t.top_width, false, true, "m (<= trench.top_width)"});
+  t.depth = s.number("trench.depth", std::nullopt,
+                     Range{0.0, r.tank.height, false, false, "m (< domain.height)"});
+  t.centre_x = r.tank.half ? r.tank.pipe_x
+                           : s.number("trench.centre_x", r.tank.pipe_x,
+                                      Range::between(0.0, r.tank.width, "m"));
+  try
+  {
+    meshing::validate(r.tank);
+  }
+  catch (const std::invalid_argument& e)
+  {
+    // Name the key the message is about (the first it names).
+    const std::string what = e.what();
+    std::string key = "trench.top_width";
+    std::size_t first = std::string::npos;
+    for (const char* k : {"trench.depth", "trench.bottom_width", "trench.top_width"})
+      if (const auto at = what.find(k); at < first)
+        first = at, key = k;
+    s.fail(key, "(with the other trench.* keys): " + what);
+  }
+  SoilZone zone;
+  zone.name = "trench";
+  zone.polygon = t.polygon(r.tank.height);
+  zone.soil = read_zone_soil(s, "trench.", *r.consolidation);
+  r.plane->zones = {zone};
+  r.plane->zone_rheology = {read_rheology_parameters(s, "trench.", r.rheology)};
+}
+} // namespace
 
 namespace
 {
@@ -164,14 +205,15 @@ void read_consolidation_part(Scene& s, RunSpec& r)
   // [consolidation] and the re-consolidation tables.
   if (s.flag("consolidation.enabled", true))
   {
-    // The plane model around a moving pipe (transport of u_e with the sand,
-    // the rheology from the local p') is not coupled to `run` yet.
-    if (s.choice("consolidation.model", "column", {"column", "plane"}) == "plane")
-      s.fail("consolidation.model",
-             "= \"plane\": the plane (2D) model runs in `liquepipe consolidate` around a pipe "
-             "held in place; `run` couples the pipe to the column model only, for now: "
-             "remove the key or give \"column\"");
-    refuse_plane_keys(s);
+    // The plane model on the flow mesh: u_e(x, y, t) carried with the
+    // sand, tau_y and eta from the local p' (MovingPlaneConsolidation).
+    if (read_consolidation_model(s) == "plane")
+    {
+      std::vector<std::pair<std::string, std::string>> kinds;
+      r.plane = PlaneSoilParameters{read_drainage(s, kinds)};
+    }
+    else
+      refuse_plane_keys(s);
     r.consolidation = read_consolidation_parameters(s);
     if (std::abs(r.consolidation->layer_thickness - r.tank.height)
         > 1e-9 * r.tank.height)
@@ -181,7 +223,11 @@ void read_consolidation_part(Scene& s, RunSpec& r)
     // (Beyond the end of the re-consolidation p' is final: no cost.)
     it.consolidation_start = s.number("consolidation.start_time", 0.0,
                                       Range::between(0.0, 1e12, "s"));
+    if (r.plane and s.has("trench"))
+      read_trench(s, r);
   }
+  else
+    refuse_plane_keys(s, false);
 }
 
 void read_initial(Scene& s, RunSpec& r)
@@ -351,6 +397,12 @@ void read_output(Scene& s, RunSpec& r)
                                Range::positive("s"));
   r.output.plots = s.flag("output.plots", true);
   r.output.checkpoints = s.flag("output.checkpoints", true);
+  // maps.csv: the plane re-consolidation's nodal u_e, p', tau_y, eta at the
+  // output times (the u_e maps; ParaView has them in fields.xdmf too).
+  r.output.maps = r.plane and s.flag("output.maps", true);
+  if (!r.plane and s.has("output.maps"))
+    s.fail("output.maps", "is an output of the plane re-consolidation (consolidation.model = "
+                          "\"plane\"); remove it");
   r.output.progress_interval = s.number("output.progress_interval",
                                         r.output.progress_interval,
                                         Range::at_least(0.0, "s"));

@@ -19,6 +19,9 @@ struct RunOutput
   /// A checkpoint (checkpoint.toml, checkpoint.rank<k>.bin) at every output
   /// time and on SIGINT/SIGTERM, for `liquepipe run --restart DIR`.
   bool checkpoints = true;
+  /// maps.csv (plane re-consolidation only): nodal u_e, p', tau_y, eta at
+  /// every output time
+  bool maps = false;
 };
 
 /// Everything a coupled run is built from.
@@ -29,13 +32,17 @@ struct RunSpec
   EnhancedBinghamParameters rheology;
   RigidPipeParameters pipe;
   std::optional<ConsolidationParameters> consolidation;
+  /// consolidation.model = "plane": the 2D re-consolidation on the flow mesh
+  std::optional<PlaneSoilParameters> plane;
   MeshMotionParameters motion;
   InteractionParameters interaction;
   RunOutput output;
 };
 
-/// @brief Read [rheology] (Eqs. 4-7; defaults Table 3, pipe flotation).
-EnhancedBinghamParameters read_rheology_parameters(Scene& scene);
+/// @brief Read [rheology] (Eqs. 4-7; defaults Table 3, pipe flotation), or
+/// a zone's at `prefix` ("trench.") with `defaults` the base soil's.
+EnhancedBinghamParameters read_rheology_parameters(Scene& scene, const std::string& prefix = "",
+                                                   EnhancedBinghamParameters defaults = {});
 
 /// @brief Read [domain] (tank or half_tank), [fluid], [regularization],
 /// [solver], [rheology], [pipe], [initial], [consolidation] with the

@@ -1,0 +1,299 @@
+#include "pipe/MovingPlaneConsolidation.h"
+
+#include "ale/StateTransfer.h"
+#include "common/fem_names.h"
+#include "format/StateArchive.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <dolfinx/common/IndexMap.h>
+#include <dolfinx/fem/Function.h>
+#include <dolfinx/fem/FunctionSpace.h>
+#include <dolfinx/la/Vector.h>
+#include <dolfinx/mesh/Mesh.h>
+#include <dolfinx/mesh/MeshTags.h>
+
+namespace liquepipe
+{
+
+namespace
+{
+using clock = std::chrono::steady_clock;
+double seconds_since(clock::time_point t)
+{
+  return std::chrono::duration<double>(clock::now() - t).count();
+}
+
+std::int32_t owned_size(const PlaneConsolidation& s)
+{
+  return s.space()->dofmap()->index_map->size_local();
+}
+} // namespace
+
+MovingPlaneConsolidation::MovingPlaneConsolidation(const meshing::Domain& domain,
+                                                   const ConsolidationParameters& parameters,
+                                                   double surface_elevation,
+                                                   const PlaneSoilParameters& plane,
+                                                   double start_time)
+    : _parameters(parameters), _plane(plane), _surface_elevation(surface_elevation)
+{
+  _layout.base = _parameters;
+  _layout.zones = _plane.zones;
+  {
+    // The zones inside the mesh's bounding box, not overlapping.
+    std::span<const double> x = domain.mesh->geometry().x();
+    std::array<double, 2> lo = {1e300, 1e300}, hi = {-1e300, -1e300};
+    for (std::size_t i = 0; i < x.size(); i += 3)
+      for (int c = 0; c < 2; ++c)
+        lo[c] = std::min(lo[c], x[i + c]), hi[c] = std::max(hi[c], x[i + c]);
+    MPI_Allreduce(MPI_IN_PLACE, lo.data(), 2, MPI_DOUBLE, MPI_MIN, domain.mesh->comm());
+    MPI_Allreduce(MPI_IN_PLACE, hi.data(), 2, MPI_DOUBLE, MPI_MAX, domain.mesh->comm());
+    _layout.validate(lo, hi);
+  }
+  _solver = std::make_unique<PlaneConsolidation>(domain.mesh, *domain.facet_tags, _parameters,
+                                                 _surface_elevation, _plane.drained_tags,
+                                                 &_layout);
+  if (start_time > 0)
+  {
+    const auto t0 = clock::now();
+    _steps = _solver->advance_to(start_time).steps;
+    _timings.diffusion += seconds_since(t0);
+  }
+  _committed_time = _solver->time();
+  commit();
+}
+
+MovingPlaneConsolidation::~MovingPlaneConsolidation() = default;
+
+void MovingPlaneConsolidation::commit()
+{
+  _solver->checkpoint();
+  _x_committed = _solver->space()->tabulate_dof_coordinates(false);
+  _committed_time = _solver->time();
+  _committed_steps = _steps;
+  _tentative = false;
+}
+
+void MovingPlaneConsolidation::carry(PlaneConsolidation& target, std::span<const double> points)
+{
+  // The committed state of the current solver, as the nodes hold it now
+  // (its values computed with the nodes at _x_committed).
+  const auto fields = _solver->material_state(_x_committed);
+  PointEvaluator at(*_solver->mesh(), points);
+  std::vector<std::vector<double>> values;
+  for (auto& f : fields)
+    values.push_back(at.evaluate(*f));
+  target.set_material_state(values);
+}
+
+namespace
+{
+/// The smallest and largest value of `f` over the cells around each node
+/// (owned and ghosts, whole patches across ranks). Collective.
+std::array<dolfinx::fem::Function<double>, 2> patch_range(const dolfinx::fem::Function<double>& f)
+{
+  auto V = f.function_space();
+  std::array<dolfinx::fem::Function<double>, 2> range{dolfinx::fem::Function<double>(V),
+                                                      dolfinx::fem::Function<double>(V)};
+  std::span<double> lo = range[0].x()->mutable_array(), hi = range[1].x()->mutable_array();
+  std::fill(lo.begin(), lo.end(), std::numeric_limits<double>::max());
+  std::fill(hi.begin(), hi.end(), std::numeric_limits<double>::lowest());
+  std::span<const double> a = f.x()->array();
+  const auto& dofmap = *V->dofmap();
+  const int tdim = V->mesh()->topology().dim();
+  const std::int32_t cells = V->mesh()->topology().index_map(tdim)->size_local();
+  for (std::int32_t c = 0; c < cells; ++c)
+  {
+    auto dofs = dofmap.cell_dofs(c);
+    double cmin = std::numeric_limits<double>::max(), cmax = std::numeric_limits<double>::lowest();
+    for (auto d : dofs)
+      cmin = std::min(cmin, a[d]), cmax = std::max(cmax, a[d]);
+    for (auto d : dofs)
+      lo[d] = std::min(lo[d], cmin), hi[d] = std::max(hi[d], cmax);
+  }
+  range[0].x()->scatter_rev([](double x, double y) { return std::min(x, y); });
+  range[1].x()->scatter_rev([](double x, double y) { return std::max(x, y); });
+  range[0].x()->scatter_fwd();
+  range[1].x()->scatter_fwd();
+  return range;
+}
+} // namespace
+
+void MovingPlaneConsolidation::transport(const std::vector<double>& departure)
+{
+  // BFECC (back and forth error compensation and correction; Dupont &
+  // Liu 2003, with the limiter of Selle et al. 2008): with E the
+  // semi-Lagrangian step (interpolation at x - delta) and E* its reverse (at
+  // x + delta), phi_new = E(phi + (phi - E*(E(phi)))/2), second order where
+  // the field is smooth; where that value leaves the range of phi around
+  // the departure point, the first-order E(phi). One linear interpolation
+  // alone diffuses as h |delta| (1 - |delta|/h) per step.
+  const std::int32_t n = owned_size(*_solver);
+  std::vector<double> arrival(departure.size());
+  const std::vector<double> x = _solver->space()->tabulate_dof_coordinates(false);
+  for (std::int32_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c)
+      arrival[3 * i + c] = 2 * x[3 * i + c] - departure[3 * i + c];
+  const PointEvaluator back(*_solver->mesh(), departure), forth(*_solver->mesh(), arrival);
+  auto as_function = [&](const std::vector<double>& owned)
+  {
+    dolfinx::fem::Function<double> f(_solver->space());
+    std::copy(owned.begin(), owned.end(), f.x()->mutable_array().begin());
+    f.x()->scatter_fwd();
+    return f;
+  };
+  std::vector<std::vector<double>> values;
+  for (auto& phi : _solver->material_state(_x_committed))
+  {
+    const std::vector<double> first = back.evaluate(*phi);
+    const std::vector<double> there_and_back = forth.evaluate(as_function(first));
+    std::vector<double> corrected(n);
+    std::span<const double> a = phi->x()->array();
+    for (std::int32_t i = 0; i < n; ++i)
+      corrected[i] = a[i] + 0.5 * (a[i] - there_and_back[i]);
+    std::vector<double> second = back.evaluate(as_function(corrected));
+    const auto range = patch_range(*phi);
+    const std::vector<double> lo = back.evaluate(range[0]), hi = back.evaluate(range[1]);
+    for (std::int32_t i = 0; i < n; ++i)
+      if (second[i] < lo[i] or second[i] > hi[i])
+        second[i] = first[i];
+    values.push_back(std::move(second));
+  }
+  _solver->set_material_state(values);
+}
+
+void MovingPlaneConsolidation::move_to_mesh(const meshing::Domain& domain)
+{
+  const auto t0 = clock::now();
+  if (_tentative)
+    _solver->restore();
+  auto next = std::make_unique<PlaneConsolidation>(domain.mesh, *domain.facet_tags, _parameters,
+                                                   _surface_elevation, _plane.drained_tags,
+                                                   &_layout);
+  std::vector<double> x = next->space()->tabulate_dof_coordinates(false);
+  x.resize(3 * owned_size(*next));
+  carry(*next, x);
+  next->continue_from(*_solver);
+  _solver = std::move(next);
+  commit();
+  _timings.transfer += seconds_since(t0);
+}
+
+void MovingPlaneConsolidation::advance_to(double t, const dolfinx::fem::Function<double>* v)
+{
+  if (_tentative)
+    _solver->restore();
+  _tentative = false;
+  _steps = _committed_steps;
+  const double tau = t - _committed_time;
+  // (The run's clock lands on breakpoints; a rounding difference is no step.)
+  if (tau < -1e-12 * std::max(1.0, t))
+    throw std::logic_error("MovingPlaneConsolidation::advance_to: back in time");
+  if (tau <= 1e-12 * std::max(1.0, t))
+    return; // the committed state
+  _tentative = true;
+  auto t0 = clock::now();
+  // Where the sand at each node came from: x - delta, delta = v tau - (x -
+  // x_committed) (the slip of the sand past the node). Nodes that did not
+  // move and see no sand velocity keep their state (no interpolation).
+  const std::int32_t n = owned_size(*_solver);
+  std::vector<double> x = _solver->space()->tabulate_dof_coordinates(false);
+  std::array<std::vector<double>, 2> velocity;
+  if (v)
+    for (int c = 0; c < 2; ++c)
+    {
+      const auto component = v->sub(c).collapse();
+      dolfinx::fem::Function<double> nodal(_solver->space());
+      nodal.interpolate(component);
+      velocity[c].assign(nodal.x()->array().begin(), nodal.x()->array().begin() + n);
+    }
+  double slip[2] = {0, 0}; // of the sand past the nodes, of the nodes
+  std::vector<double> departure(3 * n, 0.0);
+  for (std::int32_t i = 0; i < n; ++i)
+    for (int c = 0; c < 2; ++c)
+    {
+      const double moved = x[3 * i + c] - _x_committed[3 * i + c];
+      const double d = (v ? velocity[c][i] * tau : 0.0) - moved;
+      departure[3 * i + c] = x[3 * i + c] - d;
+      slip[0] = std::max(slip[0], std::abs(d));
+      slip[1] = std::max(slip[1], std::abs(moved));
+    }
+  MPI_Allreduce(MPI_IN_PLACE, slip, 2, MPI_DOUBLE, MPI_MAX, _solver->mesh()->comm());
+  _max_slip = std::max(_max_slip, slip[0]);
+  // Nothing moved (a pipe at rest): the state stays on its nodes.
+  if (slip[0] > 0 or slip[1] > 0)
+    transport(departure);
+  _timings.transport += seconds_since(t0);
+  t0 = clock::now();
+  _steps = _committed_steps + _solver->advance_to(t).steps;
+  _timings.diffusion += seconds_since(t0);
+}
+
+PipeProbes MovingPlaneConsolidation::probes(std::array<double, 2> c, double r) const
+{
+  const std::array<std::array<double, 2>, 4> target
+      = {{{c[0], c[1] + r}, {c[0], c[1] - r}, {c[0] - r, c[1]}, {c[0] + r, c[1]}}};
+  const auto& dofs = _solver->boundary_dofs(meshing::BoundaryTag::pipe);
+  const std::vector<double> x = _solver->space()->tabulate_dof_coordinates(false);
+  const std::vector<double> p = _solver->effective_stress();
+  std::span<const double> u = _solver->excess_pore_pressure_function()->x()->array();
+  MPI_Comm comm = _solver->mesh()->comm();
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  PipeProbes out;
+  for (int k = 0; k < 4; ++k)
+  {
+    struct
+    {
+      double distance;
+      int rank;
+    } best{std::numeric_limits<double>::max(), rank};
+    std::int32_t closest = -1;
+    for (auto d : dofs)
+    {
+      const double dist = std::hypot(x[3 * d] - target[k][0], x[3 * d + 1] - target[k][1]);
+      if (dist < best.distance)
+      {
+        best.distance = dist;
+        closest = d;
+      }
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &best, 1, MPI_DOUBLE_INT, MPI_MINLOC, comm);
+    double values[2] = {0, 0};
+    if (best.rank == rank and closest >= 0)
+      values[0] = u[closest], values[1] = p[closest];
+    MPI_Allreduce(MPI_IN_PLACE, values, 2, MPI_DOUBLE, MPI_SUM, comm);
+    out.excess_pore_pressure[k] = values[0];
+    out.effective_stress[k] = values[1];
+  }
+  return out;
+}
+
+void MovingPlaneConsolidation::save_state(io::StateArchive& a, const std::string& prefix) const
+{
+  if (_tentative)
+    throw std::logic_error("MovingPlaneConsolidation::save_state with a tentative state");
+  _solver->save_state(a, prefix);
+  a.put(prefix + "positions", _x_committed);
+  a.put(prefix + "slip", std::vector<double>{_max_slip, double(_committed_steps)});
+  a.put(prefix + "timings",
+        std::vector<double>{_timings.diffusion, _timings.transport, _timings.transfer});
+}
+
+void MovingPlaneConsolidation::load_state(const io::StateArchive& a, const std::string& prefix)
+{
+  _solver->load_state(a, prefix);
+  _x_committed = a.array(prefix + "positions", _x_committed.size());
+  const auto& slip = a.array(prefix + "slip", 2);
+  _max_slip = slip[0];
+  _steps = _committed_steps = int(slip[1]);
+  const auto& tm = a.array(prefix + "timings", 3);
+  _timings = {tm[0], tm[1], tm[2]};
+  _solver->checkpoint();
+  _committed_time = _solver->time();
+  _tentative = false;
+}
+
+} // namespace liquepipe
