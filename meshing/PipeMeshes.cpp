@@ -817,7 +817,7 @@ Domain build_tank(MPI_Comm comm, const TankGeometry& g)
     std::vector<int> pipe_arcs;
     int surface = -1;
     std::vector<int> bottoms, sides, tops, symmetry_lines;
-    std::vector<int> surfaces;
+    std::vector<int> surfaces, outline;
     if (!g.half)
     {
       const int p00 = geo::addPoint(0, 0, 0), p10 = geo::addPoint(W, 0, 0);
@@ -844,6 +844,7 @@ Domain build_tank(MPI_Comm comm, const TankGeometry& g)
                   top_left = geo::addLine(A, p01);
         tops = {top_right, top_mid, top_left};
         const int AB = geo::addLine(A, B), BC = geo::addLine(B, C), CD = geo::addLine(C, D);
+        outline = {AB, BC, CD};
         const int native = geo::addCurveLoop(
             {bottoms[0], sides[0], top_right, -CD, -BC, -AB, top_left, sides[1]});
         const int trench = geo::addCurveLoop({AB, BC, CD, top_mid});
@@ -886,6 +887,7 @@ Domain build_tank(MPI_Comm comm, const TankGeometry& g)
         const int sym_mid = geo::addLine(f, Bs), sym_bottom = geo::addLine(Bs, a);
         symmetry_lines = {sym_top, sym_mid, sym_bottom};
         const int wall = geo::addLine(D, C), floor = geo::addLine(C, Bs);
+        outline = {wall, floor};
         const int native
             = geo::addCurveLoop({bottoms[0], sides[0], top_right, wall, floor, sym_bottom});
         std::vector<int> loop = {top_mid, sym_top};
@@ -916,6 +918,19 @@ Domain build_tank(MPI_Comm comm, const TankGeometry& g)
     const int edges_per_arc = pipe_segments / 4 + 1;
     if (mapped)
       set_size_map(*g.size_map, pipe_arcs, h_pipe, g.far_size, 8 * edges_per_arc);
+    else if (!outline.empty())
+    {
+      // Graded from the pipe and from the trench's outline, the smaller.
+      namespace field = gmsh::model::mesh::field;
+      const double h_outline
+          = g.trench.size > 0 ? g.trench.size : std::max(h_pipe, g.far_size / 3);
+      const int a = add_grading(pipe_arcs, h_pipe, g.far_size, 0.0, grading, 8 * edges_per_arc);
+      const int b = add_grading(outline, h_outline, g.far_size, 0.0, grading, 200);
+      const int m = field::add("Min");
+      field::setNumbers(m, "FieldsList", {double(a), double(b)});
+      field::setAsBackgroundMesh(m);
+      sizes_from_background_only();
+    }
     else
       set_size_field(pipe_arcs, h_pipe, g.far_size, grading, 8 * edges_per_arc);
     gmsh::option::setNumber("Mesh.MeshSizeMax", std::max(h_pipe, g.far_size));

@@ -47,6 +47,10 @@ struct Trench
   double bottom_width = 0;
   double depth = 0;
   double centre_x = 0;
+  /// Element size along the outline [m] (0: max(pipe element, far_size/3));
+  /// the size grows from it to far_size as from the pipe. The rigid native
+  /// soil meets the flowing backfill there.
+  double size = 0;
   bool present() const { return top_width > 0; }
   /// The outline (counter-clockwise: top left, floor left, floor right,
   /// top right) for a surface at y = surface [m].

@@ -7,7 +7,7 @@ function(liquepipe_test name)
   target_link_libraries(${name} PRIVATE liquepipe_app Catch2::Catch2)
   target_compile_definitions(${name} PRIVATE LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
-foreach(t test_units test_consolidation test_plane_consolidation test_plane_transport test_flow test_exact_yield
+foreach(t test_units test_consolidation test_plane_consolidation test_plane_transport test_trench test_flow test_exact_yield
           test_flotation test_adaptivity test_dragging)
   liquepipe_test(${t})
 endforeach()
@@ -58,6 +58,11 @@ set_tests_properties(plane.uniform_scenes PROPERTIES ENVIRONMENT "OPENBLAS_NUM_T
 add_test(NAME plane.analytic COMMAND test_plane_consolidation "[plane_analytic]")
 add_test(NAME plane.flux COMMAND test_plane_consolidation "[plane_flux]")
 add_test(NAME plane.transport COMMAND test_plane_transport "[plane_transport]")
+add_test(NAME plane.trench COMMAND test_trench "[trench]")
+add_test(NAME plane.trench_refinement_full
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_trench_refinement.py
+          ${PROJECT_SOURCE_DIR}/demos/plane_consolidation/trench_permeable.toml
+          --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/trench_refinement)
 # Coupled to `run` (the 2D re-consolidation on the flow mesh): 2 ranks =
 # serial through a mesh regeneration, and a restart continues bit for bit.
 add_test(NAME plane.flotation_mpi
@@ -199,6 +204,11 @@ add_test(NAME cli.bad_trench_scenes
           --liquepipe $<TARGET_FILE:liquepipe> --command run --cases trench
           --good ${PROJECT_SOURCE_DIR}/demos/plane_consolidation/trench_permeable.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/bad_trench_scenes)
+add_test(NAME cli.bad_plane_dragging_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe> --command run --cases plane_dragging
+          --good ${PROJECT_SOURCE_DIR}/demos/plane_consolidation/towhata_8mms.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/bad_plane_dragging_scenes)
 # Mesh and time-step refinement of pipe 3 (about 4 minutes: label full).
 add_test(NAME flotation.refinement_full
   COMMAND ${PY} ${PROJECT_SOURCE_DIR}/scripts/convergence_flotation.py
@@ -497,6 +507,7 @@ tier(meshing.size_bound 2 unit)
 
 tier(consolidation.terzaghi 1 physics)
 tier(plane.transport 10 physics)
+tier(plane.trench 5 physics)
 tier(consolidation.terzaghi_order 3 physics)
 tier(consolidation.scenes 2 physics)
 tier(consolidation.refinement 10 physics)
@@ -531,6 +542,7 @@ tier(cli.bad_scenes 5 cli)
 tier(cli.bad_drag_scenes 9 cli)
 tier(cli.bad_run_scenes 9 cli)
 tier(cli.bad_trench_scenes 4 cli)
+tier(cli.bad_plane_dragging_scenes 2 cli)
 tier(cli.bad_dragging_scenes 8 cli)
 tier(cli.run_lock 14 cli)
 tier(cli.fuzz_scenes 60 cli)
@@ -578,6 +590,7 @@ tier(exact.plastic_limit_full 700 full)
 tier(exact.refinement_full 240 full)
 tier(flotation.refinement_full 300 full)
 tier(dragging.remeshing_full 60 full)
+tier(plane.trench_refinement_full 100 full)
 tier(cli.fuzz_scenes_full 900 full)
 
 # Layering enforced by the build (issue 20): the consolidation module's

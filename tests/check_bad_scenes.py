@@ -168,6 +168,10 @@ def main():
         ("pipe_above_surface", mutate(good, "pipe_y", "pipe_y = 1.5"),
          ["domain.pipe_y"]),
     ]
+    plane_dragging_cases = lambda: [
+        ("plane_on_fixed_mesh", mutate(good, "frame", 'frame = "fixed_mesh"'),
+         ["motion.frame", '"fixed_mesh"', 'motion.frame = "ale"']),
+    ]
     trench_cases = lambda: [
         ("trench_too_wide", mutate(good, "top_width", "top_width = 5.0"),
          ["trench.top_width", "leaves the tank"]),
@@ -189,7 +193,7 @@ def main():
     ]
     lists = {"drag": drag_cases, "run": run_cases, "dragging": dragging_cases,
              "consolidate": consolidate_cases, "plane": plane_cases,
-             "trench": trench_cases}
+             "trench": trench_cases, "plane_dragging": plane_dragging_cases}
     cases = lists[a.cases or a.command]() + generic
     out_dir = os.path.join(a.work, "existing_results")
     os.makedirs(out_dir)

@@ -50,6 +50,8 @@ MovingPlaneConsolidation::MovingPlaneConsolidation(const meshing::Domain& domain
         lo[c] = std::min(lo[c], x[i + c]), hi[c] = std::max(hi[c], x[i + c]);
     MPI_Allreduce(MPI_IN_PLACE, lo.data(), 2, MPI_DOUBLE, MPI_MIN, domain.mesh->comm());
     MPI_Allreduce(MPI_IN_PLACE, hi.data(), 2, MPI_DOUBLE, MPI_MAX, domain.mesh->comm());
+    // (a half tank's zones may reach into its mirror image)
+    lo[0] -= hi[0] - lo[0];
     _layout.validate(lo, hi);
   }
   _solver = std::make_unique<PlaneConsolidation>(domain.mesh, *domain.facet_tags, _parameters,

@@ -43,6 +43,9 @@ void read_trench(Scene& s, RunSpec& r)
                             Range{0.0, t.top_width, false, true, "m (<= trench.top_width)"});
   t.depth = s.number("trench.depth", std::nullopt,
                      Range{0.0, r.tank.height, false, false, "m (< domain.height)"});
+  t.size = s.number("trench.size", 0.0,
+                    Range{0.0, r.tank.far_size, true, true,
+                          "m (<= domain.far_size; 0: max(pipe element, far_size/3))"});
   t.centre_x = r.tank.half ? r.tank.pipe_x
                            : s.number("trench.centre_x", r.tank.pipe_x,
                                       Range::between(0.0, r.tank.width, "m"));
@@ -225,6 +228,12 @@ void read_consolidation_part(Scene& s, RunSpec& r)
                                       Range::between(0.0, 1e12, "s"));
     if (r.plane and s.has("trench"))
       read_trench(s, r);
+    // The fixed-mesh reduced model assumes a p' that depends on depth only;
+    // the plane model's u_e moves with the sand and needs the ALE mesh.
+    if (r.plane and r.interaction.mesh_policy.frame == MeshFrame::fixed_mesh)
+      s.fail("motion.frame", "= \"fixed_mesh\": the plane re-consolidation carries u_e with "
+                             "the sand around the moving pipe, which the fixed-mesh reduced "
+                             "model (p' by depth only) cannot; use motion.frame = \"ale\"");
   }
   else
     refuse_plane_keys(s, false);
