@@ -568,6 +568,53 @@ std::vector<std::array<double, 2>> Trench::polygon(double surface) const
           {centre_x + 0.5 * top_width, surface}};
 }
 
+namespace
+{
+/// The trench of `g`: its shape, inside the tank, the pipe inside it with a
+/// gap of one pipe element `h` (pipe radius r).
+void validate_trench(const TankGeometry& g, double r, double h)
+{
+    const Trench& t = g.trench;
+    // A gap of one pipe element between the pipe and the outline, and the
+    // outline inside the tank.
+    if (!(t.bottom_width > 0 and t.bottom_width <= t.top_width))
+      fail("trench.bottom_width = " + num(t.bottom_width) + " must be in (0, top_width = "
+           + num(t.top_width) + "] m");
+    if (!(t.depth > 0 and t.depth < g.height - h))
+      fail("trench.depth = " + num(t.depth) + " must be in (0, " + num(g.height - h)
+           + ") m: the trench floor must lie above the tank bottom by one pipe element");
+    if (g.half and std::abs(t.centre_x - g.pipe_x) > 1e-12 * g.width)
+      fail("trench.centre_x = " + num(t.centre_x) + " must be pipe_x = " + num(g.pipe_x)
+           + " on a half tank (the trench is symmetric about the pipe)");
+    // (the half tank's symmetry line cuts the trench in two)
+    if ((!g.half and t.centre_x - 0.5 * t.top_width < h)
+        or t.centre_x + 0.5 * t.top_width > g.width - h)
+      fail("trench.top_width = " + num(t.top_width) + " m about x = " + num(t.centre_x)
+           + " m leaves the tank [0, " + num(g.width) + "] m (a gap of one pipe element, "
+           + num(h) + " m, to the walls)");
+    // The pipe inside: its distance to the floor and to the two walls.
+    const double y_floor = g.height - t.depth;
+    auto wall_distance = [&](double sign)
+    {
+      // Line through (c + s bw/2, y_floor) and (c + s tw/2, H); distance of the
+      // pipe centre, positive inside.
+      const double x0 = t.centre_x + sign * 0.5 * t.bottom_width, y0 = y_floor;
+      const double x1 = t.centre_x + sign * 0.5 * t.top_width, y1 = g.height;
+      const double nx = -(y1 - y0) * sign, ny = (x1 - x0) * sign; // inward normal
+      const double n = std::hypot(nx, ny);
+      return ((g.pipe_x - x0) * nx + (g.pipe_y - y0) * ny) / n;
+    };
+    const double floor_gap = g.pipe_y - y_floor - r;
+    const double wall_gap = std::min(wall_distance(-1.0), wall_distance(1.0)) - r;
+    if (std::min(floor_gap, wall_gap) < h)
+      fail(std::string(floor_gap < wall_gap ? "trench.depth" : "trench.bottom_width")
+           + ": the pipe (centre (" + num(g.pipe_x) + ", " + num(g.pipe_y) + ") m, D = "
+           + num(g.pipe_diameter) + " m) must lie inside the trench with a gap of one pipe "
+           "element (" + num(h) + " m) to its floor and walls; the gaps are " + num(floor_gap)
+           + " m to the floor, " + num(wall_gap) + " m to the walls");
+}
+} // namespace
+
 void validate(const TankGeometry& g)
 {
   require_positive("TankGeometry.width", g.width);
@@ -644,46 +691,7 @@ void validate(const TankGeometry& g)
          + " is larger than the tank's diagonal (" + num(diagonal)
          + " m): it must be <= " + num(diagonal) + " m (0 selects 2*pipe_diameter)");
   if (g.trench.present())
-  {
-    const Trench& t = g.trench;
-    // A gap of one pipe element between the pipe and the outline, and the
-    // outline inside the tank.
-    if (!(t.bottom_width > 0 and t.bottom_width <= t.top_width))
-      fail("trench.bottom_width = " + num(t.bottom_width) + " must be in (0, top_width = "
-           + num(t.top_width) + "] m");
-    if (!(t.depth > 0 and t.depth < g.height - h))
-      fail("trench.depth = " + num(t.depth) + " must be in (0, " + num(g.height - h)
-           + ") m: the trench floor must lie above the tank bottom by one pipe element");
-    if (g.half and std::abs(t.centre_x - g.pipe_x) > 1e-12 * g.width)
-      fail("trench.centre_x = " + num(t.centre_x) + " must be pipe_x = " + num(g.pipe_x)
-           + " on a half tank (the trench is symmetric about the pipe)");
-    // (the half tank's symmetry line cuts the trench in two)
-    if ((!g.half and t.centre_x - 0.5 * t.top_width < h)
-        or t.centre_x + 0.5 * t.top_width > g.width - h)
-      fail("trench.top_width = " + num(t.top_width) + " m about x = " + num(t.centre_x)
-           + " m leaves the tank [0, " + num(g.width) + "] m (a gap of one pipe element, "
-           + num(h) + " m, to the walls)");
-    // The pipe inside: its distance to the floor and to the two walls.
-    const double y_floor = g.height - t.depth;
-    auto wall_distance = [&](double sign)
-    {
-      // Line through (c + s bw/2, y_floor) and (c + s tw/2, H); distance of the
-      // pipe centre, positive inside.
-      const double x0 = t.centre_x + sign * 0.5 * t.bottom_width, y0 = y_floor;
-      const double x1 = t.centre_x + sign * 0.5 * t.top_width, y1 = g.height;
-      const double nx = -(y1 - y0) * sign, ny = (x1 - x0) * sign; // inward normal
-      const double n = std::hypot(nx, ny);
-      return ((g.pipe_x - x0) * nx + (g.pipe_y - y0) * ny) / n;
-    };
-    const double floor_gap = g.pipe_y - y_floor - r;
-    const double wall_gap = std::min(wall_distance(-1.0), wall_distance(1.0)) - r;
-    if (std::min(floor_gap, wall_gap) < h)
-      fail(std::string(floor_gap < wall_gap ? "trench.depth" : "trench.bottom_width")
-           + ": the pipe (centre (" + num(g.pipe_x) + ", " + num(g.pipe_y) + ") m, D = "
-           + num(g.pipe_diameter) + " m) must lie inside the trench with a gap of one pipe "
-           "element (" + num(h) + " m) to its floor and walls; the gaps are " + num(floor_gap)
-           + " m to the floor, " + num(wall_gap) + " m to the walls");
-  }
+    validate_trench(g, r, h);
   check_cells(estimate_cells(g),
               "TankGeometry.far_size = " + num(g.far_size)
                   + ", TankGeometry.pipe_segments = " + num(g.pipe_segments)
@@ -789,6 +797,109 @@ void validate(const AnnulusGeometry& g)
 }
 
 //-----------------------------------------------------------------------------
+/// The curves and surfaces of a tank model, by role.
+struct TankCurves
+{
+  std::vector<int> pipe_arcs, bottoms, sides, tops, symmetry_lines, surfaces;
+  std::vector<int> outline; ///< the trench's outline (interior curves)
+};
+
+/// The full tank: the rectangle with the pipe's hole; with a trench its
+/// outline splits the surface line and the soil into the trench (with the
+/// pipe) and the native soil around it.
+TankCurves full_tank_curves(const TankGeometry& g, int pipe_segments)
+{
+  namespace geo = gmsh::model::geo;
+  const double W = g.width, H = g.height, px = g.pipe_x, py = g.pipe_y;
+  const double r = 0.5 * g.pipe_diameter;
+  const int c = geo::addPoint(px, py, 0.0);
+  TankCurves t;
+  auto& [pipe_arcs, bottoms, sides, tops, symmetry_lines, surfaces, outline] = t;
+  const int p00 = geo::addPoint(0, 0, 0), p10 = geo::addPoint(W, 0, 0);
+  const int p11 = geo::addPoint(W, H, 0), p01 = geo::addPoint(0, H, 0);
+  bottoms = {geo::addLine(p00, p10)};
+  sides = {geo::addLine(p10, p11), geo::addLine(p01, p00)};
+  pipe_arcs = add_circle(c, px, py, r, pipe_segments);
+  const int hole_loop = geo::addCurveLoop(pipe_arcs);
+  if (!g.trench.present())
+  {
+    tops = {geo::addLine(p11, p01)};
+    const int outer = geo::addCurveLoop({bottoms[0], sides[0], tops[0], sides[1]});
+    surfaces = {geo::addPlaneSurface({outer, hole_loop})};
+  }
+  else
+  {
+    const auto corner = g.trench.polygon(H);
+    const int A = geo::addPoint(corner[0][0], corner[0][1], 0);
+    const int B = geo::addPoint(corner[1][0], corner[1][1], 0);
+    const int C = geo::addPoint(corner[2][0], corner[2][1], 0);
+    const int D = geo::addPoint(corner[3][0], corner[3][1], 0);
+    const int top_right = geo::addLine(p11, D), top_mid = geo::addLine(D, A),
+              top_left = geo::addLine(A, p01);
+    tops = {top_right, top_mid, top_left};
+    const int AB = geo::addLine(A, B), BC = geo::addLine(B, C), CD = geo::addLine(C, D);
+    outline = {AB, BC, CD};
+    const int native = geo::addCurveLoop(
+        {bottoms[0], sides[0], top_right, -CD, -BC, -AB, top_left, sides[1]});
+    const int trench = geo::addCurveLoop({AB, BC, CD, top_mid});
+    surfaces = {geo::addPlaneSurface({native}), geo::addPlaneSurface({trench, hole_loop})};
+  }
+  return t;
+}
+
+/// The half tank x >= pipe_x: one loop running bottom -> side wall -> free
+/// surface -> upper symmetry line -> half circle (top to bottom, clockwise)
+/// -> lower symmetry line; a half trench's floor meets the symmetry line
+/// below the pipe.
+TankCurves half_tank_curves(const TankGeometry& g)
+{
+  namespace geo = gmsh::model::geo;
+  const double W = g.width, H = g.height, px = g.pipe_x, py = g.pipe_y;
+  const double r = 0.5 * g.pipe_diameter;
+  const int c = geo::addPoint(px, py, 0.0);
+  TankCurves t;
+  auto& [pipe_arcs, bottoms, sides, tops, symmetry_lines, surfaces, outline] = t;
+  const int a = geo::addPoint(px, 0, 0), b = geo::addPoint(W, 0, 0);
+  const int cc = geo::addPoint(W, H, 0), d = geo::addPoint(px, H, 0);
+  const int e = geo::addPoint(px, py + r, 0), f = geo::addPoint(px, py - r, 0);
+  bottoms = {geo::addLine(a, b)};
+  sides = {geo::addLine(b, cc)};
+  const int sym_top = geo::addLine(d, e);
+  const int n_half = (g.pipe_segments + 1) / 2;
+  pipe_arcs = add_arcs(c, px, py, r, pi / 2, -pi / 2, n_half, e, f);
+  if (!g.trench.present())
+  {
+    tops = {geo::addLine(cc, d)};
+    const int sym_bottom = geo::addLine(f, a);
+    symmetry_lines = {sym_top, sym_bottom};
+    std::vector<int> loop = {bottoms[0], sides[0], tops[0], sym_top};
+    loop.insert(loop.end(), pipe_arcs.begin(), pipe_arcs.end());
+    loop.push_back(sym_bottom);
+    surfaces = {geo::addPlaneSurface({geo::addCurveLoop(loop)})};
+  }
+  else
+  {
+    // The half trench: its floor meets the symmetry line below the pipe.
+    const auto corner = g.trench.polygon(H);
+    const int C = geo::addPoint(corner[2][0], corner[2][1], 0);
+    const int D = geo::addPoint(corner[3][0], corner[3][1], 0);
+    const int Bs = geo::addPoint(px, corner[2][1], 0);
+    const int top_right = geo::addLine(cc, D), top_mid = geo::addLine(D, d);
+    tops = {top_right, top_mid};
+    const int sym_mid = geo::addLine(f, Bs), sym_bottom = geo::addLine(Bs, a);
+    symmetry_lines = {sym_top, sym_mid, sym_bottom};
+    const int wall = geo::addLine(D, C), floor = geo::addLine(C, Bs);
+    outline = {wall, floor};
+    const int native
+        = geo::addCurveLoop({bottoms[0], sides[0], top_right, wall, floor, sym_bottom});
+    std::vector<int> loop = {top_mid, sym_top};
+    loop.insert(loop.end(), pipe_arcs.begin(), pipe_arcs.end());
+    loop.insert(loop.end(), {sym_mid, -floor, -wall});
+    surfaces = {geo::addPlaneSurface({native}), geo::addPlaneSurface({geo::addCurveLoop(loop)})};
+  }
+  return t;
+}
+
 Domain build_tank(MPI_Comm comm, const TankGeometry& g)
 {
   // Every rank validates (cheap, deterministic), so all ranks throw the
@@ -812,91 +923,8 @@ Domain build_tank(MPI_Comm comm, const TankGeometry& g)
   auto build_model = [&]()
   {
     namespace geo = gmsh::model::geo;
-    const double W = g.width, H = g.height, px = g.pipe_x, py = g.pipe_y;
-    const int c = geo::addPoint(px, py, 0.0);
-    std::vector<int> pipe_arcs;
-    int surface = -1;
-    std::vector<int> bottoms, sides, tops, symmetry_lines;
-    std::vector<int> surfaces, outline;
-    if (!g.half)
-    {
-      const int p00 = geo::addPoint(0, 0, 0), p10 = geo::addPoint(W, 0, 0);
-      const int p11 = geo::addPoint(W, H, 0), p01 = geo::addPoint(0, H, 0);
-      bottoms = {geo::addLine(p00, p10)};
-      sides = {geo::addLine(p10, p11), geo::addLine(p01, p00)};
-      pipe_arcs = add_circle(c, px, py, r, pipe_segments);
-      const int hole_loop = geo::addCurveLoop(pipe_arcs);
-      if (!g.trench.present())
-      {
-        tops = {geo::addLine(p11, p01)};
-        const int outer = geo::addCurveLoop({bottoms[0], sides[0], tops[0], sides[1]});
-        surface = geo::addPlaneSurface({outer, hole_loop});
-        surfaces = {surface};
-      }
-      else
-      {
-        // The trench's outline splits the surface line and the soil into
-        // the trench (with the pipe) and the native soil around it.
-        const auto t = g.trench.polygon(H);
-        const int A = geo::addPoint(t[0][0], t[0][1], 0), B = geo::addPoint(t[1][0], t[1][1], 0);
-        const int C = geo::addPoint(t[2][0], t[2][1], 0), D = geo::addPoint(t[3][0], t[3][1], 0);
-        const int top_right = geo::addLine(p11, D), top_mid = geo::addLine(D, A),
-                  top_left = geo::addLine(A, p01);
-        tops = {top_right, top_mid, top_left};
-        const int AB = geo::addLine(A, B), BC = geo::addLine(B, C), CD = geo::addLine(C, D);
-        outline = {AB, BC, CD};
-        const int native = geo::addCurveLoop(
-            {bottoms[0], sides[0], top_right, -CD, -BC, -AB, top_left, sides[1]});
-        const int trench = geo::addCurveLoop({AB, BC, CD, top_mid});
-        surfaces = {geo::addPlaneSurface({native}), geo::addPlaneSurface({trench, hole_loop})};
-        surface = surfaces[1];
-      }
-    }
-    else
-    {
-      // Half tank x >= pipe_x: one loop running bottom -> side wall -> free
-      // surface -> upper symmetry line -> half circle (top to bottom,
-      // clockwise) -> lower symmetry line.
-      const int a = geo::addPoint(px, 0, 0), b = geo::addPoint(W, 0, 0);
-      const int cc = geo::addPoint(W, H, 0), d = geo::addPoint(px, H, 0);
-      const int e = geo::addPoint(px, py + r, 0), f = geo::addPoint(px, py - r, 0);
-      bottoms = {geo::addLine(a, b)};
-      sides = {geo::addLine(b, cc)};
-      const int sym_top = geo::addLine(d, e);
-      const int n_half = (g.pipe_segments + 1) / 2;
-      pipe_arcs = add_arcs(c, px, py, r, pi / 2, -pi / 2, n_half, e, f);
-      if (!g.trench.present())
-      {
-        tops = {geo::addLine(cc, d)};
-        const int sym_bottom = geo::addLine(f, a);
-        symmetry_lines = {sym_top, sym_bottom};
-        std::vector<int> loop = {bottoms[0], sides[0], tops[0], sym_top};
-        loop.insert(loop.end(), pipe_arcs.begin(), pipe_arcs.end());
-        loop.push_back(sym_bottom);
-        surface = geo::addPlaneSurface({geo::addCurveLoop(loop)});
-        surfaces = {surface};
-      }
-      else
-      {
-        // The half trench: its floor meets the symmetry line below the pipe.
-        const auto t = g.trench.polygon(H);
-        const int C = geo::addPoint(t[2][0], t[2][1], 0), D = geo::addPoint(t[3][0], t[3][1], 0);
-        const int Bs = geo::addPoint(px, t[2][1], 0);
-        const int top_right = geo::addLine(cc, D), top_mid = geo::addLine(D, d);
-        tops = {top_right, top_mid};
-        const int sym_mid = geo::addLine(f, Bs), sym_bottom = geo::addLine(Bs, a);
-        symmetry_lines = {sym_top, sym_mid, sym_bottom};
-        const int wall = geo::addLine(D, C), floor = geo::addLine(C, Bs);
-        outline = {wall, floor};
-        const int native
-            = geo::addCurveLoop({bottoms[0], sides[0], top_right, wall, floor, sym_bottom});
-        std::vector<int> loop = {top_mid, sym_top};
-        loop.insert(loop.end(), pipe_arcs.begin(), pipe_arcs.end());
-        loop.insert(loop.end(), {sym_mid, -floor, -wall});
-        surfaces = {geo::addPlaneSurface({native}), geo::addPlaneSurface({geo::addCurveLoop(loop)})};
-        surface = surfaces[1];
-      }
-    }
+    const TankCurves t = g.half ? half_tank_curves(g) : full_tank_curves(g, pipe_segments);
+    const auto& [pipe_arcs, bottoms, sides, tops, symmetry_lines, surfaces, outline] = t;
     geo::synchronize();
 
     gmsh::model::addPhysicalGroup(2, surfaces, fluid_surface_tag);
