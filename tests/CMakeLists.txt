@@ -71,12 +71,18 @@ add_test(NAME plane.flotation_mpi
           --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_flotation_mpi.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_plane_flotation --rtol 1e-8
           run pipe.csv)
+add_test(NAME plane.trench_mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/trench_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_trench --rtol 1e-8
+          run pipe.csv drainage.csv)
 add_test(NAME plane.restart
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py
           --liquepipe $<TARGET_FILE:liquepipe>
           --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_flotation_mpi.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/restart_plane)
-set_tests_properties(plane.flotation_mpi plane.restart PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+set_tests_properties(plane.flotation_mpi plane.trench_mpi plane.restart PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME plane.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
@@ -460,9 +466,14 @@ if(LIQUEPIPE_SANITIZE)
     --no-plots --quiet)
   add_test(NAME sanitize.plane_unit COMMAND ${CLEAN} -- $<TARGET_FILE:test_plane_consolidation>
     "[plane_flux]")
+  # The plane model coupled to run: transport, a regeneration, the zones.
+  add_test(NAME sanitize.plane_run COMMAND ${CLEAN} --out ${SAN_OUT}/plane_run --
+    $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_flotation_mpi.toml
+    --no-plots --quiet)
+  add_test(NAME sanitize.trench COMMAND ${CLEAN} -- $<TARGET_FILE:test_trench> "[trench]")
   set_tests_properties(sanitize.unit sanitize.consolidate sanitize.drag sanitize.run_flotation
     sanitize.run_dragging sanitize.drag_exact sanitize.study sanitize.calibrate sanitize.restart
-    sanitize.plane sanitize.plane_unit
+    sanitize.plane sanitize.plane_unit sanitize.plane_run sanitize.trench
     PROPERTIES LABELS sanitize TIMEOUT 1800
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endif()
@@ -571,6 +582,7 @@ tier(plane.analytic 10 physics)
 tier(plane.flux 10 physics)
 tier(plane.mpi 4 mpi)
 tier(plane.flotation_mpi 6 mpi)
+tier(plane.trench_mpi 8 mpi)
 tier(cli.bad_plane_scenes 5 cli)
 tier(flow.mpi 7 mpi)
 tier(flow.mpi_adaptive 6 mpi)
