@@ -121,8 +121,6 @@ public:
   /// @brief Store / restore the state for a restart, this rank's part.
   void save_state(io::StateArchive& archive, const std::string& prefix) const;
   void load_state(const io::StateArchive& archive, const std::string& prefix);
-  /// y of the drained surface [m].
-  double surface_elevation() const { return _surface_elevation; }
   /// The P1 space of u_e.
   std::shared_ptr<const dolfinx::fem::FunctionSpace> space() const { return _V; }
   /// Owned dofs on the boundary tagged `tag` (one boundary per node).
@@ -132,8 +130,6 @@ public:
   /// The zone of each node (P1; 0 the base soil, k + 1 the polygon k; a
   /// node on an outline belongs to the polygon), or null without zones.
   std::shared_ptr<const dolfinx::fem::Function<double>> node_zone() const { return _node_zone; }
-  /// The soil layout (null on straight-sided meshes, which have one soil).
-  const SoilLayout* layout() const { return _layout.get(); }
 
 private:
   void step_accepted(double dt) override;
