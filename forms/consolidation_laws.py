@@ -83,8 +83,12 @@ class ConsolidationLaws:
     def compliance_integral_of(self, s):
         """Psi(s) = int_0^s ds'/E_oed(max(s', floor)) [-]: natural strain."""
         s_m = max_value(s, self.sigma_floor)
-        power_part = conditional(eq(self.log_branch, 1.0), ln(s_m / self.sigma_floor),
-                                 (s_m**(1.0 - self.alpha) - self.floor_power)
+        # s^(1 - alpha) as exp((1 - alpha) ln s): one logarithm serves both
+        # branches (the generated code evaluates both sides of a
+        # conditional; pow costs about a log and an exp).
+        log_s = ln(s_m)
+        power_part = conditional(eq(self.log_branch, 1.0), log_s - ln(self.sigma_floor),
+                                 (exp((1.0 - self.alpha) * log_s) - self.floor_power)
                                  * self.inverse_one_minus_alpha)
         return conditional(le(s, self.sigma_floor), s * self.compliance_floor,
                            self.sigma_floor * self.compliance_floor
@@ -100,5 +104,5 @@ class ConsolidationLaws:
         s_kPa = max_value(self.sigma_v_eff_of(ue), 0.0) / 1000.0
         factor = 1.0 + 0.2 * exp(-100.0 * s_kPa)
         e = self.void_ratio_of(ue)
-        k13 = self.C_T * e**3 / (1.0 + e) * factor
+        k13 = self.C_T * (e * e * e) / (1.0 + e) * factor  # (not e**3: a libm pow call)
         return conditional(eq(self.permeability_law, 1.0), self.permeability_constant, k13)

@@ -480,7 +480,8 @@ endif()
 
 # Test tiers and time limits. tier(<test> <seconds> <labels>): <seconds> is
 # the time measured on a 2-core machine (README, "Tests"); the TIMEOUT is 3x
-# that, at least 20 s (process and mpirun start-up dominate the shortest).
+# that (6x for mpi tests), at least 20 s (process and mpirun start-up
+# dominate the shortest).
 #   unit     small pieces against known values; the whole tier < 60 s
 #   physics  solvers against analytic or published values
 #   cli      the commands as a user runs them: errors, signals, restarts,
@@ -489,6 +490,12 @@ endif()
 #   full     full-size cases (not in CI: ctest -L full)
 function(tier name seconds)
   math(EXPR limit "3 * ${seconds}")
+  # mpirun -np 2 on two cores: under `ctest -j2` another test shares them,
+  # and oversubscribed ranks slow down by more than 2x (measured:
+  # plane.trench_mpi 8 s alone, > 24 s beside a physics test).
+  if("mpi" IN_LIST ARGN)
+    math(EXPR limit "6 * ${seconds}")
+  endif()
   if(limit LESS 20)
     set(limit 20)
   endif()

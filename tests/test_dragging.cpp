@@ -7,6 +7,8 @@
 #include <pipe/PipeSoilInteraction.h>
 
 #include "catch_dolfinx.h"
+#include <dolfinx/common/IndexMap.h>
+#include <dolfinx/fem/DofMap.h>
 #include <dolfinx/fem/Function.h>
 #include <dolfinx/fem/FunctionSpace.h>
 #include <dolfinx/fem/utils.h>
@@ -121,6 +123,53 @@ TEST_CASE("State transfer: a quadratic field carried to another mesh of the "
               ranks, worst, worst_far);
   CHECK(worst_far < 1e-11);
   CHECK(worst < 1e-5);
+}
+
+TEST_CASE("State transfer: cached vertex weights give Function::eval's values "
+          "of P1 fields on curved cells, inside and outside the mesh; serial = MPI",
+          "[dragging][transfer]")
+{
+  // The semi-Lagrangian transport of the plane re-consolidation evaluates
+  // P1 fields at departure points through weights cached per point
+  // (PointEvaluator::evaluate_vertex_fields); they must agree with the
+  // pull-back at every call (evaluate) to round-off, also for points
+  // extrapolated from the nearest cell (outside the tank, inside the pipe).
+  auto a = meshing::build_tank(MPI_COMM_WORLD, towhata_tank(0.4, 24, 0.06));
+  auto element = basix::create_element(basix::element::family::P,
+                                       basix::cell::type::triangle, 1,
+                                       basix::element::lagrange_variant::gll_warped,
+                                       false);
+  auto V = std::make_shared<dolfinx::fem::FunctionSpace>(
+      dolfinx::fem::create_functionspace(a.mesh, element, 1));
+  dolfinx::fem::Function<double> f(V), g(V);
+  f.interpolate([](auto&& x) -> xt::xarray<double>
+                { return xt::sin(7 * xt::row(x, 0)) * xt::exp(3 * xt::row(x, 1)); });
+  g.interpolate([](auto&& x) -> xt::xarray<double>
+                { return 1 + xt::row(x, 0) * xt::row(x, 1); });
+  // Points on this rank: the dof coordinates shifted by up to 9 mm (a
+  // departure point: many land in other cells, other ranks' cells, the
+  // pipe, outside the tank).
+  std::vector<double> points = V->tabulate_dof_coordinates(false);
+  points.resize(3 * V->dofmap()->index_map->size_local());
+  for (std::size_t i = 0; i < points.size() / 3; ++i)
+  {
+    points[3 * i] += 0.009 * std::sin(1.7 * double(i));
+    points[3 * i + 1] += 0.009 * std::cos(2.3 * double(i));
+  }
+  PointEvaluator at(*a.mesh, points);
+  const std::vector<double> ef = at.evaluate(f), eg = at.evaluate(g);
+  const auto both = at.evaluate_vertex_fields({&f, &g});
+  const auto again = at.evaluate_vertex_fields({&g}); // (the weights kept)
+  double worst = 0;
+  for (std::size_t i = 0; i < ef.size(); ++i)
+    worst = std::max({worst, std::abs(both[0][i] - ef[i]), std::abs(both[1][i] - eg[i]),
+                      std::abs(again[0][i] - eg[i])});
+  MPI_Allreduce(MPI_IN_PLACE, &worst, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  std::printf("vertex weights against Function::eval: max difference %.3e over %zu points "
+              "(%lld extrapolated; values O(1..3); tolerance 1e-12)\n",
+              worst, ef.size(), (long long)at.extrapolated());
+  CHECK(at.extrapolated() > 0);
+  CHECK(worst < 1e-12);
 }
 
 TEST_CASE("Rigid lid: hydrostatics give Archimedes' buoyancy, the exact rest "

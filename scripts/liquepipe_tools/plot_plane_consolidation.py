@@ -76,35 +76,76 @@ def maps(d, scene):
     save(fig, os.path.join(d, "u_e_maps.png"))
 
 
-def isochrones(d, scene):
+def sample(tri, u, xs, ys):
+    """Linear interpolation of the nodal values u on the triangulation at the
+    points (xs, ys); NaN outside it and in masked triangles (the pipe).
+    (matplotlib's LinearTriInterpolator needs a trifinder, which refuses the
+    near-degenerate Delaunay triangles along straight boundaries.)"""
+    import numpy as np
+    t = tri.triangles if tri.mask is None else tri.triangles[~np.asarray(tri.mask)]
+    x, y, u = np.asarray(tri.x), np.asarray(tri.y), np.asarray(u)
+    x0, y0 = x[t[:, 0]], y[t[:, 0]]
+    ax, ay = x[t[:, 1]] - x0, y[t[:, 1]] - y0
+    bx, by = x[t[:, 2]] - x0, y[t[:, 2]] - y0
+    det = ax * by - ay * bx
+    ok = np.abs(det) > 1e-14 * (ax * ax + ay * ay + bx * bx + by * by)
+    out = []
+    for px, py in zip(xs, ys):
+        with np.errstate(divide="ignore", invalid="ignore"):  # (degenerate: not ok)
+            l1 = ((px - x0) * by - (py - y0) * bx) / det
+            l2 = (ax * (py - y0) - ay * (px - x0)) / det
+            inside = ok & (l1 >= -1e-9) & (l2 >= -1e-9) & (l1 + l2 <= 1 + 1e-9)
+        k = np.flatnonzero(inside)
+        if len(k) == 0:
+            out.append(float("nan"))
+            continue
+        k = k[0]
+        out.append(float((1 - l1[k] - l2[k]) * u[t[k, 0]] + l1[k] * u[t[k, 1]]
+                         + l2[k] * u[t[k, 2]]))
+    return out
+
+
+def isochrones(d, scene, centre=None, name="isochrones.png", title=""):
     """u_e against depth on the vertical through the pipe and at the far
-    wall, at the map times (linear interpolation on the nodes' Delaunay
-    triangulation, the pipe masked)."""
-    import matplotlib.tri as mtri
+    wall, at up to six output times (linear interpolation on the nodes'
+    Delaunay triangulation, the pipe masked). `centre(t)` gives the pipe's
+    centre at time t for a moving pipe (a coupled run); the vertical
+    through the pipe then follows it."""
     m = columns(os.path.join(d, "maps.csv"))
     dom = scene["domain"]
-    xc, yc, r = dom.get("pipe_x", dom["width"] / 2), dom["pipe_y"], dom["pipe_diameter"] / 2
+    x0, y0, r = dom.get("pipe_x", dom["width"] / 2), dom["pipe_y"], dom["pipe_diameter"] / 2
+    centre = centre or (lambda t: (x0, y0))
     H, W = dom["height"], dom["width"]
+    # The far vertical: the wall farther from the pipe (x = 0 is the
+    # symmetry axis of a half tank).
+    far = W if dom["kind"] == "half_tank" or x0 <= W / 2 else 0.0
     times = sorted(set(m["t"]))
     if len(times) > 6:
         times = [times[round(i * (len(times) - 1) / 6)] for i in range(1, 7)]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.5), sharey=True)
     ys = [H * k / 200 for k in range(201)]
-    for t in times:
+    for k, t in enumerate(times):
+        xc, yc = centre(t)
         tri, u = map_at(m, t, (xc, yc, r))
-        f = mtri.LinearTriInterpolator(tri, u)
-        for ax, xl in ((axes[0], xc + 1e-9), (axes[1], W - 1e-9)):
-            v = f([xl] * len(ys), ys).filled(float("nan"))  # NaN inside the pipe
-            ax.plot(v, [H - yy for yy in ys], label=f"t = {t:g} s")
-    for ax, title in ((axes[0], f"through the pipe, x = {xc:g} m"),
-                      (axes[1], f"far from it, x = {W:g} m")):
-        ax.set_title(title, fontsize=10)
+        inside = min(max(far, 1e-9), W - 1e-9)
+        for ax, xl in ((axes[0], xc + 1e-9), (axes[1], inside)):
+            v = sample(tri, u, [xl] * len(ys), ys)  # NaN inside the pipe
+            ax.plot(v, [H - yy for yy in ys], color=f"C{k}", label=f"t = {t:g} s")
+        # The pipe where it was then (its depth range).
+        axes[0].axhspan(H - yc - r, H - yc + r, color=f"C{k}", alpha=0.12)
+    moving = len({centre(t) for t in times}) > 1
+    for ax, label in ((axes[0], "through the pipe" + (" (following it)" if moving
+                                                     else f", x = {x0:g} m")),
+                      (axes[1], f"far from it, x = {far:g} m")):
+        ax.set_title(label, fontsize=10)
         ax.set_xlabel("u_e [kPa]")
-    axes[0].axhspan(H - yc - r, H - yc + r, color="0.85", label="pipe")
-    axes[0].set_ylabel("depth below the surface [m]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("depth below the surface [m] (shaded: the pipe)")
     axes[0].invert_yaxis()
     axes[1].legend(fontsize=8)
-    save(fig, os.path.join(d, "isochrones.png"))
+    if title:
+        fig.suptitle(title, fontsize=10)
+    save(fig, os.path.join(d, name))
 
 
 def probes(d):
@@ -134,7 +175,9 @@ def probes(d):
 def run_maps(d):
     """u_e maps of a coupled run (`liquepipe run` with consolidation.model =
     "plane", maps.csv on the moving mesh) at four output times, the pipe
-    where it was then: run_maps.png."""
+    where it was then: run_maps.png; and its isochrones (u_e against depth
+    on the vertical through the moving pipe and far from it):
+    run_isochrones.png."""
     with open(os.path.join(d, "scene.toml"), "rb") as f:
         scene = tomllib.load(f)
     m = columns(os.path.join(d, "maps.csv"))
@@ -176,6 +219,8 @@ def run_maps(d):
     fig.suptitle(scene.get("scene", {}).get("name", "") + ": u_e around the moving pipe"
                  + (" (dashed: the trench)" if outline else ""), fontsize=10)
     save(fig, os.path.join(d, "run_maps.png"))
+    isochrones(d, scene, centre, "run_isochrones.png",
+               scene.get("scene", {}).get("name", "") + ": isochrones of u_e")
 
 
 def trench_outline(scene):

@@ -8,6 +8,8 @@
 #include <string>
 
 #include <dolfinx/common/IndexMap.h>
+#include <dolfinx/fem/CoordinateElement.h>
+#include <dolfinx/fem/DofMap.h>
 #include <dolfinx/fem/FiniteElement.h>
 #include <dolfinx/fem/Function.h>
 #include <dolfinx/fem/FunctionSpace.h>
@@ -22,7 +24,7 @@ namespace liquepipe
 
 PointEvaluator::PointEvaluator(const dolfinx::mesh::Mesh& source,
                                std::span<const double> points)
-    : _comm(source.comm()), _n(points.size() / 3)
+    : _comm(source.comm()), _n(points.size() / 3), _source(&source)
 {
   const std::vector<double> boxes = rank_boxes(source);
   const std::vector<std::int32_t> sent_index = send_points(points, boxes);
@@ -264,8 +266,6 @@ void PointEvaluator::evaluate_one_by_one(const dolfinx::fem::Function<double>& f
 std::vector<double>
 PointEvaluator::evaluate(const dolfinx::fem::Function<double>& f) const
 {
-  int size;
-  MPI_Comm_size(_comm, &size);
   const int vs = f.function_space()->element()->value_size();
   const std::size_t m = _cells.size();
   std::vector<double> values(m * vs, 0.0);
@@ -299,6 +299,14 @@ PointEvaluator::evaluate(const dolfinx::fem::Function<double>& f) const
     throw std::runtime_error("state transfer: evaluating the old solution "
                              "failed on a rank"
                              + (error.empty() ? std::string() : ": " + error));
+  return return_values(values, vs);
+}
+
+std::vector<double> PointEvaluator::return_values(const std::vector<double>& values,
+                                                  int vs) const
+{
+  int size;
+  MPI_Comm_size(_comm, &size);
   std::vector<int> sc(size), so(size), rc(size), ro(size);
   for (int r = 0; r < size; ++r)
   {
@@ -312,6 +320,97 @@ PointEvaluator::evaluate(const dolfinx::fem::Function<double>& f) const
   for (std::size_t i = 0; i < _n; ++i)
     std::copy_n(returned.data() + vs * _choice[i], vs, out.data() + vs * i);
   return out;
+}
+
+void PointEvaluator::compute_vertex_weights(const dolfinx::fem::FunctionSpace& V) const
+{
+  namespace stdex = std::experimental;
+  using mdspan2 = stdex::mdspan<double, stdex::dextents<std::size_t, 2>>;
+  using cmdspan2 = stdex::mdspan<const double, stdex::dextents<std::size_t, 2>>;
+  const auto& geometry = _source->geometry();
+  const auto& cmap = geometry.cmap();
+  const auto& x_dofmap = geometry.dofmap();
+  std::span<const double> x_g = geometry.x();
+  const std::size_t m = _cells.size();
+  _vertex_dofs.assign(3 * m, 0);
+  _vertex_weights.assign(3 * m, 0.0);
+  // Reference coordinates of a 6-node triangle's nodes (basix order:
+  // vertices, then the midpoints of edges (1, 2), (0, 2), (0, 1)).
+  constexpr double nodes_ref[6][2] = {{0, 0}, {1, 0}, {0, 1}, {0.5, 0.5}, {0, 0.5}, {0.5, 0}};
+  std::vector<double> cell_x;
+  for (std::size_t p = 0; p < m; ++p)
+  {
+    const std::int32_t c = _cells[p];
+    if (c < 0)
+      continue; // never chosen (no cell here)
+    auto x_dofs = x_dofmap.links(c);
+    const std::size_t nd = x_dofs.size();
+    cell_x.resize(2 * nd);
+    for (std::size_t i = 0; i < nd; ++i)
+      for (int j = 0; j < 2; ++j)
+        cell_x[2 * i + j] = x_g[3 * x_dofs[i] + j];
+    std::array<double, 2> X = {0, 0};
+    try
+    {
+      cmap.pull_back_nonaffine(mdspan2(X.data(), 1, 2), cmdspan2(_recv_points.data() + 3 * p, 1, 2),
+                               cmdspan2(cell_x.data(), nd, 2));
+    }
+    catch (const std::exception&)
+    {
+      // As evaluate(): the value at the cell's node nearest to the point.
+      std::size_t nearest = 0;
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i < std::min<std::size_t>(nd, 6); ++i)
+      {
+        const double d = std::hypot(cell_x[2 * i] - _recv_points[3 * p],
+                                    cell_x[2 * i + 1] - _recv_points[3 * p + 1]);
+        if (d < best)
+          best = d, nearest = i;
+      }
+      X = {nodes_ref[nearest][0], nodes_ref[nearest][1]};
+    }
+    // The P1 basis on the reference triangle (extrapolates linearly for a
+    // point outside its cell, as Function::eval does).
+    const double w[3] = {1.0 - X[0] - X[1], X[0], X[1]};
+    auto dofs = V.dofmap()->cell_dofs(c);
+    for (int i = 0; i < 3; ++i)
+      _vertex_dofs[3 * p + i] = dofs[i], _vertex_weights[3 * p + i] = w[i];
+  }
+}
+
+std::vector<std::vector<double>> PointEvaluator::evaluate_vertex_fields(
+    const std::vector<const dolfinx::fem::Function<double>*>& fields) const
+{
+  if (fields.empty())
+    return {};
+  const auto& V = *fields.front()->function_space();
+  if (V.element()->space_dimension() != 3 or V.element()->value_size() != 1
+      or V.mesh().get() != _source)
+    throw std::invalid_argument("PointEvaluator::evaluate_vertex_fields: not scalar P1 "
+                                "triangles on the source mesh");
+  if (_vertex_weights.size() != 3 * _cells.size())
+    compute_vertex_weights(V);
+  const std::size_t m = _cells.size(), k = fields.size();
+  std::vector<double> values(m * k, 0.0);
+  for (std::size_t j = 0; j < k; ++j)
+  {
+    if (fields[j]->function_space()->dofmap() != V.dofmap())
+      throw std::invalid_argument("PointEvaluator::evaluate_vertex_fields: fields of different spaces");
+    std::span<const double> a = fields[j]->x()->array();
+    for (std::size_t p = 0; p < m; ++p)
+    {
+      double v = 0;
+      for (int i = 0; i < 3; ++i)
+        v += _vertex_weights[3 * p + i] * a[_vertex_dofs[3 * p + i]];
+      values[k * p + j] = v;
+    }
+  }
+  const std::vector<double> out = return_values(values, int(k));
+  std::vector<std::vector<double>> split(k, std::vector<double>(_n));
+  for (std::size_t i = 0; i < _n; ++i)
+    for (std::size_t j = 0; j < k; ++j)
+      split[j][i] = out[k * i + j];
+  return split;
 }
 
 void transfer(const dolfinx::fem::Function<double>& source,

@@ -36,6 +36,17 @@ public:
   /// at the points, row-major (n, value_size). Collective.
   std::vector<double> evaluate(const dolfinx::fem::Function<double>& f) const;
 
+  /// @brief Values of several scalar P1 functions of one space at the points,
+  /// one vector per function. The first call pulls each point back to its
+  /// cell once and keeps the weights of the cell's vertices; a call then
+  /// costs a weighted sum and one exchange for all the functions (evaluate()
+  /// pulls back at every call: 1.5 ms per field on the Towhata mesh, the
+  /// bulk of the semi-Lagrangian transport). Collective.
+  /// @pre every function is scalar P1 (its dofs at the cell's vertices) on
+  /// the source mesh, all on the space of the first
+  std::vector<std::vector<double>>
+  evaluate_vertex_fields(const std::vector<const dolfinx::fem::Function<double>*>& fields) const;
+
   /// Number of this rank's points.
   std::size_t size() const { return _n; }
   /// Points (over all ranks) found in no cell, extrapolated from the closest.
@@ -52,6 +63,11 @@ private:
   /// evaluate()'s fall-back when a pull-back fails: point by point.
   void evaluate_one_by_one(const dolfinx::fem::Function<double>& f,
                            std::span<double> values) const;
+  /// The vertex weights and dofs of each received point (once).
+  void compute_vertex_weights(const dolfinx::fem::FunctionSpace& V) const;
+  /// The received points' values (m, vs) back to the ranks that asked,
+  /// each point's chosen answer: (n, vs).
+  std::vector<double> return_values(const std::vector<double>& values, int vs) const;
 
   MPI_Comm _comm;
   std::size_t _n;
@@ -65,6 +81,10 @@ private:
   std::vector<std::int64_t> _choice;
   std::int64_t _extrapolated = 0;
   double _max_distance = 0;
+  const dolfinx::mesh::Mesh* _source; // (outlived by the mesh: evaluate_vertex_fields)
+  // Per received point: its cell's three vertex dofs and their P1 weights.
+  mutable std::vector<std::int32_t> _vertex_dofs;
+  mutable std::vector<double> _vertex_weights;
 };
 
 /// @brief Set `target` (a collapsed or scalar/vector Lagrange function on

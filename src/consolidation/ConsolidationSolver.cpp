@@ -149,6 +149,7 @@ void ConsolidationSolver::save_stepping(io::StateArchive& a, const std::string& 
   a.put(prefix + "u_older", _u_older->x()->array());
   a.put(prefix + "psi_previous", _psi_previous->x()->array());
   a.put(prefix + "controller", std::vector<double>{_time, _next_dt, _previous_step});
+  a.put(prefix + "unmeasured_steps", std::vector<double>{double(_unmeasured_steps)});
 }
 
 void ConsolidationSolver::load_stepping(const io::StateArchive& a, const std::string& prefix)
@@ -166,6 +167,9 @@ void ConsolidationSolver::load_stepping(const io::StateArchive& a, const std::st
   _time = c[0];
   _next_dt = c[1];
   _previous_step = c[2];
+  // (Absent in checkpoints written before the error control restarted.)
+  _unmeasured_steps
+      = a.has(prefix + "unmeasured_steps") ? int(a.array(prefix + "unmeasured_steps", 1)[0]) : 0;
 }
 
 void ConsolidationSolver::compliance_integral_of(const Function<T>& u, Function<T>& psi)
@@ -183,6 +187,7 @@ void ConsolidationSolver::continue_clock_from(const ConsolidationSolver& other)
   _time = other._time;
   _next_dt = other._next_dt;
   _previous_step = other._previous_step;
+  _unmeasured_steps = other._unmeasured_steps;
 }
 
 int ConsolidationSolver::try_step(double dt, double& max_change,
@@ -197,7 +202,8 @@ int ConsolidationSolver::try_step(double dt, double& max_change,
 
   // Predictor: linear extrapolation of the last accepted step (the
   // consolidation front moves steadily), a better Newton start than u_n.
-  if (_previous_step > 0)
+  const bool measured = _previous_step > 0 and _unmeasured_steps == 0;
+  if (measured)
   {
     const double w = dt / _previous_step;
     std::span<const T> u_old = _u_older->x()->array();
@@ -212,7 +218,13 @@ int ConsolidationSolver::try_step(double dt, double& max_change,
     const auto t0 = Clock::now();
     _system->assemble_residual();
     _system->apply_boundary_conditions(std::span<const T>(u.data(), u.size()));
-    _system->assemble_jacobian();
+    // The second iteration keeps the first's Jacobian and factorisation (a
+    // chord step): the predictor is within ~the local error of the solution,
+    // so the Jacobian hardly changes, and the increment still shrinks by
+    // orders of magnitude (the convergence test below predicts the next
+    // increment for linear as for quadratic rates). From the third on, Newton.
+    if (it != 2)
+      _system->assemble_jacobian();
     const auto t1 = Clock::now();
     const KSPConvergedReason reason = _system->solve();
     _timings.assembly += std::chrono::duration<double>(t1 - t0).count();
@@ -245,12 +257,12 @@ int ConsolidationSolver::try_step(double dt, double& max_change,
       // the distance to the linear predictor: u - u_pred ~ dt^2 u''; the
       // local error is half of it.
       double local_max[2] = {0.0, 0.0};
-      const double w = _previous_step > 0 ? dt / _previous_step : 0.0;
+      const double w = measured ? dt / _previous_step : 0.0;
       std::span<const T> u_old = _u_older->x()->array();
       for (std::int32_t i = 0; i < n_owned; ++i)
       {
         local_max[0] = std::max(local_max[0], std::abs(u[i] - u_prev[i]));
-        if (_previous_step > 0)
+        if (measured)
         {
           const double u_pred = u_prev[i] + w * (u_prev[i] - u_old[i]);
           local_max[1] = std::max(local_max[1], 0.5 * std::abs(u[i] - u_pred));
@@ -350,7 +362,11 @@ AdvanceStats ConsolidationSolver::advance_one_step(double t_end)
 
     // Grow after an easy Newton solve, and size the step so that the local
     // error and the change per step approach their targets (accuracy control).
-    double factor = its <= _p.newton_fast_iterations ? _p.step_growth : 1.0;
+    // (An unmeasured step keeps the last measured size: no growth.)
+    double factor = its <= _p.newton_fast_iterations and _unmeasured_steps == 0
+                        ? _p.step_growth
+                        : 1.0;
+    _unmeasured_steps = std::max(0, _unmeasured_steps - 1);
     if (shrink > 0)
       factor = std::min(factor, 0.9 / shrink);
     factor = std::max(factor, 0.2);

@@ -56,6 +56,17 @@ public:
   /// Current time [s].
   double time() const { return _time; }
 
+  /// @brief The state was moved to other nodes (carried with the sand, or
+  /// interpolated onto a regenerated mesh). Its interpolation noise (a few
+  /// Pa at element scale) decays within the next step, as the exact solution
+  /// would; a predictor-based local-error estimate would read that decay as
+  /// an error and cut the step to ~1e-4 s (measured: ~60 steps per flow step
+  /// in the Towhata scene). So the next two steps (the one that damps the
+  /// noise, and the one whose predictor would extrapolate it) are not
+  /// measured: they keep the last measured step size (no growth; the change
+  /// per step is still capped), and the estimate resumes after them.
+  void restart_error_control() { _unmeasured_steps = 2; }
+
   /// The parameters the solver was built with.
   const ConsolidationParameters& parameters() const { return _p; }
   /// Number of unknowns (nodes).
@@ -147,6 +158,7 @@ private:
   Timings _timings;
   double _next_dt;
   double _previous_step = 0; // last accepted step [s], 0 before the first
+  int _unmeasured_steps = 0; // steps left without a local-error estimate
 };
 
 } // namespace liquepipe

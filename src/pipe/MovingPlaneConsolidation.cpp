@@ -146,22 +146,48 @@ void MovingPlaneConsolidation::transport(const std::vector<double>& departure)
     f.x()->scatter_fwd();
     return f;
   };
-  std::vector<std::vector<double>> values;
-  for (auto& phi : _solver->material_state(_x_committed))
+  // All fields at once (one pull-back per point for every field and pass).
+  const auto phi = _solver->material_state(_x_committed);
+  const std::size_t k = phi.size();
+  std::vector<dolfinx::fem::Function<double>> ranges;
+  std::vector<const dolfinx::fem::Function<double>*> sampled;
+  for (auto& f : phi)
+    sampled.push_back(f.get());
+  for (auto& f : phi)
+    for (auto& r : patch_range(*f))
+      ranges.push_back(std::move(r));
+  for (auto& r : ranges)
+    sampled.push_back(&r);
+  // E(phi), and the range of phi around the departure points (lo, hi).
+  const std::vector<std::vector<double>> first = back.evaluate_vertex_fields(sampled);
+  std::vector<dolfinx::fem::Function<double>> moved;
+  for (std::size_t j = 0; j < k; ++j)
+    moved.push_back(as_function(first[j]));
+  std::vector<const dolfinx::fem::Function<double>*> moved_ptr;
+  for (auto& f : moved)
+    moved_ptr.push_back(&f);
+  // E*(E(phi)), then E(phi + (phi - E*(E(phi)))/2).
+  const std::vector<std::vector<double>> there_and_back = forth.evaluate_vertex_fields(moved_ptr);
+  std::vector<dolfinx::fem::Function<double>> corrected;
+  for (std::size_t j = 0; j < k; ++j)
   {
-    const std::vector<double> first = back.evaluate(*phi);
-    const std::vector<double> there_and_back = forth.evaluate(as_function(first));
-    std::vector<double> corrected(n);
-    std::span<const double> a = phi->x()->array();
+    std::vector<double> c(n);
+    std::span<const double> a = phi[j]->x()->array();
     for (std::int32_t i = 0; i < n; ++i)
-      corrected[i] = a[i] + 0.5 * (a[i] - there_and_back[i]);
-    std::vector<double> second = back.evaluate(as_function(corrected));
-    const auto range = patch_range(*phi);
-    const std::vector<double> lo = back.evaluate(range[0]), hi = back.evaluate(range[1]);
+      c[i] = a[i] + 0.5 * (a[i] - there_and_back[j][i]);
+    corrected.push_back(as_function(c));
+  }
+  std::vector<const dolfinx::fem::Function<double>*> corrected_ptr;
+  for (auto& f : corrected)
+    corrected_ptr.push_back(&f);
+  std::vector<std::vector<double>> values = back.evaluate_vertex_fields(corrected_ptr);
+  for (std::size_t j = 0; j < k; ++j)
+  {
+    const std::vector<double>& lo = first[k + 2 * j];
+    const std::vector<double>& hi = first[k + 2 * j + 1];
     for (std::int32_t i = 0; i < n; ++i)
-      if (second[i] < lo[i] or second[i] > hi[i])
-        second[i] = first[i];
-    values.push_back(std::move(second));
+      if (values[j][i] < lo[i] or values[j][i] > hi[i])
+        values[j][i] = first[j][i];
   }
   _solver->set_material_state(values);
 }
@@ -178,6 +204,7 @@ void MovingPlaneConsolidation::move_to_mesh(const meshing::Domain& domain)
   x.resize(3 * owned_size(*next));
   carry(*next, x);
   next->continue_from(*_solver);
+  next->restart_error_control(); // (interpolated: see there)
   _solver = std::move(next);
   commit();
   _timings.transfer += seconds_since(t0);
@@ -226,7 +253,10 @@ void MovingPlaneConsolidation::advance_to(double t, const dolfinx::fem::Function
   _max_slip = std::max(_max_slip, slip[0]);
   // Nothing moved (a pipe at rest): the state stays on its nodes.
   if (slip[0] > 0 or slip[1] > 0)
+  {
     transport(departure);
+    _solver->restart_error_control();
+  }
   _timings.transport += seconds_since(t0);
   t0 = clock::now();
   _steps = _committed_steps + _solver->advance_to(t).steps;
