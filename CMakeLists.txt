@@ -50,7 +50,7 @@ function(liquepipe_form form)
     VERBATIM)
   set_source_files_properties(${CMAKE_BINARY_DIR}/forms/${form}.c PROPERTIES COMPILE_FLAGS "-O2 -w")
 endfunction()
-foreach(form bingham_stokes augmented_lagrangian mesh_motion)
+foreach(form bingham_stokes augmented_lagrangian interior_point mesh_motion)
   liquepipe_form(${form})
 endforeach()
 # The column and plane consolidation share their constitutive laws.
@@ -144,9 +144,10 @@ liquepipe_module(consolidation
   FORMS consolidation plane_consolidation)
 liquepipe_module(flow
   SOURCES src/flow/FlowProblem.cpp src/flow/FlowSolver.cpp src/flow/BinghamStokes.cpp
-          src/flow/AugmentedLagrangian.cpp src/flow/MeshAdaptation.cpp src/flow/Verification.cpp
+          src/flow/AugmentedLagrangian.cpp src/flow/InteriorPoint.cpp src/flow/MeshAdaptation.cpp
+          src/flow/Verification.cpp
   DEPENDS common format meshing ale
-  FORMS bingham_stokes augmented_lagrangian
+  FORMS bingham_stokes augmented_lagrangian interior_point
   LINK Eigen3::Eigen)
 liquepipe_module(rheology
   SOURCES src/rheology/EnhancedBingham.cpp

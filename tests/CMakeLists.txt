@@ -8,7 +8,7 @@ function(liquepipe_test name)
   target_compile_definitions(${name} PRIVATE LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
 foreach(t test_units test_consolidation test_plane_consolidation test_plane_transport test_trench test_flow test_exact_yield
-          test_flotation test_adaptivity test_dragging)
+          test_interior_point test_flotation test_adaptivity test_dragging)
   liquepipe_test(${t})
 endforeach()
 

@@ -1,0 +1,120 @@
+// liquepipe — exact-yield Bingham Stokes flow around a rigid pipe as a
+// second-order cone program, solved by a primal–dual interior-point method
+// (forms/interior_point.py; issue 22): no regularisation, rigid plugs, and
+// Newton-like convergence, each iteration one assembly and one sparse LU
+// solve of the size of the regularised Newton Jacobian.
+#pragma once
+
+#include "flow/FlowProblem.h"
+#include "flow/FlowSolver.h"
+
+#include <array>
+#include <memory>
+#include <vector>
+
+namespace liquepipe
+{
+class NewtonSystem;
+
+/// @brief Parameters of the interior-point method (dimensionless).
+struct InteriorPointParameters
+{
+  int max_iterations = 80;
+  /// Converged when the complementarity gap sum_q w_q (t_q s_q - d_q.y_q)
+  /// is below `tolerance` x the dissipation and the momentum residual has
+  /// fallen below `tolerance` of its start (it falls by (1 - alpha) per
+  /// iteration).
+  double tolerance = 1e-8;
+  /// Fraction of the way to the cones' boundaries that a step may go.
+  double step_to_boundary = 0.99;
+};
+
+/// @brief Bingham flow by a primal–dual interior-point method on the cone
+/// program of the Bingham dissipation (Bleyer 2018, without Mosek).
+///
+/// At each of the three quadrature points q of a cell: the strain rate
+/// d_q = (D_xx, sqrt 2 D_xy, D_yy), a cone variable t_q >= |d_q| and the
+/// dual y_q, |y_q| <= s_q = sqrt 2 tau_y (the yield part of the deviatoric
+/// stress, 2 eta D + Y). The central path t_q s_q - d_q.y_q = mu,
+/// t_q y_q = s_q d_q is followed by Mehrotra's predictor–corrector: per
+/// iteration one Jacobian (tangent W_q eliminated point by point), one LU
+/// factorisation and two back-substitutions. Where the method converges,
+/// d_q = 0 exactly where |y_q| < s_q: true plugs.
+///
+/// Prescribed pipe velocities only (solve()): a free pipe (solve_coupled)
+/// and restarts are not implemented yet (they throw).
+class InteriorPoint : public FlowSolver
+{
+public:
+  /// @pre domain.mesh has P2 (curved) geometry
+  InteriorPoint(const meshing::Domain& domain, const FlowParameters& parameters,
+                const InteriorPointParameters& method = {});
+  ~InteriorPoint() override;
+
+  void set_uniform_rheology(double viscosity, double yield_stress) override;
+  dolfinx::fem::Function<double>& viscosity() override { return *_problem->viscosity; }
+  dolfinx::fem::Function<double>& yield_stress() override { return *_problem->yield_stress; }
+  void set_pipe_velocity(std::array<double, 2> velocity) override;
+  /// No regularisation: ignored.
+  void set_regularization_parameter(double) override {}
+  FlowSolveStats solve() override;
+  /// @throws std::runtime_error (not implemented for this method yet)
+  FlowSolveStats solve_coupled(const PipeVelocityLaw& law) override;
+  std::array<double, 2> pipe_velocity() const override { return _U; }
+  void scale_velocity(double factor) override;
+  void checkpoint() override;
+  void restore_checkpoint() override;
+  /// @throws std::runtime_error (restarts not implemented for this method yet)
+  void save_state(io::StateArchive& archive, const std::string& prefix) const override;
+  /// @throws std::runtime_error (restarts not implemented for this method yet)
+  void load_state(const io::StateArchive& archive, const std::string& prefix) override;
+  void drop_factorization() override {}
+  PipeForce pipe_force() override;
+  double dissipation() override;
+  void reset() override;
+  void set_rest_state(double surface_elevation) override;
+  bool has_solution() const override { return _has_solution; }
+  void initial_guess_from(const FlowSolver& other) override;
+  std::shared_ptr<const dolfinx::fem::Function<double>> velocity_field() const override;
+  std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>
+  output_fields() override;
+  std::int64_t num_dofs() const override;
+  std::shared_ptr<dolfinx::mesh::Mesh> mesh() const override { return _problem->mesh; }
+  const FlowParameters& parameters() const override { return _p; }
+  bool half_domain() const override { return _problem->half; }
+
+  /// @brief Largest distance from `centre` of a yielded point (|y_q| not
+  /// strictly below s_q: |d_q| above `rigid` x the largest |d|) [m].
+  /// Collective.
+  double yielded_extent(std::array<double, 2> centre, double rigid = 1e-6) const;
+
+private:
+  /// Values of an expression at the cone points, [cell][point][component].
+  std::vector<double> at_points(const dolfinx::fem::Expression<double>& e) const;
+  /// The DG1 field (`k` components) with the values `a` at the cone points.
+  void to_dg1(const std::vector<double>& a, int k, dolfinx::fem::Function<double>& f) const;
+  /// Weighted sums over this rank's owned cells' points, summed over ranks.
+  double owned_sum(const std::vector<double>& per_point) const;
+
+  FlowParameters _p;
+  InteriorPointParameters _m;
+  std::unique_ptr<FlowProblem> _problem;
+  std::shared_ptr<dolfinx::fem::FunctionSpace> _T3, _T9;
+  std::shared_ptr<dolfinx::fem::Function<double>> _w, _dw, _yield_part, _tangent;
+  std::shared_ptr<dolfinx::fem::Form<double>> _F, _J, _dissipation;
+  std::shared_ptr<dolfinx::fem::Expression<double>> _strain_expr, _increment_strain_expr,
+      _cone_expr, _position_expr;
+  std::unique_ptr<NewtonSystem> _system;
+  std::int32_t _num_cells = 0, _num_owned_cells = 0;
+  std::vector<std::int32_t> _cells;
+  std::array<std::array<double, 3>, 3> _to_vertex{};
+  /// Per cone point: t, y (3) — the interior-point state.
+  std::vector<double> _t, _y;
+  std::array<double, 2> _U = {0, 0};
+  bool _has_solution = false;
+  std::vector<double> _cp_w, _cp_t, _cp_y;
+  std::array<double, 2> _cp_U = {0, 0};
+  bool _cp_has_solution = false;
+};
+
+} // namespace liquepipe
