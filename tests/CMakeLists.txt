@@ -162,6 +162,19 @@ add_test(NAME exact.mpi
           --columns Fx,Fy,F_drag,dissipation,newton_iterations
           drag drag.csv)
 set_tests_properties(exact.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+# Exact yield by the interior-point method (issue 22)
+add_test(NAME interior.plastic_limit COMMAND test_interior_point "[plastic]")
+add_test(NAME interior.iterations COMMAND test_interior_point "[iterations]")
+add_test(NAME interior.iterations_full COMMAND test_interior_point "[iterations]")
+set_tests_properties(interior.iterations_full PROPERTIES ENVIRONMENT "LIQUEPIPE_FULL=1")
+add_test(NAME interior.mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi_interior_point.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_drag_interior_point --rtol 1e-8
+          --columns Fx,Fy,F_drag,dissipation,newton_iterations
+          drag drag.csv)
+set_tests_properties(interior.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME cli.bad_drag_scenes
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
           --liquepipe $<TARGET_FILE:liquepipe> --command drag
@@ -538,6 +551,8 @@ tier(flow.adaptivity_scatter 25 physics)
 tier(flow.verify 25 physics)
 tier(flotation.verify 15 physics)
 tier(exact.plastic_limit 12 physics)
+tier(interior.plastic_limit 15 physics)
+tier(interior.iterations 25 physics)
 tier(exact.yield 12 physics)
 tier(exact.pipe3 12 physics)
 tier(flotation.newtonian 3 physics)
@@ -594,6 +609,7 @@ tier(cli.bad_plane_scenes 5 cli)
 tier(flow.mpi 7 mpi)
 tier(flow.mpi_adaptive 6 mpi)
 tier(exact.mpi 5 mpi)
+tier(interior.mpi 5 mpi)
 tier(flotation.mpi 6 mpi)
 tier(dragging.mpi 13 mpi)
 tier(dragging.transfer_mpi 3 mpi)
@@ -606,6 +622,7 @@ tier(repro.calibrate 30 cli mpi)
 
 tier(flow.plastic_limit_full 240 full)
 tier(exact.plastic_limit_full 700 full)
+tier(interior.iterations_full 600 full)
 tier(exact.refinement_full 240 full)
 tier(flotation.refinement_full 300 full)
 tier(dragging.remeshing_full 60 full)

@@ -10,6 +10,8 @@
 
 #include "catch_dolfinx.h"
 #include <cmath>
+#include <cstdlib>
+#include <vector>
 #include <cstdio>
 #include <numbers>
 #include <string>
@@ -77,28 +79,54 @@ TEST_CASE("Interior point: the rigid-plastic limit of a rough pipe, against "
   CHECK(extent < 3.0);
 }
 
-TEST_CASE("Interior point: iterations from rest flat in the Bingham number",
+TEST_CASE("Interior point: iterations from rest flat in the Bingham number and the "
+          "mesh size",
           "[interior_point][iterations]")
 {
+  // The 40 D box of the plastic-limit scene, meshes adapted (regularised
+  // sequence at Bi = 1e4) to about 4 k and 20 k unknowns (ctest -L full:
+  // also 90 k); on each, the interior point from rest for Bi = 1 ... 1e4.
   io::Scene scene = io::Scene::from_file(demos + "plastic_limit_exact.toml");
   io::DomainSpec spec = io::read_domain(scene);
   FlowParameters p = io::read_flow_parameters(scene);
+  FlowParameters regularized = p;
+  regularized.method = FlowMethod::regularized_newton;
   const double D = spec.pipe_diameter(), U = 1.0, eta = io::read_fluid(scene).viscosity;
-  const meshing::Domain domain = io::build_domain(MPI_COMM_SELF, spec);
+  std::vector<int> targets = {4000, 20000};
+  if (std::getenv("LIQUEPIPE_FULL"))
+    targets.push_back(90000);
   int worst = 0;
-  for (double Bi : {1.0, 10.0, 100.0, 1e3, 1e4})
+  for (int target : targets)
   {
-    InteriorPoint ip(domain, p);
-    ip.set_uniform_rheology(eta, Bi * eta * U / D);
-    ip.set_pipe_velocity({U, 0});
-    const FlowSolveStats st = ip.solve();
-    const double N = -ip.pipe_force().reaction[0] / (Bi * eta * U / D * D);
-    std::printf("interior point from rest, %lld unknowns, Bi = %-6g: %2d iterations, %s, "
-                "F/(tau_y D) = %.4f, %.2f s\n",
-                (long long)ip.num_dofs(), Bi, st.newton_iterations,
-                st.converged ? "converged" : st.message.c_str(), N, st.seconds);
-    CHECK(st.converged);
-    worst = std::max(worst, st.newton_iterations);
+    MeshSequenceParameters sequence = io::read_mesh_sequence(scene, spec);
+    sequence.target_unknowns = target;
+    if (target > 20000)
+      sequence.adapt_cycles += 2;
+    const CaseSetup adapt_at = [&](FlowSolver& f)
+    {
+      f.set_uniform_rheology(eta, 1e4 * eta * U / D);
+      f.set_pipe_velocity({U, 0});
+      f.set_regularization_parameter(regularized.regularization_parameter);
+    };
+    const MeshBuilder build = [&](double factor, const SizeMap* map)
+    { return io::build_domain(MPI_COMM_SELF, spec, factor, map); };
+    SequencedSolve seq = solve_sequence(build, io::build_domain(MPI_COMM_SELF, spec),
+                                        regularized, sequence, adapt_at);
+    REQUIRE(seq.converged);
+    for (double Bi : {1.0, 10.0, 100.0, 1e3, 1e4})
+    {
+      InteriorPoint ip(seq.domain, p);
+      ip.set_uniform_rheology(eta, Bi * eta * U / D);
+      ip.set_pipe_velocity({U, 0});
+      const FlowSolveStats st = ip.solve();
+      const double N = -ip.pipe_force().reaction[0] / (Bi * eta * U);
+      std::printf("interior point from rest, %6lld unknowns, Bi = %-6g: %2d iterations, %s, "
+                  "F/(tau_y D) = %.4f, %.2f s\n",
+                  (long long)ip.num_dofs(), Bi, st.newton_iterations,
+                  st.converged ? "converged" : st.message.c_str(), N, st.seconds);
+      CHECK(st.converged);
+      worst = std::max(worst, st.newton_iterations);
+    }
   }
   std::printf("interior point: at most %d iterations (tolerance 60)\n", worst);
   CHECK(worst <= 60);

@@ -51,10 +51,11 @@ public:
       : _comm(comm), _options(options), _scene(io::Scene::from_file(options.scene_file)),
         _s(io::read_drag(_scene))
   {
-    if (_s.flow.method == FlowMethod::augmented_lagrangian and options.verify)
+    if (liquepipe::exact_yield(_s.flow.method) and options.verify)
       _scene.fail("solver.method",
-                  "\"augmented_lagrangian\" has no --verify yet (no error indicator of its "
-                  "own); run without --verify, or choose \"regularized_newton\"");
+                  "the exact-yield methods (\"augmented_lagrangian\", \"interior_point\") "
+                  "have no --verify yet (no error indicator of their own); run without "
+                  "--verify, or choose \"regularized_newton\"");
     _dir = options.out_dir ? *options.out_dir : fs::path("results") / _s.name;
   }
 
@@ -81,7 +82,14 @@ private:
 
   bool sequenced() const { return _s.sequence.active() or _options.verify; }
   bool adapted() const { return _s.sequence.adapt_cycles > 0; }
-  bool exact_yield() const { return _s.flow.method == FlowMethod::augmented_lagrangian; }
+  bool exact_yield() const { return liquepipe::exact_yield(_s.flow.method); }
+  /// The final solve's iterations: ALG2, interior-point or Newton.
+  const char* method_name() const
+  {
+    return _s.flow.method == FlowMethod::augmented_lagrangian ? "ALG2"
+           : _s.flow.method == FlowMethod::interior_point     ? "interior-point"
+                                                              : "Newton";
+  }
   double diameter() const { return _s.domain.pipe_diameter(); }
   /// -(F - F_hydrostatic) . e: the drag along the motion [N/m].
   double drag_of(const std::array<double, 2>& F) const
@@ -204,15 +212,16 @@ Solved DragCommand::solve(std::size_t k)
     s.stats.seconds += s.sequence.levels[l].stats.seconds;
   if (!exact_yield())
     return s;
-  // The sequence's time counts; its iterations are Newton's, the final ones ALG2's.
+  // The sequence's time counts; its iterations are Newton's, the final ones the exact method's.
   s.exact = make_flow_solver(s.sequence.domain, _s.flow);
   setup(*s.exact);
   const double sequence_seconds = s.stats.seconds;
   s.stats = s.exact->solve();
   logger()->info("  case {}, exact yield on the final mesh: {} unknowns, F_drag = {:.6g} N/m, "
-                 "{} ALG2 iterations{}, {:.2f} s (mesh sequence {:.2f} s)",
+                 "{} {} iterations{}, {:.2f} s (mesh sequence {:.2f} s)",
                  k + 1, s.exact->num_dofs(), drag_of(s.exact->pipe_force().reaction),
-                 s.stats.newton_iterations, s.stats.converged ? "" : " (not converged)",
+                 s.stats.newton_iterations, method_name(),
+                 s.stats.converged ? "" : " (not converged)",
                  s.stats.seconds, sequence_seconds);
   s.final_iterations = s.stats.newton_iterations;
   s.stats.seconds += sequence_seconds;
@@ -264,7 +273,7 @@ void DragCommand::write(std::size_t k, Solved& s)
                  "mesh) in {} stage(s), {:.2f} s",
                  k + 1, _s.cases.size(), c.speed, Bi, f.reaction[0], f.reaction[1], F_drag,
                  c.yield_stress > 0 ? F_drag / (c.yield_stress * D) : 0.0, s.flow->num_dofs(),
-                 s.stats.newton_iterations, exact_yield() ? "ALG2" : "Newton",
+                 s.stats.newton_iterations, method_name(),
                  s.final_iterations, s.stats.stages, s.stats.seconds);
   write_fields(k, *s.flow);
 }

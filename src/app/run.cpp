@@ -267,7 +267,9 @@ private:
   bool dragging() const { return _sim->pipe().motion().prescribed_motion(); }
   std::string iteration_kind() const
   {
-    return _spec.flow.method == FlowMethod::augmented_lagrangian ? "ALG2" : "Newton";
+    return _spec.flow.method == FlowMethod::augmented_lagrangian ? "ALG2"
+           : _spec.flow.method == FlowMethod::interior_point     ? "interior-point"
+                                                                 : "Newton";
   }
   void record(const StepRecord& rec);
   void write_fields(double t);
@@ -734,7 +736,7 @@ void RunCommand::write_summary()
   s.set("final_velocity", sim.pipe().velocity()[1]).set("max_speed", _c.max_speed);
   s.set("no_soil_equilibrium", sim.no_soil_equilibrium()[1]);
   s.set("arrest_time", sim.arrest_time()).set("arrest_speed", _spec.interaction.arrest_speed);
-  s.set("arrest_criterion", _spec.flow.method == FlowMethod::augmented_lagrangian
+  s.set("arrest_criterion", exact_yield(_spec.flow.method)
                                 ? "held rigidly: no yielded strain point in the cells touching "
                                   "the pipe, |v| within the solver tolerance"
                                 : "|v| < arrest_speed (regularised: the pipe creeps)");
@@ -811,7 +813,7 @@ int RunCommand::report()
   }
   else
   {
-    if (_sim->arrest_time() >= 0 and _spec.flow.method == FlowMethod::augmented_lagrangian)
+    if (_sim->arrest_time() >= 0 and exact_yield(_spec.flow.method))
       log->info("pipe held rigidly by unyielded soil from t = {:.3f} s (it stopped after t = "
                 "{:.3f} s; exact yield)",
                 _sim->arrest_time(), _sim->arrest_time_lower());

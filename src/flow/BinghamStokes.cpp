@@ -97,8 +97,9 @@ std::string FlowParameters::describe() const
   std::ostringstream s;
   s << "Bingham flow parameters (SI):\n"
     << "  method: "
-    << (method == FlowMethod::augmented_lagrangian
-            ? "augmented Lagrangian (ALG2, exact yield)"
+    << (method == FlowMethod::augmented_lagrangian ? "augmented Lagrangian (ALG2, exact yield)"
+        : method == FlowMethod::interior_point
+            ? "interior point (primal-dual cone program, exact yield)"
             : "regularised Newton")
     << "\n"
     << "  rho = " << density << " kg/m3, g = (" << gravity[0] << ", "
@@ -141,6 +142,10 @@ std::string FlowParameters::describe() const
       << " over " << a.window << " iterations, max " << a.max_iterations
       << ", acceleration " << (a.accelerate ? "fast ADMM with restart" : "off");
   }
+  if (method == FlowMethod::interior_point)
+    s << "\n  interior point: Mehrotra predictor-corrector, gap tolerance "
+      << interior_point.tolerance << " x the dissipation, max " << interior_point.max_iterations
+      << " iterations, step to the boundary " << interior_point.step_to_boundary;
   return s.str();
 }
 

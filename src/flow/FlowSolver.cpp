@@ -7,6 +7,7 @@
 
 #include "flow/AugmentedLagrangian.h"
 #include "flow/BinghamStokes.h"
+#include "flow/InteriorPoint.h"
 
 namespace liquepipe
 {
@@ -34,6 +35,8 @@ std::unique_ptr<FlowSolver> make_flow_solver(const meshing::Domain& domain,
 {
   if (parameters.method == FlowMethod::augmented_lagrangian)
     return std::make_unique<AugmentedLagrangian>(domain, parameters);
+  if (parameters.method == FlowMethod::interior_point)
+    return std::make_unique<InteriorPoint>(domain, parameters);
   return std::make_unique<BinghamStokes>(domain, parameters);
 }
 

@@ -24,8 +24,30 @@ namespace liquepipe
 /// Nonlinear methods for the Bingham flow.
 enum class FlowMethod
 {
-  regularized_newton,  ///< BinghamStokes: regularised viscosity, Newton
-  augmented_lagrangian ///< AugmentedLagrangian: exact yield (ALG2)
+  regularized_newton,   ///< BinghamStokes: regularised viscosity, Newton
+  augmented_lagrangian, ///< AugmentedLagrangian: exact yield (ALG2)
+  interior_point        ///< InteriorPoint: exact yield (primal-dual cone program)
+};
+
+/// True for the methods without regularisation (true plugs and arrest).
+inline bool exact_yield(FlowMethod m)
+{
+  return m == FlowMethod::augmented_lagrangian or m == FlowMethod::interior_point;
+}
+
+/// @brief Parameters of the interior-point method (dimensionless).
+struct InteriorPointParameters
+{
+  int max_iterations = 100;
+  /// Converged when the complementarity gap sum_q w_q (t_q s_q - d_q.y_q)
+  /// is below `tolerance` x the dissipation and the momentum residual has
+  /// fallen below `tolerance` of its start (it falls by (1 - alpha) per
+  /// iteration). The gap bounds the error of the dissipation (and so of
+  /// F U); below ~1e-8 the round-off of the ill-conditioned tangent
+  /// (W ~ s/t in the plugs) stalls it (measured).
+  double tolerance = 1e-6;
+  /// Fraction of the way to the cones' boundaries that a step may go.
+  double step_to_boundary = 0.99;
 };
 
 /// @brief Parameters of the augmented-Lagrangian (ALG2) method, SI units.
@@ -145,6 +167,7 @@ struct FlowParameters
 
   /// Augmented Lagrangian (method = augmented_lagrangian): exact yield.
   AugmentedLagrangianParameters augmented;
+  InteriorPointParameters interior_point;
 
   /// @brief Throws std::invalid_argument naming the field.
   void validate() const;

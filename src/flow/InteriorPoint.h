@@ -16,19 +16,6 @@ namespace liquepipe
 {
 class NewtonSystem;
 
-/// @brief Parameters of the interior-point method (dimensionless).
-struct InteriorPointParameters
-{
-  int max_iterations = 80;
-  /// Converged when the complementarity gap sum_q w_q (t_q s_q - d_q.y_q)
-  /// is below `tolerance` x the dissipation and the momentum residual has
-  /// fallen below `tolerance` of its start (it falls by (1 - alpha) per
-  /// iteration).
-  double tolerance = 1e-8;
-  /// Fraction of the way to the cones' boundaries that a step may go.
-  double step_to_boundary = 0.99;
-};
-
 /// @brief Bingham flow by a primal–dual interior-point method on the cone
 /// program of the Bingham dissipation (Bleyer 2018, without Mosek).
 ///
@@ -42,13 +29,12 @@ struct InteriorPointParameters
 /// d_q = 0 exactly where |y_q| < s_q: true plugs.
 ///
 /// Prescribed pipe velocities only (solve()): a free pipe (solve_coupled)
-/// and restarts are not implemented yet (they throw).
+/// is not implemented yet (it throws).
 class InteriorPoint : public FlowSolver
 {
 public:
   /// @pre domain.mesh has P2 (curved) geometry
-  InteriorPoint(const meshing::Domain& domain, const FlowParameters& parameters,
-                const InteriorPointParameters& method = {});
+  InteriorPoint(const meshing::Domain& domain, const FlowParameters& parameters);
   ~InteriorPoint() override;
 
   void set_uniform_rheology(double viscosity, double yield_stress) override;
@@ -64,9 +50,7 @@ public:
   void scale_velocity(double factor) override;
   void checkpoint() override;
   void restore_checkpoint() override;
-  /// @throws std::runtime_error (restarts not implemented for this method yet)
   void save_state(io::StateArchive& archive, const std::string& prefix) const override;
-  /// @throws std::runtime_error (restarts not implemented for this method yet)
   void load_state(const io::StateArchive& archive, const std::string& prefix) override;
   void drop_factorization() override {}
   PipeForce pipe_force() override;

@@ -104,11 +104,23 @@ FlowParameters read_flow_parameters(Scene& s)
   p.strain_rate_floor = s.number("regularization.strain_rate_floor",
                                  p.strain_rate_floor, Range::positive("1/s"));
 
-  p.method = s.choice("solver.method", "regularized_newton",
-                      {"regularized_newton", "augmented_lagrangian"})
-                     == "augmented_lagrangian"
-                 ? FlowMethod::augmented_lagrangian
-                 : FlowMethod::regularized_newton;
+  {
+    const std::string method = s.choice("solver.method", "regularized_newton",
+                                        {"regularized_newton", "augmented_lagrangian",
+                                         "interior_point"});
+    p.method = method == "augmented_lagrangian" ? FlowMethod::augmented_lagrangian
+               : method == "interior_point"     ? FlowMethod::interior_point
+                                                : FlowMethod::regularized_newton;
+  }
+  {
+    auto& ip = p.interior_point;
+    ip.max_iterations = int(s.integer("interior_point.max_iterations", ip.max_iterations,
+                                      Range::between(1, 100000)));
+    ip.tolerance = s.number("interior_point.tolerance", ip.tolerance,
+                            Range::between(1e-14, 0.1));
+    ip.step_to_boundary = s.number("interior_point.step_to_boundary", ip.step_to_boundary,
+                                   Range::between(0.5, 0.9999));
+  }
   {
     auto& a = p.augmented;
     a.augmentation = s.number("augmented_lagrangian.augmentation", a.augmentation,
