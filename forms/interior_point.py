@@ -23,7 +23,7 @@
 #     int (2 eta d(du) + W d(du)) . d(v) - dp div v - q div du dx.
 # y, W and r are passed as DG1 fields that take their point values at the
 # three points (a linear function is fixed by three points).
-from ufl import (Coefficient, Constant, FiniteElement, FunctionSpace, JacobianDeterminant,
+from ufl import (Coefficient, Constant, FiniteElement, FunctionSpace, JacobianDeterminant, action,
                  Measure, Mesh, MixedElement, SpatialCoordinate, TestFunction,
                  TrialFunction, VectorElement, as_matrix, as_vector, div, dot, grad,
                  inner, split, sqrt, sym, triangle)
@@ -79,6 +79,11 @@ Wq = as_matrix([[tangent[0], tangent[1], tangent[2]],
 J = (inner(2.0 * viscosity * d(du) + dot(Wq, d(du)), d(v)) * dxs
      + (- dp * div(v) - q * div(du)) * dxq)
 
+# J applied to a field `mode` of W (a rigid translation of the pipe): the
+# column J g_i for the pipe velocity of a free pipe (the bordered solve).
+mode = Coefficient(W)
+J_mode = action(J, mode)
+
 # The dissipation rate int 2 eta |d|^2 + y.d [W/m] (= int eta gamma_dot^2 +
 # tau_y gamma_dot at the solution, where y.d = s |d|): the work rate F U of
 # a dragged pipe.
@@ -92,7 +97,7 @@ cone_data_at_points = as_vector([ROOT2 * yield_stress, viscosity,
 x = SpatialCoordinate(mesh)
 position_at_points = as_vector([x[0], x[1]])
 
-forms = [F, J, dissipation]
+forms = [F, J, J_mode, dissipation]
 expressions = [(strain_at_points, strain_points),
                (cone_data_at_points, strain_points),
                (position_at_points, strain_points)]

@@ -214,6 +214,9 @@ InteriorPoint::InteriorPoint(const meshing::Domain& domain, const FlowParameters
   };
   _F = make_form(form_interior_point_F, {W});
   _J = make_form(form_interior_point_J, {W, W});
+  _mode = std::make_shared<Function<T>>(W);
+  coefficients["mode"] = _mode;
+  _J_mode = make_form(form_interior_point_J_mode, {W});
   _dissipation = make_form(form_interior_point_dissipation, {});
   auto expr = [&](const ufcx_expression* e)
   {
@@ -283,7 +286,9 @@ void InteriorPoint::set_pipe_velocity(std::array<double, 2> U)
   _problem->set_pipe_velocity(U);
 }
 
-FlowSolveStats InteriorPoint::solve()
+FlowSolveStats InteriorPoint::solve() { return iterate(nullptr); }
+
+FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
 {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
@@ -305,7 +310,13 @@ FlowSolveStats InteriorPoint::solve()
     s[k] = cone[3 * k], wq[k] = cone[3 * k + 2];
   const double D = _problem->pipe_diameter;
   const double speed = std::hypot(_U[0], _U[1]);
-  const double gamma_ref = speed > 0 ? speed / D : _p.augmented.reference_shear_rate;
+  const double gamma_ref
+      = speed > 0 and !law ? speed / D : _p.augmented.reference_shear_rate;
+  const double dissipation_floor
+      = std::max((std::sqrt(2.0) * _problem->max_of(*_problem->yield_stress)
+                  + _problem->max_of(*_problem->viscosity) * gamma_ref)
+                     * gamma_ref * D * D,
+                 1e-300);
 
   std::vector<double> d = at_points(*_strain_expr);
   // A start strictly inside both cones: t = |d| + gamma_ref, y = 0 (cold),
@@ -456,12 +467,63 @@ FlowSolveStats InteriorPoint::solve()
     MPI_Allreduce(MPI_IN_PLACE, &alpha, 1, MPI_DOUBLE, MPI_MIN, _problem->comm);
     return std::min(1.0, _m.step_to_boundary * alpha);
   };
+  const int n_owned = _system->num_owned();
+  // A free pipe: the velocity increment dU of the free components from the
+  // linearised pipe law, stiffness (U + dU) - (R0 + K dU) = load, with R0 the
+  // reaction after the step at fixed U and K the reaction of the unit
+  // responses z_j (J z_j = 0 inside, z_j = e_j on the pipe); the increment
+  // then becomes dx - sum dU_j z_j (x_new = x - dx).
+  std::array<double, 2> dU_step = {0, 0};
+  auto bordered = [&](const std::array<double, 2>& R_fixed, bool new_tangent)
+  {
+    dU_step = {0, 0};
+    if (!law)
+      return;
+    if (new_tangent)
+      unit_responses();
+    std::span<T> dxv = _dw->x()->mutable_array();
+    std::array<double, 2> cdx = {0, 0};
+    for (std::int32_t j = 0; j < n_owned; ++j)
+      cdx[0] += _column[0][j] * dxv[j], cdx[1] += _column[1][j] * dxv[j];
+    const auto dR = _problem->full_pipe(cdx);
+    const std::array<double, 2> R0 = {R_fixed[0] + dR[0], R_fixed[1] + dR[1]};
+    std::vector<int> comps;
+    for (int i = 0; i < 2; ++i)
+      if (law->free[i])
+        comps.push_back(i);
+    const int nc = int(comps.size());
+    Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    for (int ii = 0; ii < nc; ++ii)
+    {
+      const int i = comps[ii];
+      rhs[ii] = law->load[i] + R0[i] - law->stiffness[i] * _U[i];
+      for (int jj = 0; jj < nc; ++jj)
+      {
+        const int j = comps[jj];
+        M(ii, jj) = (i == j ? law->stiffness[i] : 0.0) - _K[i][j];
+      }
+    }
+    const auto lu = M.topLeftCorner(nc, nc).fullPivLu();
+    if (!lu.isInvertible())
+      throw std::runtime_error("interior point: the pipe law is singular (the pipe's "
+                               "stiffness equals the fluid's response)");
+    const Eigen::VectorXd dU = lu.solve(rhs.head(nc));
+    for (int ii = 0; ii < nc; ++ii)
+      dU_step[comps[ii]] = dU[ii];
+    for (int j = 0; j < 2; ++j)
+      if (dU_step[j] != 0)
+        for (std::int32_t q = 0; q < n_owned; ++q)
+          dxv[q] -= dU_step[j] * _unit[j][q];
+  };
   auto solve_with = [&](bool new_tangent)
   {
     for (std::size_t k = 0; k < 3 * m; ++k)
       y_rhs[k] = _y[k] + rho[k];
     to_dg1(y_rhs, 3, *_yield_part);
     _system->assemble_residual();
+    const std::array<double, 2> R_fixed
+        = law ? _problem->reaction(_system->residual()) : std::array<double, 2>{0, 0};
     _system->apply_boundary_conditions(std::span<const T>(x.data(), x.size()));
     if (new_tangent)
     {
@@ -469,11 +531,13 @@ FlowSolveStats InteriorPoint::solve()
       _system->assemble_jacobian();
       ++stats.factorizations;
     }
-    return _system->solve();
+    const KSPConvergedReason reason = _system->solve();
+    if (reason >= 0)
+      bordered(R_fixed, new_tangent);
+    return reason;
   };
 
   double infeasibility = 1; // the momentum residual / its start
-  const int n_owned = _system->num_owned();
   for (int it = 1; it <= _m.max_iterations; ++it)
   {
     tangent();
@@ -532,6 +596,8 @@ FlowSolveStats InteriorPoint::solve()
     for (std::int32_t j = 0; j < n_owned; ++j)
       x[j] -= alpha * dx[j];
     _w->x()->scatter_fwd();
+    if (law)
+      set_pipe_velocity({_U[0] + alpha * dU_step[0], _U[1] + alpha * dU_step[1]});
     for (std::size_t k = 0; k < m; ++k)
       _t[k] += alpha * dt[k];
     for (std::size_t k = 0; k < 3 * m; ++k)
@@ -544,7 +610,9 @@ FlowSolveStats InteriorPoint::solve()
     std::vector<double> work(m);
     for (std::size_t k = 0; k < m; ++k)
       work[k] = wq[k] * (2 * cone[3 * k + 1] * dot3(&d[3 * k], &d[3 * k]) + s[k] * _t[k]);
-    const double scale = std::max(owned_sum(work), 1e-300);
+    // (floored: a pipe held rigidly dissipates nothing; the floor is the
+    // yield dissipation of a pipe-sized region sheared at gamma_ref)
+    const double scale = std::max(owned_sum(work), dissipation_floor);
     stats.newton_iterations = it;
     stats.mismatch = gap / scale;
     if (trace)
@@ -573,11 +641,57 @@ FlowSolveStats InteriorPoint::solve()
   return stats;
 }
 
-FlowSolveStats InteriorPoint::solve_coupled(const PipeVelocityLaw&)
+void InteriorPoint::unit_responses()
 {
-  throw std::runtime_error("interior point: a free pipe (coupled solve) is not implemented "
-                           "yet; use solver.method = \"augmented_lagrangian\" for exact yield "
-                           "with a moving pipe");
+  // Columns c_i = J g_i (g_i the rigid translation on the pipe; J is
+  // symmetric, so c_i . v = <J v, g_i>), and z_i = g_i - A^-1 c_i (c_i off
+  // the Dirichlet rows; A the factorised operator): J z_i = 0 inside.
+  auto W = _problem->W;
+  const std::int32_t n_owned = _system->num_owned();
+  Function<T> b(W), y(W);
+  for (int i = 0; i < 2; ++i)
+  {
+    _column[i].assign(n_owned, 0.0);
+    _unit[i].assign(n_owned, 0.0);
+    if (_problem->half and i == 0)
+      continue;
+    std::span<T> g = _mode->x()->mutable_array();
+    std::fill(g.begin(), g.end(), 0.0);
+    _problem->rigid_mode(i, g);
+    Function<T> c(W);
+    dolfinx::fem::assemble_vector(c.x()->mutable_array(), *_J_mode);
+    c.x()->scatter_rev(std::plus<T>());
+    std::span<const T> cv = c.x()->array();
+    std::span<T> bb = b.x()->mutable_array();
+    std::fill(bb.begin(), bb.end(), 0.0);
+    for (std::int32_t k = 0; k < n_owned; ++k)
+    {
+      _column[i][k] = cv[k];
+      bb[k] = _problem->is_bc[k] ? 0.0 : cv[k];
+    }
+    if (_system->solve_again(b, y) < 0)
+      throw std::runtime_error("interior point: the unit response of the pipe failed");
+    std::span<const T> yy = y.x()->array();
+    for (std::int32_t k = 0; k < n_owned; ++k)
+      _unit[i][k] = g[k] - yy[k];
+  }
+  for (int j = 0; j < 2; ++j)
+  {
+    std::array<double, 2> local = {0, 0};
+    for (int i = 0; i < 2; ++i)
+      for (std::int32_t k = 0; k < n_owned; ++k)
+        local[i] -= _column[i][k] * _unit[j][k];
+    const auto K = _problem->full_pipe(local);
+    _K[0][j] = K[0];
+    _K[1][j] = K[1];
+  }
+}
+
+FlowSolveStats InteriorPoint::solve_coupled(const PipeVelocityLaw& law)
+{
+  check_velocity_law(law, _problem->half);
+  // A prescribed motion (no free component): the pipe velocity is set.
+  return iterate(law.free[0] or law.free[1] ? &law : nullptr);
 }
 
 void InteriorPoint::scale_velocity(double factor)
@@ -707,6 +821,31 @@ double InteriorPoint::yielded_extent(std::array<double, 2> centre, double rigid)
       r = std::max(r, std::hypot(xy[2 * k] - centre[0], xy[2 * k + 1] - centre[1]));
   MPI_Allreduce(MPI_IN_PLACE, &r, 1, MPI_DOUBLE, MPI_MAX, _problem->comm);
   return r;
+}
+
+bool InteriorPoint::pipe_rigidly_held() const
+{
+  // As ALG2's: |U| within the tolerance of a creeping pipe, and every cone
+  // point of the cells touching the pipe rigid (|d| below 1e-3 gamma_ref:
+  // the plug's strain rate is of the order of the central path's mu/s).
+  const auto& a = _p.augmented;
+  const double gamma_ref = a.reference_shear_rate;
+  if (std::hypot(_U[0], _U[1]) > a.tolerance * gamma_ref * _problem->pipe_diameter)
+    return false;
+  auto mesh = _problem->mesh;
+  const int tdim = mesh->topology().dim();
+  auto facets = _problem->facet_tags->find(meshing::BoundaryTag::pipe);
+  mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
+  auto f_to_c = mesh->topology().connectivity(tdim - 1, tdim);
+  const std::vector<double> d = at_points(*_strain_expr);
+  int yielded = 0;
+  for (auto f : facets)
+    for (auto c : f_to_c->links(f))
+      for (int q = 0; q < 3; ++q)
+        if (std::sqrt(dot3(&d[9 * c + 3 * q], &d[9 * c + 3 * q])) > 1e-3 * gamma_ref)
+          yielded = 1;
+  MPI_Allreduce(MPI_IN_PLACE, &yielded, 1, MPI_INT, MPI_MAX, _problem->comm);
+  return yielded == 0;
 }
 
 std::shared_ptr<const Function<T>> InteriorPoint::velocity_field() const

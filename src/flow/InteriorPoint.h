@@ -28,8 +28,9 @@ class NewtonSystem;
 /// factorisation and two back-substitutions. Where the method converges,
 /// d_q = 0 exactly where |y_q| < s_q: true plugs.
 ///
-/// Prescribed pipe velocities only (solve()): a free pipe (solve_coupled)
-/// is not implemented yet (it throws).
+/// A free pipe (solve_coupled) is bordered as in ALG2: the pipe law is
+/// solved with the unit responses of the factorised operator (two extra
+/// back-substitutions per iteration).
 class InteriorPoint : public FlowSolver
 {
 public:
@@ -44,7 +45,6 @@ public:
   /// No regularisation: ignored.
   void set_regularization_parameter(double) override {}
   FlowSolveStats solve() override;
-  /// @throws std::runtime_error (not implemented for this method yet)
   FlowSolveStats solve_coupled(const PipeVelocityLaw& law) override;
   std::array<double, 2> pipe_velocity() const override { return _U; }
   void scale_velocity(double factor) override;
@@ -58,6 +58,9 @@ public:
   void reset() override;
   void set_rest_state(double surface_elevation) override;
   bool has_solution() const override { return _has_solution; }
+  /// |U| <= tolerance x reference_shear_rate x D (ALG2's parameters) and the
+  /// cells touching the pipe rigid: held by an unyielded shell.
+  bool pipe_rigidly_held() const override;
   void initial_guess_from(const FlowSolver& other) override;
   std::shared_ptr<const dolfinx::fem::Function<double>> velocity_field() const override;
   std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>
@@ -73,6 +76,10 @@ public:
   double yielded_extent(std::array<double, 2> centre, double rigid = 1e-6) const;
 
 private:
+  /// The interior-point iteration; `law` (a free pipe) or nullptr.
+  FlowSolveStats iterate(const PipeVelocityLaw* law);
+  /// Columns J g_i, unit responses z_i and their reactions K (free pipe).
+  void unit_responses();
   /// Values of an expression at the cone points, [cell][point][component].
   std::vector<double> at_points(const dolfinx::fem::Expression<double>& e) const;
   /// The DG1 field (`k` components) with the values `a` at the cone points.
@@ -85,7 +92,12 @@ private:
   std::unique_ptr<FlowProblem> _problem;
   std::shared_ptr<dolfinx::fem::FunctionSpace> _T3, _T9;
   std::shared_ptr<dolfinx::fem::Function<double>> _w, _dw, _yield_part, _tangent;
-  std::shared_ptr<dolfinx::fem::Form<double>> _F, _J, _dissipation;
+  std::shared_ptr<dolfinx::fem::Form<double>> _F, _J, _J_mode, _dissipation;
+  std::shared_ptr<dolfinx::fem::Function<double>> _mode;
+  // Free pipe: per component J g_i, the unit response z_i, and K_ij the
+  // reaction i of z_j.
+  std::array<std::vector<double>, 2> _column, _unit;
+  std::array<std::array<double, 2>, 2> _K{};
   std::shared_ptr<dolfinx::fem::Expression<double>> _strain_expr, _increment_strain_expr,
       _cone_expr, _position_expr;
   std::unique_ptr<NewtonSystem> _system;

@@ -431,11 +431,6 @@ RunSpec read_run(Scene& s)
 
   read_rheology(s, r);
   read_motion(s, r);
-  if (r.flow.method == FlowMethod::interior_point
-      and (!r.interaction.pipe_motion.prescribed(0) or !r.interaction.pipe_motion.prescribed(1)))
-    s.fail("solver.method", "= \"interior_point\" takes prescribed pipe motion only (a "
-                            "dragged pipe) for now: a free pipe (Eq. 9) needs "
-                            "\"augmented_lagrangian\" (exact yield) or \"regularized_newton\"");
   read_pipe(s, r);
   read_consolidation_part(s, r);
   read_initial(s, r);
