@@ -167,6 +167,10 @@ add_test(NAME interior.plastic_limit COMMAND test_interior_point "[plastic]")
 add_test(NAME interior.iterations COMMAND test_interior_point "[iterations]")
 add_test(NAME interior.iterations_full COMMAND test_interior_point "[iterations]")
 set_tests_properties(interior.iterations_full PROPERTIES ENVIRONMENT "LIQUEPIPE_FULL=1")
+add_test(NAME interior.runs
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_interior_point_runs.py
+          --liquepipe $<TARGET_FILE:liquepipe> --demos ${PROJECT_SOURCE_DIR}/demos
+          --work ${CMAKE_CURRENT_BINARY_DIR}/interior_runs)
 add_test(NAME interior.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
@@ -553,6 +557,7 @@ tier(flotation.verify 15 physics)
 tier(exact.plastic_limit 12 physics)
 tier(interior.plastic_limit 15 physics)
 tier(interior.iterations 25 physics)
+tier(interior.runs 25 physics)
 tier(exact.yield 12 physics)
 tier(exact.pipe3 12 physics)
 tier(flotation.newtonian 3 physics)
