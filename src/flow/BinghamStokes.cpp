@@ -145,7 +145,8 @@ std::string FlowParameters::describe() const
   if (method == FlowMethod::interior_point)
     s << "\n  interior point: Mehrotra predictor-corrector, gap tolerance "
       << interior_point.tolerance << " x the dissipation, max " << interior_point.max_iterations
-      << " iterations, step to the boundary " << interior_point.step_to_boundary;
+      << " iterations, step to the boundary " << interior_point.step_to_boundary
+      << ", warm starts " << (interior_point.warm_start ? "on" : "off");
   return s.str();
 }
 

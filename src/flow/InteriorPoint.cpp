@@ -321,12 +321,15 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   std::vector<double> d = at_points(*_strain_expr);
   // A start strictly inside both cones: t = |d| + gamma_ref, y = 0 (cold),
   // or the previous solution pushed inside (warm).
+  const bool warm = _has_solution and _m.warm_start;
   for (std::size_t k = 0; k < m; ++k)
   {
     const double nd = std::sqrt(dot3(&d[3 * k], &d[3 * k]));
-    if (!_has_solution or !(_t[k] > nd))
-      _t[k] = nd + gamma_ref;
-    if (!_has_solution)
+    // (t re-centred in both: keeping the previous t, barely above the new
+    // |d|, cost 27-46 % more iterations; t = |d| + 0.1 or 0.01 gamma_ref and
+    // |y| <= 0.5 or 0.9 s were worse too: measured on pipe 3 and Towhata.)
+    _t[k] = nd + gamma_ref;
+    if (!warm)
       std::fill_n(&_y[3 * k], 3, 0.0);
     const double ny = std::sqrt(dot3(&_y[3 * k], &_y[3 * k]));
     if (ny >= 0.99 * s[k])
@@ -701,8 +704,10 @@ void InteriorPoint::scale_velocity(double factor)
     x[i] *= factor;
   _w->x()->scatter_fwd();
   set_pipe_velocity({_U[0] * factor, _U[1] * factor});
-  // The cones restart from the scaled flow.
-  _has_solution = false;
+  // The strain rate and its cone variable scale with the flow; the yield
+  // part of the stress stays (solve() pushes the state inside the cones).
+  for (auto& t : _t)
+    t *= std::abs(factor);
 }
 
 void InteriorPoint::checkpoint()
