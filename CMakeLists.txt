@@ -144,7 +144,8 @@ liquepipe_module(consolidation
   FORMS consolidation plane_consolidation)
 liquepipe_module(flow
   SOURCES src/flow/FlowProblem.cpp src/flow/FlowSolver.cpp src/flow/BinghamStokes.cpp
-          src/flow/AugmentedLagrangian.cpp src/flow/InteriorPoint.cpp src/flow/MeshAdaptation.cpp
+          src/flow/AugmentedLagrangian.cpp src/flow/InteriorPoint.cpp src/flow/StrainPoints.cpp
+          src/flow/MeshAdaptation.cpp
           src/flow/Verification.cpp
   DEPENDS common format meshing ale
   FORMS bingham_stokes augmented_lagrangian interior_point

@@ -1,4 +1,5 @@
 #include "flow/AugmentedLagrangian.h"
+#include "flow/StrainPoints.h"
 
 #include "common/Log.h"
 
@@ -68,29 +69,9 @@ AugmentedLagrangian::AugmentedLagrangian(const meshing::Domain& domain,
   _dw = std::make_shared<Function<T>>(W);
   _strain_hat = std::make_shared<Function<T>>(_T3);
   _multiplier_hat = std::make_shared<Function<T>>(_T3);
-  {
-    auto map = mesh->topology().index_map(2);
-    _num_cells = map->size_local() + map->num_ghosts();
-  }
-  _cells.resize(_num_cells);
-  std::iota(_cells.begin(), _cells.end(), 0);
-  _d.assign(9 * _num_cells, 0.0);
+  _points = std::make_unique<StrainPoints>(*mesh);
+  _d.assign(9 * std::size_t(_points->num_cells()), 0.0);
   _lam.assign(_d.size(), 0.0);
-  // Vertex values of the linear function through the values at the three
-  // strain points X_q: f(v_j) = sum_q l_q(v_j) f_q, l_q the Lagrange basis
-  // on the points (solved from the 3x3 Vandermonde matrix [1 X0 X1]).
-  {
-    const double X[3][2] = {{1.0 / 6, 1.0 / 6}, {1.0 / 6, 2.0 / 3}, {2.0 / 3, 1.0 / 6}};
-    const double Vx[3][2] = {{0, 0}, {1, 0}, {0, 1}}; // DG1 nodes: the vertices
-    Eigen::Matrix3d A;
-    for (int q = 0; q < 3; ++q)
-      A.row(q) << 1.0, X[q][0], X[q][1];
-    const Eigen::Matrix3d inv = A.inverse(); // the points are fixed: A is well conditioned
-    // f = c0 + c1 X0 + c2 X1 with c = inv f_q; f(v_j) = [1 v0 v1] inv f_q.
-    for (int j = 0; j < 3; ++j)
-      for (int q = 0; q < 3; ++q)
-        _to_vertex[j][q] = inv(0, q) + Vx[j][0] * inv(1, q) + Vx[j][1] * inv(2, q);
-  }
 
   auto c = [](double v) { return std::make_shared<Constant<T>>(v); };
   _r_constant = c(1.0);
@@ -144,34 +125,6 @@ void AugmentedLagrangian::make_system()
 }
 
 AugmentedLagrangian::~AugmentedLagrangian() = default;
-
-std::vector<double>
-AugmentedLagrangian::at_points(const dolfinx::fem::Expression<double>& e) const
-{
-  const std::size_t cols = 3 * e.value_size();
-  xt::xtensor<double, 2> values({std::size_t(_num_cells), cols});
-  e.eval(std::span<const std::int32_t>(_cells), values);
-  // value_size 3 (tensors, rheology): [cell][point][component], as _d.
-  return std::vector<double>(values.begin(), values.end());
-}
-
-void AugmentedLagrangian::to_dg1(const std::vector<double>& a, Function<T>& f) const
-{
-  std::span<T> x = f.x()->mutable_array();
-  auto dofs = f.function_space()->dofmap();
-  for (std::int32_t c = 0; c < _num_cells; ++c)
-  {
-    auto nodes = dofs->cell_dofs(c);
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k)
-      {
-        double v = 0;
-        for (int q = 0; q < 3; ++q)
-          v += _to_vertex[j][q] * a[9 * c + 3 * q + k];
-        x[3 * nodes[j] + k] = v;
-      }
-  }
-}
 
 std::int64_t AugmentedLagrangian::num_dofs() const
 {
@@ -399,7 +352,7 @@ std::pair<double, double> AugmentedLagrangian::project(const std::vector<double>
 /// power of gravity; its gap (relative, floored) is zero at the solution only.
 double AugmentedLagrangian::work_gap(const std::array<double, 2>& R, double floor)
 {
-  to_dg1(_d, *_strain_hat);
+  _points->to_dg1(_d, 3, *_strain_hat);
   double local[2] = {dolfinx::fem::assemble_scalar(*_dissipation),
                      dolfinx::fem::assemble_scalar(*_gravity_power)};
   MPI_Allreduce(MPI_IN_PLACE, local, 2, MPI_DOUBLE, MPI_SUM, _problem->comm);
@@ -459,7 +412,7 @@ FlowSolveStats AugmentedLagrangian::iterate(const std::optional<PipeVelocityLaw>
   // The iteration trace (--verbose): the logger's debug level.
   const bool trace = logger()->should_log(spdlog::level::debug);
 
-  const std::vector<double> rheo = at_points(*_rheology_expr);
+  const std::vector<double> rheo = _points->at_points(*_rheology_expr);
   const std::size_t n = _d.size();
   std::vector<T> d_hat = _d, l_hat = _lam;
   std::vector<T> d_new(n), l_new(n);
@@ -482,8 +435,8 @@ FlowSolveStats AugmentedLagrangian::iterate(const std::optional<PipeVelocityLaw>
   {
     // (a) Stokes step with viscosity r at (d_hat, lam_hat).
     auto tk = clock::now();
-    to_dg1(d_hat, *_strain_hat);
-    to_dg1(l_hat, *_multiplier_hat);
+    _points->to_dg1(d_hat, 3, *_strain_hat);
+    _points->to_dg1(l_hat, 3, *_multiplier_hat);
     _system->assemble_residual();
     std::array<double, 2> R = _problem->reaction(_system->residual());
     _system->apply_boundary_conditions(std::span<const T>(x.data(), x.size()));
@@ -512,7 +465,7 @@ FlowSolveStats AugmentedLagrangian::iterate(const std::optional<PipeVelocityLaw>
 
     // (b) pointwise projection of the trial stress, (c) multiplier update.
     tk = clock::now();
-    const std::vector<double> E = at_points(*_strain_rate_expr);
+    const std::vector<double> E = _points->at_points(*_strain_rate_expr);
     t_points += since(tk);
     auto [mismatch, combined] = project(E, rheo, l_hat, d_hat, d_new, l_new);
     MPI_Allreduce(MPI_IN_PLACE, &mismatch, 1, MPI_DOUBLE, MPI_MAX, _problem->comm);
@@ -567,8 +520,8 @@ FlowSolveStats AugmentedLagrangian::iterate(const std::optional<PipeVelocityLaw>
                     + std::to_string(stats.mismatch) + " x gamma_ref after "
                     + std::to_string(a.max_iterations) + " iterations";
   // The forms read the (d, lam) of the last Stokes step (pipe_force()).
-  to_dg1(_d_step, *_strain_hat);
-  to_dg1(_lam_step, *_multiplier_hat);
+  _points->to_dg1(_d_step, 3, *_strain_hat);
+  _points->to_dg1(_lam_step, 3, *_multiplier_hat);
   _has_solution = _has_solution or stats.converged;
   stats.stages = 1;
   stats.factorizations = _factorizations;
@@ -645,7 +598,7 @@ void AugmentedLagrangian::load_state(const io::StateArchive& a, const std::strin
   MPI_Comm comm = _problem->mesh->comm();
   _problem->load_function(a, prefix + "w", *_w);
   std::vector<std::int64_t> cell_keys;
-  for (auto c : _cells)
+  for (auto c : _points->cells())
     cell_keys.push_back(_problem->cell_keys()[c]);
   // Every rank agrees on presence (the run wrote it on every rank alike).
   auto per_cell = [&](const std::string& name, std::vector<double>& v)
@@ -659,7 +612,7 @@ void AugmentedLagrangian::load_state(const io::StateArchive& a, const std::strin
   per_cell("lambda", _lam);
   per_cell("d_step", _d_step);
   per_cell("lambda_step", _lam_step);
-  if (_d.size() != 9 * _cells.size() or _lam.size() != _d.size())
+  if (_d.size() != 9 * _points->cells().size() or _lam.size() != _d.size())
     throw std::runtime_error("checkpoint: the exact-yield state does not fit this mesh");
   const auto& U = a.array(prefix + "U", 2);
   set_pipe_velocity({U[0], U[1]});
@@ -681,8 +634,8 @@ PipeForce AugmentedLagrangian::pipe_force()
   // force consistent with the velocity and pressure of the state (with the
   // updated pair it would count the last mismatch twice: measured +0.03 %).
   const bool stepped = _d_step.size() == _d.size();
-  to_dg1(stepped ? _d_step : _d, *_strain_hat);
-  to_dg1(stepped ? _lam_step : _lam, *_multiplier_hat);
+  _points->to_dg1(stepped ? _d_step : _d, 3, *_strain_hat);
+  _points->to_dg1(stepped ? _lam_step : _lam, 3, *_multiplier_hat);
   _system->assemble_residual();
   PipeForce f;
   f.reaction = _problem->reaction(_system->residual());
@@ -694,7 +647,7 @@ PipeForce AugmentedLagrangian::pipe_force()
 
 double AugmentedLagrangian::dissipation()
 {
-  to_dg1(_d, *_strain_hat);
+  _points->to_dg1(_d, 3, *_strain_hat);
   double v = dolfinx::fem::assemble_scalar(*_dissipation);
   MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_SUM, _problem->comm);
   return (_problem->half ? 2.0 : 1.0) * v;
@@ -743,7 +696,7 @@ void AugmentedLagrangian::initial_guess_from(const FlowSolver& other_solver)
   // d and the multiplier: the old fields (linear per cell) at the new
   // strain points.
   {
-    const std::vector<double> xy = at_points(*_position_expr);
+    const std::vector<double> xy = _points->at_points(*_position_expr);
     std::vector<double> coords(3 * xy.size() / 2, 0.0);
     for (std::size_t k = 0; 2 * k < xy.size(); ++k)
     {
@@ -754,7 +707,7 @@ void AugmentedLagrangian::initial_guess_from(const FlowSolver& other_solver)
     Function<T> f(other._T3);
     for (auto [src, dst] : {std::pair{&other._d, &_d}, std::pair{&other._lam, &_lam}})
     {
-      other.to_dg1(*src, f);
+      other._points->to_dg1(*src, 3, f);
       const std::vector<double> values = evaluator.evaluate(f);
       std::copy(values.begin(), values.begin() + std::min(values.size(), dst->size()),
                 dst->begin());
@@ -766,7 +719,7 @@ void AugmentedLagrangian::initial_guess_from(const FlowSolver& other_solver)
 
 double AugmentedLagrangian::yielded_extent(std::array<double, 2> centre) const
 {
-  const std::vector<double> xy = at_points(*_position_expr);
+  const std::vector<double> xy = _points->at_points(*_position_expr);
   double r = 0;
   for (std::size_t k = 0; 3 * k < _d.size(); ++k)
     if (_d[3 * k] != 0 or _d[3 * k + 1] != 0 or _d[3 * k + 2] != 0)
@@ -777,18 +730,12 @@ double AugmentedLagrangian::yielded_extent(std::array<double, 2> centre) const
 
 bool AugmentedLagrangian::pipe_enclosed_by_plug() const
 {
-  // Cells with a vertex on the pipe: those whose velocity dofs include pipe dofs.
-  auto mesh = _problem->mesh;
-  const int tdim = mesh->topology().dim();
-  auto facets = _problem->facet_tags->find(meshing::BoundaryTag::pipe);
-  mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
-  auto f_to_c = mesh->topology().connectivity(tdim - 1, tdim);
+  // Cells with a facet on the pipe.
   int yielded = 0;
-  for (auto f : facets)
-    for (auto c : f_to_c->links(f))
-      for (int k = 0; k < 9; ++k)
-        if (_d[9 * c + k] != 0)
-          yielded = 1;
+  for (auto c : _points->cells_on(*_problem->facet_tags, meshing::BoundaryTag::pipe))
+    for (int k = 0; k < 9; ++k)
+      if (_d[9 * c + k] != 0)
+        yielded = 1;
   MPI_Allreduce(MPI_IN_PLACE, &yielded, 1, MPI_INT, MPI_MAX, _problem->comm);
   return yielded == 0;
 }
@@ -809,7 +756,7 @@ std::shared_ptr<const Function<T>> AugmentedLagrangian::velocity_field() const
 std::vector<std::shared_ptr<const Function<T>>> AugmentedLagrangian::output_fields()
 {
   auto out = _problem->velocity_pressure_output(*_w);
-  const std::vector<double> rheo = at_points(*_rheology_expr);
+  const std::vector<double> rheo = _points->at_points(*_rheology_expr);
   auto DG0 = _problem->DG0;
   auto shear = std::make_shared<Function<T>>(DG0);
   auto viscosity = std::make_shared<Function<T>>(DG0);

@@ -16,6 +16,7 @@
 namespace liquepipe
 {
 class NewtonSystem;
+class StrainPoints;
 
 /// @brief Bingham flow by ALG2 (Fortin & Glowinski; Saramito's Rheolef):
 /// per iteration one Stokes solve with viscosity r (the operator is constant
@@ -115,13 +116,7 @@ private:
   std::vector<double> _d, _lam;
   /// The (d, lam) the last Stokes step used (the state's force).
   std::vector<double> _d_step, _lam_step;
-  std::int32_t _num_cells = 0;
-  std::vector<std::int32_t> _cells;
-  std::array<std::array<double, 3>, 3> _to_vertex{}; // point values -> DG1 vertex values
-  /// An expression's values at the strain points of every cell.
-  std::vector<double> at_points(const dolfinx::fem::Expression<double>& e) const;
-  /// The DG1 field with the values `a` at the strain points.
-  void to_dg1(const std::vector<double>& a, dolfinx::fem::Function<double>& f) const;
+  std::unique_ptr<StrainPoints> _points; ///< where d and the multiplier live
   std::shared_ptr<dolfinx::fem::Constant<double>> _r_constant;
   std::shared_ptr<dolfinx::fem::Form<double>> _F, _J, _dissipation, _gravity_power;
   std::shared_ptr<dolfinx::fem::Expression<double>> _strain_rate_expr,

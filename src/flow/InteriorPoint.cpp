@@ -1,4 +1,5 @@
 #include "flow/InteriorPoint.h"
+#include "flow/StrainPoints.h"
 
 #include "common/Log.h"
 
@@ -175,28 +176,11 @@ InteriorPoint::InteriorPoint(const meshing::Domain& domain, const FlowParameters
   _dw = std::make_shared<Function<T>>(W);
   _yield_part = std::make_shared<Function<T>>(_T3);
   _tangent = std::make_shared<Function<T>>(_T9);
-  {
-    auto map = mesh->topology().index_map(2);
-    _num_owned_cells = map->size_local();
-    _num_cells = map->size_local() + map->num_ghosts();
-  }
-  _cells.resize(_num_cells);
-  std::iota(_cells.begin(), _cells.end(), 0);
+  _points = std::make_unique<StrainPoints>(*mesh);
+  _num_cells = _points->num_cells();
+  _num_owned_cells = _points->num_owned_cells();
   _t.assign(3 * _num_cells, 0.0);
   _y.assign(9 * _num_cells, 0.0);
-  // Vertex values of the linear function through the values at the three
-  // points (as AugmentedLagrangian).
-  {
-    const double X[3][2] = {{1.0 / 6, 1.0 / 6}, {1.0 / 6, 2.0 / 3}, {2.0 / 3, 1.0 / 6}};
-    const double Vx[3][2] = {{0, 0}, {1, 0}, {0, 1}};
-    Eigen::Matrix3d A;
-    for (int q = 0; q < 3; ++q)
-      A.row(q) << 1.0, X[q][0], X[q][1];
-    const Eigen::Matrix3d inv = A.inverse();
-    for (int j = 0; j < 3; ++j)
-      for (int q = 0; q < 3; ++q)
-        _to_vertex[j][q] = inv(0, q) + Vx[j][0] * inv(1, q) + Vx[j][1] * inv(2, q);
-  }
   const auto constants = body_force_constants(_p);
   std::map<std::string, std::shared_ptr<const Function<T>>> coefficients
       = {{"w", _w},
@@ -234,32 +218,6 @@ InteriorPoint::InteriorPoint(const meshing::Domain& domain, const FlowParameters
 }
 
 InteriorPoint::~InteriorPoint() = default;
-
-std::vector<double> InteriorPoint::at_points(const dolfinx::fem::Expression<double>& e) const
-{
-  const std::size_t cols = 3 * e.value_size();
-  xt::xtensor<double, 2> values({std::size_t(_num_cells), cols});
-  e.eval(std::span<const std::int32_t>(_cells), values);
-  return std::vector<double>(values.begin(), values.end());
-}
-
-void InteriorPoint::to_dg1(const std::vector<double>& a, int k, Function<T>& f) const
-{
-  std::span<T> x = f.x()->mutable_array();
-  auto dofs = f.function_space()->dofmap();
-  for (std::int32_t c = 0; c < _num_cells; ++c)
-  {
-    auto nodes = dofs->cell_dofs(c);
-    for (int j = 0; j < 3; ++j)
-      for (int i = 0; i < k; ++i)
-      {
-        double v = 0;
-        for (int q = 0; q < 3; ++q)
-          v += _to_vertex[j][q] * a[3 * k * c + k * q + i];
-        x[k * nodes[j] + i] = v;
-      }
-  }
-}
 
 double InteriorPoint::owned_sum(const std::vector<double>& per_point) const
 {
@@ -304,7 +262,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   _w->x()->scatter_fwd();
 
   // s_q = sqrt 2 tau_y, eta_q, w_q at the points.
-  const std::vector<double> cone = at_points(*_cone_expr);
+  const std::vector<double> cone = _points->at_points(*_cone_expr);
   std::vector<double> s(m), wq(m);
   for (std::size_t k = 0; k < m; ++k)
     s[k] = cone[3 * k], wq[k] = cone[3 * k + 2];
@@ -318,7 +276,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
                      * gamma_ref * D * D,
                  1e-300);
 
-  std::vector<double> d = at_points(*_strain_expr);
+  std::vector<double> d = _points->at_points(*_strain_expr);
   // A start strictly inside both cones: t = |d| + gamma_ref, y = 0 (cold),
   // or the previous solution pushed inside (warm).
   const bool warm = _has_solution and _m.warm_start;
@@ -424,7 +382,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
     // (its ghosts updated first: owned cells at a partition boundary read
     // them).
     _dw->x()->scatter_fwd();
-    ddo = at_points(*_increment_strain_expr);
+    ddo = _points->at_points(*_increment_strain_expr);
     for (auto& v : ddo)
       v = -v;
     for (std::size_t k = 0; k < m; ++k)
@@ -523,14 +481,14 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   {
     for (std::size_t k = 0; k < 3 * m; ++k)
       y_rhs[k] = _y[k] + rho[k];
-    to_dg1(y_rhs, 3, *_yield_part);
+    _points->to_dg1(y_rhs, 3, *_yield_part);
     _system->assemble_residual();
     const std::array<double, 2> R_fixed
         = law ? _problem->reaction(_system->residual()) : std::array<double, 2>{0, 0};
     _system->apply_boundary_conditions(std::span<const T>(x.data(), x.size()));
     if (new_tangent)
     {
-      to_dg1(Wt, 9, *_tangent);
+      _points->to_dg1(Wt, 9, *_tangent);
       _system->assemble_jacobian();
       ++stats.factorizations;
     }
@@ -605,7 +563,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
       _t[k] += alpha * dt[k];
     for (std::size_t k = 0; k < 3 * m; ++k)
       _y[k] += alpha * dy[k];
-    d = at_points(*_strain_expr);
+    d = _points->at_points(*_strain_expr);
     infeasibility *= (1 - alpha);
     const double gap = owned_sum(complementarity(_t, d, _y));
     mu = mean_complementarity(_t, d, _y);
@@ -637,7 +595,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
     stats.message = "interior point: gap " + std::to_string(stats.mismatch)
                     + " x the dissipation after " + std::to_string(_m.max_iterations)
                     + " iterations";
-  to_dg1(_y, 3, *_yield_part);
+  _points->to_dg1(_y, 3, *_yield_part);
   _has_solution = _has_solution or stats.converged;
   stats.stages = 1;
   stats.seconds = std::chrono::duration<double>(clock::now() - t0).count();
@@ -747,11 +705,11 @@ void InteriorPoint::load_state(const io::StateArchive& a, const std::string& pre
   MPI_Comm comm = _problem->mesh->comm();
   _problem->load_function(a, prefix + "w", *_w);
   std::vector<std::int64_t> cell_keys;
-  for (auto c : _cells)
+  for (auto c : _points->cells())
     cell_keys.push_back(_problem->cell_keys()[c]);
   _t = a.get_distributed(comm, prefix + "t", cell_keys, 3);
   _y = a.get_distributed(comm, prefix + "y", cell_keys, 9);
-  if (_t.size() != 3 * _cells.size() or _y.size() != 9 * _cells.size())
+  if (_t.size() != 3 * std::size_t(_num_cells) or _y.size() != 9 * std::size_t(_num_cells))
     throw std::runtime_error("checkpoint: the interior-point state does not fit this mesh");
   const auto& U = a.array(prefix + "U", 2);
   set_pipe_velocity({U[0], U[1]});
@@ -760,7 +718,7 @@ void InteriorPoint::load_state(const io::StateArchive& a, const std::string& pre
 
 PipeForce InteriorPoint::pipe_force()
 {
-  to_dg1(_y, 3, *_yield_part);
+  _points->to_dg1(_y, 3, *_yield_part);
   _system->assemble_residual();
   PipeForce f;
   f.reaction = _problem->reaction(_system->residual());
@@ -770,7 +728,7 @@ PipeForce InteriorPoint::pipe_force()
 
 double InteriorPoint::dissipation()
 {
-  to_dg1(_y, 3, *_yield_part);
+  _points->to_dg1(_y, 3, *_yield_part);
   double v = dolfinx::fem::assemble_scalar(*_dissipation);
   MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_SUM, _problem->comm);
   return (_problem->half ? 2.0 : 1.0) * v;
@@ -814,8 +772,8 @@ void InteriorPoint::initial_guess_from(const FlowSolver& other_solver)
 
 double InteriorPoint::yielded_extent(std::array<double, 2> centre, double rigid) const
 {
-  const std::vector<double> xy = at_points(*_position_expr);
-  const std::vector<double> d = at_points(*_strain_expr);
+  const std::vector<double> xy = _points->at_points(*_position_expr);
+  const std::vector<double> d = _points->at_points(*_strain_expr);
   double largest = 0;
   for (std::size_t k = 0; 3 * k < d.size(); ++k)
     largest = std::max(largest, std::sqrt(dot3(&d[3 * k], &d[3 * k])));
@@ -837,18 +795,12 @@ bool InteriorPoint::pipe_rigidly_held() const
   const double gamma_ref = a.reference_shear_rate;
   if (std::hypot(_U[0], _U[1]) > a.tolerance * gamma_ref * _problem->pipe_diameter)
     return false;
-  auto mesh = _problem->mesh;
-  const int tdim = mesh->topology().dim();
-  auto facets = _problem->facet_tags->find(meshing::BoundaryTag::pipe);
-  mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
-  auto f_to_c = mesh->topology().connectivity(tdim - 1, tdim);
-  const std::vector<double> d = at_points(*_strain_expr);
+  const std::vector<double> d = _points->at_points(*_strain_expr);
   int yielded = 0;
-  for (auto f : facets)
-    for (auto c : f_to_c->links(f))
-      for (int q = 0; q < 3; ++q)
-        if (std::sqrt(dot3(&d[9 * c + 3 * q], &d[9 * c + 3 * q])) > 1e-3 * gamma_ref)
-          yielded = 1;
+  for (auto c : _points->cells_on(*_problem->facet_tags, meshing::BoundaryTag::pipe))
+    for (int q = 0; q < 3; ++q)
+      if (std::sqrt(dot3(&d[9 * c + 3 * q], &d[9 * c + 3 * q])) > 1e-3 * gamma_ref)
+        yielded = 1;
   MPI_Allreduce(MPI_IN_PLACE, &yielded, 1, MPI_INT, MPI_MAX, _problem->comm);
   return yielded == 0;
 }

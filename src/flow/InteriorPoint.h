@@ -15,6 +15,7 @@
 namespace liquepipe
 {
 class NewtonSystem;
+class StrainPoints;
 
 /// @brief Bingham flow by a primal–dual interior-point method on the cone
 /// program of the Bingham dissipation (Bleyer 2018, without Mosek).
@@ -80,10 +81,6 @@ private:
   FlowSolveStats iterate(const PipeVelocityLaw* law);
   /// Columns J g_i, unit responses z_i and their reactions K (free pipe).
   void unit_responses();
-  /// Values of an expression at the cone points, [cell][point][component].
-  std::vector<double> at_points(const dolfinx::fem::Expression<double>& e) const;
-  /// The DG1 field (`k` components) with the values `a` at the cone points.
-  void to_dg1(const std::vector<double>& a, int k, dolfinx::fem::Function<double>& f) const;
   /// Weighted sums over this rank's owned cells' points, summed over ranks.
   double owned_sum(const std::vector<double>& per_point) const;
 
@@ -101,9 +98,8 @@ private:
   std::shared_ptr<dolfinx::fem::Expression<double>> _strain_expr, _increment_strain_expr,
       _cone_expr, _position_expr;
   std::unique_ptr<NewtonSystem> _system;
+  std::unique_ptr<StrainPoints> _points; ///< where t and y live
   std::int32_t _num_cells = 0, _num_owned_cells = 0;
-  std::vector<std::int32_t> _cells;
-  std::array<std::array<double, 3>, 3> _to_vertex{};
   /// Per cone point: t, y (3) — the interior-point state.
   std::vector<double> _t, _y;
   std::array<double, 2> _U = {0, 0};

@@ -1,0 +1,86 @@
+#include "flow/StrainPoints.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include <Eigen/Dense>
+
+#include <dolfinx/common/IndexMap.h>
+#include <dolfinx/fem/DofMap.h>
+#include <dolfinx/fem/utils.h>
+#include <dolfinx/fem/Expression.h>
+#include <dolfinx/fem/Function.h>
+#include <dolfinx/fem/FunctionSpace.h>
+#include <dolfinx/la/Vector.h>
+#include <dolfinx/mesh/Mesh.h>
+#include <dolfinx/mesh/MeshTags.h>
+#include <xtensor/xtensor.hpp>
+
+namespace liquepipe
+{
+
+StrainPoints::StrainPoints(const dolfinx::mesh::Mesh& mesh) : _mesh(mesh)
+{
+  auto map = mesh.topology().index_map(2);
+  _num_owned = map->size_local();
+  _cells.resize(map->size_local() + map->num_ghosts());
+  std::iota(_cells.begin(), _cells.end(), 0);
+  // Vertex values of the linear function through the values at the three
+  // points X_q: f(v_j) = sum_q l_q(v_j) f_q, l_q the Lagrange basis on the
+  // points (from the 3x3 Vandermonde matrix [1 X0 X1]; basix's default
+  // degree-2 rule, Xiao-Gimbutas, as the forms' quadrature_degree 2).
+  const double X[3][2] = {{1.0 / 6, 1.0 / 6}, {1.0 / 6, 2.0 / 3}, {2.0 / 3, 1.0 / 6}};
+  const double Vx[3][2] = {{0, 0}, {1, 0}, {0, 1}}; // DG1 nodes: the vertices
+  Eigen::Matrix3d A;
+  for (int q = 0; q < 3; ++q)
+    A.row(q) << 1.0, X[q][0], X[q][1];
+  const Eigen::Matrix3d inv = A.inverse(); // the points are fixed: A is well conditioned
+  for (int j = 0; j < 3; ++j)
+    for (int q = 0; q < 3; ++q)
+      _to_vertex[j][q] = inv(0, q) + Vx[j][0] * inv(1, q) + Vx[j][1] * inv(2, q);
+}
+
+std::vector<double> StrainPoints::at_points(const dolfinx::fem::Expression<double>& e) const
+{
+  const std::size_t cols = 3 * e.value_size();
+  xt::xtensor<double, 2> values({_cells.size(), cols});
+  e.eval(std::span<const std::int32_t>(_cells), values);
+  return std::vector<double>(values.begin(), values.end());
+}
+
+void StrainPoints::to_dg1(const std::vector<double>& a, int k,
+                          dolfinx::fem::Function<double>& f) const
+{
+  std::span<double> x = f.x()->mutable_array();
+  auto dofs = f.function_space()->dofmap();
+  for (std::int32_t c = 0; c < num_cells(); ++c)
+  {
+    auto nodes = dofs->cell_dofs(c);
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < k; ++i)
+      {
+        double v = 0;
+        for (int q = 0; q < 3; ++q)
+          v += _to_vertex[j][q] * a[3 * k * c + k * q + i];
+        x[k * nodes[j] + i] = v;
+      }
+  }
+}
+
+std::vector<std::int32_t>
+StrainPoints::cells_on(const dolfinx::mesh::MeshTags<std::int32_t>& facets, int tag) const
+{
+  auto& topology = const_cast<dolfinx::mesh::Mesh&>(_mesh).topology_mutable();
+  const int tdim = topology.dim();
+  topology.create_connectivity(tdim - 1, tdim);
+  auto f_to_c = topology.connectivity(tdim - 1, tdim);
+  std::vector<std::int32_t> cells;
+  for (auto f : facets.find(tag))
+    for (auto c : f_to_c->links(f))
+      cells.push_back(c);
+  std::sort(cells.begin(), cells.end());
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  return cells;
+}
+
+} // namespace liquepipe
