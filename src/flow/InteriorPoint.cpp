@@ -813,6 +813,40 @@ std::shared_ptr<const Function<T>> InteriorPoint::velocity_field() const
 std::vector<std::shared_ptr<const Function<T>>> InteriorPoint::output_fields()
 {
   auto out = _problem->velocity_pressure_output(*_w);
+  // Cell values, as ALG2's: the mean shear rate gamma_dot = sqrt 2 |d| over
+  // the cell's points, and the fraction of yielded points: |y| within
+  // 1e-3 of s (rigid points have |y| < s strictly, and |d| of the order of
+  // the central path's mu/s only).
+  const std::vector<double> d = _points->at_points(*_strain_expr);
+  const std::vector<double> cone = _points->at_points(*_cone_expr);
+  auto DG0 = _problem->DG0;
+  auto shear = std::make_shared<Function<T>>(DG0);
+  auto yielded = std::make_shared<Function<T>>(DG0);
+  shear->name = "shear_rate";
+  yielded->name = "yielded";
+  auto dofs0 = DG0->dofmap();
+  std::span<T> sh = shear->x()->mutable_array(), yi = yielded->x()->mutable_array();
+  for (std::int32_t c = 0; c < _num_owned_cells; ++c)
+  {
+    double gd = 0, count = 0;
+    for (int q = 0; q < 3; ++q)
+    {
+      const std::size_t k = 3 * std::size_t(c) + q;
+      gd += std::sqrt(2 * dot3(&d[3 * k], &d[3 * k])) / 3;
+      const double s = cone[3 * k];
+      count += s > 0 and std::sqrt(dot3(&_y[3 * k], &_y[3 * k])) >= (1 - 1e-3) * s ? 1.0 / 3
+               : s > 0                                                            ? 0.0
+                                                                                  : 1.0 / 3;
+    }
+    const auto k0 = dofs0->cell_dofs(c)[0];
+    sh[k0] = gd;
+    yi[k0] = count;
+  }
+  for (auto f : {shear, yielded})
+  {
+    f->x()->scatter_fwd();
+    out.push_back(f);
+  }
   for (auto& f : _problem->rheology_output())
     out.push_back(f);
   return out;
