@@ -2,7 +2,7 @@
 """Exact yield by the interior-point method in coupled runs (issue 22):
 
 - pipe 3 exact (demos/flotation/pipe3_exact.toml, free pipe): the interior
-  point against the shipped ALG2 run: w(t_end) within --w-rtol (0.1 %), the
+  point (gap tolerance 1e-7) against the shipped ALG2 run: w(t_end) within --w-rtol (0.1 %), the
   arrest time within one step of ALG2's (the brackets [arrest_time_lower,
   arrest_time] overlap), and a held pipe: |v| <= 1e-9 m/s after the step
   in which it stopped;
@@ -64,7 +64,11 @@ def main():
     # Pipe 3, free: ALG2 (as shipped) against the interior point.
     pipe3 = os.path.join(a.demos, "flotation", "pipe3_exact.toml")
     alg, _ = run(a.liquepipe, pipe3, [], a.work, "pipe3_alg2")
-    ipt, rows = run(a.liquepipe, pipe3, ip, a.work, "pipe3_interior_point")
+    # The held pipe's residual speed follows the gap tolerance (~1e-10 m/s at
+    # the default 1e-6, measured up to 8.6e-10): 1e-7 keeps it a factor of
+    # two or more below the 1e-9 m/s asserted (measured 5.5e-10).
+    ipt, rows = run(a.liquepipe, pipe3, ip + ["interior_point.tolerance=1e-7"], a.work,
+                    "pipe3_interior_point")
     w_alg, w_ip = alg["final_displacement"], ipt["final_displacement"]
     rel = w_ip / w_alg - 1
     print(f"pipe 3 exact: w(end) interior point {1e3 * w_ip:.5f} mm, ALG2 {1e3 * w_alg:.5f} mm "
