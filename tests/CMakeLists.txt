@@ -469,6 +469,9 @@ if(LIQUEPIPE_SANITIZE)
   add_test(NAME sanitize.drag_exact COMMAND ${CLEAN} --out ${SAN_OUT}/drag_exact --
     $<TARGET_FILE:liquepipe> drag ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi_exact.toml
     --no-plots --quiet)
+  add_test(NAME sanitize.drag_interior_point COMMAND ${CLEAN} --out ${SAN_OUT}/drag_interior_point --
+    $<TARGET_FILE:liquepipe> drag ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi_interior_point.toml
+    --no-plots --quiet)
   add_test(NAME sanitize.study COMMAND ${CLEAN} --out ${SAN_OUT}/study --
     $<TARGET_FILE:liquepipe> study ${CMAKE_CURRENT_SOURCE_DIR}/scenes/repro_study.toml
     --no-plots --quiet)
@@ -489,7 +492,8 @@ if(LIQUEPIPE_SANITIZE)
     --no-plots --quiet)
   add_test(NAME sanitize.trench COMMAND ${CLEAN} -- $<TARGET_FILE:test_trench> "[trench]")
   set_tests_properties(sanitize.unit sanitize.consolidate sanitize.drag sanitize.run_flotation
-    sanitize.run_dragging sanitize.drag_exact sanitize.study sanitize.calibrate sanitize.restart
+    sanitize.run_dragging sanitize.drag_exact sanitize.drag_interior_point sanitize.study
+    sanitize.calibrate sanitize.restart
     sanitize.plane sanitize.plane_unit sanitize.plane_run sanitize.trench
     PROPERTIES LABELS sanitize TIMEOUT 1800
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
