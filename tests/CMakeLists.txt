@@ -59,6 +59,7 @@ add_test(NAME plane.analytic COMMAND test_plane_consolidation "[plane_analytic]"
 add_test(NAME plane.flux COMMAND test_plane_consolidation "[plane_flux]")
 add_test(NAME plane.transport COMMAND test_plane_transport "[plane_transport]")
 add_test(NAME plane.trench COMMAND test_trench "[trench]")
+add_test(NAME plane.zones_layout COMMAND test_trench "[zones_layout]")
 add_test(NAME plane.trench_refinement_full
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_trench_refinement.py
           ${PROJECT_SOURCE_DIR}/demos/plane_consolidation/trench_permeable.toml
@@ -540,6 +541,7 @@ tier(unit.estimator 1 unit)
 tier(consolidation.eq13 1 unit)
 tier(dragging.table 1 unit)
 tier(dragging.transfer 1 unit)
+tier(plane.zones_layout 1 unit)
 tier(rheology.fields 2 unit)
 tier(flotation.history 1 unit)
 tier(meshing.size_bound 2 unit)

@@ -6,6 +6,7 @@
 #include <pipe/PipeSoilInteraction.h>
 #include <scene/RunScene.h>
 #include <scene/Scene.h>
+#include <consolidation/SoilZones.h>
 
 #include "catch_dolfinx.h"
 
@@ -133,4 +134,55 @@ TEST_CASE("a trench of liquefied backfill in native soil that did not liquefy", 
               speed[0] / speed[1]);
   CHECK(speed[1] > 1e-4);
   CHECK(speed[0] < 1e-3 * speed[1]);
+}
+
+TEST_CASE("Soil zones: overlapping polygons, polygons leaving the domain and degenerate "
+          "ones are refused, naming the zone; disjoint ones are accepted",
+          "[zones_layout]")
+{
+  // SoilLayout::validate, which the scenes' zones go through (the trench is
+  // one polygon, so a scene cannot make two overlap).
+  auto square = [](std::string name, double x0, double y0, double a)
+  {
+    SoilZone z;
+    z.name = std::move(name);
+    z.polygon = {{x0, y0}, {x0 + a, y0}, {x0 + a, y0 + a}, {x0, y0 + a}};
+    return z;
+  };
+  const std::array<double, 2> lo = {0.0, 0.0}, hi = {2.0, 1.0};
+  auto refused = [&](const SoilLayout& layout, const std::string& name)
+  {
+    try
+    {
+      layout.validate(lo, hi);
+    }
+    catch (const std::invalid_argument& e)
+    {
+      std::printf("refused: %s\n", e.what());
+      return std::string(e.what()).find(name) != std::string::npos;
+    }
+    return false;
+  };
+  SoilLayout ok;
+  ok.zones = {square("left", 0.1, 0.1, 0.3), square("right", 1.0, 0.1, 0.3)};
+  REQUIRE_NOTHROW(ok.validate(lo, hi));
+  CHECK(ok.zone_at(0.2, 0.2) == 1);
+  CHECK(ok.zone_at(1.1, 0.2) == 2);
+  CHECK(ok.zone_at(0.7, 0.2) == 0);
+
+  SoilLayout corner_inside; // a corner of one strictly inside the other
+  corner_inside.zones = {square("a", 0.1, 0.1, 0.4), square("b", 0.3, 0.3, 0.4)};
+  CHECK(refused(corner_inside, "b"));
+  SoilLayout crossing; // a cross: no corner inside the other, the edges cross
+  crossing.zones = {square("wide", 0.1, 0.4, 0.2), square("tall", 0.15, 0.3, 0.1)};
+  crossing.zones[0].polygon = {{0.1, 0.4}, {0.9, 0.4}, {0.9, 0.5}, {0.1, 0.5}};
+  crossing.zones[1].polygon = {{0.45, 0.2}, {0.55, 0.2}, {0.55, 0.8}, {0.45, 0.8}};
+  CHECK(refused(crossing, "tall"));
+  SoilLayout outside;
+  outside.zones = {square("out", 1.8, 0.5, 0.4)};
+  CHECK(refused(outside, "out"));
+  SoilLayout flat;
+  flat.zones = {square("flat", 0.1, 0.1, 0.3)};
+  flat.zones[0].polygon = {{0.1, 0.1}, {0.5, 0.1}, {0.9, 0.1}};
+  CHECK(refused(flat, "flat"));
 }
