@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -246,6 +247,29 @@ void InteriorPoint::set_pipe_velocity(std::array<double, 2> U)
 
 FlowSolveStats InteriorPoint::solve() { return iterate(nullptr); }
 
+void InteriorPoint::stokes_start()
+{
+  // The Newtonian Stokes flow (y = 0, W = 0: viscosity eta alone) for the
+  // prescribed pipe velocity. From rest the state is the boundary values
+  // alone, |d| ~ U/h in the cells on the pipe and 0 elsewhere: cones far
+  // from their centre (|d|/t -> 1 on fine meshes) and small steps. The
+  // Stokes field spreads the strain over the pipe's neighbourhood.
+  std::fill(_y.begin(), _y.end(), 0.0);
+  _points->to_dg1(_y, 3, *_yield_part);
+  std::vector<double> zero(9 * 3 * std::size_t(_num_cells), 0.0);
+  _points->to_dg1(zero, 9, *_tangent);
+  std::span<T> x = _w->x()->mutable_array();
+  _system->assemble_residual();
+  _system->apply_boundary_conditions(std::span<const T>(x.data(), x.size()));
+  _system->assemble_jacobian();
+  if (_system->solve() < 0)
+    return; // (then the boundary values alone)
+  std::span<const T> dx = _dw->x()->array();
+  for (std::int32_t j = 0; j < _system->num_owned(); ++j)
+    x[j] -= dx[j];
+  _w->x()->scatter_fwd();
+}
+
 FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
 {
   using clock = std::chrono::steady_clock;
@@ -276,6 +300,13 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
                      * gamma_ref * D * D,
                  1e-300);
 
+  // (from rest, 4 k / 20 k / 88 k unknowns, Bi = 1 ... 1e4: at most 22 /
+  // 34 / 53 iterations without this start, 24 / 31 / 35 with it)
+  if (!law and !_velocity_guess and speed > 0)
+  {
+    stokes_start();
+    ++stats.newton_iterations, ++stats.factorizations;
+  }
   std::vector<double> d = _points->at_points(*_strain_expr);
   // A start strictly inside both cones: t = |d| + gamma_ref, y = 0 (cold),
   // or the previous solution pushed inside (warm).
@@ -398,21 +429,25 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
         dyo[3 * k + i] = dot3(&Wt[9 * k + 3 * i], &ddo[3 * k]) + rho[3 * k + i];
     }
   };
-  // mu: the mean complementarity x.z over the cone points (the central
-  // path has lambda o lambda = mu e at every point).
-  double cone_points = 0;
+  // mu: the complementarity x.z averaged over the cone points with their
+  // quadrature weights (the central path has lambda o lambda = mu e at
+  // every point; the weights make mu the duality gap per unit area, which
+  // the mesh's grading does not change: an unweighted mean is dominated by
+  // the many small cells on the pipe, and from rest on the 88 k mesh at
+  // Bi = 1e4 it took 48 iterations instead of 35).
+  double cone_area = 0;
   for (std::size_t k = 0; k < 3 * std::size_t(_num_owned_cells); ++k)
-    cone_points += s[k] > 0 ? 1.0 : 0.0;
-  MPI_Allreduce(MPI_IN_PLACE, &cone_points, 1, MPI_DOUBLE, MPI_SUM, _problem->comm);
+    cone_area += s[k] > 0 ? wq[k] : 0.0;
+  MPI_Allreduce(MPI_IN_PLACE, &cone_area, 1, MPI_DOUBLE, MPI_SUM, _problem->comm);
   auto mean_complementarity = [&](const std::vector<double>& t, const std::vector<double>& dd_,
                                   const std::vector<double>& y)
   {
     double sum = 0;
     for (std::size_t k = 0; k < 3 * std::size_t(_num_owned_cells); ++k)
       if (s[k] > 0)
-        sum += t[k] * s[k] - dot3(&dd_[3 * k], &y[3 * k]);
+        sum += wq[k] * (t[k] * s[k] - dot3(&dd_[3 * k], &y[3 * k]));
     MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_DOUBLE, MPI_SUM, _problem->comm);
-    return sum / std::max(cone_points, 1.0);
+    return sum / std::max(cone_area, 1e-300);
   };
   mu = mean_complementarity(_t, d, _y);
   auto max_step = [&](const std::vector<double>& ddo, const std::vector<double>& dto,
@@ -597,6 +632,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
                     + " iterations";
   _points->to_dg1(_y, 3, *_yield_part);
   _has_solution = _has_solution or stats.converged;
+  _velocity_guess = true;
   stats.stages = 1;
   stats.seconds = std::chrono::duration<double>(clock::now() - t0).count();
   return stats;
@@ -675,6 +711,7 @@ void InteriorPoint::checkpoint()
   _cp_y = _y;
   _cp_U = _U;
   _cp_has_solution = _has_solution;
+  _cp_velocity_guess = _velocity_guess;
 }
 
 void InteriorPoint::restore_checkpoint()
@@ -686,6 +723,7 @@ void InteriorPoint::restore_checkpoint()
   _y = _cp_y;
   set_pipe_velocity(_cp_U);
   _has_solution = _cp_has_solution;
+  _velocity_guess = _cp_velocity_guess;
 }
 
 void InteriorPoint::save_state(io::StateArchive& a, const std::string& prefix) const
@@ -714,6 +752,7 @@ void InteriorPoint::load_state(const io::StateArchive& a, const std::string& pre
   const auto& U = a.array(prefix + "U", 2);
   set_pipe_velocity({U[0], U[1]});
   _has_solution = a.scalar(prefix + "has_solution") != 0;
+  _velocity_guess = true; // (the archived velocity)
 }
 
 PipeForce InteriorPoint::pipe_force()
@@ -740,6 +779,7 @@ void InteriorPoint::reset()
   std::fill(_t.begin(), _t.end(), 0.0);
   std::fill(_y.begin(), _y.end(), 0.0);
   _has_solution = false;
+  _velocity_guess = false;
 }
 
 void InteriorPoint::set_rest_state(double surface_elevation)
@@ -750,6 +790,7 @@ void InteriorPoint::set_rest_state(double surface_elevation)
   _w->x()->scatter_fwd();
   std::fill(_y.begin(), _y.end(), 0.0);
   _has_solution = false; // (the cones start cold)
+  _velocity_guess = false;
 }
 
 void InteriorPoint::initial_guess_from(const FlowSolver& other_solver)
@@ -768,6 +809,7 @@ void InteriorPoint::initial_guess_from(const FlowSolver& other_solver)
   _w->x()->scatter_fwd();
   set_pipe_velocity(same->_U);
   _has_solution = false; // the cone variables start cold on the new mesh
+  _velocity_guess = true;
 }
 
 double InteriorPoint::yielded_extent(std::array<double, 2> centre, double rigid) const

@@ -79,6 +79,7 @@ public:
 private:
   /// The interior-point iteration; `law` (a free pipe) or nullptr.
   FlowSolveStats iterate(const PipeVelocityLaw* law);
+  void stokes_start();
   /// Columns J g_i, unit responses z_i and their reactions K (free pipe).
   void unit_responses();
   /// Weighted sums over this rank's owned cells' points, summed over ranks.
@@ -104,9 +105,13 @@ private:
   std::vector<double> _t, _y;
   std::array<double, 2> _U = {0, 0};
   bool _has_solution = false;
+  /// Whether _w holds a flow field (else the boundary values alone: the
+  /// Stokes start, from rest)
+  bool _velocity_guess = false;
   std::vector<double> _cp_w, _cp_t, _cp_y;
   std::array<double, 2> _cp_U = {0, 0};
   bool _cp_has_solution = false;
+  bool _cp_velocity_guess = false;
 };
 
 } // namespace liquepipe
