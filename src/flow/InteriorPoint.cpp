@@ -302,10 +302,12 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
 
   // (from rest, 4 k / 20 k / 88 k unknowns, Bi = 1 ... 1e4: at most 22 /
   // 34 / 53 iterations without this start, 24 / 31 / 35 with it)
+  int start_solves = 0;
   if (!law and !_velocity_guess and speed > 0)
   {
     stokes_start();
-    ++stats.newton_iterations, ++stats.factorizations;
+    start_solves = 1;
+    ++stats.factorizations;
   }
   std::vector<double> d = _points->at_points(*_strain_expr);
   // A start strictly inside both cones: t = |d| + gamma_ref, y = 0 (cold),
@@ -609,7 +611,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
     // (floored: a pipe held rigidly dissipates nothing; the floor is the
     // yield dissipation of a pipe-sized region sheared at gamma_ref)
     const double scale = std::max(owned_sum(work), dissipation_floor);
-    stats.newton_iterations = it;
+    stats.newton_iterations = start_solves + it; // (the Stokes start counted)
     stats.mismatch = gap / scale;
     if (trace)
       logger()->debug("  IP {:3d}  alpha {:.3f} (predictor {:.3f})  sigma {:.2e}  gap/dissipation "
