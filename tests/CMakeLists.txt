@@ -347,7 +347,15 @@ add_test(NAME run.restart_exact
           --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3_exact.toml
           --set time.end_time=4.0 --stop-after 6
           --work ${CMAKE_CURRENT_BINARY_DIR}/restart_exact)
-set_tests_properties(run.restart run.restart_mpi run.restart_exact
+# The interior point's cone state (t, y, the flags of its start) in the
+# checkpoint: a restart continues bitwise (issue 22).
+add_test(NAME run.restart_interior_point
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3_exact.toml
+          --set solver.method=\"interior_point\" --set time.end_time=4.0 --stop-after 6
+          --work ${CMAKE_CURRENT_BINARY_DIR}/restart_interior_point)
+set_tests_properties(run.restart run.restart_mpi run.restart_exact run.restart_interior_point
   PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 
 # Scene fuzzing (issue 11): every leaf key of short consolidate, drag and run
@@ -595,6 +603,7 @@ tier(flotation.failed_solve 2 cli)
 tier(run.restart 5 cli)
 tier(plane.restart 5 cli)
 tier(run.restart_exact 5 cli)
+tier(run.restart_interior_point 5 cli)
 tier(drag.interrupt 5 cli)
 tier(calibration.bad 4 cli)
 tier(flotation.paraview 10 cli)
