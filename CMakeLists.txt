@@ -61,6 +61,7 @@ endforeach()
 # --- Layering: one library per module, on floors (ARCHITECTURE in README.md)
 #
 #   common, format, calibration -> meshing -> ale, consolidation, flow
+#   (beam: on common alone)
 #   -> rheology -> pipe -> scene -> app
 #
 # Every module includes the others rooted, as "flow/FlowSolver.h". Each
@@ -70,7 +71,7 @@ endforeach()
 # compile error ("No such file or directory"), not a convention. A relative
 # include ("../") would get round it, so CMake refuses them (below).
 set(LIQUEPIPE_DIR_meshing ${CMAKE_SOURCE_DIR}/meshing)
-foreach(m common format calibration ale consolidation flow rheology pipe scene app)
+foreach(m common format calibration ale consolidation flow rheology pipe beam scene app)
   set(LIQUEPIPE_DIR_${m} ${CMAKE_SOURCE_DIR}/src/${m})
 endforeach()
 
@@ -165,10 +166,14 @@ liquepipe_module(scene
           src/scene/PlaneConsolidationScene.cpp
   DEPENDS pipe flow consolidation meshing format
   LINK tomlplusplus::tomlplusplus)
+liquepipe_module(beam
+  SOURCES src/beam/Beam.cpp
+  DEPENDS common
+  LINK Eigen3::Eigen)
 liquepipe_module(app
   SOURCES src/app/run.cpp src/app/consolidate.cpp src/app/consolidate_plane.cpp
           src/app/drag.cpp src/app/study.cpp src/app/cases.cpp src/app/calibrate.cpp
-  DEPENDS scene calibration
+  DEPENDS scene calibration beam
   LINK CLI11::CLI11)
 target_compile_definitions(liquepipe_format PRIVATE
   LIQUEPIPE_SCRIPTS_DIR="${CMAKE_SOURCE_DIR}/scripts"
@@ -193,7 +198,7 @@ install(DIRECTORY demos/ DESTINATION ${CMAKE_INSTALL_DATADIR}/liquepipe/demos
 # libraries, headers under include/liquepipe/<module>/, included rooted as
 # here: "consolidation/Reconsolidation1D.h"). Installed, every module sees
 # all headers; the floors are enforced where liquepipe itself is built.
-set(LIQUEPIPE_MODULES common format calibration meshing ale consolidation flow rheology pipe
+set(LIQUEPIPE_MODULES common format calibration meshing ale consolidation flow rheology pipe beam
                       scene app)
 foreach(m ${LIQUEPIPE_MODULES})
   target_include_directories(liquepipe_${m}

@@ -20,6 +20,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <fstream>
 #include <sstream>
 
@@ -684,9 +685,14 @@ void RunCommand::verify()
     std::int64_t n_finer = 0, n_sharper = 0;
     const double Q_finer
         = rerun(finer, fmt::format("mesh with {} pipe edges", finer.tank.pipe_segments), n_finer);
-    const double Q_sharper = rerun(
-        sharper, fmt::format("regularisation {:.4g}", sharper.flow.regularization_parameter),
-        n_sharper);
+    // The exact-yield methods have no regularisation to sharpen: their
+    // error is the mesh's alone (the rerun would repeat this run).
+    const bool exact = exact_yield(_spec.flow.method);
+    const double Q_sharper
+        = exact ? Q
+                : rerun(sharper,
+                        fmt::format("regularisation {:.4g}", sharper.flow.regularization_parameter),
+                        n_sharper);
     const ErrorEstimate e = estimate_error({Q, double(_unknowns)}, {Q_finer, double(n_finer)},
                                            std::nullopt, 1.0, Q_sharper, verify_sharpening);
     const double rel = std::abs(e.error) / std::max(std::abs(Q), 1e-300);
@@ -698,20 +704,23 @@ void RunCommand::verify()
                     "wall_time"});
     t.write(t.row().set("value", Q).set("unknowns", double(_unknowns)).set("value_finer", Q_finer)
                 .set("unknowns_finer", double(n_finer)).set("value_sharper", Q_sharper)
-                .set("regularization_sharper", sharper.flow.regularization_parameter)
+                .set("regularization_sharper",
+                     exact ? std::numeric_limits<double>::quiet_NaN()
+                           : sharper.flow.regularization_parameter)
                 .set("mesh_error", e.mesh_error).set("regularization_error", e.regularization_error)
                 .set("error_estimate", e.error).set("relative_error_estimate", rel)
                 .set("tolerance", _options.verify_tolerance).set("within_tolerance", ok)
                 .set("wall_time", seconds_since(t0)));
     logger()->info("verify: {} = {:.6g}, estimated error {:+.3g} ({:.2g} %: mesh {:+.3g}, "
-                   "regularisation {:+.3g})",
+                   "regularisation {:+.3g}{})",
                    dragging() ? "final drag force [N/m]" : "final displacement w [m]", Q, e.error,
-                   100 * rel, e.mesh_error, e.regularization_error);
+                   100 * rel, e.mesh_error, e.regularization_error,
+                   exact ? ": none, exact yield" : "");
     if (!ok)
       logger()->warn("verify: the estimated error {:.2g} % exceeds the tolerance {:.2g} %: "
-                     "refine the mesh (domain.pipe_segments, domain.far_size) or sharpen the "
-                     "regularisation",
-                     100 * rel, 100 * _options.verify_tolerance);
+                     "refine the mesh (domain.pipe_segments, domain.far_size){}",
+                     100 * rel, 100 * _options.verify_tolerance,
+                     exact ? "" : " or sharpen the regularisation");
   }
   catch (const std::exception& e)
   {

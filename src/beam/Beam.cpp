@@ -1,0 +1,376 @@
+#include "beam/Beam.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+#include <fmt/format.h>
+
+namespace liquepipe::beam {
+
+namespace {
+std::string where(const Support &s, std::size_t k) {
+  return s.name.empty() ? fmt::format("support {}", k + 1) : s.name;
+}
+
+/// Hermite cubic shape functions on xi in [0, 1] for an element of length h
+/// (unknowns w_a, w'_a, w_b, w'_b), their values and second derivatives in s.
+void hermite(double xi, double h, double N[4], double N2[4]) {
+  const double x2 = xi * xi, x3 = x2 * xi;
+  N[0] = 1 - 3 * x2 + 2 * x3;
+  N[1] = h * (xi - 2 * x2 + x3);
+  N[2] = 3 * x2 - 2 * x3;
+  N[3] = h * (-x2 + x3);
+  N2[0] = (-6 + 12 * xi) / (h * h);
+  N2[1] = (-4 + 6 * xi) / h;
+  N2[2] = (6 - 12 * xi) / (h * h);
+  N2[3] = (-2 + 6 * xi) / h;
+}
+} // namespace
+
+void BeamParameters::validate() const {
+  auto bad = [](const std::string &key, double v, const std::string &allowed) {
+    throw std::invalid_argument(
+        fmt::format("beam: {} = {:g}: must be {}", key, v, allowed));
+  };
+  if (!(length > 0) or !std::isfinite(length))
+    bad("length", length, "> 0 [m]");
+  if (!(bending_stiffness > 0) or !std::isfinite(bending_stiffness))
+    bad("bending_stiffness", bending_stiffness, "> 0 [N m^2]");
+  if (!(mass_per_length >= 0) or !std::isfinite(mass_per_length))
+    bad("mass_per_length", mass_per_length, ">= 0 [kg/m]");
+  if (!(outer_diameter > 0) or !std::isfinite(outer_diameter))
+    bad("outer_diameter", outer_diameter, "> 0 [m]");
+  if (elements_per_interval < 1 or elements_per_interval > 1000)
+    bad("elements_per_interval", elements_per_interval, "in [1, 1000]");
+  std::vector<double> held; // positions restrained in w
+  bool rotation = false;
+  for (std::size_t k = 0; k < supports.size(); ++k) {
+    const Support &s = supports[k];
+    if (!(s.position >= 0 and s.position <= length))
+      throw std::invalid_argument(fmt::format(
+          "beam: {}: position = {:g} m is outside the beam [0, {:g}] m",
+          where(s, k), s.position, length));
+    if (s.kind == SupportKind::spring and
+        (!(s.stiffness >= 0) or !(s.rotational_stiffness >= 0) or
+         !std::isfinite(s.stiffness) or !std::isfinite(s.rotational_stiffness)))
+      throw std::invalid_argument(
+          fmt::format("beam: {}: spring stiffness {:g} N/m, rotational {:g} N "
+                      "m/rad: both must be >= 0",
+                      where(s, k), s.stiffness, s.rotational_stiffness));
+    if (s.kind == SupportKind::clamped or s.kind == SupportKind::pinned or
+        (s.kind == SupportKind::spring and s.stiffness > 0))
+      held.push_back(s.position);
+    if (s.kind == SupportKind::clamped or
+        (s.kind == SupportKind::spring and s.rotational_stiffness > 0))
+      rotation = true;
+  }
+  std::sort(held.begin(), held.end());
+  const bool two_points =
+      !held.empty() and held.back() - held.front() > 1e-12 * length;
+  if (held.empty())
+    throw std::invalid_argument(
+        "beam: no support holds the beam's deflection (clamped, pinned or a "
+        "spring with "
+        "stiffness > 0): it would drift as a rigid body under any net load");
+  if (!rotation and !two_points)
+    throw std::invalid_argument(fmt::format(
+        "beam: the supports hold the deflection only at s = {:g} m and no "
+        "support resists "
+        "rotation: the beam would turn about that point as a rigid body; add a "
+        "second "
+        "support, clamp it, or give a spring a rotational stiffness",
+        held.front()));
+}
+
+Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
+    : _p(parameters), _stations(std::move(stations)) {
+  _p.validate();
+  const double L = _p.length;
+  if (_stations.empty())
+    throw std::invalid_argument(
+        "beam: no stations (at least one section is needed)");
+  for (std::size_t i = 0; i < _stations.size(); ++i) {
+    if (!(_stations[i] >= 0 and _stations[i] <= L))
+      throw std::invalid_argument(fmt::format(
+          "beam: station {} at s = {:g} m is outside the beam [0, {:g}] m",
+          i + 1, _stations[i], L));
+    if (i > 0 and !(_stations[i] > _stations[i - 1]))
+      throw std::invalid_argument(
+          fmt::format("beam: stations must increase: station {} at s = {:g} m "
+                      "follows {:g} m",
+                      i + 1, _stations[i], _stations[i - 1]));
+  }
+  // Points of interest: the ends, the stations, the supports.
+  std::vector<double> points = {0.0, L};
+  points.insert(points.end(), _stations.begin(), _stations.end());
+  for (const Support &s : _p.supports)
+    points.push_back(s.position);
+  std::sort(points.begin(), points.end());
+  const double tol = 1e-12 * L;
+  points.erase(
+      std::unique(points.begin(), points.end(),
+                  [tol](double a, double b) { return std::abs(a - b) <= tol; }),
+      points.end());
+  for (std::size_t k = 0; k + 1 < points.size(); ++k)
+    for (int e = 0; e < _p.elements_per_interval; ++e)
+      _nodes.push_back(points[k] + (points[k + 1] - points[k]) * e /
+                                       _p.elements_per_interval);
+  _nodes.push_back(L);
+  auto node_of = [&](double s) {
+    auto it =
+        std::min_element(_nodes.begin(), _nodes.end(), [s](double a, double b) {
+          return std::abs(a - s) < std::abs(b - s);
+        });
+    return int(it - _nodes.begin());
+  };
+
+  const int n = num_dofs();
+  const int ne = int(_nodes.size()) - 1;
+  const double EI = _p.bending_stiffness, m = _p.mass_per_length;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n),
+                  M = Eigen::MatrixXd::Zero(n, n);
+  for (int e = 0; e < ne; ++e) {
+    const double h = _nodes[e + 1] - _nodes[e];
+    Eigen::Matrix4d Ke, Me;
+    Ke << 12, 6 * h, -12, 6 * h, 6 * h, 4 * h * h, -6 * h, 2 * h * h, -12,
+        -6 * h, 12, -6 * h, 6 * h, 2 * h * h, -6 * h, 4 * h * h;
+    Me << 156, 22 * h, 54, -13 * h, 22 * h, 4 * h * h, 13 * h, -3 * h * h, 54,
+        13 * h, 156, -22 * h, -13 * h, -3 * h * h, -22 * h, 4 * h * h;
+    K.block<4, 4>(2 * e, 2 * e) += EI / (h * h * h) * Ke;
+    M.block<4, 4>(2 * e, 2 * e) += m * h / 420 * Me;
+  }
+  for (const Support &s : _p.supports) {
+    const int a = node_of(s.position);
+    switch (s.kind) {
+    case SupportKind::clamped:
+      _fixed.push_back(2 * a), _fixed.push_back(2 * a + 1);
+      break;
+    case SupportKind::pinned:
+      _fixed.push_back(2 * a);
+      break;
+    case SupportKind::spring:
+      K(2 * a, 2 * a) += s.stiffness;
+      K(2 * a + 1, 2 * a + 1) += s.rotational_stiffness;
+      break;
+    case SupportKind::free:
+      break;
+    }
+  }
+  std::sort(_fixed.begin(), _fixed.end());
+  _fixed.erase(std::unique(_fixed.begin(), _fixed.end()), _fixed.end());
+
+  // Station values and the load operator: q(s) = sum_i q_i phi_i(s), phi_i
+  // the linear hats over the stations, constant beyond the end stations;
+  // f_j = int N_j q ds by 3-point Gauss (exact: cubic x linear).
+  const int N = int(_stations.size());
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(N, n);
+  for (int i = 0; i < N; ++i)
+    S(i, 2 * node_of(_stations[i])) = 1.0;
+  auto hats = [&](double s, std::vector<double> &phi) {
+    std::fill(phi.begin(), phi.end(), 0.0);
+    if (s <= _stations.front())
+      phi[0] = 1;
+    else if (s >= _stations.back())
+      phi[N - 1] = 1;
+    else {
+      const int i =
+          int(std::upper_bound(_stations.begin(), _stations.end(), s) -
+              _stations.begin()) -
+          1;
+      const double r = (s - _stations[i]) / (_stations[i + 1] - _stations[i]);
+      phi[i] = 1 - r, phi[i + 1] = r;
+    }
+  };
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n, N);
+  const double gx[3] = {0.5 - std::sqrt(0.15), 0.5, 0.5 + std::sqrt(0.15)};
+  const double gw[3] = {5.0 / 18, 8.0 / 18, 5.0 / 18};
+  std::vector<double> phi(N);
+  for (int e = 0; e < ne; ++e) {
+    const double h = _nodes[e + 1] - _nodes[e];
+    for (int g = 0; g < 3; ++g) {
+      double Nv[4], N2[4];
+      hermite(gx[g], h, Nv, N2);
+      hats(_nodes[e] + gx[g] * h, phi);
+      for (int a = 0; a < 4; ++a)
+        for (int i = 0; i < N; ++i)
+          P(2 * e + a, i) += gw[g] * h * Nv[a] * phi[i];
+    }
+  }
+  // (all banded: the elements, and the station loads reach two intervals)
+  _K = K.sparseView(), _M = M.sparseView(), _S = S.sparseView(),
+  _P = P.sparseView();
+  _x = _x1 = _x2 = Eigen::VectorXd::Zero(n);
+  _v = _v1 = Eigen::VectorXd::Zero(n);
+  _force.assign(N, 0.0);
+}
+
+Eigen::VectorXd Beam::solve_constrained(const Eigen::SparseMatrix<double> &A,
+                                        const Eigen::VectorXd &b) const {
+  // The constrained unknowns: their rows and columns replaced by the
+  // identity, their right-hand side 0.
+  std::vector<char> fixed(b.size(), 0);
+  for (int j : _fixed)
+    fixed[j] = 1;
+  Eigen::SparseMatrix<double> Ac = A;
+  Ac.prune([&](Eigen::Index i, Eigen::Index j, double) {
+    return !fixed[i] and !fixed[j];
+  });
+  for (int j : _fixed)
+    Ac.coeffRef(j, j) = 1.0;
+  Eigen::VectorXd bc = b;
+  for (int j : _fixed)
+    bc[j] = 0;
+  Ac.makeCompressed();
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu(Ac);
+  if (lu.info() != Eigen::Success)
+    throw std::runtime_error(
+        "beam: the step's matrix is singular (a support missing, or the "
+        "sections' tangent cancels the stiffness)");
+  return lu.solve(bc);
+}
+
+void Beam::solve_static(const std::vector<double> &load) {
+  const Eigen::Map<const Eigen::VectorXd> q(load.data(),
+                                            Eigen::Index(load.size()));
+  if (q.size() != _S.rows())
+    throw std::invalid_argument(
+        "beam: solve_static: one load per station is needed");
+  _x = solve_constrained(_K, _P * q);
+}
+
+BeamStepStats Beam::step(double dt, const StationLaw &law,
+                         const std::vector<double> &load, double tolerance,
+                         double velocity_floor, int max_iterations) {
+  if (!(dt > 0))
+    throw std::invalid_argument(
+        fmt::format("beam: step: dt = {:g} s must be > 0", dt));
+  const int N = int(_S.rows());
+  if (int(load.size()) != N)
+    throw std::invalid_argument("beam: step: one load per station is needed");
+  const Eigen::Map<const Eigen::VectorXd> q(load.data(), N);
+  // BDF2 with a variable step (BDF1 for the first): y' = a0 y + a1 y_n + a2
+  // y_n-1.
+  double a0 = 1 / dt, a1 = -1 / dt, a2 = 0;
+  if (_steps > 0) {
+    const double w = dt / _dt_last;
+    a0 = (1 + 2 * w) / (1 + w) / dt;
+    a1 = -(1 + w) / dt;
+    a2 = w * w / (1 + w) / dt;
+  }
+  const Eigen::VectorXd rv = a1 * _x + a2 * _x1;           // v = a0 x + rv
+  const Eigen::VectorXd ra = a0 * rv + a1 * _v + a2 * _v1; // acc = a0^2 x + ra
+  Eigen::VectorXd x = _x + dt * _v;                        // predictor
+  BeamStepStats stats;
+  StationResponse r;
+  for (int it = 1; it <= max_iterations; ++it) {
+    const Eigen::VectorXd v = a0 * x + rv;
+    const Eigen::VectorXd vs = _S * v;
+    r = law(std::vector<double>(vs.data(), vs.data() + N));
+    if (int(r.force.size()) != N or int(r.tangent.size()) != N)
+      throw std::runtime_error(
+          "beam: the sections returned the wrong number of forces");
+    const Eigen::Map<const Eigen::VectorXd> F(r.force.data(), N),
+        T(r.tangent.data(), N);
+    const Eigen::VectorXd R = _M * (a0 * a0 * x + ra) + _K * x - _P * (F + q);
+    const Eigen::SparseMatrix<double> PTS = _P * T.asDiagonal() * _S;
+    const Eigen::SparseMatrix<double> J = a0 * a0 * _M + _K - a0 * PTS;
+    const Eigen::VectorXd dx = solve_constrained(J, -R);
+    x += dx;
+    // The station-velocity update against the velocity, floored by
+    // velocity_floor and by the round-off of the displacements (1e-10 of
+    // them: the stiffness of fine Hermite elements is ill-conditioned,
+    // ~(L/h)^4, and the velocity of a slowing beam falls below what the
+    // displacements resolve).
+    const double dv = (a0 * (_S * dx)).cwiseAbs().maxCoeff();
+    const double scale =
+        std::max({(_S * (a0 * x + rv)).cwiseAbs().maxCoeff(), velocity_floor,
+                  1e-10 * a0 * (_S * x).cwiseAbs().maxCoeff()});
+    stats.iterations = it;
+    stats.residual = dv / scale;
+    if (!std::isfinite(stats.residual))
+      break;
+    if (stats.residual <= tolerance) {
+      stats.converged = true;
+      break;
+    }
+  }
+  _force = r.force;
+  _x2 = _x1;
+  _x1 = _x;
+  _x = x;
+  _v1 = _v;
+  _v = a0 * x + rv;
+  _time += dt;
+  _dt_last = dt;
+  ++_steps;
+  return stats;
+}
+
+std::vector<double> Beam::station_displacement() const {
+  const Eigen::VectorXd w = _S * _x;
+  return {w.data(), w.data() + w.size()};
+}
+
+std::vector<double> Beam::station_velocity() const {
+  const Eigen::VectorXd v = _S * _v;
+  return {v.data(), v.data() + v.size()};
+}
+
+std::pair<int, double> Beam::locate(double s) const {
+  const int ne = int(_nodes.size()) - 1;
+  int e =
+      int(std::upper_bound(_nodes.begin(), _nodes.end(), s) - _nodes.begin()) -
+      1;
+  e = std::clamp(e, 0, ne - 1);
+  const double h = _nodes[e + 1] - _nodes[e];
+  return {e, std::clamp((s - _nodes[e]) / h, 0.0, 1.0)};
+}
+
+Beam::Profile Beam::profile(const std::vector<double> &s) const {
+  Profile p;
+  const double tol = 1e-12 * _p.length;
+  auto at = [&](int e, double xi, double &w, double &k) {
+    const double h = _nodes[e + 1] - _nodes[e];
+    double N[4], N2[4];
+    hermite(xi, h, N, N2);
+    w = k = 0;
+    for (int a = 0; a < 4; ++a)
+      w += N[a] * _x[2 * e + a], k += N2[a] * _x[2 * e + a];
+  };
+  const int ne = int(_nodes.size()) - 1;
+  for (double si : s) {
+    auto [e, xi] = locate(si);
+    double w, k;
+    at(e, xi, w, k);
+    // At an interior node: the mean of the two elements' curvatures.
+    const int node = xi >= 1 - 1e-14 ? e + 1 : (xi <= 1e-14 ? e : -1);
+    if (node > 0 and node < ne and std::abs(_nodes[node] - si) <= tol) {
+      double w0, k0, w1, k1;
+      at(node - 1, 1.0, w0, k0);
+      at(node, 0.0, w1, k1);
+      k = 0.5 * (k0 + k1);
+    }
+    p.displacement.push_back(w);
+    p.curvature.push_back(k);
+    p.moment.push_back(_p.bending_stiffness * k);
+    p.strain.push_back(0.5 * _p.outer_diameter * k);
+  }
+  return p;
+}
+
+double simply_supported_dashpot_deflection(double L, double EI, double c,
+                                           double q, double s, double t,
+                                           int terms) {
+  double w = 0;
+  for (int n = 1; n <= terms; n += 2) {
+    const double k = n * M_PI / L, k4 = k * k * k * k;
+    w += 4 * q / (n * M_PI * EI * k4) * (1 - std::exp(-EI * k4 * t / c)) *
+         std::sin(k * s);
+  }
+  return w;
+}
+
+} // namespace liquepipe::beam

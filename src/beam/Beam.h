@@ -1,0 +1,156 @@
+// liquepipe — the pipeline as an Euler–Bernoulli beam along its axis
+// (issue 23): Hermite cubic elements, supports, and the implicit time step
+// of a beam loaded by soil sections at stations along it. SI units.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCore>
+
+namespace liquepipe::beam {
+
+/// How the beam is held at a point: `clamped` (w = 0, w' = 0), `pinned`
+/// (w = 0), `spring` (a translational spring k [N/m] and a rotational one
+/// k_r [N m/rad], either may be 0) or `free`.
+enum class SupportKind { clamped, pinned, spring, free };
+
+/// @brief A support of the beam at s = `position`.
+struct Support {
+  SupportKind kind = SupportKind::free;
+  double position = 0;             ///< s [m], in [0, L]
+  double stiffness = 0;            ///< k [N/m] (spring)
+  double rotational_stiffness = 0; ///< k_r [N m/rad] (spring)
+  std::string name;                ///< for messages ("supports.left", ...)
+};
+
+/// @brief The beam: length, bending stiffness, mass, supports, the FE mesh.
+struct BeamParameters {
+  double length = 0;            ///< L [m]
+  double bending_stiffness = 0; ///< EI [N m^2]
+  double mass_per_length = 0;   ///< m [kg/m] (0: quasi-static)
+  double outer_diameter =
+      0; ///< D [m]: the wall strain is D/2 times the curvature
+  int elements_per_interval =
+      4; ///< Hermite elements between consecutive nodes of interest
+  std::vector<Support> supports;
+
+  /// @brief Refuses a beam that cannot be solved, naming the item and what is
+  /// allowed: non-positive L, EI or D, negative m, a support outside
+  /// [0, L], a negative spring, and supports that leave a rigid-body
+  /// motion free (a translation or a rotation of the whole beam).
+  /// @throws std::invalid_argument
+  void validate() const;
+};
+
+/// @brief What the soil sections return for the station velocities v_i:
+/// the force per unit length F_i [N/m] on the pipe (along w) and its
+/// tangent dF_i/dv_i [N s/m^2].
+struct StationResponse {
+  std::vector<double> force;
+  std::vector<double> tangent;
+};
+
+/// The soil's response to the station velocities (one call per coupling
+/// iteration).
+using StationLaw =
+    std::function<StationResponse(const std::vector<double> &velocity)>;
+
+/// @brief What one implicit step did.
+struct BeamStepStats {
+  int iterations = 0;  ///< coupling (Newton) iterations
+  double residual = 0; ///< the last velocity update / the velocity scale
+  bool converged = false;
+};
+
+/// @brief An Euler–Bernoulli beam on s in [0, L] with Hermite cubic
+/// elements (w and w' at every node), loaded by forces per unit length
+/// given at N stations s_1 < ... < s_N and interpolated linearly between
+/// them (constant from the first station to s = 0 and from the last to
+/// s = L). Nodes are placed at the stations, the supports and the ends,
+/// with `elements_per_interval` elements between consecutive ones.
+///
+/// The step solves, with BDF2 in time (BDF1 for the first step),
+///   M w_tt + K w = P (F(S w_t) + q),
+/// K the bending stiffness with the support springs, M the consistent mass,
+/// S the values at the stations, P the load operator of station loads and
+/// q a given load per length at the stations (net buoyancy, say); the
+/// soil's F(v) is linearised with its tangent and iterated to the tolerance
+/// (Newton on the interface).
+class Beam {
+public:
+  /// @pre stations strictly increasing, inside [0, L]
+  /// @throws std::invalid_argument naming what is wrong
+  Beam(const BeamParameters &parameters, std::vector<double> stations);
+
+  /// Number of unknowns (2 per node).
+  int num_dofs() const { return int(_nodes.size()) * 2; }
+  /// The FE nodes [m].
+  const std::vector<double> &nodes() const { return _nodes; }
+  const std::vector<double> &stations() const { return _stations; }
+
+  /// @brief One implicit step of size dt [s] (collective in nothing: the
+  /// beam is small and solved redundantly by every caller).
+  /// @param[in] dt the step [s]
+  /// @param[in] law the sections' force and tangent for station velocities
+  /// @param[in] load q at the stations [N/m] (added to the sections' forces)
+  /// @param[in] tolerance the iterations stop when the station-velocity
+  ///   update is below tolerance x max(|v|, velocity_floor, the round-off
+  ///   of the displacements: 1e-10 |w| / dt)
+  /// @param[in] velocity_floor [m/s]
+  /// @param[in] max_iterations
+  BeamStepStats step(double dt, const StationLaw &law,
+                     const std::vector<double> &load, double tolerance = 1e-6,
+                     double velocity_floor = 1e-12, int max_iterations = 30);
+
+  /// @brief The static deflection under station loads q (no sections).
+  void solve_static(const std::vector<double> &load);
+
+  double time() const { return _time; }
+  /// w at the stations [m].
+  std::vector<double> station_displacement() const;
+  /// w_t at the stations [m/s] (the last step's BDF derivative).
+  std::vector<double> station_velocity() const;
+  /// The forces per unit length the sections returned in the last step [N/m].
+  const std::vector<double> &station_force() const { return _force; }
+  /// @brief w, the curvature w'' [1/m], the bending moment EI w'' [N m] and
+  /// the axial wall strain D/2 w'' at the points s (w'' from the element
+  /// containing s; at a node, the mean of its two elements).
+  struct Profile {
+    std::vector<double> displacement, curvature, moment, strain;
+  };
+  Profile profile(const std::vector<double> &s) const;
+  /// The nodal unknowns (w_0, w'_0, w_1, w'_1, ...).
+  const Eigen::VectorXd &state() const { return _x; }
+
+private:
+  BeamParameters _p;
+  std::vector<double> _stations, _nodes;
+  Eigen::SparseMatrix<double> _K, _M, _S,
+      _P;                  // stiffness, mass, station values, load operator
+  std::vector<int> _fixed; // constrained unknowns (w = 0 or w' = 0)
+  Eigen::VectorXd _x, _x1, _x2; // w at t_n, t_{n-1}, t_{n-2}
+  Eigen::VectorXd _v, _v1;      // w_t at t_n, t_{n-1}
+  double _time = 0, _dt_last = 0;
+  int _steps = 0;
+  std::vector<double> _force;
+
+  /// The element containing s and the local coordinate xi in [0, 1].
+  std::pair<int, double> locate(double s) const;
+  /// Solve A x = b with the constrained rows and columns removed.
+  Eigen::VectorXd solve_constrained(const Eigen::SparseMatrix<double> &A,
+                                    const Eigen::VectorXd &b) const;
+};
+
+/// @brief The exact mid-span deflection of a simply supported beam with a
+/// uniform viscous foundation c [N s/m^2] under a uniform load q [N/m]
+/// switched on at t = 0 from rest: EI w'''' + c w_t = q, the sine series
+/// w = sum over odd n of 4 q/(n pi EI k_n^4) (1 - exp(-EI k_n^4 t / c))
+/// sin(k_n s), k_n = n pi / L (the issue's linear oracle).
+double simply_supported_dashpot_deflection(double L, double EI, double c,
+                                           double q, double s, double t,
+                                           int terms = 2001);
+
+} // namespace liquepipe::beam
