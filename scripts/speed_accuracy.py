@@ -18,8 +18,8 @@ Methods: uniform meshes (exact Newton from rest; with mesh sequencing and
 the primal-dual linearisation), adaptive meshes (the error indicator and
 gmsh size maps; linearisation "auto"), each at m U/D = 100 and 1000, and
 the sqrt regularisation law; and the exact yield stress (augmented
-Lagrangian, issue 10) on the uniform meshes and on the adaptive meshes of
-the regularised sequence. The pipe-3 rows of the exact method are measured
+Lagrangian, issue 10; the interior point, issue 22) on the uniform meshes
+and on the adaptive meshes of the regularised sequence. The pipe-3 rows of the exact method are measured
 against the exact-yield reference 20.8006 mm (128 pipe edges, step
 tolerance 1.25e-6 m), the regularised ones against theirs (m = 1e5 s).
 
@@ -45,6 +45,7 @@ REFERENCE = {"plastic_limit": 12.02, "box40_bi100": 13.04, "box40_bi1000": 12.23
 PIPE3_W30 = 20.8295e-3  # [m], regularised (m = 1e5 s)
 PIPE3_W30_EXACT = 20.8006e-3  # [m], exact yield
 EXACT = ["solver.method=\"augmented_lagrangian\""]
+INTERIOR = ["solver.method=\"interior_point\""]
 
 OFF = ["output.xdmf=false", "output.plots=false"]
 UNIFORM = ["adaptivity.cycles=0", "adaptivity.target_unknowns=0"]
@@ -86,6 +87,12 @@ def drag_cases(full):
         for c, t in steps:
             out.append((scene, "exact yield (ALG2), adaptive mesh", f"{t}",
                         adaptive(c, t) + EXACT, False))
+        for n, far in ladder:
+            out.append((scene, "exact yield (interior point), uniform", f"{n} edges",
+                        uniform(n, far) + INTERIOR, False))
+        for c, t in steps:
+            out.append((scene, "exact yield (interior point), adaptive mesh", f"{t}",
+                        adaptive(c, t) + INTERIOR, False))
         out.append((scene, "shipped", "shipped", [], True))
     return out
 
@@ -100,6 +107,8 @@ def pipe3_cases(full):
                         False))
         out.append(("pipe3", "exact yield (ALG2)", f"{n} edges",
                     [f"domain.pipe_segments={n}"] + EXACT, False))
+        out.append(("pipe3", "exact yield (interior point)", f"{n} edges",
+                    [f"domain.pipe_segments={n}"] + INTERIOR, False))
     out.append(("pipe3", "shipped", "shipped", [], True))
     return out
 

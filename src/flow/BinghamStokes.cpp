@@ -146,7 +146,10 @@ std::string FlowParameters::describe() const
     s << "\n  interior point: Mehrotra predictor-corrector, gap tolerance "
       << interior_point.tolerance << " x the dissipation, max " << interior_point.max_iterations
       << " iterations, step to the boundary " << interior_point.step_to_boundary
-      << ", warm starts " << (interior_point.warm_start ? "on" : "off");
+      << ", warm starts "
+      << (interior_point.warm_start == InteriorPointParameters::WarmStart::on    ? "on"
+          : interior_point.warm_start == InteriorPointParameters::WarmStart::off ? "off"
+                                                                                  : "auto (for a prescribed pipe velocity)");
   return s.str();
 }
 

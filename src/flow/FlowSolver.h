@@ -48,11 +48,19 @@ struct InteriorPointParameters
   double tolerance = 1e-6;
   /// Fraction of the way to the cones' boundaries that a step may go.
   double step_to_boundary = 0.99;
-  /// Start a solve from the previous yield stress y (|y| <= 0.99 s) instead
-  /// of y = 0 (t = |d| + gamma_ref either way). Off by default: measured
-  /// 280 against 347 iterations on Towhata's dragging, but 426 against 332
-  /// on pipe 3's flotation (interior-point warm starts are delicate).
-  bool warm_start = false;
+  /// When a solve starts from the previous yield stress y (|y| <= 0.99 s)
+  /// instead of y = 0 (t = |d| + gamma_ref either way).
+  enum class WarmStart
+  {
+    /// for a prescribed pipe velocity (dragging), not for a free pipe:
+    /// measured 271 against 348 iterations on Towhata's dragging, but 470
+    /// against 335 on pipe 3's flotation (interior-point warm starts are
+    /// delicate)
+    automatic,
+    on,
+    off
+  };
+  WarmStart warm_start = WarmStart::automatic;
 };
 
 /// @brief Parameters of the augmented-Lagrangian (ALG2) method, SI units.

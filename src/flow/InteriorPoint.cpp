@@ -312,7 +312,10 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   std::vector<double> d = _points->at_points(*_strain_expr);
   // A start strictly inside both cones: t = |d| + gamma_ref, y = 0 (cold),
   // or the previous solution pushed inside (warm).
-  const bool warm = _has_solution and _m.warm_start;
+  using WarmStart = InteriorPointParameters::WarmStart;
+  const bool warm = _has_solution
+                    and (_m.warm_start == WarmStart::on
+                         or (_m.warm_start == WarmStart::automatic and !law));
   for (std::size_t k = 0; k < m; ++k)
   {
     const double nd = std::sqrt(dot3(&d[3 * k], &d[3 * k]));

@@ -120,7 +120,11 @@ FlowParameters read_flow_parameters(Scene& s)
                             Range::between(1e-14, 0.1));
     ip.step_to_boundary = s.number("interior_point.step_to_boundary", ip.step_to_boundary,
                                    Range::between(0.5, 0.9999));
-    ip.warm_start = s.flag("interior_point.warm_start", ip.warm_start);
+    const std::string warm
+        = s.choice("interior_point.warm_start", "auto", {"auto", "on", "off"});
+    ip.warm_start = warm == "on"    ? InteriorPointParameters::WarmStart::on
+                    : warm == "off" ? InteriorPointParameters::WarmStart::off
+                                    : InteriorPointParameters::WarmStart::automatic;
   }
   {
     auto& a = p.augmented;
