@@ -81,18 +81,11 @@ def drag_cases(full):
                         adaptive(c, t) + ["regularization.law=\"sqrt\"",
                                           "regularization.epsilon=0.01",
                                           "DROP:regularization.m"], False))
-        for n, far in ladder:
-            out.append((scene, "exact yield (ALG2), uniform", f"{n} edges",
-                        uniform(n, far) + EXACT, False))
-        for c, t in steps:
-            out.append((scene, "exact yield (ALG2), adaptive mesh", f"{t}",
-                        adaptive(c, t) + EXACT, False))
-        for n, far in ladder:
-            out.append((scene, "exact yield (interior point), uniform", f"{n} edges",
-                        uniform(n, far) + INTERIOR, False))
-        for c, t in steps:
-            out.append((scene, "exact yield (interior point), adaptive mesh", f"{t}",
-                        adaptive(c, t) + INTERIOR, False))
+        for name, method in [("ALG2", EXACT), ("interior point", INTERIOR)]:
+            out += [(scene, f"exact yield ({name}), uniform", f"{n} edges",
+                     uniform(n, far) + method, False) for n, far in ladder]
+            out += [(scene, f"exact yield ({name}), adaptive mesh", f"{t}",
+                     adaptive(c, t) + method, False) for c, t in steps]
         out.append((scene, "shipped", "shipped", [], True))
     return out
 
