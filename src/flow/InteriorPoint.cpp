@@ -13,7 +13,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -300,8 +299,9 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
                      * gamma_ref * D * D,
                  1e-300);
 
-  // (from rest, 4 k / 20 k / 88 k unknowns, Bi = 1 ... 1e4: at most 22 /
-  // 34 / 53 iterations without this start, 24 / 31 / 35 with it)
+  // (from rest, 4 k / 20 k / 88 k unknowns, Bi = 1 ... 1e4: at most 23 /
+  // 34 / 53 iterations without this start, 26 / 32 / 36 with it, its solve
+  // counted)
   int start_solves = 0;
   if (!law and !_velocity_guess and speed > 0)
   {
