@@ -202,7 +202,7 @@ Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
   // (all banded: the elements, and the station loads reach two intervals)
   _K = K.sparseView(), _M = M.sparseView(), _S = S.sparseView(),
   _P = P.sparseView();
-  _x = _x1 = _x2 = Eigen::VectorXd::Zero(n);
+  _x = _x1 = Eigen::VectorXd::Zero(n);
   _v = _v1 = Eigen::VectorXd::Zero(n);
   _force.assign(N, 0.0);
 }
@@ -298,7 +298,6 @@ BeamStepStats Beam::step(double dt, const StationLaw &law,
     }
   }
   _force = r.force;
-  _x2 = _x1;
   _x1 = _x;
   _x = x;
   _v1 = _v;

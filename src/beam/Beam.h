@@ -131,7 +131,7 @@ private:
   Eigen::SparseMatrix<double> _K, _M, _S,
       _P;                  // stiffness, mass, station values, load operator
   std::vector<int> _fixed; // constrained unknowns (w = 0 or w' = 0)
-  Eigen::VectorXd _x, _x1, _x2; // w at t_n, t_{n-1}, t_{n-2}
+  Eigen::VectorXd _x, _x1;      // w at t_n, t_{n-1}
   Eigen::VectorXd _v, _v1;      // w_t at t_n, t_{n-1}
   double _time = 0, _dt_last = 0;
   int _steps = 0;
