@@ -62,7 +62,8 @@ endforeach()
 #
 #   common, format, calibration -> meshing -> ale, consolidation, flow
 #   (beam: on common alone)
-#   -> rheology -> pipe -> scene -> app
+#   -> rheology -> pipe -> pipeline (pipe, beam, calibration's rank groups)
+#   -> scene -> app
 #
 # Every module includes the others rooted, as "flow/FlowSolver.h". Each
 # module is compiled against an include tree of its own (build/layers/<m>/)
@@ -71,7 +72,7 @@ endforeach()
 # compile error ("No such file or directory"), not a convention. A relative
 # include ("../") would get round it, so CMake refuses them (below).
 set(LIQUEPIPE_DIR_meshing ${CMAKE_SOURCE_DIR}/meshing)
-foreach(m common format calibration ale consolidation flow rheology pipe beam scene app)
+foreach(m common format calibration ale consolidation flow rheology pipe beam pipeline scene app)
   set(LIQUEPIPE_DIR_${m} ${CMAKE_SOURCE_DIR}/src/${m})
 endforeach()
 
@@ -159,21 +160,25 @@ liquepipe_module(pipe
           src/pipe/MovingPlaneConsolidation.cpp
           src/pipe/PipeTable.cpp
   DEPENDS rheology flow ale consolidation format)
-liquepipe_module(scene
-  SOURCES src/scene/Scene.cpp src/scene/ConsolidationScene.cpp src/scene/FlowScene.cpp
-          src/scene/RunScene.cpp src/scene/DragScene.cpp src/scene/CaseFiles.cpp
-          src/scene/StudyFile.cpp src/scene/CalibrationFile.cpp
-          src/scene/PlaneConsolidationScene.cpp
-  DEPENDS pipe flow consolidation meshing format
-  LINK tomlplusplus::tomlplusplus)
 liquepipe_module(beam
   SOURCES src/beam/Beam.cpp
   DEPENDS common
   LINK Eigen3::Eigen)
+liquepipe_module(pipeline
+  SOURCES src/pipeline/Pipeline.cpp
+  DEPENDS pipe beam calibration)
+liquepipe_module(scene
+  SOURCES src/scene/Scene.cpp src/scene/ConsolidationScene.cpp src/scene/FlowScene.cpp
+          src/scene/RunScene.cpp src/scene/DragScene.cpp src/scene/CaseFiles.cpp
+          src/scene/StudyFile.cpp src/scene/CalibrationFile.cpp
+          src/scene/PlaneConsolidationScene.cpp src/scene/PipelineScene.cpp
+  DEPENDS pipeline pipe flow consolidation meshing format
+  LINK tomlplusplus::tomlplusplus)
 liquepipe_module(app
   SOURCES src/app/run.cpp src/app/consolidate.cpp src/app/consolidate_plane.cpp
           src/app/drag.cpp src/app/study.cpp src/app/cases.cpp src/app/calibrate.cpp
-  DEPENDS scene calibration beam
+          src/app/pipeline.cpp
+  DEPENDS scene calibration beam pipeline
   LINK CLI11::CLI11)
 target_compile_definitions(liquepipe_format PRIVATE
   LIQUEPIPE_SCRIPTS_DIR="${CMAKE_SOURCE_DIR}/scripts"
@@ -198,7 +203,7 @@ install(DIRECTORY demos/ DESTINATION ${CMAKE_INSTALL_DATADIR}/liquepipe/demos
 # libraries, headers under include/liquepipe/<module>/, included rooted as
 # here: "consolidation/Reconsolidation1D.h"). Installed, every module sees
 # all headers; the floors are enforced where liquepipe itself is built.
-set(LIQUEPIPE_MODULES common format calibration meshing ale consolidation flow rheology pipe beam
+set(LIQUEPIPE_MODULES common format calibration meshing ale consolidation flow rheology pipe beam pipeline
                       scene app)
 foreach(m ${LIQUEPIPE_MODULES})
   target_include_directories(liquepipe_${m}

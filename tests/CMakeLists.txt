@@ -8,7 +8,7 @@ function(liquepipe_test name)
   target_compile_definitions(${name} PRIVATE LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
 foreach(t test_units test_consolidation test_plane_consolidation test_plane_transport test_trench test_flow test_exact_yield
-          test_interior_point test_flotation test_adaptivity test_dragging test_beam)
+          test_interior_point test_flotation test_adaptivity test_dragging test_beam test_pipeline)
   liquepipe_test(${t})
 endforeach()
 
@@ -168,6 +168,38 @@ set_tests_properties(exact.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME beam.statics COMMAND test_beam "[statics]")
 add_test(NAME beam.oracle COMMAND test_beam "[oracle]")
 add_test(NAME beam.input COMMAND test_beam "[input]")
+# The pipeline (issue 23): Newtonian 2D sections on simple supports against
+# the dashpot sine series (CI: 4 and 8 sections; full: 8, 16, 32), and
+# identical sections on a rigid beam against one `run` section.
+add_test(NAME pipeline.oracle COMMAND test_pipeline "[oracle]")
+add_test(NAME pipeline.oracle_full COMMAND test_pipeline "[oracle]")
+set_tests_properties(pipeline.oracle_full PROPERTIES ENVIRONMENT "LIQUEPIPE_FULL=1")
+add_test(NAME pipeline.consistency COMMAND test_pipeline "[consistency]")
+# 8 sections: 2 groups of 1 rank against serial (every number the same), and
+# 1 group of 2 ranks: each section's flow then runs partitioned, so its
+# Newton iterates (and counts) differ by round-off; the numbers agree within
+# 1e-10 of each column's largest value (the moment at the free end, where it
+# falls to 0, differs by 5e-11 N m of a 334 N m peak). Not compared there:
+# iteration counts, and the step error estimate (a difference of two nearly
+# equal displacements: 2e-10 of itself; the steps it chooses agree to 1e-11).
+add_test(NAME pipeline.mpi
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/pipeline_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_pipeline --rtol 1e-10
+          pipeline pipeline.csv profile.csv steps.csv section_001/pipe.csv section_008/pipe.csv)
+add_test(NAME pipeline.mpi_group
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
+          --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/pipeline_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_pipeline_group --rtol 1e-10
+          --parallel-args "--group-size 2" --relative-floor 1
+          --ignore newton_iterations,coupling_residual,error_estimate
+          pipeline pipeline.csv profile.csv steps.csv section_001/pipe.csv section_008/pipe.csv)
+add_test(NAME pipeline.input
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_pipeline_input.py
+          --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/pipeline_input
+          --scenes ${CMAKE_CURRENT_SOURCE_DIR}/scenes)
 
 # Exact yield by the interior-point method (issue 22)
 add_test(NAME interior.plastic_limit COMMAND test_interior_point "[plastic]")
@@ -578,6 +610,11 @@ tier(exact.plastic_limit 12 physics)
 tier(beam.statics 1 unit)
 tier(beam.oracle 1 unit)
 tier(beam.input 1 unit)
+tier(pipeline.oracle 30 physics)
+tier(pipeline.consistency 30 physics)
+tier(pipeline.mpi 30 mpi cli)
+tier(pipeline.mpi_group 30 mpi cli)
+tier(pipeline.input 5 cli)
 tier(interior.plastic_limit 15 physics)
 tier(interior.iterations 25 physics)
 tier(interior.runs 25 physics)
@@ -652,6 +689,7 @@ tier(repro.calibrate 30 cli mpi)
 tier(flow.plastic_limit_full 240 full)
 tier(exact.plastic_limit_full 700 full)
 tier(interior.iterations_full 600 full)
+tier(pipeline.oracle_full 300 full)
 tier(exact.refinement_full 240 full)
 tier(flotation.refinement_full 300 full)
 tier(dragging.remeshing_full 60 full)

@@ -37,6 +37,11 @@ def main():
     ap.add_argument("--ignore", default="",
                     help="comma-separated columns not compared (besides the wall times): "
                          "values that are round-off by design, e.g. a flux that is zero")
+    ap.add_argument("--parallel-args", default="",
+                    help="extra arguments of the parallel run only (e.g. --group-size 2)")
+    ap.add_argument("--relative-floor", type=float, default=1e-6,
+                    help="differences relative to max(|a|, |b|, this x the column's largest "
+                         "magnitude); 1: norm-wise, relative to the column's largest value")
     ap.add_argument("command")
     ap.add_argument("files", nargs="+")
     a = ap.parse_args()
@@ -45,7 +50,8 @@ def main():
     base = [a.liquepipe, a.command, a.scene, "--quiet", "--no-plots"]
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     subprocess.run(base + ["--out", serial], check=True, env=env)
-    subprocess.run(shlex.split(a.mpirun) + base + ["--out", parallel], check=True, env=env)
+    subprocess.run(shlex.split(a.mpirun) + base + shlex.split(a.parallel_args)
+                   + ["--out", parallel], check=True, env=env)
     failed = False
     for name in a.files:
         # relative to max(|a|, |b|, 1e-6 of the column's largest value), so
@@ -53,7 +59,7 @@ def main():
         # a number fails (tests/csvcompare.py)
         c = compare_files(os.path.join(serial, name), os.path.join(parallel, name),
                           columns=a.columns.split(",") if a.columns else None,
-                          relative_floor=1e-6, name=name,
+                          relative_floor=a.relative_floor, name=name,
                           ignore=_Ignored(a.ignore.split(",") if a.ignore else []))
         print(c.report(a.rtol))
         failed |= not c.ok(a.rtol)

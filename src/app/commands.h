@@ -73,4 +73,13 @@ int study(MPI_Comm comm, const CommonOptions& options, int group_size);
 /// reached, 128 + signal if interrupted
 int calibrate(MPI_Comm comm, const CommonOptions& options, int group_size);
 
+/// @brief `liquepipe pipeline PIPELINE.toml`: a flexible pipe as an
+/// Euler–Bernoulli beam over 2D soil sections (each a `run` scene) at
+/// stations along it, coupled implicitly per time step; the sections spread
+/// over groups of `group_size` MPI ranks; pipeline.csv, profile.csv,
+/// steps.csv, section_NNN/, summary.toml (the largest bending strain).
+/// @return 0; 2 if a step failed; 128 + signal if interrupted (the steps
+/// done are written either way)
+int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size);
+
 } // namespace liquepipe::app

@@ -133,6 +133,13 @@ Cli::Cli()
                       "calibration into the same folder: it retraces its path with the same "
                       "number of rank groups");
   add_group_size(calibrate, "run");
+  auto* pipeline = subcommand(
+      "pipeline", "a flexible pipeline: an Euler-Bernoulli beam over 2D soil sections (each a "
+                  "run scene), the sections spread over groups of MPI ranks",
+      [this](MPI_Comm c) { return a::pipeline(c, opts, group_size); }, "pipeline",
+      "pipeline file (TOML)");
+  add_group_size(pipeline, "section");
+  add_stop_after(pipeline, "steps");
 }
 
 /// Open MPI 4.1's singleton start (a process not launched by mpirun) costs

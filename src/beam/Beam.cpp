@@ -1,4 +1,6 @@
 #include "beam/Beam.h"
+#include <cstdio>
+#include <cstdlib>
 
 #include <algorithm>
 #include <cmath>
@@ -239,6 +241,25 @@ void Beam::solve_static(const std::vector<double> &load) {
     throw std::invalid_argument(
         "beam: solve_static: one load per station is needed");
   _x = solve_constrained(_K, _P * q);
+}
+
+std::vector<double> Beam::predicted_station_displacement(double dt) const {
+  const Eigen::VectorXd w = _S * _x, v = _S * _v;
+  Eigen::VectorXd p = w + dt * v;
+  if (_steps >= 1 and _dt_last > 0)
+    p += 0.5 * dt * dt * (v - _S * _v1) / _dt_last;
+  return std::vector<double>(p.data(), p.data() + p.size());
+}
+
+void Beam::restore(const State &s) {
+  _x = s.x;
+  _x1 = s.x1;
+  _v = s.v;
+  _v1 = s.v1;
+  _time = s.time;
+  _dt_last = s.dt_last;
+  _steps = s.steps;
+  _force = s.force;
 }
 
 BeamStepStats Beam::step(double dt, const StationLaw &law,

@@ -105,6 +105,27 @@ public:
                      const std::vector<double> &load, double tolerance = 1e-6,
                      double velocity_floor = 1e-12, int max_iterations = 30);
 
+  /// @brief w at the stations predicted for t + dt by a Taylor step from the
+  /// last two velocities (w + dt v + dt^2/2 a; no acceleration before the
+  /// second step), as RigidPipe::predicted_displacement predicts a pipe:
+  /// where the sections' meshes go during the step, and the reference of
+  /// the step's error estimate.
+  std::vector<double> predicted_station_displacement(double dt) const;
+  /// Order of the next step (1: backward Euler for the first, then 2).
+  int order() const { return _steps > 0 ? 2 : 1; }
+  /// Steps taken.
+  int steps() const { return _steps; }
+
+  /// Everything a step changes (to take a step back).
+  struct State {
+    Eigen::VectorXd x, x1, v, v1;
+    double time = 0, dt_last = 0;
+    int steps = 0;
+    std::vector<double> force;
+  };
+  State state_copy() const { return {_x, _x1, _v, _v1, _time, _dt_last, _steps, _force}; }
+  void restore(const State &s);
+
   /// @brief The static deflection under station loads q (no sections).
   void solve_static(const std::vector<double> &load);
 

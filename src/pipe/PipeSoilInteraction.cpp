@@ -826,4 +826,98 @@ StepRecord PipeSoilInteraction::step()
   }
 }
 
+void PipeSoilInteraction::begin_driven_step(double dt, const std::array<double, 2>& w_predicted)
+{
+  if (!(dt > 0))
+    throw std::invalid_argument(fmt::format("begin_driven_step: dt = {:g} s must be > 0", dt));
+  DrivenStep d;
+  d.start = clock::now();
+  d.dt = dt;
+  if (_p.mesh_policy.frame == MeshFrame::ale)
+    d.quality = move_mesh_to(w_predicted, d.remesh, d.record);
+  fill_rheology(_t + dt);
+  _flow->checkpoint();
+  _driven = d;
+}
+
+FlowSolveStats PipeSoilInteraction::solve_driven(const std::array<double, 2>& velocity,
+                                                  PipeForce& force)
+{
+  if (!_driven)
+    throw std::logic_error("solve_driven() outside a driven step");
+  const auto t0 = clock::now();
+  FlowSolveStats st;
+  if (velocity[0] == 0 and velocity[1] == 0)
+  {
+    // The pipe at rest: the fluid is hydrostatic whatever its rheology, and
+    // the force is Archimedes' buoyancy exactly (as in step()).
+    _flow->set_pipe_velocity({0, 0});
+    _flow->set_rest_state(_tank.height);
+    st.converged = true;
+    force.reaction = force.traction = buoyancy();
+    _driven->rest = true;
+  }
+  else
+  {
+    // The last flow scaled to the new speed: the response of a Newtonian
+    // soil exactly, a close guess of a Bingham one.
+    const auto U = _flow->pipe_velocity();
+    const double s0 = std::hypot(U[0], U[1]), s1 = std::hypot(velocity[0], velocity[1]);
+    if (s0 > 0 and _flow->has_solution())
+      _flow->scale_velocity(std::clamp(s1 / s0, 0.2, 5.0));
+    _flow->set_pipe_velocity(velocity);
+    st = _flow->solve();
+    if (st.converged)
+      force = _flow->pipe_force();
+    _driven->rest = false;
+  }
+  _driven->newton += st.newton_iterations;
+  _driven->force = force;
+  _timings.flow += std::chrono::duration<double>(clock::now() - t0).count();
+  return st;
+}
+
+StepRecord PipeSoilInteraction::accept_driven_step(const std::array<double, 2>& w,
+                                                    const std::array<double, 2>& v)
+{
+  if (!_driven)
+    throw std::logic_error("accept_driven_step() outside a driven step");
+  DrivenStep d = std::move(*_driven);
+  _driven.reset();
+  _pipe->impose(d.dt, w, v);
+  if (_plane)
+    _plane->commit();
+  _t += d.dt;
+  ++_step;
+  ++_steps_on_mesh;
+  MeshQuality q = d.quality;
+  if (_p.mesh_policy.frame == MeshFrame::ale)
+  {
+    const auto tm = clock::now();
+    q = _motion->move({w[0] - _w_mesh[0], w[1] - _w_mesh[1]});
+    _timings.motion += std::chrono::duration<double>(clock::now() - tm).count();
+    _mesh_changed = true;
+  }
+  StepRecord rec = d.record;
+  record_step(rec, d.dt, d.force, q, d.rest, 0.0);
+  rec.newton_iterations = rec.total_newton_iterations = d.newton;
+  rec.remeshed = d.remesh != RemeshReason::none;
+  rec.remesh_reason = d.remesh;
+  _total_newton += d.newton;
+  _last_force = d.force.reaction;
+  if (_consolidation)
+    _consolidation->discard_before(_t);
+  rec.wall_time = std::chrono::duration<double>(clock::now() - d.start).count();
+  return rec;
+}
+
+void PipeSoilInteraction::abandon_driven_step()
+{
+  if (!_driven)
+    return;
+  _total_newton += _driven->newton;
+  _flow->restore_checkpoint();
+  _driven.reset();
+}
+
 } // namespace liquepipe

@@ -180,6 +180,31 @@ public:
   /// @throws StepFailure (or CouplingDivergence) with the reason.
   StepRecord step();
 
+  /// @name Driven steps: the pipe moved from outside
+  /// A section of a pipeline (issue 23): the beam chooses the step and the
+  /// pipe's velocity; the section answers with the fluid force. One step is
+  /// begin_driven_step(), any number of solve_driven() (the beam's coupling
+  /// iterations), then accept_driven_step() or abandon_driven_step(). The
+  /// time-step control, the pipe law and the spring of step() are not used.
+  ///@{
+  /// @brief Start a step of size dt [s] with the pipe predicted at
+  /// displacement `w_predicted` [m]: the mesh is moved there (or
+  /// regenerated, as the mesh policy says), the consolidation advanced and
+  /// the rheology filled at t + dt, the flow state kept. Collective.
+  /// @throws StepFailure if the mesh would invert
+  void begin_driven_step(double dt, const std::array<double, 2>& w_predicted);
+  /// @brief The flow over the step with the pipe at `velocity` [m/s]
+  /// (steady: no inertia); the fluid force in `force` (reaction, full pipe
+  /// [N/m]). Starts from the last solve scaled to the new speed. Collective.
+  FlowSolveStats solve_driven(const std::array<double, 2>& velocity, PipeForce& force);
+  /// @brief Accept the step with the pipe at `w` [m], `v` [m/s] at its end
+  /// (the force of the last solve_driven()); the mesh follows. Collective.
+  StepRecord accept_driven_step(const std::array<double, 2>& w, const std::array<double, 2>& v);
+  /// @brief Abandon the step: the flow of the last accepted step back, the
+  /// time unchanged (the mesh is moved again by the next begin).
+  void abandon_driven_step();
+  ///@}
+
   /// @brief True once end_time is reached.
   bool finished() const { return _t >= _p.end_time * (1 - 1e-12); }
 
@@ -303,6 +328,19 @@ private:
   std::array<double, 2> _drag_direction = {0, 1};
   LoopTimings _timings;
   bool _mesh_changed = true;
+  /// The driven step under way (begin_driven_step .. accept/abandon).
+  struct DrivenStep
+  {
+    double dt = 0;
+    RemeshReason remesh = RemeshReason::none;
+    MeshQuality quality;
+    StepRecord record;
+    PipeForce force;
+    bool rest = false;
+    int newton = 0;
+    std::chrono::steady_clock::time_point start;
+  };
+  std::optional<DrivenStep> _driven;
   int _transfer_failures = 0;
 };
 

@@ -190,6 +190,17 @@ void RigidPipe::accept(double dt, std::array<double, 2> v_new, double t_new)
   _has_previous = true;
 }
 
+void RigidPipe::impose(double dt, std::array<double, 2> w_new, std::array<double, 2> v_new)
+{
+  _w_prev = _w;
+  _v_prev = _v;
+  _w = w_new;
+  _v = v_new;
+  _t += dt;
+  _dt_prev = dt;
+  _has_previous = true;
+}
+
 std::array<double, 2> RigidPipe::structural_force() const
 {
   const double K = _p.structural_stiffness();

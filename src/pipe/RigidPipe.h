@@ -100,6 +100,10 @@ public:
   void accept(double dt, std::array<double, 2> v_new,
               double t_new = std::numeric_limits<double>::quiet_NaN());
 
+  /// @brief Accept a step whose end state was found elsewhere (the pipe is
+  /// a station of a beam, issue 23): w, v at t + dt; history shifts.
+  void impose(double dt, std::array<double, 2> w_new, std::array<double, 2> v_new);
+
   /// Time-integration order used for the next step (1 until a history exists).
   int order() const { return (_max_order >= 2 and _has_previous) ? 2 : 1; }
   /// Highest order (1 = backward Euler, 2 = BDF2).
