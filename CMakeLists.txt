@@ -158,14 +158,14 @@ liquepipe_module(rheology
 liquepipe_module(pipe
   SOURCES src/pipe/PipeMotion.cpp src/pipe/RigidPipe.cpp src/pipe/PipeSoilInteraction.cpp
           src/pipe/MovingPlaneConsolidation.cpp
-          src/pipe/PipeTable.cpp
+          src/pipe/PipeTable.cpp src/pipe/FieldsFile.cpp
   DEPENDS rheology flow ale consolidation format)
 liquepipe_module(beam
   SOURCES src/beam/Beam.cpp
   DEPENDS common
   LINK Eigen3::Eigen)
 liquepipe_module(pipeline
-  SOURCES src/pipeline/Pipeline.cpp
+  SOURCES src/pipeline/Pipeline.cpp src/pipeline/BeamFile.cpp
   DEPENDS pipe beam calibration)
 liquepipe_module(scene
   SOURCES src/scene/Scene.cpp src/scene/ConsolidationScene.cpp src/scene/FlowScene.cpp

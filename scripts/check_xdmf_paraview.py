@@ -1,6 +1,7 @@
 #!/usr/bin/env pvpython
 """Check what a ParaView user sees in the fields.xdmf of a liquepipe results
-folder (`run`, `drag` or `consolidate`).
+folder (`run`, `drag` or `consolidate`), or in a `pipeline` folder's
+beam.xdmf and its sections' fields.xdmf.
 
 Usage: pvpython --force-offscreen-rendering scripts/check_xdmf_paraview.py RESULTS_DIR
    or: xvfb-run -a pvpython scripts/check_xdmf_paraview.py RESULTS_DIR
@@ -15,7 +16,10 @@ vertical line through the pipe centre, that holds the centre pipe.csv gives
 (the symmetry line of a half tank; on a full tank the pipe's lowest and
 highest nodes), at x = pipe_x + w_x(t) on a moving (ALE) mesh and at the
 meshed position on a fixed one, one diameter wide and centred at
-h_p + w_y(t). Exit code 1 on any mismatch.
+h_p + w_y(t). A pipeline folder: beam.xdmf has one dataset per output
+time whose w equals profile.csv's at the beam's nodes (to 1e-6 of the largest
+|w|: ParaView may hold the data in single precision), and each
+section_NNN folder passes the `run` checks. Exit code 1 on any mismatch.
 """
 import csv
 import os
@@ -90,8 +94,56 @@ def check_fields_only(d):
     return 1 if problems else 0
 
 
+def check_pipeline(d):
+    """beam.xdmf against profile.csv, then every section folder as a run."""
+    xdmf = os.path.join(d, "beam.xdmf")
+    fields = listed_fields(xdmf)
+    profile = list(csv.DictReader(open(os.path.join(d, "profile.csv"))))
+    reader = Xdmf3ReaderS(FileName=[xdmf])
+    reader.UpdatePipelineInformation()
+    tv = reader.TimestepValues
+    times = list(tv) if hasattr(tv, "__len__") else [tv]
+    problems = 0
+    for t in times:
+        reader.UpdatePipeline(t)
+        pieces = list(datasets(servermanager.Fetch(reader)))
+        bad = field_problems(pieces[0], fields) if pieces else ["no dataset"]
+        if pieces and not bad:
+            data = pieces[0]
+            w = data.GetPointData().GetArray("w")
+            expected = {round(float(r["s"]), 9): float(r["w"]) for r in profile
+                        if abs(float(r["t"]) - t) <= 1e-9 * max(1.0, t)}
+            worst = 0.0
+            for i in range(data.GetNumberOfPoints()):
+                s = round(data.GetPoint(i)[0], 9)
+                if s not in expected:
+                    bad.append(f"node s = {s} not in profile.csv at t = {t}")
+                    break
+                worst = max(worst, abs(w.GetValue(i) - expected[s]))
+            scale = max([abs(v) for v in expected.values()] + [0.0])
+            if worst > 1e-6 * scale + 1e-12:  # ParaView may hold the data in single precision
+                bad.append(f"w differs from profile.csv by {worst:.3g} m")
+        ok = len(pieces) == 1 and not bad
+        problems += not ok
+        print(f"{'ok  ' if ok else 'FAIL'} beam t = {t:.6g}: {len(pieces)} dataset(s), "
+              f"{pieces[0].GetNumberOfPoints() if pieces else 0} nodes, "
+              f"fields {', '.join(fields)}" + (f"; {bad}" if bad else ""))
+    print(f"beam.xdmf: {len(times)} time step(s), {problems} problem(s)")
+    for name in sorted(os.listdir(d)):
+        if name.startswith("section_") and os.path.isdir(os.path.join(d, name)):
+            print(f"--- {name}")
+            problems += check_run(os.path.join(d, name))
+    return 1 if problems else 0
+
+
 def main():
     d = sys.argv[1]
+    if os.path.exists(os.path.join(d, "pipeline.toml")):
+        return check_pipeline(d)
+    return check_run(d)
+
+
+def check_run(d):
     if not os.path.exists(os.path.join(d, "pipe.csv")):
         return check_fields_only(d)
     scene = tomllib.load(open(os.path.join(d, "scene.toml"), "rb"))
@@ -107,7 +159,8 @@ def main():
     x_of_t = {float(r["t"]): x_c + (float(r["w_x"]) if moving else w0[0]) for r in rows}
     reader = Xdmf3ReaderS(FileName=[os.path.join(d, "fields.xdmf")])
     reader.UpdatePipelineInformation()
-    times = list(reader.TimestepValues)
+    tv = reader.TimestepValues
+    times = list(tv) if hasattr(tv, "__len__") else [tv]
     if not times:
         print("no time steps in fields.xdmf")
         return 1

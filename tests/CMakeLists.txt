@@ -168,6 +168,7 @@ set_tests_properties(exact.mpi PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME beam.statics COMMAND test_beam "[statics]")
 add_test(NAME beam.oracle COMMAND test_beam "[oracle]")
 add_test(NAME beam.input COMMAND test_beam "[input]")
+add_test(NAME beam.foundation COMMAND test_beam "[foundation]")
 # The pipeline (issue 23): Newtonian 2D sections on simple supports against
 # the dashpot sine series (CI: 4 and 8 sections; full: 8, 16, 32), and
 # identical sections on a rigid beam against one `run` section.
@@ -311,8 +312,14 @@ if(PVPYTHON AND XVFB_RUN)
   add_test(NAME plane.paraview
     COMMAND sh -c "rm -rf pv_plane && $<TARGET_FILE:liquepipe> consolidate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_reduced.toml --out pv_plane --quiet && test -s pv_plane/probes.png && test -s pv_plane/u_e_maps.png && test -s pv_plane/isochrones.png && ${PV_CHECK} pv_plane"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  # The pipeline's beam.xdmf (w against profile.csv) and its sections'
+  # fields (the run checks), on 2 groups, with its plots drawn.
+  add_test(NAME pipeline.paraview
+    COMMAND sh -c "rm -rf pv_pipeline && ${MPIRUN} $<TARGET_FILE:liquepipe> pipeline ${CMAKE_CURRENT_SOURCE_DIR}/scenes/pipeline_mpi.toml --out pv_pipeline --quiet && test -s pv_pipeline/pipeline_profiles.png && test -s pv_pipeline/pipeline_stations.png && ${PV_CHECK} pv_pipeline"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(flotation.paraview flotation.paraview_mpi drag.paraview
-    consolidation.paraview plane.paraview PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+    consolidation.paraview plane.paraview pipeline.paraview
+    PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
 # A flow solve that cannot converge: retried with smaller steps, then reported
 # (exit 2, summary status "failed", the steps done kept).
@@ -610,11 +617,13 @@ tier(exact.plastic_limit 12 physics)
 tier(beam.statics 1 unit)
 tier(beam.oracle 1 unit)
 tier(beam.input 1 unit)
+tier(beam.foundation 1 unit)
 tier(pipeline.oracle 30 physics)
 tier(pipeline.consistency 30 physics)
 tier(pipeline.mpi 30 mpi cli)
 tier(pipeline.mpi_group 30 mpi cli)
 tier(pipeline.input 5 cli)
+tier(pipeline.paraview 25 cli mpi)
 tier(interior.plastic_limit 15 physics)
 tier(interior.iterations 25 physics)
 tier(interior.runs 25 physics)

@@ -168,3 +168,52 @@ TEST_CASE("Beam input refused with the item named", "[beam][input]") {
   CHECK(message(pipe_beam({{SupportKind::spring, 0.0, 1e6, 1e7}}), {50.0})
             .empty());
 }
+
+TEST_CASE("A beam on an elastic foundation under a load on part of it "
+          "(Hetenyi 1946)",
+          "[beam][foundation]") {
+  using namespace liquepipe::beam;
+  const double EI = 1.2e8, k = 1e6, q = 2000; // a 0.5 m steel pipe, stiff soil
+  // Foundation and load over the whole free-free beam: w = q/k exactly.
+  {
+    BeamParameters p;
+    p.length = 50;
+    p.bending_stiffness = EI;
+    p.outer_diameter = 0.5;
+    p.supports = {{SupportKind::free, 0, 0, 0, "a"},
+                  {SupportKind::free, 50, 0, 0, "b"}};
+    p.foundations = {{0, 50, k, "soil"}};
+    Beam b(p, {10, 25, 40});
+    b.solve_static({q, q, q});
+    for (double w : b.station_displacement())
+      CHECK(std::abs(w / (q / k) - 1) < 1e-10);
+  }
+  // A load q on |s - s0| < c of a long beam on the foundation: at s0,
+  // w = q/k (1 - exp(-lambda c) cos(lambda c)), lambda = (k/4EI)^(1/4)
+  // (Hetenyi, Beams on Elastic Foundation, 1946). One station at s0: the
+  // load is constant over the loaded interval, zero beyond.
+  const double lambda = std::pow(k / (4 * EI), 0.25), L = 300, s0 = 150;
+  for (double c : {5.0, 10.0, 20.0}) {
+    BeamParameters p;
+    p.length = L;
+    p.bending_stiffness = EI;
+    p.outer_diameter = 0.5;
+    p.elements_per_interval = 200; // lambda h <= 0.16 in the outer intervals
+    p.supports = {{SupportKind::free, 0, 0, 0, "a"},
+                  {SupportKind::free, L, 0, 0, "b"}};
+    p.foundations = {{0, L, k, "soil"}};
+    p.load_start = s0 - c;
+    p.load_end = s0 + c;
+    Beam b(p, {s0});
+    b.solve_static({q});
+    const double exact =
+        q / k * (1 - std::exp(-lambda * c) * std::cos(lambda * c));
+    const double w = b.station_displacement()[0];
+    std::printf("loaded length 2c = %g m: w(s0) = %.8g m, Hetenyi %.8g m: "
+                "%+.2e\n",
+                2 * c, w, exact, w / exact - 1);
+    CHECK(std::abs(w / exact - 1) < 1e-5);
+    // Far from the load the beam is straight and at rest.
+    CHECK(std::abs(b.profile({5.0}).displacement[0]) < 1e-9 * exact);
+  }
+}

@@ -9,6 +9,7 @@ results folder. KIND is one of the commands' results:
   calibration    the fit and the history of a calibration (calibrate)
   yielded        the yielded and rigid zones of a drag result
   plane_consolidation  u_e maps and the pipe's probes (consolidate, plane model)
+  pipeline       uplift, moment and strain profiles, station curves (pipeline)
 """
 import importlib
 import inspect
@@ -23,6 +24,7 @@ KINDS = {
     "calibration": "plot_calibration",
     "yielded": "plot_yielded",
     "plane_consolidation": "plot_plane_consolidation",
+    "pipeline": "plot_pipeline",
 }
 
 

@@ -10,7 +10,10 @@
 #include "format/CsvTable.h"
 #include "format/Results.h"
 #include "format/Summary.h"
+#include "format/XdmfTimeSeries.h"
+#include "pipe/FieldsFile.h"
 #include "pipe/PipeTable.h"
+#include "pipeline/BeamFile.h"
 #include "pipeline/Pipeline.h"
 #include "scene/CaseFiles.h"
 #include "scene/PipelineScene.h"
@@ -152,6 +155,28 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
       section_tables[i] = std::make_unique<io::CsvTable>(
           g.comm, results.staged(section_folder(i)) / "pipe.csv", pipe_table_columns());
 
+  // XDMF: the beam (rank 0) and each section's fields (its group).
+  std::unique_ptr<pipeline::BeamFile> beam_file;
+  std::vector<std::unique_ptr<FieldsFile>> section_files(N);
+  if (spec.output.xdmf)
+  {
+    beam_file = std::make_unique<pipeline::BeamFile>(comm, results.staged("beam.xdmf"),
+                                                     line.beam());
+    beam_file->write(line.beam(), 0.0);
+    for (std::size_t i = 0; i < N; ++i)
+      if (g.owner(i) == g.index)
+        section_files[i] = std::make_unique<FieldsFile>(
+            g.comm, results.staged(section_folder(i)) / "fields.xdmf");
+  }
+  auto write_fields = [&](double t)
+  {
+    if (beam_file)
+      beam_file->write(line.beam(), t);
+    for (std::size_t i = 0; i < N; ++i)
+      if (section_files[i])
+        section_files[i]->write(*line.section(i), t);
+  };
+
   const std::vector<double> points = profile_points(line.beam());
   Extremes x;
   auto write_profile = [&](double t)
@@ -245,6 +270,7 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
     if (r.t >= next_output * (1 - 1e-12) or line.finished())
     {
       write_profile(r.t);
+      write_fields(r.t);
       while (next_output <= r.t * (1 + 1e-12))
         next_output += spec.output.interval;
     }
@@ -260,6 +286,15 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
                 elapsed / r.t * (spec.parameters.end_time - r.t));
     }
   }
+
+  if (beam_file)
+    beam_file->close();
+  for (std::size_t i = 0; i < N; ++i)
+    if (section_files[i])
+    {
+      section_files[i]->close();
+      io::merge_xdmf_time_series(g.comm, results.staged(section_folder(i)) / "fields.xdmf");
+    }
 
   io::Summary sum;
   sum.set("status", status == 0 ? "completed" : status == 2 ? "failed" : "interrupted");

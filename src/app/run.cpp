@@ -13,6 +13,7 @@
 #include "format/StateArchive.h"
 #include "format/Summary.h"
 #include "format/XdmfTimeSeries.h"
+#include "pipe/FieldsFile.h"
 #include "pipe/PipeSoilInteraction.h"
 #include "pipe/PipeTable.h"
 #include "scene/RunScene.h"
@@ -255,8 +256,7 @@ private:
   std::unique_ptr<io::CsvTable> _maps; ///< plane re-consolidation: nodal maps
   std::unique_ptr<io::CsvTable> _drainage; ///< plane re-consolidation: water balance
   void write_maps(double t);
-  std::unique_ptr<dolfinx::io::XDMFFile> _file;
-  std::string _mesh_name;
+  std::unique_ptr<FieldsFile> _fields;
   LoopCounters _c;
   StepRecord _last;
   double _checkpoint_time = -1;
@@ -420,7 +420,7 @@ void RunCommand::open_results()
     keep_earlier(*_drainage, "drainage.csv");
   }
   if (_spec.output.xdmf)
-    _file = std::make_unique<dolfinx::io::XDMFFile>(_comm, _results->staged("fields.xdmf"), "w");
+    _fields = std::make_unique<FieldsFile>(_comm, _results->staged("fields.xdmf"), _c.outputs);
 }
 
 /// maps.csv at an output time: u_e, p', tau_y, eta, the zone at the nodes
@@ -470,41 +470,13 @@ void RunCommand::write_maps(double t)
                        {"u_e", "p_eff", "tau_y", "eta", "zone"});
 }
 
-/// A moving (or regenerated) mesh: a new mesh grid per output time, each
-/// function attached to it (ParaView plays it with the right geometry at
-/// every time); a mesh that has not changed since the last output is
-/// written once.
+/// fields.xdmf at an output time (pipe/FieldsFile).
 void RunCommand::write_fields(double t)
 {
-  if (!_file)
+  if (!_fields)
     return;
-  _sim->prepare_output();
-  auto mesh = _sim->flow().mesh();
-  if (_sim->mesh_changed() or _mesh_name.empty())
-  {
-    _mesh_name = "mesh_" + std::to_string(_c.outputs++);
-    mesh->name = _mesh_name;
-    _file->write_mesh(*mesh);
-  }
-  const std::string xpath = "/Xdmf/Domain/Grid[@Name='" + _mesh_name + "']";
-  const auto fields = _sim->flow().output_fields();
-  for (auto& f : fields)
-    _file->write_function(*f, t, xpath);
-  dolfinx::fem::Function<double> p(fields[1]->function_space()); // P2, as the geometry
-  p.interpolate(*_sim->p_eff_field());
-  p.name = "p_eff";
-  _file->write_function(p, t, xpath);
-  // The plane re-consolidation's fields (P1 on the vertices), as P2 too.
-  if (auto* plane = _sim->plane_consolidation())
-    for (auto& f : plane->solver().output_fields())
-    {
-      if (f->name == "p_eff")
-        continue;
-      dolfinx::fem::Function<double> g(fields[1]->function_space());
-      g.interpolate(*f);
-      g.name = f->name == "u" ? "u_e" : f->name;
-      _file->write_function(g, t, xpath);
-    }
+  _fields->write(*_sim, t);
+  _c.outputs = _fields->meshes();
 }
 
 /// The state of every rank, then checkpoint.toml (rank 0), whose time names
@@ -637,9 +609,9 @@ void RunCommand::loop()
     _interrupted = io::stop_requested(_comm);
   if (_interrupted)
     write_checkpoint();
-  if (_file)
+  if (_fields)
   {
-    _file->close();
+    _fields->close();
     io::merge_xdmf_time_series(_comm, _results->staged("fields.xdmf"),
                                _restart and _restart->fields ? &*_restart->fields : nullptr);
   }

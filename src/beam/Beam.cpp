@@ -69,14 +69,35 @@ void BeamParameters::validate() const {
         (s.kind == SupportKind::spring and s.rotational_stiffness > 0))
       rotation = true;
   }
+  for (std::size_t k = 0; k < foundations.size(); ++k) {
+    const Foundation &f = foundations[k];
+    const std::string name =
+        f.name.empty() ? fmt::format("foundation {}", k + 1) : f.name;
+    if (!(f.from >= 0 and f.to <= length and f.from < f.to))
+      throw std::invalid_argument(fmt::format(
+          "beam: {}: [{:g}, {:g}] m must be an interval inside [0, {:g}] m",
+          name, f.from, f.to, length));
+    if (!(f.stiffness >= 0) or !std::isfinite(f.stiffness))
+      throw std::invalid_argument(fmt::format(
+          "beam: {}: stiffness = {:g} N/m^2 must be >= 0", name, f.stiffness));
+    if (f.stiffness > 0) // an interval holds deflection and rotation
+      held.push_back(f.from), held.push_back(f.to);
+  }
+  const double a = std::isnan(load_start) ? 0.0 : load_start,
+               b = std::isnan(load_end) ? length : load_end;
+  if (!(a >= 0 and b <= length and a < b))
+    throw std::invalid_argument(
+        fmt::format("beam: the loaded interval [{:g}, {:g}] m must lie inside "
+                    "[0, {:g}] m",
+                    a, b, length));
   std::sort(held.begin(), held.end());
   const bool two_points =
       !held.empty() and held.back() - held.front() > 1e-12 * length;
   if (held.empty())
     throw std::invalid_argument(
-        "beam: no support holds the beam's deflection (clamped, pinned or a "
-        "spring with "
-        "stiffness > 0): it would drift as a rigid body under any net load");
+        "beam: no support holds the beam's deflection (clamped, pinned, a "
+        "spring with stiffness > 0 or a foundation): it would drift as a "
+        "rigid body under any net load");
   if (!rotation and !two_points)
     throw std::invalid_argument(fmt::format(
         "beam: the supports hold the deflection only at s = {:g} m and no "
@@ -105,11 +126,20 @@ Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
                       "follows {:g} m",
                       i + 1, _stations[i], _stations[i - 1]));
   }
-  // Points of interest: the ends, the stations, the supports.
-  std::vector<double> points = {0.0, L};
+  const double load_a = std::isnan(_p.load_start) ? 0.0 : _p.load_start,
+               load_b = std::isnan(_p.load_end) ? L : _p.load_end;
+  if (_stations.front() < load_a or _stations.back() > load_b)
+    throw std::invalid_argument(fmt::format(
+        "beam: the stations must lie in the loaded interval [{:g}, {:g}] m",
+        load_a, load_b));
+  // Points of interest: the ends, the stations, the supports, the
+  // foundations' and the loaded interval's ends.
+  std::vector<double> points = {0.0, L, load_a, load_b};
   points.insert(points.end(), _stations.begin(), _stations.end());
   for (const Support &s : _p.supports)
     points.push_back(s.position);
+  for (const Foundation &f : _p.foundations)
+    points.push_back(f.from), points.push_back(f.to);
   std::sort(points.begin(), points.end());
   const double tol = 1e-12 * L;
   points.erase(
@@ -143,6 +173,11 @@ Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
         13 * h, 156, -22 * h, -13 * h, -3 * h * h, -22 * h, 4 * h * h;
     K.block<4, 4>(2 * e, 2 * e) += EI / (h * h * h) * Ke;
     M.block<4, 4>(2 * e, 2 * e) += m * h / 420 * Me;
+    // A Winkler foundation: k int N^T N ds, the consistent mass's pattern.
+    const double mid = 0.5 * (_nodes[e] + _nodes[e + 1]);
+    for (const Foundation &f : _p.foundations)
+      if (mid > f.from and mid < f.to)
+        K.block<4, 4>(2 * e, 2 * e) += f.stiffness * h / 420 * Me;
   }
   for (const Support &s : _p.supports) {
     const int a = node_of(s.position);
@@ -173,6 +208,8 @@ Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
     S(i, 2 * node_of(_stations[i])) = 1.0;
   auto hats = [&](double s, std::vector<double> &phi) {
     std::fill(phi.begin(), phi.end(), 0.0);
+    if (s < load_a or s > load_b)
+      return;
     if (s <= _stations.front())
       phi[0] = 1;
     else if (s >= _stations.back())

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,16 @@ struct Support {
   std::string name;                ///< for messages ("supports.left", ...)
 };
 
+/// @brief An elastic (Winkler) foundation on s in [from, to]: a restoring
+/// force -k w per unit length, k [N/m^2] (soil that did not liquefy: e.g.
+/// the uplift spring of a pipeline code, peak resistance over the
+/// displacement that mobilises it).
+struct Foundation {
+  double from = 0, to = 0; ///< [m]
+  double stiffness = 0;    ///< k [N/m^2]
+  std::string name;        ///< for messages
+};
+
 /// @brief The beam: length, bending stiffness, mass, supports, the FE mesh.
 struct BeamParameters {
   double length = 0;            ///< L [m]
@@ -36,11 +47,19 @@ struct BeamParameters {
   int elements_per_interval =
       4; ///< Hermite elements between consecutive nodes of interest
   std::vector<Support> supports;
+  std::vector<Foundation> foundations;
+  /// The stations' loads act on [load_start, load_end] only [m] (linear
+  /// between stations, constant from the end stations to these bounds, 0
+  /// outside: a liquefied zone between stretches that did not liquefy).
+  /// NaN: the whole beam.
+  double load_start = std::numeric_limits<double>::quiet_NaN();
+  double load_end = std::numeric_limits<double>::quiet_NaN();
 
   /// @brief Refuses a beam that cannot be solved, naming the item and what is
-  /// allowed: non-positive L, EI or D, negative m, a support outside
-  /// [0, L], a negative spring, and supports that leave a rigid-body
-  /// motion free (a translation or a rotation of the whole beam).
+  /// allowed: non-positive L, EI or D, negative m, a support or a
+  /// foundation outside [0, L], a negative spring, a loaded interval outside
+  /// [0, L], and supports and foundations that leave a rigid-body motion
+  /// free (a translation or a rotation of the whole beam).
   /// @throws std::invalid_argument
   void validate() const;
 };
@@ -69,8 +88,10 @@ struct BeamStepStats {
 /// elements (w and w' at every node), loaded by forces per unit length
 /// given at N stations s_1 < ... < s_N and interpolated linearly between
 /// them (constant from the first station to s = 0 and from the last to
-/// s = L). Nodes are placed at the stations, the supports and the ends,
-/// with `elements_per_interval` elements between consecutive ones.
+/// s = L, or to the bounds of the loaded interval, zero beyond). Nodes are
+/// placed at the stations, the supports, the foundations' and the loaded
+/// interval's ends and the beam's ends, with `elements_per_interval`
+/// elements between consecutive ones.
 ///
 /// The step solves, with BDF2 in time (BDF1 for the first step),
 ///   M w_tt + K w = P (F(S w_t) + q),
