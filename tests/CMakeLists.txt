@@ -545,11 +545,16 @@ if(LIQUEPIPE_SANITIZE)
     $<TARGET_FILE:liquepipe> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_flotation_mpi.toml
     --no-plots --quiet)
   add_test(NAME sanitize.trench COMMAND ${CLEAN} -- $<TARGET_FILE:test_trench> "[trench]")
+  # The pipeline: driven sections, the beam, the gathers, beam.xdmf.
+  add_test(NAME sanitize.pipeline COMMAND ${CLEAN} --out ${SAN_OUT}/pipeline --
+    $<TARGET_FILE:liquepipe> pipeline ${CMAKE_CURRENT_SOURCE_DIR}/scenes/pipeline_mpi.toml
+    --no-plots --quiet)
+  add_test(NAME sanitize.beam COMMAND ${CLEAN} -- $<TARGET_FILE:test_beam>)
   set_tests_properties(sanitize.unit sanitize.consolidate sanitize.drag sanitize.run_flotation
     sanitize.run_dragging sanitize.drag_exact sanitize.drag_interior_point sanitize.study
     sanitize.calibrate sanitize.restart
-    sanitize.plane sanitize.plane_unit sanitize.plane_run sanitize.trench
-    PROPERTIES LABELS sanitize TIMEOUT 1800
+    sanitize.plane sanitize.plane_unit sanitize.plane_run sanitize.trench sanitize.pipeline
+    sanitize.beam PROPERTIES LABELS sanitize TIMEOUT 1800
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endif()
 

@@ -72,15 +72,24 @@ def main():
                       f"at s = {summary['max_strain_s']:g} m, t = {summary['max_strain_t']:g} s")
     save(fig, os.path.join(d, "pipeline_profiles.png"))
 
-    # w(t) at the stations nearest to the requested ones.
+    # w(t) at the requested positions: a station's every step
+    # (pipeline.csv), a beam node's every output time (profile.csv), else
+    # the nearest station's.
     req = out.get("plot_stations") or stations
-    picked = sorted({min(stations, key=lambda x: abs(x - s)) for s in req})
+    nodes = sorted({float(r["s"]) for r in profile})
     fig, (ax, ax2) = plt.subplots(2, 1, figsize=(7.5, 7), sharex=True,
                                   gridspec_kw={"height_ratios": [3, 1.3]})
-    for x in picked:
-        r = [q for q in rows if float(q["s"]) == x]
+    for s in req:
+        station = min(stations, key=lambda x: abs(x - s))
+        node = min(nodes, key=lambda x: abs(x - s))
+        if abs(station - s) > 1e-9 and abs(node - s) <= 1e-9:
+            r = [q for q in profile if float(q["s"]) == node]
+            ax.plot([float(q["t"]) for q in r], [1e3 * float(q["w"]) for q in r], "o-", ms=3,
+                    label=f"pipeline, s = {node:g} m (beam, output times)")
+            continue
+        r = [q for q in rows if float(q["s"]) == station]
         ax.plot([0.0] + [float(q["t"]) for q in r], [0.0] + [1e3 * float(q["w"]) for q in r],
-                label=f"pipeline, s = {x:g} m")
+                label=f"pipeline, s = {station:g} m (station)")
     labels = a.labels.split(",") if a.labels else []
     for k, other in enumerate(a.compare):
         r = read_csv(os.path.join(other, "pipe.csv"))
@@ -94,7 +103,8 @@ def main():
     ts = [float(q["t"]) for q in steps]
     ax2.step(ts, [int(q["coupling_iterations"]) for q in steps], where="post",
              label="coupling iterations")
-    ax2.set_ylabel("iterations")
+    ax2.set_ylabel("coupling iterations")
+    ax2.yaxis.get_major_locator().set_params(integer=True)
     ax3 = ax2.twinx()
     ax3.semilogy(ts, [float(q["dt"]) for q in steps], "C1", label="dt")
     ax3.set_ylabel("dt [s]", color="C1")

@@ -146,7 +146,7 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
   io::CsvTable steps(comm, results.staged("steps.csv"),
                      {"step", "t", "dt", "coupling_iterations", "coupling_residual", "rejected",
                       "error_estimate", "newton_iterations", "wall_time", "section_wall_time",
-                      "exchange_wall_time", "w_max", "strain_max"});
+                      "exchange_wall_time", "w_max", "strain_max", "arrested_sections"});
   io::CsvTable profile(comm, results.staged("profile.csv"),
                        {"t", "s", "w", "moment", "curvature", "strain"});
   std::vector<std::unique_ptr<io::CsvTable>> section_tables(N);
@@ -196,6 +196,7 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
   int status = 0;
   std::string failure;
   long coupling = 0;
+  double arrest_time = -1;
   double section_time = 0, exchange_time = 0;
   auto last_progress = Clock::now();
   const auto t_loop = Clock::now();
@@ -266,7 +267,16 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
                     .set("section_wall_time", r.section_time)
                     .set("exchange_wall_time", r.exchange_time)
                     .set("w_max", w_max)
-                    .set("strain_max", e_max));
+                    .set("strain_max", e_max)
+                    .set("arrested_sections", r.arrested));
+    // Arrested: every section's pipe held (and staying so to the end).
+    if (r.arrested == int(N))
+    {
+      if (arrest_time < 0)
+        arrest_time = r.t;
+    }
+    else
+      arrest_time = -1;
     if (r.t >= next_output * (1 - 1e-12) or line.finished())
     {
       write_profile(r.t);
@@ -305,6 +315,7 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
   sum.set("coupling_iterations", double(coupling));
   sum.set("coupling_iterations_per_step", line.steps() ? double(coupling) / line.steps() : 0.0);
   sum.set("coupling_iterations_all_attempts", double(line.total_coupling_iterations()));
+  sum.set("arrest_time", arrest_time);
   sum.set("max_strain", x.strain).set("max_strain_signed", x.strain_signed);
   sum.set("max_strain_s", x.strain_s).set("max_strain_t", x.strain_t);
   sum.set("max_moment", x.moment).set("max_moment_s", x.moment_s).set("max_moment_t", x.moment_t);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <Eigen/SparseCore>
@@ -146,10 +147,23 @@ Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
       std::unique(points.begin(), points.end(),
                   [tol](double a, double b) { return std::abs(a - b) <= tol; }),
       points.end());
-  for (std::size_t k = 0; k + 1 < points.size(); ++k)
-    for (int e = 0; e < _p.elements_per_interval; ++e)
-      _nodes.push_back(points[k] + (points[k + 1] - points[k]) * e /
-                                       _p.elements_per_interval);
+  // On a foundation the deflection decays over 1/lambda, lambda =
+  // (k/4EI)^(1/4): elements of at most 0.25/lambda there (cubic Hermite:
+  // the Hetenyi test's error ~1e-6 at lambda h = 0.16).
+  auto max_size = [&](double a, double b) {
+    double h = std::numeric_limits<double>::infinity();
+    for (const Foundation &f : _p.foundations)
+      if (f.stiffness > 0 and a < f.to and b > f.from)
+        h = std::min(h, 0.25 / std::pow(f.stiffness / (4 * _p.bending_stiffness), 0.25));
+    return h;
+  };
+  for (std::size_t k = 0; k + 1 < points.size(); ++k) {
+    const double a = points[k], b = points[k + 1];
+    const int ne = std::max(_p.elements_per_interval,
+                            int(std::ceil((b - a) / max_size(a, b) - 1e-9)));
+    for (int e = 0; e < ne; ++e)
+      _nodes.push_back(a + (b - a) * e / ne);
+  }
   _nodes.push_back(L);
   auto node_of = [&](double s) {
     auto it =

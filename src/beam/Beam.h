@@ -91,7 +91,8 @@ struct BeamStepStats {
 /// s = L, or to the bounds of the loaded interval, zero beyond). Nodes are
 /// placed at the stations, the supports, the foundations' and the loaded
 /// interval's ends and the beam's ends, with `elements_per_interval`
-/// elements between consecutive ones.
+/// elements between consecutive ones (more on a foundation: at most
+/// 0.25/lambda long, lambda = (k/4EI)^(1/4) its decay rate).
 ///
 /// The step solves, with BDF2 in time (BDF1 for the first step),
 ///   M w_tt + K w = P (F(S w_t) + q),

@@ -989,6 +989,44 @@ BinghamStokes::bordered_increment(const std::array<double, 2>& R)
   return dU;
 }
 
+std::optional<double> BinghamStokes::pipe_force_tangent(int i)
+{
+  // As bordered_increment's pipe block with G = 0: dR_i/dU_i = mirror (g_i^T
+  // J^T g_i - c_i . z_i), z_i = J_bc^{-1} (J g_i), and F_i = -R_i, with the
+  // factors of the last Newton iteration (converged: its Jacobian).
+  if (!_has_solution or _p.formulation != Formulation::primal or i < 0 or i > 1
+      or (_half and i == 0))
+    return std::nullopt;
+  const std::int32_t n_owned = _W->dofmap()->index_map->size_local();
+  const double mirror = _half ? 2.0 : 1.0;
+  std::span<T> g = _rigid_mode->x()->mutable_array();
+  std::fill(g.begin(), g.end(), 0.0);
+  for (auto d : _pipe_dofs_local[i])
+    g[d] = 1.0;
+  for (auto [form, f] : {std::pair{_rigid_column, _column[i]}, std::pair{_rigid_row, _row[i]}})
+  {
+    std::span<T> b = f->x()->mutable_array();
+    std::fill(b.begin(), b.end(), 0.0);
+    dolfinx::fem::assemble_vector<T>(b, *form);
+    f->x()->scatter_rev(std::plus<T>());
+  }
+  std::span<T> b = _column[i]->x()->mutable_array();
+  for (auto d : _bc_dofs)
+    b[d] = 0.0;
+  if (_system->solve_again(*_column[i], *_column_solution[i]) < 0)
+    return std::nullopt;
+  std::span<const T> row = _row[i]->x()->array();
+  std::span<const T> z = _column_solution[i]->x()->array();
+  double local[2] = {0, 0}, global[2];
+  for (auto k : _pipe_dofs[i])
+    local[0] += row[k];
+  for (std::int32_t k = 0; k < n_owned; ++k)
+    if (!_is_bc[k])
+      local[1] += row[k] * z[k];
+  MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, _comm);
+  return -mirror * (global[0] - global[1]);
+}
+
 FlowSolveStats BinghamStokes::solve_coupled(const PipeVelocityLaw& law)
 {
   if (_p.formulation != Formulation::primal)

@@ -66,6 +66,7 @@ public:
   /// including zero. Same fallback (continuation) as solve().
   /// @pre primal formulation; on the half tank only U_y may be free.
   FlowSolveStats solve_coupled(const PipeVelocityLaw& law) override;
+  std::optional<double> pipe_force_tangent(int component) override;
 
   /// Pipe velocity (U_x, U_y) of the current state [m/s].
   std::array<double, 2> pipe_velocity() const override { return _U; }

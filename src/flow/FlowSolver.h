@@ -14,6 +14,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <stdexcept>
 #include <vector>
@@ -290,6 +291,13 @@ public:
 
   /// @brief Force on the pipe from the last solve (collective).
   virtual PipeForce pipe_force() = 0;
+  /// @brief The derivative of the fluid force on the pipe with respect to
+  /// the prescribed pipe velocity, dF_i/dU_i [N s/m^2] (full pipe), at the
+  /// last converged solve (the response to a unit pipe velocity through
+  /// the factorised Jacobian: one back-substitution). Collective.
+  /// @return nothing for a method without one (the exact-yield methods,
+  /// whose force is not differentiable at a plug)
+  virtual std::optional<double> pipe_force_tangent(int /*component*/) { return std::nullopt; }
   /// @brief Viscous + plastic dissipation rate [W/m], full pipe domain.
   virtual double dissipation() = 0;
 

@@ -877,6 +877,13 @@ FlowSolveStats PipeSoilInteraction::solve_driven(const std::array<double, 2>& ve
   return st;
 }
 
+std::optional<double> PipeSoilInteraction::driven_tangent()
+{
+  if (!_driven or _driven->rest)
+    return std::nullopt;
+  return _flow->pipe_force_tangent(1);
+}
+
 StepRecord PipeSoilInteraction::accept_driven_step(const std::array<double, 2>& w,
                                                     const std::array<double, 2>& v)
 {

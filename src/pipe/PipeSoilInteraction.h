@@ -197,6 +197,15 @@ public:
   /// (steady: no inertia); the fluid force in `force` (reaction, full pipe
   /// [N/m]). Starts from the last solve scaled to the new speed. Collective.
   FlowSolveStats solve_driven(const std::array<double, 2>& velocity, PipeForce& force);
+  /// @brief dF_y/dv_y [N s/m^2] at the last solve_driven() (the flow
+  /// method's FlowSolver::pipe_force_tangent), or nothing: the method has
+  /// none, or the pipe was at rest (no solve). Collective.
+  std::optional<double> driven_tangent();
+  /// True if the flow method gives tangents (the regularised Newton).
+  bool has_driven_tangent() const
+  {
+    return _flow_parameters.method == FlowMethod::regularized_newton;
+  }
   /// @brief Accept the step with the pipe at `w` [m], `v` [m/s] at its end
   /// (the force of the last solve_driven()); the mesh follows. Collective.
   StepRecord accept_driven_step(const std::array<double, 2>& w, const std::array<double, 2>& v);

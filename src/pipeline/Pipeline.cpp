@@ -94,9 +94,10 @@ beam::StationResponse Pipeline::respond(const std::vector<double>& v, int& faile
                                         long& newton)
 {
   const std::size_t N = _stations.size();
-  // Per station: F, the probe's tangent, failure, Newton iterations; each
+  // Per station: F, the tangent (the method's, or the first step's probe),
+  // failure, Newton iterations, whether the tangent is the method's; each
   // filled by the owning group's leader only, so the sum is the value.
-  std::vector<double> local(4 * N, 0.0), global(4 * N, 0.0);
+  std::vector<double> local(5 * N, 0.0), global(5 * N, 0.0);
   const auto t0 = clock::now();
   for (std::size_t i = 0; i < N; ++i)
   {
@@ -104,15 +105,17 @@ beam::StationResponse Pipeline::respond(const std::vector<double>& v, int& faile
       continue;
     PipeSoilInteraction& s = *_sections[i];
     double F = std::numeric_limits<double>::quiet_NaN(), T = 0;
-    int bad = 0, its = 0;
+    int bad = 0, its = 0, exact = 0;
     try
     {
-      double F_probe = 0;
+      // No tangent yet and none from the method (or the pipe at rest: no
+      // solve to take it from): a finite difference, the probe solved
+      // first so that the section's last solve (the one accepted) is at v.
+      const bool probe_needed = !_have_tangent and (!s.has_driven_tangent() or v[i] == 0);
       const double probe = std::max(1e-2 * std::abs(v[i]), _p.tangent_probe);
-      if (!_have_tangent)
+      double F_probe = 0;
+      if (probe_needed)
       {
-        // First step: dF/dv by a finite difference, the probe solved first
-        // so that the section's last solve (the one accepted) is at v.
         PipeForce f;
         const FlowSolveStats st = s.solve_driven({0, v[i] + probe}, f);
         its += st.newton_iterations;
@@ -124,7 +127,10 @@ beam::StationResponse Pipeline::respond(const std::vector<double>& v, int& faile
       its += st.newton_iterations;
       bad |= !st.converged;
       F = f.reaction[1];
-      if (!_have_tangent and !bad)
+      if (!bad and s.has_driven_tangent())
+        if (const auto t = s.driven_tangent(); t and std::isfinite(*t))
+          T = *t, exact = 1;
+      if (!exact and probe_needed and !bad)
         T = (F_probe - F) / probe;
     }
     catch (const std::exception& e)
@@ -140,6 +146,7 @@ beam::StationResponse Pipeline::respond(const std::vector<double>& v, int& faile
       local[N + i] = T;
       local[2 * N + i] = bad;
       local[3 * N + i] = its;
+      local[4 * N + i] = exact;
     }
   }
   section_time += seconds(t0);
@@ -155,6 +162,11 @@ beam::StationResponse Pipeline::respond(const std::vector<double>& v, int& faile
   {
     failed += global[2 * N + i] > 0;
     newton += long(global[3 * N + i]);
+    if (global[4 * N + i] > 0)
+    {
+      r.tangent[i] = global[N + i]; // the flow method's own
+      continue;
+    }
     double T = _have_tangent ? _tangent[i] : global[N + i];
     if (_have_last)
     {
@@ -294,9 +306,14 @@ PipelineStep Pipeline::step()
 
     // Accept.
     const std::vector<double> v_new = _beam.station_velocity();
+    int arrested = 0;
     for (std::size_t i = 0; i < N; ++i)
       if (owns(i))
+      {
         _records[i] = _sections[i]->accept_driven_step({0, w_new[i]}, {0, v_new[i]});
+        arrested += _groups.leader and _records[i].arrested;
+      }
+    MPI_Allreduce(&arrested, &out.arrested, 1, MPI_INT, MPI_SUM, _groups.world);
     _t = lands ? _p.end_time : _t + dt;
     ++_step;
     if (!fixed)

@@ -36,9 +36,10 @@ struct PipelineParameters
   /// on pipe 3: F repeats to ~1e-7, so updates stall at ~1e-8 of v).
   double coupling_tolerance = 1e-6;
   int coupling_max_iterations = 30;
-  /// Velocity below which a station's velocity change is round-off [m/s]
-  /// (the tolerance's floor; the secant is not updated below it).
-  double velocity_floor = 1e-12;
+  /// The velocity scale of the tolerance is at least this [m/s]: the
+  /// sections' arrest speed (a pipe slower than it counts as arrested), so
+  /// that an arresting pipe does not chase round-off velocities.
+  double velocity_floor = 1e-6;
   /// The first step's tangent dF/dv is a finite difference over this
   /// velocity [m/s] (later steps: secants of the iterations).
   double tangent_probe = 1e-5;
@@ -67,6 +68,7 @@ struct PipelineStep
   double section_time = 0;      ///< [s] of it in this group's section solves
   double exchange_time = 0;     ///< [s] of it gathering forces (MPI, incl. waiting)
   std::vector<double> w, v, F;  ///< per station [m, m/s, N/m] (F: fluid force, buoyancy included)
+  int arrested = 0;             ///< sections whose pipe is arrested (StepRecord::arrested)
 };
 
 /// @brief The failure of a pipeline step (every rank throws it).
@@ -82,10 +84,14 @@ public:
 /// beam's implicit step iterates on the station velocities, each iteration
 /// solving every section's flow at its station's velocity and gathering the
 /// forces F_i and tangents dF_i/dv_i on every rank, where the small beam
-/// problem is solved redundantly. Tangents: a finite difference in the first
-/// step, then the secant of the last two iterations of each station (the
-/// interface Jacobian is diagonal in the sections, so this is a per-station
-/// secant method: superlinear), the last step's secant to start a step.
+/// problem is solved redundantly. Tangents: the flow method's own
+/// (regularised Newton: the response to a unit pipe velocity through its
+/// factorised Jacobian, one back-substitution, so the coupling is Newton's
+/// method); for a method without one (the exact-yield methods), a finite
+/// difference in the first step, then the secant of the last two iterations
+/// of each station (the interface Jacobian is diagonal in the sections, so
+/// this is a per-station secant method: superlinear), the last step's
+/// secant to start a step.
 /// The step size follows the largest station's displacement error, as
 /// PipeSoilInteraction's does.
 ///

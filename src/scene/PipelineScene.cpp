@@ -110,11 +110,35 @@ PipelineSpec read_pipeline(const fs::path& file)
     }
   }
 
-  // Stations: given, or N at the midpoints of N equal strips.
+  // [zone]: a liquefied stretch between soil that did not liquefy. The
+  // sections' loads act on it alone; outside it the soil holds the pipe as
+  // a Winkler foundation (e.g. the uplift spring of a pipeline code).
+  double zone_a = 0, zone_b = b.length;
+  if (s.has("zone.from") or s.has("zone.to"))
+  {
+    zone_a = s.number("zone.from", std::nullopt,
+                      Range{0.0, b.length, true, false, "m (in [0, beam.length))"});
+    zone_b = s.number("zone.to", std::nullopt,
+                      Range{zone_a, b.length, false, true, "m (in (zone.from, beam.length])"});
+    b.load_start = zone_a;
+    b.load_end = zone_b;
+    const double k = s.number("zone.foundation_stiffness", std::nullopt,
+                              Range::at_least(0.0, "N/m^2 (the soil outside the zone)"));
+    if (zone_a > 0)
+      b.foundations.push_back({0.0, zone_a, k, "zone.foundation_stiffness on [0, zone.from]"});
+    if (zone_b < b.length)
+      b.foundations.push_back(
+          {zone_b, b.length, k, "zone.foundation_stiffness on [zone.to, beam.length]"});
+  }
+
+  // Stations: given, or N at the midpoints of N equal strips (of the zone).
   if (s.has("beam.stations"))
   {
     p.stations = s.numbers("beam.stations", std::nullopt,
-                           Range::between(0.0, b.length, "m (in [0, beam.length])"));
+                           Range::between(zone_a, zone_b,
+                                          s.has("zone.from")
+                                              ? "m (in the liquefied zone [zone.from, zone.to])"
+                                              : "m (in [0, beam.length])"));
     if (p.stations.empty())
       s.fail("beam.stations", "needs at least one station");
     for (std::size_t i = 1; i < p.stations.size(); ++i)
@@ -127,7 +151,7 @@ PipelineSpec read_pipeline(const fs::path& file)
   {
     const auto n = s.integer("beam.station_count", 8, Range::between(1, 4096));
     for (std::int64_t i = 0; i < n; ++i)
-      p.stations.push_back((double(i) + 0.5) * b.length / double(n));
+      p.stations.push_back(zone_a + (double(i) + 0.5) * (zone_b - zone_a) / double(n));
   }
   try
   {
@@ -171,6 +195,8 @@ PipelineSpec read_pipeline(const fs::path& file)
                                   Range{0.0, 0.1, false, true, ""});
   q.coupling_max_iterations = int(
       s.integer("coupling.max_iterations", q.coupling_max_iterations, Range::between(1, 1000)));
+  q.velocity_floor = s.number("coupling.velocity_floor", ip.arrest_speed,
+                              Range::positive("m/s (default: the sections' arrest speed)"));
   q.tangent_probe = s.number("coupling.tangent_probe", q.tangent_probe, Range::positive("m/s"));
 
   // [output]
