@@ -72,19 +72,29 @@ def field_problems(data, fields):
     return bad
 
 
+def time_steps(reader):
+    """The reader's output times (one float when the file has one time)."""
+    reader.UpdatePipelineInformation()
+    tv = reader.TimestepValues
+    return (list(tv) if hasattr(tv, "__len__") else [tv]) if tv else [0.0]
+
+
+def step_datasets(reader, t, fields):
+    """The datasets at time t and the problems of their fields."""
+    reader.UpdatePipeline(t)
+    pieces = list(datasets(servermanager.Fetch(reader)))
+    return pieces, (field_problems(pieces[0], fields) if pieces else ["no dataset"])
+
+
 def check_fields_only(d):
     """drag and consolidate folders: one dataset per time, finite fields."""
     xdmf = os.path.join(d, "fields.xdmf")
     fields = listed_fields(xdmf)
     reader = Xdmf3ReaderS(FileName=[xdmf])
-    reader.UpdatePipelineInformation()
-    tv = reader.TimestepValues
-    times = (list(tv) if hasattr(tv, "__len__") else [tv]) if tv else [0.0]
+    times = time_steps(reader)
     problems = 0
     for t in times:
-        reader.UpdatePipeline(t)
-        pieces = list(datasets(servermanager.Fetch(reader)))
-        bad = field_problems(pieces[0], fields) if pieces else ["no dataset"]
+        pieces, bad = step_datasets(reader, t, fields)
         ok = len(pieces) == 1 and not bad
         problems += not ok
         print(f"{'ok  ' if ok else 'FAIL'} t = {t:.6g}: {len(pieces)} dataset(s), "
@@ -100,14 +110,10 @@ def check_pipeline(d):
     fields = listed_fields(xdmf)
     profile = list(csv.DictReader(open(os.path.join(d, "profile.csv"))))
     reader = Xdmf3ReaderS(FileName=[xdmf])
-    reader.UpdatePipelineInformation()
-    tv = reader.TimestepValues
-    times = list(tv) if hasattr(tv, "__len__") else [tv]
+    times = time_steps(reader)
     problems = 0
     for t in times:
-        reader.UpdatePipeline(t)
-        pieces = list(datasets(servermanager.Fetch(reader)))
-        bad = field_problems(pieces[0], fields) if pieces else ["no dataset"]
+        pieces, bad = step_datasets(reader, t, fields)
         if pieces and not bad:
             data = pieces[0]
             w = data.GetPointData().GetArray("w")
@@ -158,9 +164,7 @@ def check_run(d):
     # The mesh's pipe stays where it was first meshed on a fixed mesh.
     x_of_t = {float(r["t"]): x_c + (float(r["w_x"]) if moving else w0[0]) for r in rows}
     reader = Xdmf3ReaderS(FileName=[os.path.join(d, "fields.xdmf")])
-    reader.UpdatePipelineInformation()
-    tv = reader.TimestepValues
-    times = list(tv) if hasattr(tv, "__len__") else [tv]
+    times = time_steps(reader)
     if not times:
         print("no time steps in fields.xdmf")
         return 1

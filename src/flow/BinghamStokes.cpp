@@ -894,6 +894,28 @@ std::array<double, 2> BinghamStokes::reaction_of_residual()
   return _problem->reaction(_system->residual());
 }
 
+bool BinghamStokes::unit_response(int i)
+{
+  // g_i: the rigid mode of component i; the column J g_i (Dirichlet entries
+  // 0) and the row J^T g_i at the current state; z_i = J_bc^{-1} (J g_i)
+  // with the kept factors.
+  std::span<T> g = _rigid_mode->x()->mutable_array();
+  std::fill(g.begin(), g.end(), 0.0);
+  for (auto d : _pipe_dofs_local[i])
+    g[d] = 1.0;
+  for (auto [form, f] : {std::pair{_rigid_column, _column[i]}, std::pair{_rigid_row, _row[i]}})
+  {
+    std::span<T> b = f->x()->mutable_array();
+    std::fill(b.begin(), b.end(), 0.0);
+    dolfinx::fem::assemble_vector<T>(b, *form);
+    f->x()->scatter_rev(std::plus<T>());
+  }
+  std::span<T> b = _column[i]->x()->mutable_array();
+  for (auto d : _bc_dofs)
+    b[d] = 0.0;
+  return _system->solve_again(*_column[i], *_column_solution[i]) >= 0;
+}
+
 std::optional<std::array<double, 2>>
 BinghamStokes::bordered_increment(const std::array<double, 2>& R)
 {
@@ -913,25 +935,8 @@ BinghamStokes::bordered_increment(const std::array<double, 2>& R)
       comps.push_back(i);
   const int n = comps.size();
   for (int i : comps)
-  {
-    std::span<T> g = _rigid_mode->x()->mutable_array();
-    std::fill(g.begin(), g.end(), 0.0);
-    for (auto d : _pipe_dofs_local[i])
-      g[d] = 1.0;
-    for (auto [form, f] : {std::pair{_rigid_column, _column[i]},
-                           std::pair{_rigid_row, _row[i]}})
-    {
-      std::span<T> b = f->x()->mutable_array();
-      std::fill(b.begin(), b.end(), 0.0);
-      dolfinx::fem::assemble_vector<T>(b, *form);
-      f->x()->scatter_rev(std::plus<T>());
-    }
-    std::span<T> b = _column[i]->x()->mutable_array();
-    for (auto d : _bc_dofs)
-      b[d] = 0.0;
-    if (_system->solve_again(*_column[i], *_column_solution[i]) < 0)
+    if (!unit_response(i))
       return std::nullopt; // e.g. lagged factors too poor for this column
-  }
   // Local sums: d_ij, c_i . z_j, c_i . a over owned dofs (c_i: row_i with
   // the Dirichlet entries removed).
   std::vector<double> local(2 * n * n + n, 0.0), global(local.size());
@@ -999,21 +1004,7 @@ std::optional<double> BinghamStokes::pipe_force_tangent(int i)
     return std::nullopt;
   const std::int32_t n_owned = _W->dofmap()->index_map->size_local();
   const double mirror = _half ? 2.0 : 1.0;
-  std::span<T> g = _rigid_mode->x()->mutable_array();
-  std::fill(g.begin(), g.end(), 0.0);
-  for (auto d : _pipe_dofs_local[i])
-    g[d] = 1.0;
-  for (auto [form, f] : {std::pair{_rigid_column, _column[i]}, std::pair{_rigid_row, _row[i]}})
-  {
-    std::span<T> b = f->x()->mutable_array();
-    std::fill(b.begin(), b.end(), 0.0);
-    dolfinx::fem::assemble_vector<T>(b, *form);
-    f->x()->scatter_rev(std::plus<T>());
-  }
-  std::span<T> b = _column[i]->x()->mutable_array();
-  for (auto d : _bc_dofs)
-    b[d] = 0.0;
-  if (_system->solve_again(*_column[i], *_column_solution[i]) < 0)
+  if (!unit_response(i))
     return std::nullopt;
   std::span<const T> row = _row[i]->x()->array();
   std::span<const T> z = _column_solution[i]->x()->array();

@@ -194,6 +194,9 @@ private:
   std::vector<std::int32_t> _L_map;                // L dofs -> W dofs
   std::shared_ptr<dolfinx::fem::Expression<double>> _stress_of_velocity;
   void initialize_plastic_stress();
+  /// The response to a unit velocity of pipe component i through the kept
+  /// factors (_column, _row, _column_solution); false if the solve failed.
+  bool unit_response(int i);
   /// Newton update of the bordered (flow + pipe velocity) system; returns
   /// the pipe-velocity increments (x <- x - dx, U <- U - dU).
   /// (empty if a linear solve failed).
