@@ -197,6 +197,10 @@ add_test(NAME pipeline.mpi_group
           --parallel-args "--group-size 2" --relative-floor 1
           --ignore newton_iterations,coupling_residual,error_estimate
           pipeline pipeline.csv profile.csv steps.csv section_001/pipe.csv section_008/pipe.csv)
+add_test(NAME pipeline.stop
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_pipeline_stop.py
+          --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/pipeline_stop
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/pipeline_mpi.toml)
 add_test(NAME pipeline.input
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_pipeline_input.py
           --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/pipeline_input
@@ -628,6 +632,7 @@ tier(pipeline.consistency 30 physics)
 tier(pipeline.mpi 30 mpi cli)
 tier(pipeline.mpi_group 30 mpi cli)
 tier(pipeline.input 5 cli)
+tier(pipeline.stop 15 cli)
 tier(pipeline.paraview 25 cli mpi)
 tier(interior.plastic_limit 15 physics)
 tier(interior.iterations 25 physics)

@@ -119,12 +119,21 @@ beam::StationResponse Pipeline::respond(const std::vector<double>& v, int& faile
         PipeForce f;
         const FlowSolveStats st = s.solve_driven({0, v[i] + probe}, f);
         its += st.newton_iterations;
+        if (!st.converged)
+          _failure = fmt::format("section {} at v = {:.4g} m/s (the tangent's probe): {}", i + 1,
+                                 v[i] + probe,
+                                 st.message.empty() ? "the flow solve did not converge"
+                                                    : st.message);
         bad |= !st.converged;
         F_probe = f.reaction[1];
       }
       PipeForce f;
       const FlowSolveStats st = s.solve_driven({0, v[i]}, f);
       its += st.newton_iterations;
+      if (!st.converged and !bad)
+        _failure = fmt::format("section {} at v = {:.4g} m/s: {}", i + 1, v[i],
+                               st.message.empty() ? "the flow solve did not converge"
+                                                  : st.message);
       bad |= !st.converged;
       F = f.reaction[1];
       if (!bad and s.has_driven_tangent())
