@@ -9,7 +9,9 @@ accuracy. Every run goes through the CLI (`liquepipe run`), into --work.
                                    regularisation m, consolidation tolerance
   dragging_studies.py bench        wall time of the 8 mm/s scene, fixed mesh
                                    and ALE (best of --repeat), where it goes;
-                                   force error vs wall time for four meshes
+                                   force error vs wall time for four meshes,
+                                   and the exact yield stress by the interior
+                                   point on the fixed meshes (issue 22)
                                    (speed_accuracy.csv / .png)
   dragging_studies.py replot       redraw speed_accuracy.png from the CSV
 
@@ -164,12 +166,17 @@ def bench(a):
                                       "reference", ref_sets)
         print(f"reference: {s['unknowns']} unknowns, {wall:.1f} s")
     results = []
-    for frame, scene_name in (("fixed_mesh", "towhata_8mms"), ("ale", "towhata_8mms_ale")):
+    # The interior point: exact yield against the same (regularised)
+    # reference, whose own regularisation error is 1.3e-3 (README).
+    series = (("fixed_mesh", "towhata_8mms", []), ("ale", "towhata_8mms_ale", []),
+              ("interior_point", "towhata_8mms", ['solver.method="interior_point"']))
+    for frame, scene_name, method in series:
         for label, n, far, g in MESHES:
             best = None
             for k in range(a.repeat if label == "shipped" else 1):
                 rows, s, wall = run_scene(a.liquepipe, scene(scene_name), a.work,
-                                          f"{frame}_{label}", NO_OUTPUT + mesh_sets(n, far, g))
+                                          f"{frame}_{label}",
+                                          NO_OUTPUT + mesh_sets(n, far, g) + method)
                 if best is None or wall < best[2]:
                     best = (rows, s, wall)
             rows, s, wall = best
@@ -208,10 +215,14 @@ def plot_speed_accuracy(results, path):
     """Error against process wall time, one curve per frame, log-log."""
     p = plt
     fig, ax = p.subplots(figsize=(6.5, 4.4))
-    for frame, marker in (("fixed_mesh", "o-"), ("ale", "s--")):
+    labels = {"fixed_mesh": "fixed mesh", "ale": "ALE",
+              "interior_point": "fixed mesh, exact yield (interior point)"}
+    for frame, marker in (("fixed_mesh", "o-"), ("ale", "s--"), ("interior_point", "^-.")):
         rs = [r for r in results if r["frame"] == frame]
+        if not rs:
+            continue
         ax.loglog([r["wall"] for r in rs], [r["error"] for r in rs], marker, lw=1.6,
-                  label=frame.replace("_", " "))
+                  label=labels[frame])
         for r in rs:
             ax.annotate(f"{r['mesh']}\n{r['unknowns']} dofs", (r["wall"], r["error"]),
                         textcoords="offset points", xytext=(5, 4), fontsize=7)

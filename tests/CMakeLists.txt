@@ -118,6 +118,14 @@ add_test(NAME flow.verify
           --scene ${PROJECT_SOURCE_DIR}/demos/drag/plastic_limit.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/verify)
 set_tests_properties(flow.verify PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+# drag --verify with exact yield (issue 22): the interior point's estimate,
+# the mesh's alone, on a coarse mesh and on the shipped adaptive one.
+add_test(NAME interior.verify
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_verify.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/drag/plastic_limit_exact.toml
+          --set "solver.method=\"interior_point\""
+          --work ${CMAKE_CURRENT_BINARY_DIR}/verify_interior)
 add_test(NAME flotation.verify
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_verify.py --mode run
           --liquepipe $<TARGET_FILE:liquepipe>
@@ -621,6 +629,7 @@ tier(flow.continuation 6 physics)
 tier(flow.adaptivity 25 physics)
 tier(flow.adaptivity_scatter 25 physics)
 tier(flow.verify 25 physics)
+tier(interior.verify 25 physics)
 tier(flotation.verify 15 physics)
 tier(exact.plastic_limit 12 physics)
 tier(beam.statics 1 unit)

@@ -13,6 +13,10 @@
    at Bi = 1e4 (about 0.6 %), which no refinement reveals: an estimator
    passing that check would be wrong (the ratio is printed).
 
+   With an exact-yield method (--set solver.method=...: the interior point
+   on plastic_limit_exact.toml) the same two checks hold, and the estimate
+   is the mesh's alone: regularization_error 0, no sharper solve.
+
 3. `run --verify` (--mode run, on pipe 3 to 2 s): verify.csv holds a
    finite estimate from a finer mesh (more unknowns) and a 3x sharper
    regularisation, and the run's own pipe.csv is kept.
@@ -58,10 +62,13 @@ def main():
     ap.add_argument("--scene", required=True)
     ap.add_argument("--work", required=True)
     ap.add_argument("--mode", choices=["drag", "run"], default="drag")
+    ap.add_argument("--set", action="append", default=[], help="TABLE.KEY=VALUE overrides")
     a = ap.parse_args()
     if a.mode == "run":
         return check_run(a)
-    base = open(a.scene).read()
+    base = apply_overrides(open(a.scene).read(), a.set)
+    exact = tomllib.loads(base).get("solver", {}).get("method", "regularized_newton") \
+        != "regularized_newton"
     # tau_y D = Bi eta U for the scene's single Bingham number and speed.
     scene = tomllib.loads(base)
     tau_D = scene["drag"]["bingham_numbers"][0] * scene["fluid"]["viscosity"] * \
@@ -91,6 +98,12 @@ def main():
           f"{e / abs(N / LIMIT - 1):.2f} to the difference from 11.94")
     if not (true / 3 <= e <= 3 * true):
         failures.append(f"estimate {e:.4f} not within a factor 3 of {true:.4f}")
+    if exact:
+        reg = float(row["regularization_error"])
+        print(f"exact yield: regularisation error {reg}, F_drag_sharper {row['F_drag_sharper']} "
+              f"(F_drag {row['F_drag']})")
+        if reg != 0 or float(row["F_drag_sharper"]) != float(row["F_drag"]):
+            failures.append("an exact method's estimate has a regularisation part")
     for f in failures:
         print("FAIL:", f)
     return 1 if failures else 0

@@ -51,11 +51,6 @@ public:
       : _comm(comm), _options(options), _scene(io::Scene::from_file(options.scene_file)),
         _s(io::read_drag(_scene))
   {
-    if (liquepipe::exact_yield(_s.flow.method) and options.verify)
-      _scene.fail("solver.method",
-                  "the exact-yield methods (\"augmented_lagrangian\", \"interior_point\") "
-                  "have no --verify yet (no error indicator of their own); run without "
-                  "--verify, or choose \"regularized_newton\"");
     _dir = options.out_dir ? *options.out_dir : fs::path("results") / _s.name;
   }
 
@@ -120,10 +115,15 @@ void DragCommand::set_up()
   log->info("liquepipe drag: scene '{}' from {}", _s.name, _options.scene_file.string());
   log->info("{}", _s.flow.describe());
   log->info("{}{}", _s.sequence.describe(),
-            _options.verify ? fmt::format("; --verify: coarser and finer mesh, {:g}x sharper "
-                                          "regularisation, tolerance {:g}",
-                                          verify_sharpening, _options.verify_tolerance)
-                            : std::string());
+            _options.verify
+                ? (exact_yield()
+                       ? fmt::format("; --verify: coarser and finer mesh (exact yield: no "
+                                     "regularisation error), tolerance {:g}",
+                                     _options.verify_tolerance)
+                       : fmt::format("; --verify: coarser and finer mesh, {:g}x sharper "
+                                     "regularisation, tolerance {:g}",
+                                     verify_sharpening, _options.verify_tolerance))
+                : std::string());
   const auto t0 = Clock::now();
   _domain = io::build_domain(_comm, _s.domain);
   const double mesh_seconds = seconds_since(t0);
@@ -326,10 +326,15 @@ void DragCommand::verify(std::size_t k, Solved& s)
                      .set("tolerance", _options.verify_tolerance).set("within_tolerance", ok)
                      .set("wall_time", seconds_since(t0)));
   logger()->info("verify case {}: F_drag = {:.6g} N/m; coarser mesh ({} unknowns) {:.6g}, finer "
-                 "({} unknowns) {:.6g}, observed rate {:.2f}{}; regularisation {:.4g} -> {:.6g}",
+                 "({} unknowns) {:.6g}, observed rate {:.2f}{}; {}",
                  k + 1, F_drag, v.coarser.unknowns, v.coarser.value, v.finer.unknowns,
-                 v.finer.value, e.rate, e.rate_observed ? "" : " (assumed: not monotone)",
-                 v.sharper_regularization, v.F_sharper);
+                 v.finer.value, e.rate,
+                 e.rate_observed ? ""
+                 : v.coarser.unknowns > 0 ? " (assumed: not monotone)"
+                                          : " (assumed: no coarser mesh of this method)",
+                 exact_yield() ? std::string("exact yield: no regularisation error")
+                               : fmt::format("regularisation {:.4g} -> {:.6g}",
+                                             v.sharper_regularization, v.F_sharper));
   logger()->info("verify case {}: estimated error {:+.3g} N/m ({:.2g} %: mesh {:+.3g}, "
                  "regularisation {:+.3g}); extrapolated F_drag = {:.6g} N/m",
                  k + 1, e.error, 100 * rel, e.mesh_error, e.regularization_error, F_drag - e.error);
@@ -338,8 +343,9 @@ void DragCommand::verify(std::size_t k, Solved& s)
     ++_warnings;
     logger()->warn("verify case {}: the estimated error {:.2g} % exceeds the tolerance {:.2g} "
                    "%: refine the mesh (domain.pipe_segments, domain.far_size, or "
-                   "adaptivity.cycles / target_unknowns) or sharpen the regularisation",
-                   k + 1, 100 * rel, 100 * _options.verify_tolerance);
+                   "adaptivity.cycles / target_unknowns){}",
+                   k + 1, 100 * rel, 100 * _options.verify_tolerance,
+                   exact_yield() ? "" : " or sharpen the regularisation");
   }
 }
 

@@ -104,7 +104,7 @@ Cli::Cli()
   auto* drag = subcommand("drag", "steady Bingham flow around a pipe moving at prescribed speeds",
                           [this](MPI_Comm c) { return a::drag(c, opts); });
   add_stop_after(drag, "cases");
-  add_verify(drag, "estimate each force's error: reruns on a coarser and a finer mesh and with "
+  add_verify(drag, "estimate each force's error: reruns on a coarser and a finer mesh and (regularised methods) with "
                    "a 3x sharper regularisation (verify.csv)");
   auto* run = subcommand("run",
                          "coupled pipe flotation in re-consolidating liquefied sand (rigid pipe, "

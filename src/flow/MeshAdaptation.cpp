@@ -415,7 +415,7 @@ MeshLevel solve_on(const meshing::Domain& domain, const FlowSolver& from,
                    std::unique_ptr<FlowSolver>& solver)
 {
   MeshLevel level;
-  solver = std::make_unique<BinghamStokes>(domain, flow);
+  solver = make_flow_solver(domain, flow); // the regularised solver in a sequence
   setup(*solver);
   const auto t0 = Clock::now();
   solver->initial_guess_from(from);

@@ -1,6 +1,8 @@
 #include "flow/Verification.h"
 
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -56,19 +58,28 @@ std::array<MeshValue, 2> other_meshes(FlowSolver& flow, const meshing::Domain& d
                                       const std::function<void(const std::string&)>& log)
 {
   const bool adaptive = sequence.adapt_cycles > 0;
+  const bool exact = exact_yield(parameters.method);
   std::array<MeshValue, 2> out;
   for (int i = 0; i < 2; ++i)
   {
     if (adaptive and i == 0)
     {
+      // The level before the final one; with exact yield its (regularised)
+      // force is not this method's: no coarser mesh (unknowns 0), and the
+      // rate is assumed.
       const MeshLevel& before = seq.levels.at(seq.levels.size() - 2);
-      out[0] = {force(before.reaction), double(before.unknowns)};
+      out[0] = exact ? MeshValue{std::numeric_limits<double>::quiet_NaN(), 0.0}
+                     : MeshValue{force(before.reaction), double(before.unknowns)};
       continue;
     }
     meshing::Domain d;
     if (adaptive)
     {
-      std::vector<double> eta = flow.cell_error_indicator();
+      // The exact-yield methods have no indicator: the regularised solver
+      // of the sequence's final mesh finds the finer mesh, as it found the
+      // sequence's.
+      FlowSolver& indicator = exact and seq.flow ? *seq.flow : flow;
+      std::vector<double> eta = indicator.cell_error_indicator();
       std::int64_t cells = std::int64_t(eta.size());
       MPI_Allreduce(MPI_IN_PLACE, &cells, 1, MPI_INT64_T, MPI_SUM, domain.mesh->comm());
       SizeMap map = size_map(*domain.mesh, eta, 2 * cells, domain.pipe_centre,
@@ -106,6 +117,17 @@ ForceVerification verify_force(FlowSolver& flow, const meshing::Domain& domain,
   const auto meshes = other_meshes(flow, domain, build, seq, sequence, parameters, setup, force, log);
   v.coarser = meshes[0];
   v.finer = meshes[1];
+  const double assumed = sequence.adapt_cycles > 0 ? 1.7 : 0.65;
+  const std::optional<MeshValue> coarser
+      = v.coarser.unknowns > 0 ? std::optional<MeshValue>(v.coarser) : std::nullopt;
+  if (exact_yield(parameters.method))
+  {
+    // No regularisation to sharpen: the estimate is the mesh's alone.
+    v.sharper_regularization = std::numeric_limits<double>::quiet_NaN();
+    v.F_sharper = own.value;
+    v.estimate = estimate_error(own, v.finer, coarser, assumed, own.value, verify_sharpening);
+    return v;
+  }
   // Sharper regularisation on this mesh, warm, then back.
   v.sharper_regularization = parameters.regularization == Regularization::papanastasiou
                                  ? verify_sharpening * regularization
@@ -122,8 +144,7 @@ ForceVerification verify_force(FlowSolver& flow, const meshing::Domain& domain,
                   v.sharper_regularization, v.F_sharper, st.newton_iterations, st.seconds));
   flow.restore_checkpoint();
   flow.set_regularization_parameter(regularization);
-  const double assumed = sequence.adapt_cycles > 0 ? 1.7 : 0.65;
-  v.estimate = estimate_error(own, v.finer, v.coarser, assumed, v.F_sharper, verify_sharpening);
+  v.estimate = estimate_error(own, v.finer, coarser, assumed, v.F_sharper, verify_sharpening);
   return v;
 }
 

@@ -73,7 +73,11 @@ struct ForceVerification
 /// scene's sizes x sqrt 2 and / sqrt 2 (assumed rate 0.65 in the unknowns,
 /// measured 0.58-0.69 on the plastic limit). Adaptive sequences: the level
 /// before the final one, and one more adaptive cycle at twice the final
-/// unknowns (assumed rate 1.7).
+/// unknowns (assumed rate 1.7). Exact-yield methods: no sharper
+/// regularisation (the estimate is the mesh's; F_sharper = the force,
+/// sharper_regularization NaN); on an adaptive sequence the finer mesh comes
+/// from the regularised solver's indicator and there is no coarser one
+/// (coarser.unknowns = 0: the rate is assumed).
 /// @param[in] force the scalar measured (the drag along the motion) from a reaction
 /// @param[in] log progress lines
 ForceVerification verify_force(FlowSolver& flow, const meshing::Domain& domain,
