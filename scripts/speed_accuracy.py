@@ -188,7 +188,9 @@ def plot(rows, png):
               ("dragging", "(d) dragging force history, 8 mm/s (dragging_studies.py bench data)")]
     if os.path.exists(dragging):
         for r in csv.DictReader(open(dragging)):
-            rows.append(dict(panel="dragging", method=f"{r['frame']} frame", label=r["mesh"],
+            method = ("interior point (fixed mesh, exact yield)" if r["frame"] == "interior_point"
+                      else f"{r['frame']} frame")
+            rows.append(dict(panel="dragging", method=method, label=r["mesh"],
                              error=float(r["error"]), wall=float(r["wall"]),
                              shipped=int(r["mesh"] == "shipped")))
     fig, axes = plt.subplots(2, 3, figsize=(15, 9))
