@@ -34,28 +34,13 @@ namespace fs = std::filesystem;
 
 std::string section_folder(std::size_t i) { return fmt::format("section_{:03d}", i + 1); }
 
-const char* kind_name(beam::SupportKind k)
-{
-  switch (k)
-  {
-  case beam::SupportKind::clamped:
-    return "clamped";
-  case beam::SupportKind::pinned:
-    return "pinned";
-  case beam::SupportKind::spring:
-    return "spring";
-  default:
-    return "free";
-  }
-}
-
 std::string describe_beam(const io::PipelineSpec& p)
 {
   const auto& b = p.beam;
   std::string supports;
   for (const auto& s : b.supports)
   {
-    supports += fmt::format("{}{} at {:g} m", supports.empty() ? "" : ", ", kind_name(s.kind),
+    supports += fmt::format("{}{} at {:g} m", supports.empty() ? "" : ", ", beam::support_kind_name(s.kind),
                             s.position);
     if (s.kind == beam::SupportKind::spring)
       supports += fmt::format(" (k = {:g} N/m, k_r = {:g} N m/rad)", s.stiffness,
@@ -109,8 +94,6 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
   io::catch_interrupts();
   io::ResultsDirectory results(comm, dir);
   io::write_text(comm, results.staged("pipeline.toml"), spec.resolved);
-  int wrank;
-  MPI_Comm_rank(comm, &wrank);
   for (std::size_t i = 0; i < N; ++i)
     if (g.owner(i) == g.index and g.leader)
     {
@@ -213,8 +196,10 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
     {
       r = line.step();
     }
-    catch (const pipeline::PipelineFailure& e)
+    catch (const std::exception& e)
     {
+      // A failed step (PipelineFailure, on every rank), or anything else
+      // the step threw: the steps done are committed either way.
       status = 2;
       failure = e.what();
       break;
@@ -303,7 +288,8 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
     if (section_files[i])
     {
       section_files[i]->close();
-      io::merge_xdmf_time_series(g.comm, results.staged(section_folder(i)) / "fields.xdmf");
+      if (section_files[i]->meshes() > 0) // a run that failed at once wrote none
+        io::merge_xdmf_time_series(g.comm, results.staged(section_folder(i)) / "fields.xdmf");
     }
 
   io::Summary sum;

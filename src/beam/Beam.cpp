@@ -1,6 +1,4 @@
 #include "beam/Beam.h"
-#include <cstdio>
-#include <cstdlib>
 
 #include <algorithm>
 #include <cmath>
@@ -32,6 +30,20 @@ void hermite(double xi, double h, double N[4], double N2[4]) {
   N2[3] = (-2 + 6 * xi) / h;
 }
 } // namespace
+
+const char *support_kind_name(SupportKind kind) {
+  switch (kind) {
+  case SupportKind::clamped:
+    return "clamped";
+  case SupportKind::pinned:
+    return "pinned";
+  case SupportKind::spring:
+    return "spring";
+  case SupportKind::free:
+    break;
+  }
+  return "free";
+}
 
 void BeamParameters::validate() const {
   auto bad = [](const std::string &key, double v, const std::string &allowed) {

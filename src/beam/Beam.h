@@ -18,6 +18,9 @@ namespace liquepipe::beam {
 /// k_r [N m/rad], either may be 0) or `free`.
 enum class SupportKind { clamped, pinned, spring, free };
 
+/// The scene's name of a support kind ("clamped", "pinned", "spring", "free").
+const char *support_kind_name(SupportKind kind);
+
 /// @brief A support of the beam at s = `position`.
 struct Support {
   SupportKind kind = SupportKind::free;
@@ -103,7 +106,8 @@ struct BeamStepStats {
 /// (Newton on the interface).
 class Beam {
 public:
-  /// @pre stations strictly increasing, inside [0, L]
+  /// @pre stations strictly increasing, inside [0, L] and inside the
+  /// loaded interval
   /// @throws std::invalid_argument naming what is wrong
   Beam(const BeamParameters &parameters, std::vector<double> stations);
 

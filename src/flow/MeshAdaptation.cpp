@@ -415,7 +415,8 @@ MeshLevel solve_on(const meshing::Domain& domain, const FlowSolver& from,
                    std::unique_ptr<FlowSolver>& solver)
 {
   MeshLevel level;
-  solver = make_flow_solver(domain, flow); // the regularised solver in a sequence
+  // The regularised solver in a sequence; the method's own in drag --verify.
+  solver = make_flow_solver(domain, flow);
   setup(*solver);
   const auto t0 = Clock::now();
   solver->initial_guess_from(from);

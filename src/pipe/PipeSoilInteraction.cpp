@@ -833,8 +833,12 @@ void PipeSoilInteraction::begin_driven_step(double dt, const std::array<double, 
   DrivenStep d;
   d.start = clock::now();
   d.dt = dt;
+  d.remesh = _driven_remesh;
+  d.record.remesh_jump = _driven_jump;
   if (_p.mesh_policy.frame == MeshFrame::ale)
     d.quality = move_mesh_to(w_predicted, d.remesh, d.record);
+  _driven_remesh = d.remesh;
+  _driven_jump = d.record.remesh_jump;
   fill_rheology(_t + dt);
   _flow->checkpoint();
   _driven = d;
@@ -891,6 +895,8 @@ StepRecord PipeSoilInteraction::accept_driven_step(const std::array<double, 2>& 
     throw std::logic_error("accept_driven_step() outside a driven step");
   DrivenStep d = std::move(*_driven);
   _driven.reset();
+  _driven_remesh = RemeshReason::none;
+  _driven_jump = std::numeric_limits<double>::quiet_NaN();
   _pipe->impose(d.dt, w, v);
   if (_plane)
     _plane->commit();

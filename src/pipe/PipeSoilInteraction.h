@@ -204,7 +204,8 @@ public:
   /// True if the flow method gives tangents (the regularised Newton).
   bool has_driven_tangent() const
   {
-    return _flow_parameters.method == FlowMethod::regularized_newton;
+    return _flow_parameters.method == FlowMethod::regularized_newton
+           and _flow_parameters.formulation == Formulation::primal;
   }
   /// @brief Accept the step with the pipe at `w` [m], `v` [m/s] at its end
   /// (the force of the last solve_driven()); the mesh follows. Collective.
@@ -350,6 +351,10 @@ private:
     std::chrono::steady_clock::time_point start;
   };
   std::optional<DrivenStep> _driven;
+  /// A regeneration in an attempt of the driven step under way: retried
+  /// attempts keep that mesh (at most one per step, as in step()).
+  RemeshReason _driven_remesh = RemeshReason::none;
+  double _driven_jump = std::numeric_limits<double>::quiet_NaN();
   int _transfer_failures = 0;
 };
 

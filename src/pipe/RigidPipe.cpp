@@ -172,7 +172,7 @@ double RigidPipe::error_estimate(double dt, std::array<double, 2> w_new) const
   // -5/12 h^3 y''', so w - w_pred = 23/36 h^3 y''' and the error is
   // 8/23 (w - w_pred).
   const auto wp = predicted_displacement(dt);
-  const double c = order() == 1 ? 0.5 : 8.0 / 23.0;
+  const double c = milne_constant(order());
   return c * std::hypot(w_new[0] - wp[0], w_new[1] - wp[1]);
 }
 

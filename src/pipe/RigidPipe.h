@@ -14,6 +14,11 @@
 namespace liquepipe
 {
 
+/// @brief Milne's device with constant-step constants: the local error of a
+/// step of order 1 (backward Euler) or 2 (BDF2) is this times the distance
+/// of the result to the explicit Taylor prediction (RigidPipe::error_estimate).
+inline double milne_constant(int order) { return order == 1 ? 0.5 : 8.0 / 23.0; }
+
 /// @brief Pipe cross-section and structure, per unit length, SI units.
 /// Defaults: Table 1, pipe 3 (HDPE, D = 200 mm).
 struct RigidPipeParameters

@@ -19,6 +19,27 @@ double seconds(clock::time_point t)
 {
   return std::chrono::duration<double>(clock::now() - t).count();
 }
+
+/// The message of the lowest-numbered failed section (or -1: none), on
+/// every rank: it is known on its group only. Collective on the world.
+std::string agree_on_failure(const calibration::RankGroups& g, int section,
+                             const std::string& message)
+{
+  int mine = section < 0 ? std::numeric_limits<int>::max() : section, first = 0;
+  MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, g.world);
+  if (first == std::numeric_limits<int>::max())
+    return {};
+  // The owning group's leader (groups are consecutive ranks).
+  const int root = g.owner(std::size_t(first)) * g.size;
+  int rank;
+  MPI_Comm_rank(g.world, &rank);
+  std::string text = rank == root ? message : std::string();
+  int n = int(text.size());
+  MPI_Bcast(&n, 1, MPI_INT, root, g.world);
+  text.resize(std::size_t(n));
+  MPI_Bcast(text.data(), n, MPI_CHAR, root, g.world);
+  return text;
+}
 } // namespace
 
 void PipelineParameters::validate() const
@@ -50,8 +71,8 @@ std::string PipelineParameters::describe() const
   return fmt::format(
       "  time: end {:g} s, first step {:g} s, steps in [{:g}, {:g}] s{}, displacement "
       "tolerance {:g} m per step\n"
-      "  coupling: Newton on the station velocities (secant tangents), tolerance {:g}, at "
-      "most {} iterations",
+      "  coupling: Newton on the station velocities (the sections' tangents, or secants), "
+      "tolerance {:g}, at most {} iterations",
       end_time, initial_step, min_step, max_step,
       fixed_step > 0 ? fmt::format(" (fixed: {:g} s)", fixed_step) : std::string(),
       displacement_tolerance, coupling_tolerance, coupling_max_iterations);
@@ -82,9 +103,23 @@ Pipeline::Pipeline(const calibration::RankGroups& groups, const beam::BeamParame
     throw std::invalid_argument("pipeline: one weight per station is needed");
   _sections.resize(N);
   _records.resize(N);
+  // A section that cannot be built (its mesh, say) stops every rank, not
+  // only its group's.
+  int failed = -1;
+  std::string why;
   for (std::size_t i = 0; i < N; ++i)
     if (owns(i))
-      _sections[i] = factory(i, _groups.comm);
+      try
+      {
+        _sections[i] = factory(i, _groups.comm);
+      }
+      catch (const std::exception& e)
+      {
+        if (failed < 0)
+          failed = int(i), why = fmt::format("section {} could not be set up: {}", i + 1, e.what());
+      }
+  if (const std::string message = agree_on_failure(_groups, failed, why); !message.empty())
+    throw PipelineFailure(message);
   _tangent.assign(N, 0.0);
   _dt = _p.fixed_step > 0 ? _p.fixed_step : _p.initial_step;
 }
@@ -104,26 +139,25 @@ beam::StationResponse Pipeline::respond(const std::vector<double>& v, int& faile
     if (!owns(i))
       continue;
     PipeSoilInteraction& s = *_sections[i];
-    double F = std::numeric_limits<double>::quiet_NaN(), T = 0;
+    double F = std::numeric_limits<double>::quiet_NaN(), T = 0, F_probe = 0;
     int bad = 0, its = 0, exact = 0;
+    std::string why;
+    const bool probe_needed = !_have_tangent and (!s.has_driven_tangent() or v[i] == 0);
+    const double probe = std::max(1e-2 * std::abs(v[i]), _p.tangent_probe);
     try
     {
       // No tangent yet and none from the method (or the pipe at rest: no
       // solve to take it from): a finite difference, the probe solved
       // first so that the section's last solve (the one accepted) is at v.
-      const bool probe_needed = !_have_tangent and (!s.has_driven_tangent() or v[i] == 0);
-      const double probe = std::max(1e-2 * std::abs(v[i]), _p.tangent_probe);
-      double F_probe = 0;
       if (probe_needed)
       {
         PipeForce f;
         const FlowSolveStats st = s.solve_driven({0, v[i] + probe}, f);
         its += st.newton_iterations;
         if (!st.converged)
-          _failure = fmt::format("section {} at v = {:.4g} m/s (the tangent's probe): {}", i + 1,
-                                 v[i] + probe,
-                                 st.message.empty() ? "the flow solve did not converge"
-                                                    : st.message);
+          why = fmt::format("section {} at v = {:.4g} m/s (the tangent's probe): {}", i + 1,
+                            v[i] + probe,
+                            st.message.empty() ? "the flow solve did not converge" : st.message);
         bad |= !st.converged;
         F_probe = f.reaction[1];
       }
@@ -131,24 +165,30 @@ beam::StationResponse Pipeline::respond(const std::vector<double>& v, int& faile
       const FlowSolveStats st = s.solve_driven({0, v[i]}, f);
       its += st.newton_iterations;
       if (!st.converged and !bad)
-        _failure = fmt::format("section {} at v = {:.4g} m/s: {}", i + 1, v[i],
-                               st.message.empty() ? "the flow solve did not converge"
-                                                  : st.message);
+        why = fmt::format("section {} at v = {:.4g} m/s: {}", i + 1, v[i],
+                          st.message.empty() ? "the flow solve did not converge" : st.message);
       bad |= !st.converged;
       F = f.reaction[1];
-      if (!bad and s.has_driven_tangent())
-        if (const auto t = s.driven_tangent(); t and std::isfinite(*t))
-          T = *t, exact = 1;
-      if (!exact and probe_needed and !bad)
-        T = (F_probe - F) / probe;
     }
     catch (const std::exception& e)
     {
       bad = 1;
-      _failure = fmt::format("section {}: {}", i + 1, e.what());
+      why = fmt::format("section {}: {}", i + 1, e.what());
     }
-    if (bad and _failure.empty())
-      _failure = fmt::format("section {}: the flow solve did not converge", i + 1);
+    // The group agrees before its next collective (the tangent's solve).
+    int group_bad = bad;
+    MPI_Allreduce(&bad, &group_bad, 1, MPI_INT, MPI_MAX, _groups.comm);
+    bad = group_bad;
+    if (!bad and s.has_driven_tangent())
+      if (const auto t = s.driven_tangent(); t and std::isfinite(*t) and *t < 0)
+        T = *t, exact = 1; // a resistance: F falls as v grows
+    if (!exact and probe_needed and !bad)
+      T = (F_probe - F) / probe;
+    if (bad and _failure_section < 0)
+    {
+      _failure_section = int(i);
+      _failure = why.empty() ? fmt::format("section {}: the flow solve failed", i + 1) : why;
+    }
     if (_groups.leader)
     {
       local[i] = bad ? 0.0 : F;
@@ -237,7 +277,7 @@ PipelineStep Pipeline::step()
     const std::vector<double> w_pred = _beam.predicted_station_displacement(dt);
 
     // Every section to the predicted position, its soil to t + dt.
-    int bad = 0;
+    int bad = -1;
     std::string why;
     for (std::size_t i = 0; i < N; ++i)
       if (owns(i))
@@ -247,22 +287,21 @@ PipelineStep Pipeline::step()
         }
         catch (const std::exception& e)
         {
-          bad = 1;
-          why = fmt::format("section {}: {}", i + 1, e.what());
+          if (bad < 0)
+            bad = int(i), why = fmt::format("section {}: {}", i + 1, e.what());
         }
-    int any_bad = 0;
-    MPI_Allreduce(&bad, &any_bad, 1, MPI_INT, MPI_MAX, _groups.world);
-    if (any_bad)
+    if (const std::string message = agree_on_failure(_groups, bad, why); !message.empty())
     {
       abandon();
       // The mesh cannot follow: a smaller step will not help.
-      throw PipelineFailure(fmt::format("t = {:.6g} s: a section could not start the step{}",
-                                        _t, why.empty() ? std::string() : ": " + why));
+      throw PipelineFailure(
+          fmt::format("t = {:.6g} s: a section could not start the step: {}", _t, message));
     }
 
     // The beam's implicit step on the station velocities.
     const beam::Beam::State saved = _beam.state_copy();
     _failure.clear();
+    _failure_section = -1;
     _have_last = false;
     int failed = 0;
     auto law = [&](const std::vector<double>& v)
@@ -273,9 +312,20 @@ PipelineStep Pipeline::step()
       failed = std::max(failed, f);
       return r;
     };
-    const beam::BeamStepStats st
-        = _beam.step(dt, law, _weight, _p.coupling_tolerance, _p.velocity_floor,
-                     _p.coupling_max_iterations);
+    // The beam's own failures (a singular step matrix) are the same on
+    // every rank: retried as a failed coupling.
+    beam::BeamStepStats st;
+    std::string beam_error;
+    try
+    {
+      st = _beam.step(dt, law, _weight, _p.coupling_tolerance, _p.velocity_floor,
+                      _p.coupling_max_iterations);
+    }
+    catch (const std::exception& e)
+    {
+      beam_error = e.what();
+      st.converged = false;
+    }
     _total_coupling += st.iterations;
     if (!st.converged or failed)
     {
@@ -283,22 +333,25 @@ PipelineStep Pipeline::step()
       abandon();
       ++failures;
       ++out.rejected;
+      const std::string section_error
+          = failed ? agree_on_failure(_groups, _failure_section, _failure) : std::string();
       if (fixed or failures >= _p.max_step_failures or dt / 4 < _p.min_step)
         throw PipelineFailure(fmt::format(
             "t = {:.6g} s: the coupled step failed {} time(s), last with step {:.3g} s: {}", _t,
             failures, dt,
-            failed ? fmt::format("{} section solve(s) failed{}", failed,
-                                 _failure.empty() ? std::string() : " (" + _failure + ")")
-                   : fmt::format("the coupling did not converge in {} iterations (update "
-                                 "{:.3g} of the velocity)",
-                                 st.iterations, st.residual)));
+            failed ? fmt::format("{} section solve(s) failed ({})", failed, section_error)
+            : !beam_error.empty()
+                ? beam_error
+                : fmt::format("the coupling did not converge in {} iterations (update "
+                              "{:.3g} of the velocity)",
+                              st.iterations, st.residual)));
       _dt = dt / 4;
       continue;
     }
 
     // Milne's estimate, as RigidPipe::error_estimate, at the worst station.
     const std::vector<double> w_new = _beam.station_displacement();
-    const double c = order == 1 ? 0.5 : 8.0 / 23.0;
+    const double c = milne_constant(order);
     double err = 0;
     for (std::size_t i = 0; i < N; ++i)
       err = std::max(err, c * std::abs(w_new[i] - w_pred[i]));
@@ -320,6 +373,9 @@ PipelineStep Pipeline::step()
       if (owns(i))
       {
         _records[i] = _sections[i]->accept_driven_step({0, w_new[i]}, {0, v_new[i]});
+        _records[i].coupling_iterations = st.iterations; // the pipeline's, as in pipe.csv of a run
+        _records[i].error_estimate = err;
+        _records[i].rejected = out.rejected;
         arrested += _groups.leader and _records[i].arrested;
       }
     MPI_Allreduce(&arrested, &out.arrested, 1, MPI_INT, MPI_SUM, _groups.world);

@@ -40,8 +40,9 @@ struct PipelineParameters
   /// sections' arrest speed (a pipe slower than it counts as arrested), so
   /// that an arresting pipe does not chase round-off velocities.
   double velocity_floor = 1e-6;
-  /// The first step's tangent dF/dv is a finite difference over this
-  /// velocity [m/s] (later steps: secants of the iterations).
+  /// Where the flow method gives no tangent, the first step's dF/dv is a
+  /// finite difference over max(this, 1 % of |v|) [m/s] (later steps:
+  /// secants of the iterations).
   double tangent_probe = 1e-5;
 
   /// @brief Throws std::invalid_argument naming the field.
@@ -153,13 +154,15 @@ private:
   double _t = 0, _dt;
   int _step = 0;
   long _total_coupling = 0;
-  std::string _failure; ///< this rank's last section failure (for the message)
+  /// This rank's first failed section of the step (-1: none) and why.
+  int _failure_section = -1;
+  std::string _failure;
 };
 
 /// @brief The rigid-body stiffness of the beam's supports per unit length
 /// for a vertical translation [N/m^2]: sum of the translational springs /
 /// L, infinite if a support is clamped or pinned (the consistency check's
-/// single-section spring).
+/// single-section spring). Supports only: foundations are not counted.
 double rigid_translation_stiffness(const beam::BeamParameters& beam);
 
 } // namespace liquepipe::pipeline

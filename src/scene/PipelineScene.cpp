@@ -161,14 +161,8 @@ PipelineSpec read_pipeline(const fs::path& file)
   {
     std::string supports, what = e.what();
     for (const auto& sup : b.supports)
-    {
-      const char* kind = sup.kind == beam::SupportKind::clamped  ? "clamped"
-                         : sup.kind == beam::SupportKind::pinned ? "pinned"
-                         : sup.kind == beam::SupportKind::spring ? "spring"
-                                                                 : "free";
       supports += fmt::format("{}{} = \"{}\" at s = {:g} m", supports.empty() ? "" : ", ",
-                              sup.name, kind, sup.position);
-    }
+                              sup.name, beam::support_kind_name(sup.kind), sup.position);
     if (what.rfind("beam: ", 0) == 0)
       what = what.substr(6);
     throw SceneError(fmt::format("{}: [beam] with supports {}: {}", file.string(), supports, what));
