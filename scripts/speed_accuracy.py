@@ -192,7 +192,8 @@ def plot(rows, png):
                       else f"{r['frame']} frame")
             rows.append(dict(panel="dragging", method=method, label=r["mesh"],
                              error=float(r["error"]), wall=float(r["wall"]),
-                             shipped=int(r["mesh"] == "shipped")))
+                             shipped=int(r["mesh"] == "shipped"
+                                         and r["frame"] != "interior_point")))
     fig, axes = plt.subplots(2, 3, figsize=(15, 9))
     markers = "osD^v<>p"
     for ax, (key, title) in zip(axes.flat, panels):
