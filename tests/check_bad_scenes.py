@@ -68,9 +68,8 @@ def main():
         ("alg2_negative_augmentation",
          good + "\n[augmented_lagrangian]\naugmentation = -1.0\n",
          ["augmented_lagrangian.augmentation", "-1", "Pa s"]),
-        ("alg2_with_verify",
-         mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nmethod = "augmented_lagrangian"'),
-         ["solver.method", "--verify", "regularized_newton"], ["--verify"]),
+        # (ALG2 with --verify was refused here until drag --verify learnt the
+        # exact methods: CTest interior.verify runs it now.)
         ("sequencing_and_adaptivity",
          good + "\n[adaptivity]\ncycles = 2\ncoarse_levels = 1\n",
          ["adaptivity.coarse_levels", "cannot be combined", "adaptivity.cycles"]),
