@@ -238,9 +238,16 @@ dual_step = as_vector([dual_full_step[0, 0], dual_full_step[0, 1], dual_full_ste
 dual_consistent = as_vector([2.0 * e_u[0, 0] / g_u, 2.0 * e_u[0, 1] / g_u,
                              2.0 * e_u[1, 1] / g_u])
 
+# The bordered pipe column and row of the primal-dual Jacobian (a coupled
+# solve with the carried dual): as rigid_column and rigid_row above, with
+# J_primal_dual in place of J (not symmetric: row != column^T).
+rigid_column_primal_dual = action(J_primal_dual, rigid_mode)
+rigid_row_primal_dual = replace(J_primal_dual, {w_test: rigid_mode, dw: w_test})
+
 forms = [F, J, traction_x, traction_y, dissipation, rigid_column, rigid_row,
          F_mixed, J_mixed, traction_mixed_x, traction_mixed_y, dissipation_mixed,
-         recovery_numerator, recovery_mass, error_indicator, J_primal_dual]
+         recovery_numerator, recovery_mass, error_indicator, J_primal_dual,
+         rigid_column_primal_dual, rigid_row_primal_dual]
 expressions = [(gamma_dot, midpoint), (effective_viscosity, midpoint),
                (yielded, midpoint),
                (gamma_dot_mixed, midpoint), (effective_viscosity_mixed, midpoint),

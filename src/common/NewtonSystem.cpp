@@ -3,8 +3,11 @@
 #include "common/petsc_check.h"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 
 #include <dolfinx/common/IndexMap.h>
+#include <dolfinx/common/MPI.h>
 #include <dolfinx/fem/DirichletBC.h>
 #include <dolfinx/fem/Form.h>
 #include <dolfinx/fem/Function.h>
@@ -38,6 +41,11 @@ NewtonSystem::NewtonSystem(
   _dx = dolfinx::la::petsc::create_vector_wrap(*_increment->x());
   _A = std::make_unique<dolfinx::la::petsc::Matrix>(
       dolfinx::fem::petsc::create_matrix(*_J), false);
+
+  // The direct insertion (assemble_jacobian) needs the one-rank AIJ layout.
+  MatType type;
+  petsc_check(MatGetType(_A->mat(), &type), "MatGetType");
+  _direct = dolfinx::MPI::size(map->comm()) == 1 and std::string(type) == MATSEQAIJ;
 
   petsc_check(KSPCreate(map->comm(), &_ksp), "KSPCreate");
   petsc_check(KSPSetOptionsPrefix(_ksp, prefix.c_str()), "KSPSetOptionsPrefix");
@@ -91,24 +99,136 @@ void NewtonSystem::apply_boundary_conditions(std::span<const double> x)
                                _bcs, x, -1.0);
 }
 
+const std::vector<std::int32_t>& NewtonSystem::positions_of(const dolfinx::fem::Form<double>& J)
+{
+  auto it = _positions.find(&J);
+  if (it != _positions.end())
+    return it->second;
+  Mat A = _A->mat();
+  PetscInt n;
+  const PetscInt *ia, *ja;
+  PetscBool done;
+  petsc_check(MatGetRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done), "MatGetRowIJ");
+  if (!done)
+    throw std::logic_error("NewtonSystem: no CSR structure of the Jacobian");
+  _nonzeros = ia[n];
+  const int bs0 = J.function_spaces().at(0)->dofmap()->bs();
+  const int bs1 = J.function_spaces().at(1)->dofmap()->bs();
+  std::vector<std::int32_t> positions;
+  // The entries in the order of the assembler's value blocks (row-major,
+  // block rows and columns expanded).
+  auto record = [&](std::span<const std::int32_t> rows, std::span<const std::int32_t> cols,
+                    std::span<const double>) -> int
+  {
+    for (std::int32_t r : rows)
+      for (int k0 = 0; k0 < bs0; ++k0)
+      {
+        const PetscInt row = PetscInt(r) * bs0 + k0;
+        const PetscInt *begin = ja + ia[row], *end = ja + ia[row + 1];
+        for (std::int32_t c : cols)
+          for (int k1 = 0; k1 < bs1; ++k1)
+          {
+            const PetscInt col = PetscInt(c) * bs1 + k1;
+            const PetscInt* p = std::lower_bound(begin, end, col);
+            if (p == end or *p != col)
+              throw std::logic_error("NewtonSystem: an entry outside the Jacobian's sparsity");
+            positions.push_back(std::int32_t(p - ja));
+          }
+      }
+    return 0;
+  };
+  dolfinx::fem::assemble_matrix<double>(record, J, _bcs);
+  petsc_check(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done),
+              "MatRestoreRowIJ");
+  return _positions.emplace(&J, std::move(positions)).first->second;
+}
+
 void NewtonSystem::assemble_jacobian()
 {
   Mat A = _A->mat();
-  petsc_check(MatZeroEntries(A), "MatZeroEntries");
-  dolfinx::fem::assemble_matrix(
-      dolfinx::la::petsc::Matrix::set_block_fn(A, ADD_VALUES), *_J, _bcs);
-  petsc_check(MatAssemblyBegin(A, MAT_FLUSH_ASSEMBLY), "MatAssemblyBegin");
-  petsc_check(MatAssemblyEnd(A, MAT_FLUSH_ASSEMBLY), "MatAssemblyEnd");
+  if (_direct and _positions.count(_J.get()))
+  {
+    // One rank: the element matrices added straight into the AIJ value
+    // array at recorded positions, instead of MatSetValuesLocal's index
+    // maps and per-row searches (measured: 15 % of a pipe-3 run). The sums
+    // are the same, in the same order.
+    const std::vector<std::int32_t>& positions = _positions.at(_J.get());
+    PetscScalar* a;
+    petsc_check(MatSeqAIJGetArray(A, &a), "MatSeqAIJGetArray");
+    std::fill(a, a + _nonzeros, 0.0);
+    std::size_t k = 0;
+    auto add = [&](std::span<const std::int32_t>, std::span<const std::int32_t>,
+                   std::span<const double> values) -> int
+    {
+      if (k + values.size() > positions.size())
+        throw std::logic_error("NewtonSystem: the assembler's order changed");
+      const std::int32_t* p = positions.data() + k;
+      for (std::size_t i = 0; i < values.size(); ++i)
+        a[p[i]] += values[i];
+      k += values.size();
+      return 0;
+    };
+    dolfinx::fem::assemble_matrix<double>(add, *_J, _bcs);
+    petsc_check(MatSeqAIJRestoreArray(A, &a), "MatSeqAIJRestoreArray");
+    if (k != positions.size())
+      throw std::logic_error("NewtonSystem: the assembler's order changed");
+  }
+  else
+  {
+    petsc_check(MatZeroEntries(A), "MatZeroEntries");
+    dolfinx::fem::assemble_matrix(
+        dolfinx::la::petsc::Matrix::set_block_fn(A, ADD_VALUES), *_J, _bcs);
+    petsc_check(MatAssemblyBegin(A, MAT_FLUSH_ASSEMBLY), "MatAssemblyBegin");
+    petsc_check(MatAssemblyEnd(A, MAT_FLUSH_ASSEMBLY), "MatAssemblyEnd");
+  }
   dolfinx::fem::set_diagonal<double>(
       dolfinx::la::petsc::Matrix::set_fn(A, INSERT_VALUES),
       *_J->function_spaces().at(0), _bcs);
   petsc_check(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
   petsc_check(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  // The sparsity exists once the matrix was assembled through PETSc: the
+  // positions of this form's entries for the next assemblies.
+  if (_direct)
+    positions_of(*_J);
+}
+
+void NewtonSystem::configure_factorization()
+{
+  // MUMPS scaling for the unsymmetric LU: one pass of row and column
+  // max-norm scaling (ICNTL(8) = 4) instead of the automatic choice, on
+  // these matrices the iterative simultaneous scaling recomputed at every
+  // numeric factorisation (measured: 9 % of a pipe-3 run, w(30 s) the same
+  // to 3e-15; no scaling at all cost pivoting on the 10 k plastic limit).
+  // MUMPS's LDL^T (PCCHOLESKY, e.g. ALG2's operator) does not take it. Set
+  // on each new factor matrix, so no other solver inherits it; a value in
+  // PETSC_OPTIONS wins.
+  PC pc;
+  petsc_check(KSPGetPC(_ksp, &pc), "KSPGetPC");
+  PCType pc_type;
+  petsc_check(PCGetType(pc, &pc_type), "PCGetType");
+  MatSolverType package;
+  petsc_check(PCFactorGetMatSolverType(pc, &package), "PCFactorGetMatSolverType");
+  if (!pc_type or std::string(pc_type) != PCLU or !package or std::string(package) != MATSOLVERMUMPS)
+    return;
+  petsc_check(PCFactorSetUpMatSolverType(pc), "PCFactorSetUpMatSolverType");
+  Mat F;
+  petsc_check(PCFactorGetMatrix(pc, &F), "PCFactorGetMatrix");
+  if (F == _configured_factor)
+    return;
+  _configured_factor = F;
+  const char* prefix;
+  petsc_check(KSPGetOptionsPrefix(_ksp, &prefix), "KSPGetOptionsPrefix");
+  const std::string key = "-" + std::string(prefix ? prefix : "") + "mat_mumps_icntl_8";
+  PetscBool set = PETSC_FALSE;
+  petsc_check(PetscOptionsHasName(nullptr, nullptr, key.c_str(), &set), "PetscOptionsHasName");
+  if (!set)
+    petsc_check(MatMumpsSetIcntl(F, 8, 4), "MatMumpsSetIcntl");
 }
 
 KSPConvergedReason NewtonSystem::solve()
 {
   petsc_check(KSPSetOperators(_ksp, _A->mat(), _A->mat()), "KSPSetOperators");
+  configure_factorization();
   petsc_check(KSPSolve(_ksp, _b, _dx), "KSPSolve");
   KSPConvergedReason reason;
   petsc_check(KSPGetConvergedReason(_ksp, &reason), "KSPGetConvergedReason");

@@ -3,6 +3,7 @@
 
 #include "common/dolfinx_fwd.h"
 
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -80,6 +81,16 @@ private:
   std::vector<double> _residual;
   std::int32_t _num_owned;
   std::unique_ptr<dolfinx::la::petsc::Matrix> _A;
+  // Serial fast path of assemble_jacobian(): for each Jacobian form, the
+  // position in the AIJ value array of every entry the assembler adds, in
+  // its (fixed) order of cells. Built on the first assembly of that form.
+  bool _direct = false;
+  std::int64_t _nonzeros = 0;
+  std::map<const dolfinx::fem::Form<double>*, std::vector<std::int32_t>> _positions;
+  const std::vector<std::int32_t>& positions_of(const dolfinx::fem::Form<double>& J);
+  // The MUMPS factor matrix configured last (configure_factorization).
+  Mat _configured_factor = nullptr;
+  void configure_factorization();
   Vec _b = nullptr, _dx = nullptr;
   KSP _ksp = nullptr;
 };

@@ -122,7 +122,11 @@ std::string FlowParameters::describe() const
     << (regularization == Regularization::papanastasiou ? " s" : " 1/s") << "\n"
     << "  Newton: rtol " << newton_rtol << " (stages " << stage_rtol << "), max "
     << newton_max_iterations << " iterations, line search "
-    << (line_search ? "on" : "off") << "\n"
+    << (line_search ? "on" : "off") << ", chord iterations "
+    << (chord_switch > 0 ? "on" : "off");
+  if (chord_switch > 0)
+    s << " (below |du|/|u| = " << chord_switch << ")";
+  s << "\n"
     << "  continuation: " << (continuation ? "on" : "off") << ", start "
     << continuation_start << " x nominal rate, factor " << continuation_factor
     << " (max " << continuation_max_factor << ")\n"
@@ -314,6 +318,15 @@ void BinghamStokes::create_primal_forms(const Coefficients& coefficients, const 
   _J_primal_dual = std::make_shared<dolfinx::fem::Form<T>>(dolfinx::fem::create_form<T>(
       *form_bingham_stokes_J_primal_dual, {_W, _W}, with_dual, constants,
       subdomains, _mesh));
+  auto with_dual_mode = with_dual;
+  with_dual_mode["rigid_mode"] = _rigid_mode;
+  auto make_pd = [&](const ufcx_form* f)
+  {
+    return std::make_shared<dolfinx::fem::Form<T>>(dolfinx::fem::create_form<T>(
+        *f, {_W}, with_dual_mode, constants, subdomains, _mesh));
+  };
+  _rigid_column_pd = make_pd(form_bingham_stokes_rigid_column_primal_dual);
+  _rigid_row_pd = make_pd(form_bingham_stokes_rigid_row_primal_dual);
   _dual_step = std::make_shared<dolfinx::fem::Expression<T>>(
       dolfinx::fem::create_expression<T>(*expression_bingham_stokes_dual_step,
                                          with_dual, constants, _mesh));
@@ -431,7 +444,7 @@ double BinghamStokes::residual_norm(std::array<double, 2>& R)
 /// of 23 fine-level iterations on the plastic limit).
 bool BinghamStokes::start_dual()
 {
-  const bool active = _J_primal_dual and !_law
+  const bool active = _J_primal_dual
                       and (_p.linearization == Linearization::primal_dual
                            or (_p.linearization == Linearization::automatic and _transferred));
   if (active)
@@ -453,10 +466,11 @@ bool BinghamStokes::start_dual()
 /// preconditioned with the LU factors of an earlier Jacobian while that
 /// takes few Krylov iterations; refactored (numerically; the symbolic
 /// analysis is always reused) otherwise.
-KSPConvergedReason BinghamStokes::solve_linearised()
+KSPConvergedReason BinghamStokes::solve_linearised(bool chord)
 {
-  const bool reuse = _p.reuse_factorization and _factorized
-                     and _last_krylov_iterations <= _p.krylov_refactor_after;
+  const bool reuse = _factorized
+                     and (chord or (_p.reuse_factorization
+                                    and _last_krylov_iterations <= _p.krylov_refactor_after));
   petsc_check(KSPSetReusePreconditioner(_ksp, reuse ? PETSC_TRUE : PETSC_FALSE),
               "KSPSetReusePreconditioner");
   KSPConvergedReason reason = _system->solve();
@@ -567,10 +581,18 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
   {
     NewtonSystem* system;
     std::shared_ptr<const dolfinx::fem::Form<T>> exact;
-    ~JacobianGuard() { system->set_jacobian(exact); }
-  } guard{_system.get(), _J};
+    bool* primal_dual;
+    ~JacobianGuard()
+    {
+      system->set_jacobian(exact);
+      *primal_dual = false;
+    }
+  } guard{_system.get(), _J, &_jacobian_primal_dual};
   const bool dual_active = start_dual();
-  bool primal_dual = dual_active;
+  bool& primal_dual = _jacobian_primal_dual;
+  primal_dual = dual_active;
+  bool chord = false;       // this iteration reuses the last factors
+  double last_increment = 0; // max|delta u| of the last iteration
   for (int it = 1; it <= _p.newton_max_iterations; ++it)
   {
     if (!std::isfinite(r))
@@ -578,8 +600,9 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       why = "non-finite residual";
       return -it;
     }
-    _system->assemble_jacobian();
-    const KSPConvergedReason reason = solve_linearised();
+    if (!chord)
+      _system->assemble_jacobian();
+    const KSPConvergedReason reason = solve_linearised(chord);
     std::array<double, 2> dU = {0, 0};
     if (_law and reason >= 0)
     {
@@ -604,6 +627,8 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
     const std::array<double, 6> g = increment_norms();
     const bool converged = g[0] <= rtol * std::max(g[1], 1e-14)
                            and g[2] <= rtol * std::max(g[3], 1e-10) and g[4] <= rtol;
+    const bool contracted = !chord or g[0] <= 0.1 * last_increment;
+    last_increment = g[0];
     // The dual after a full step, linearised at the current iterate.
     if (dual_active)
       _dual_next->interpolate(*_dual_step);
@@ -630,8 +655,12 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       }
     }
     // The iteration trace of convergence studies (--verbose; demos/drag/README.md).
-    logger()->debug("newton it {}: |r| {:.3e} -> {:.3e}, step {:.4g}, |du|/|u| {:.2e}", it, r,
-                    r_new, a, g[0] / std::max(g[1], 1e-300));
+    logger()->debug("newton it {}: |r| {:.3e} -> {:.3e}, step {:.4g}, |du|/|u| {:.2e}{}", it, r,
+                    r_new, a, g[0] / std::max(g[1], 1e-300), chord ? " (chord)" : "");
+    // Close to the solution the factors of the last Jacobian still give
+    // increments that contract fast: skip assembly and factorisation.
+    chord = _p.chord_switch > 0 and !primal_dual and a == 1.0 and contracted
+            and g[0] <= _p.chord_switch * std::max(g[1], 1e-14);
     r = r_new;
     // A stage that has not reached quadratic convergence after many damped
     // steps is abandoned early: a smaller continuation step is cheaper.
@@ -903,7 +932,9 @@ bool BinghamStokes::unit_response(int i)
   std::fill(g.begin(), g.end(), 0.0);
   for (auto d : _pipe_dofs_local[i])
     g[d] = 1.0;
-  for (auto [form, f] : {std::pair{_rigid_column, _column[i]}, std::pair{_rigid_row, _row[i]}})
+  const auto& column = _jacobian_primal_dual ? _rigid_column_pd : _rigid_column;
+  const auto& row = _jacobian_primal_dual ? _rigid_row_pd : _rigid_row;
+  for (auto [form, f] : {std::pair{column, _column[i]}, std::pair{row, _row[i]}})
   {
     std::span<T> b = f->x()->mutable_array();
     std::fill(b.begin(), b.end(), 0.0);

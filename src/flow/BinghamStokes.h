@@ -149,7 +149,8 @@ private:
   void create_solver(bool mixed);
   double residual_norm(std::array<double, 2>& R);
   bool start_dual();
-  KSPConvergedReason solve_linearised();
+  /// One linear solve; `chord`: with the last factors, the Jacobian not refactored.
+  KSPConvergedReason solve_linearised(bool chord = false);
   std::string linear_failure(KSPConvergedReason reason);
   std::array<double, 6> increment_norms() const;
   double line_search(bool converged, double r, double& r_new, const std::array<double, 2>& dU,
@@ -209,6 +210,10 @@ private:
   std::array<double, 2> _checkpoint_U = {0, 0};
   bool _checkpoint_has_solution = false;
   std::shared_ptr<dolfinx::fem::Form<double>> _rigid_column, _rigid_row;
+  // The same for the primal-dual Jacobian, and whether this iteration's
+  // Jacobian is that one (the bordered column and row follow it).
+  std::shared_ptr<dolfinx::fem::Form<double>> _rigid_column_pd, _rigid_row_pd;
+  bool _jacobian_primal_dual = false;
   std::array<std::vector<std::int32_t>, 2> _pipe_dofs_local; // owned + ghosts
   std::vector<std::int32_t> _bc_dofs;                        // all Dirichlet dofs (local)
   std::vector<char> _is_bc;                                  // 1 at those dofs

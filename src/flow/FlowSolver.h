@@ -154,6 +154,11 @@ struct FlowParameters
   int newton_patience = 10;
   /// Converged when max|delta u| <= rtol max|u| and max|delta p| <= rtol max|p|.
   double newton_rtol = 1e-9;
+  /// Chord iterations at the end: after a full step with max|delta u| <=
+  /// this max|u|, the next increments reuse the last factorisation (no
+  /// Jacobian assembly or factorisation) while they contract by 10x or
+  /// more; 0 disables.
+  double chord_switch = 1e-3;
   /// Looser tolerance of the intermediate continuation stages.
   double stage_rtol = 1e-3;
   bool line_search = true;          ///< backtracking on the residual norm

@@ -157,6 +157,8 @@ FlowParameters read_flow_parameters(Scene& s)
     s.fail("solver.linearization", "\"" + lin + "\" needs solver.formulation = \"primal\"");
   p.primal_dual_switch = s.number("solver.primal_dual_switch", p.primal_dual_switch,
                                   Range{0.0, 1.0, true, true, ""});
+  p.chord_switch = s.number("solver.chord_switch", p.chord_switch,
+                            Range{0.0, 1.0, true, false, "(0: every iteration refactorises)"});
   p.newton_max_iterations = int(s.integer(
       "solver.newton_max_iterations", p.newton_max_iterations, Range::between(1, 1000)));
   p.newton_patience = int(s.integer("solver.newton_patience", p.newton_patience,
