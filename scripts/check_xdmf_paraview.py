@@ -16,7 +16,10 @@ vertical line through the pipe centre, that holds the centre pipe.csv gives
 (the symmetry line of a half tank; on a full tank the pipe's lowest and
 highest nodes), at x = pipe_x + w_x(t) on a moving (ALE) mesh and at the
 meshed position on a fixed one, one diameter wide and centred at
-h_p + w_y(t). A pipeline folder: beam.xdmf has one dataset per output
+h_p + w_y(t), and the velocity at every node on the pipe circle equal to
+pipe.csv's pipe velocity (no slip; to 1e-5 of the run's largest pipe speed:
+the nodal values are written by liquepipe itself, so this also checks their
+node order). A pipeline folder: beam.xdmf has one dataset per output
 time whose w equals profile.csv's at the beam's nodes (to 1e-6 of the largest
 |w|: ParaView may hold the data in single precision), and each
 section_NNN folder passes the `run` checks. Exit code 1 on any mismatch.
@@ -161,6 +164,9 @@ def check_run(d):
     moving = scene.get("motion", {}).get("frame", "ale") == "ale"
     rows = list(csv.DictReader(open(os.path.join(d, "pipe.csv"))))
     w_of_t = {float(r["t"]): float(r["w_y"]) for r in rows}
+    v_of_t = {float(r["t"]): (float(r["v_x"]), float(r["v_y"])) for r in rows}
+    v_max = max(max(abs(v[0]), abs(v[1])) for v in v_of_t.values())
+    worst_slip = 0.0
     # The mesh's pipe stays where it was first meshed on a fixed mesh.
     x_of_t = {float(r["t"]): x_c + (float(r["w_x"]) if moving else w0[0]) for r in rows}
     reader = Xdmf3ReaderS(FileName=[os.path.join(d, "fields.xdmf")])
@@ -187,6 +193,13 @@ def check_run(d):
                         if abs(pts.GetPoint(i)[0] - x_line) < 1e-5)
             gaps = [(b - a, 0.5 * (a + b)) for a, b in zip(ys, ys[1:]) if a <= expected <= b]
             holes.append(gaps[0] if gaps else (0.0, float("nan")))
+            velocity = data.GetPointData().GetArray("velocity")
+            for i in range(pts.GetNumberOfPoints() if velocity else 0):
+                p = pts.GetPoint(i)
+                if abs(((p[0] - x_line) ** 2 + (p[1] - expected) ** 2) ** 0.5 - radius) < 1e-5 * radius:
+                    u = velocity.GetTuple(i)
+                    slip = max(abs(u[0] - v_of_t[t_csv][0]), abs(u[1] - v_of_t[t_csv][1]))
+                    worst_slip = max(worst_slip, slip / max(v_max, 1e-300))
             names += [data.GetPointData().GetArrayName(i)
                       for i in range(data.GetPointData().GetNumberOfArrays())]
             names += [data.GetCellData().GetArrayName(i)
@@ -208,6 +221,12 @@ def check_run(d):
     if missing_listed:
         print(f"FAIL: fields.xdmf does not list {missing_listed}")
         problems += 1
+    if v_max > 0 and not worst_slip <= 1e-5:
+        print(f"FAIL: the velocity on the pipe differs from pipe.csv's by {worst_slip:.2e} "
+              "of the largest pipe speed (tolerance 1e-5)")
+        problems += 1
+    print(f"velocity on the pipe = pipe.csv's pipe velocity to {worst_slip:.2e} of the "
+          f"largest pipe speed {v_max:.3e} m/s")
     print(f"{len(times)} time steps, {problems} problem(s); largest centre error "
           f"{worst:.2e} m (ParaView reads the geometry in single precision)")
     return 1 if problems else 0

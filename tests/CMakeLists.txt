@@ -3,12 +3,13 @@ find_package(Catch2 REQUIRED)
 # A Catch2 test executable: sees every module (the app layer's include tree).
 function(liquepipe_test name)
   add_executable(${name} test_main.cpp ${name}.cpp)
-  target_include_directories(${name} PRIVATE ${CMAKE_BINARY_DIR}/layers/app)
+  target_include_directories(${name} PRIVATE ${CMAKE_BINARY_DIR}/layers/app ${CMAKE_BINARY_DIR}/forms)
   target_link_libraries(${name} PRIVATE liquepipe_app Catch2::Catch2)
   target_compile_definitions(${name} PRIVATE LIQUEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
 foreach(t test_units test_consolidation test_plane_consolidation test_plane_transport test_trench test_flow test_exact_yield
-          test_interior_point test_flotation test_adaptivity test_dragging test_beam test_pipeline)
+          test_interior_point test_flotation test_adaptivity test_dragging test_beam test_pipeline
+          test_newton_system)
   liquepipe_test(${t})
 endforeach()
 
@@ -100,6 +101,7 @@ add_test(NAME cli.bad_plane_scenes
 
 # Bingham flow around a pipe (paper Eqs. 1-3, 8)
 add_test(NAME flow.hydrostatics COMMAND test_flow "[hydrostatics]")
+add_test(NAME unit.newton_system COMMAND test_newton_system)
 add_test(NAME flow.annulus COMMAND test_flow "[annulus]")
 add_test(NAME flow.plastic_limit COMMAND test_flow "[plastic]")
 add_test(NAME flow.continuation COMMAND test_flow "[continuation]")
@@ -615,6 +617,7 @@ tier(plane.zones_layout 1 unit)
 tier(rheology.fields 2 unit)
 tier(flotation.history 1 unit)
 tier(meshing.size_bound 2 unit)
+tier(unit.newton_system 2 unit)
 
 tier(consolidation.terzaghi 1 physics)
 tier(plane.transport 10 physics)

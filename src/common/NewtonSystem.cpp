@@ -45,7 +45,8 @@ NewtonSystem::NewtonSystem(
   // The direct insertion (assemble_jacobian) needs the one-rank AIJ layout.
   MatType type;
   petsc_check(MatGetType(_A->mat(), &type), "MatGetType");
-  _direct = dolfinx::MPI::size(map->comm()) == 1 and std::string(type) == MATSEQAIJ;
+  _direct_possible = dolfinx::MPI::size(map->comm()) == 1 and std::string(type) == MATSEQAIJ;
+  _direct = _direct_possible;
 
   petsc_check(KSPCreate(map->comm(), &_ksp), "KSPCreate");
   petsc_check(KSPSetOptionsPrefix(_ksp, prefix.c_str()), "KSPSetOptionsPrefix");
@@ -235,6 +236,8 @@ KSPConvergedReason NewtonSystem::solve()
   perturb_for_testing(_increment->x()->mutable_array()); // -DLIQUEPIPE_PERTURB=ON only
   return reason;
 }
+
+Mat NewtonSystem::jacobian() const { return _A->mat(); }
 
 KSPConvergedReason NewtonSystem::solve_again(dolfinx::fem::Function<double>& b,
                                              dolfinx::fem::Function<double>& x)

@@ -73,6 +73,12 @@ public:
   std::int32_t num_owned() const { return _num_owned; }
   /// The linear solver (to reconfigure, e.g. GMRES with lagged factors).
   KSP ksp() const { return _ksp; }
+  /// The Jacobian matrix as last assembled.
+  Mat jacobian() const;
+  /// @brief Add the element matrices straight into the AIJ value array
+  /// (on one rank: the default) or through PETSc's MatSetValuesLocal. The
+  /// two give the same matrix; the switch is for tests and measurements.
+  void set_direct_insertion(bool on) { _direct = on and _direct_possible; }
 
 private:
   std::shared_ptr<const dolfinx::fem::Form<double>> _F, _J;
@@ -84,7 +90,7 @@ private:
   // Serial fast path of assemble_jacobian(): for each Jacobian form, the
   // position in the AIJ value array of every entry the assembler adds, in
   // its (fixed) order of cells. Built on the first assembly of that form.
-  bool _direct = false;
+  bool _direct = false, _direct_possible = false;
   std::int64_t _nonzeros = 0;
   std::map<const dolfinx::fem::Form<double>*, std::vector<std::int32_t>> _positions;
   const std::vector<std::int32_t>& positions_of(const dolfinx::fem::Form<double>& J);

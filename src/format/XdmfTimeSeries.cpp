@@ -53,7 +53,7 @@ int merge_on_root(const fs::path& xdmf, const XdmfEarlierSteps* earlier)
     else if (g.child("Topology"))
       meshes.push_back(g);
   }
-  if (series.empty() and !earlier)
+  if (series.empty() and !earlier and !fs::exists(xdmf.string() + ".nodal"))
     return 0;
 
   // Output times in the order written, with the mesh and the attributes of
@@ -83,6 +83,34 @@ int merge_on_root(const fs::path& xdmf, const XdmfEarlierSteps* earlier)
       for (pugi::xml_node a : g.children("Attribute"))
         step.attributes.push_back(a);
     }
+
+  // Attributes written beside dolfinx's (pipe/FieldsFile: the P2 fields
+  // as nodal values), per mesh grid name and time.
+  const fs::path side = xdmf.string() + ".nodal";
+  pugi::xml_document nodal;
+  if (fs::exists(side))
+  {
+    if (!nodal.load_file(side.c_str()))
+      throw std::runtime_error("cannot read '" + side.string() + "' written by this run");
+    for (pugi::xml_node g : nodal.child("Nodal").children("Grid"))
+    {
+      const std::string name = g.attribute("Mesh").as_string();
+      const double t = g.attribute("Time").as_double();
+      auto mesh = std::find_if(meshes.begin(), meshes.end(), [&](pugi::xml_node m)
+                               { return name == m.attribute("Name").as_string(); });
+      if (mesh == meshes.end())
+        throw std::runtime_error("'" + side.string() + "': no mesh grid '" + name + "'");
+      auto step = std::find_if(steps.begin(), steps.end(), [&](const Step& s)
+                               { return s.mesh == *mesh and std::stod(s.time) == t; });
+      if (step == steps.end())
+      {
+        steps.push_back({g.attribute("Time").as_string(), *mesh, {}});
+        step = std::prev(steps.end());
+      }
+      for (pugi::xml_node a : g.children("Attribute"))
+        step->attributes.push_back(a);
+    }
+  }
 
   pugi::xml_document out;
   for (pugi::xml_node n : doc.children())
@@ -138,6 +166,8 @@ int merge_on_root(const fs::path& xdmf, const XdmfEarlierSteps* earlier)
   if (!out.save_file(tmp.c_str(), "  "))
     throw std::runtime_error("cannot write '" + tmp.string() + "'");
   fs::rename(tmp, xdmf);
+  if (fs::exists(side))
+    fs::remove(side);
   return earlier_steps + int(steps.size());
 }
 } // namespace

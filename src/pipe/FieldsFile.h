@@ -7,12 +7,26 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include <hdf5.h>
 #include <mpi.h>
 
 namespace dolfinx::io
 {
 class XDMFFile;
+}
+namespace dolfinx::fem
+{
+class DofMap;
+}
+namespace dolfinx::mesh
+{
+class Mesh;
+}
+namespace pugi
+{
+class xml_document;
 }
 
 namespace liquepipe
@@ -25,6 +39,14 @@ namespace liquepipe
 /// time, each function attached to it (ParaView plays it with the right
 /// geometry at every time); a mesh that has not changed since the last
 /// output is written once. Close it, then io::merge_xdmf_time_series.
+///
+/// The P2 fields are written as their nodal values (a P2 function's dofs
+/// are its values at the nodes of the P2 geometry) into the same HDF5 file,
+/// their XDMF attributes into a side file (`fields.xdmf.nodal`) that
+/// io::merge_xdmf_time_series folds into the time grids: dolfinx 0.5.2's
+/// `write_function` evaluates each field at every node by a non-affine
+/// pull-back (measured: 13 % of a Towhata run). The mesh and the cell
+/// fields are dolfinx's.
 class FieldsFile
 {
 public:
@@ -39,9 +61,28 @@ public:
   void close();
 
 private:
+  /// Write f's nodal values at time t on the current mesh grid; false (and
+  /// nothing written) if f is not a P2 field of the geometry's node layout.
+  bool write_nodal(const dolfinx::fem::Function<double>& f, double t);
+  /// Per function space of the mesh: the dof at each geometry node (owned
+  /// nodes), empty if the layouts differ (checked by coordinates).
+  const std::vector<std::int32_t>& dof_of_node(const dolfinx::fem::FunctionSpace& V);
+
+  MPI_Comm _comm;
+  std::filesystem::path _xdmf;
   std::unique_ptr<dolfinx::io::XDMFFile> _file;
   std::string _mesh_name;
   int _meshes = 0;
+  hid_t _h5 = -1;          // dolfinx's handle on the HDF5 file of _file
+  bool _no_handle = false; // not found: every field through dolfinx
+  std::unique_ptr<pugi::xml_document> _nodal; // the side file's content
+  struct NodeMap
+  {
+    std::shared_ptr<const dolfinx::fem::DofMap> dofmap;
+    std::vector<std::int32_t> dofs;
+  };
+  std::vector<NodeMap> _node_maps;
+  std::shared_ptr<const dolfinx::mesh::Mesh> _maps_mesh; // the mesh of _node_maps
 };
 
 } // namespace liquepipe
