@@ -116,7 +116,7 @@ endforeach()
 
 liquepipe_module(common
   SOURCES src/common/NewtonSystem.cpp src/common/Reproducibility.cpp src/common/petsc_check.cpp
-          src/common/Log.cpp
+          src/common/Log.cpp src/common/GeometryNodes.cpp
   LINK dolfinx spdlog::spdlog MPI::MPI_CXX ${CMAKE_DL_LIBS})
 liquepipe_module(format
   SOURCES src/format/Results.cpp src/format/StateArchive.cpp src/format/XdmfTimeSeries.cpp

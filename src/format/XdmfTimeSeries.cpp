@@ -53,7 +53,7 @@ int merge_on_root(const fs::path& xdmf, const XdmfEarlierSteps* earlier)
     else if (g.child("Topology"))
       meshes.push_back(g);
   }
-  if (series.empty() and !earlier and !fs::exists(xdmf.string() + ".nodal"))
+  if (series.empty() and !earlier and !fs::exists(nodal_side_file(xdmf)))
     return 0;
 
   // Output times in the order written, with the mesh and the attributes of
@@ -86,7 +86,7 @@ int merge_on_root(const fs::path& xdmf, const XdmfEarlierSteps* earlier)
 
   // Attributes written beside dolfinx's (pipe/FieldsFile: the P2 fields
   // as nodal values), per mesh grid name and time.
-  const fs::path side = xdmf.string() + ".nodal";
+  const fs::path side = nodal_side_file(xdmf);
   pugi::xml_document nodal;
   if (fs::exists(side))
   {
@@ -171,6 +171,8 @@ int merge_on_root(const fs::path& xdmf, const XdmfEarlierSteps* earlier)
   return earlier_steps + int(steps.size());
 }
 } // namespace
+
+fs::path nodal_side_file(const fs::path& xdmf) { return xdmf.string() + ".nodal"; }
 
 int merge_xdmf_time_series(MPI_Comm comm, const fs::path& xdmf,
                            const XdmfEarlierSteps* earlier)

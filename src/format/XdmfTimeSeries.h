@@ -35,6 +35,11 @@ struct XdmfEarlierSteps
 /// @param[in] earlier if given, the grids of an earlier run (restart) come
 /// first, their HDF5 references renamed
 /// @return The number of time grids written, -1 on failure (on every rank)
+/// The side file beside `xdmf` with XDMF attributes of fields written
+/// outside dolfinx (pipe/FieldsFile: the P2 fields as nodal values);
+/// merge_xdmf_time_series folds it into the time grids and removes it.
+std::filesystem::path nodal_side_file(const std::filesystem::path& xdmf);
+
 int merge_xdmf_time_series(MPI_Comm comm, const std::filesystem::path& xdmf,
                            const XdmfEarlierSteps* earlier = nullptr);
 

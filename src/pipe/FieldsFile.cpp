@@ -1,4 +1,6 @@
 #include "pipe/FieldsFile.h"
+#include "common/GeometryNodes.h"
+#include "format/XdmfTimeSeries.h"
 
 #include <algorithm>
 #include <cmath>
@@ -37,41 +39,20 @@ const std::vector<std::int32_t>& FieldsFile::dof_of_node(const dolfinx::fem::Fun
       return m.dofs;
   NodeMap m{V.dofmap(), {}};
   const dolfinx::mesh::Mesh& mesh = *V.mesh();
-  const auto& x_dofmap = mesh.geometry().dofmap();
   const std::int32_t n_owned = mesh.geometry().index_map()->size_local();
-  const int tdim = mesh.topology().dim();
-  const std::int32_t n_cells = mesh.topology().index_map(tdim)->size_local()
-                               + mesh.topology().index_map(tdim)->num_ghosts();
-  const auto& dofmap = *V.dofmap();
-  bool same = V.element()->value_shape().size() <= 1 and V.element()->value_size() <= 2
-              and (n_cells == 0 or dofmap.cell_dofs(0).size() == x_dofmap.links(0).size());
-  std::vector<std::int32_t> dofs(mesh.geometry().x().size() / 3, -1);
-  for (std::int32_t c = 0; same and c < n_cells; ++c)
-  {
-    auto nodes = x_dofmap.links(c);
-    auto cell_dofs = dofmap.cell_dofs(c);
-    for (std::size_t i = 0; i < nodes.size(); ++i)
-      dofs[nodes[i]] = cell_dofs[i];
-  }
   // The P2 space and the P2 coordinate map share each cell's local node
   // layout; checked by coordinates (a different element or ordering fails).
-  if (same)
-  {
-    const std::vector<double> xd = V.tabulate_dof_coordinates(false);
-    std::span<const double> xg = mesh.geometry().x();
-    double extent = 0, gap = 0;
-    for (std::int32_t n = 0; n < n_owned; ++n)
-      for (int k = 0; k < 3; ++k)
-      {
-        extent = std::max(extent, std::abs(xg[3 * n + k]));
-        gap = std::max(gap, dofs[n] < 0 ? INFINITY : std::abs(xg[3 * n + k] - xd[3 * dofs[n] + k]));
-      }
-    same = gap <= 1e-12 * std::max(extent, 1.0);
-  }
+  const GeometryNodeDofs at_nodes = dofs_at_geometry_nodes(V);
+  double extent = 0;
+  for (double x : mesh.geometry().x())
+    extent = std::max(extent, std::abs(x));
+  const bool same = V.element()->value_shape().size() <= 1 and V.element()->value_size() <= 2
+                    and !at_nodes.dofs.empty()
+                    and at_nodes.mismatch <= 1e-12 * std::max(extent, 1.0);
   int ok = same, all = 0;
   MPI_Allreduce(&ok, &all, 1, MPI_INT, MPI_MIN, _comm);
   if (all)
-    m.dofs.assign(dofs.begin(), dofs.begin() + n_owned);
+    m.dofs.assign(at_nodes.dofs.begin(), at_nodes.dofs.begin() + n_owned);
   _node_maps.push_back(std::move(m));
   return _node_maps.back().dofs;
 }
@@ -196,7 +177,7 @@ void FieldsFile::write(PipeSoilInteraction& sim, double t)
     dolfinx::io::HDF5Interface::flush_file(_h5);
     if (dolfinx::MPI::rank(_comm) == 0)
     {
-      const std::filesystem::path side = _xdmf.string() + ".nodal";
+      const std::filesystem::path side = io::nodal_side_file(_xdmf);
       const std::filesystem::path tmp = side.string() + ".tmp";
       if (!_nodal->save_file(tmp.c_str(), "  "))
         throw std::runtime_error("cannot write '" + tmp.string() + "'");
