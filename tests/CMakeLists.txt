@@ -595,6 +595,12 @@ function(tier name seconds)
   endif()
   if(TEST ${name})
     set_tests_properties(${name} PROPERTIES LABELS "${ARGN}" TIMEOUT ${limit})
+    # A flow Jacobian declared symmetric (L D L^T) that is not falls back to
+    # LU with this warning: a slower run, so a failed test (NewtonSystem);
+    # unit.newton_system provokes it on purpose.
+    if(NOT name STREQUAL "unit.newton_system")
+      set_tests_properties(${name} PROPERTIES FAIL_REGULAR_EXPRESSION "Jacobian is not symmetric")
+    endif()
   endif()
 endfunction()
 tier(unit.quantiles 1 unit)

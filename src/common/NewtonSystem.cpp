@@ -1,4 +1,5 @@
 #include "common/NewtonSystem.h"
+#include "common/Log.h"
 #include "common/Reproducibility.h"
 #include "common/petsc_check.h"
 
@@ -26,7 +27,7 @@ NewtonSystem::NewtonSystem(
     std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> bcs,
     std::shared_ptr<dolfinx::fem::Function<double>> increment,
     const std::string& prefix, const std::string& lu_package)
-    : _F(F), _J(J), _bcs(std::move(bcs)), _increment(increment)
+    : _F(F), _J(J), _bcs(std::move(bcs)), _increment(increment), _lu_package(lu_package)
 {
   auto V = _F->function_spaces().at(0);
   auto map = V->dofmap()->index_map;
@@ -193,23 +194,71 @@ void NewtonSystem::assemble_jacobian()
     positions_of(*_J);
 }
 
+void NewtonSystem::use_symmetric_factorization()
+{
+  if (_lu_package != "mumps")
+    return;
+  PC pc;
+  petsc_check(KSPGetPC(_ksp, &pc), "KSPGetPC");
+  petsc_check(PCSetType(pc, PCCHOLESKY), "PCSetType");
+  petsc_check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+  _symmetric = true;
+  _symmetry_checked = false;
+}
+
+void NewtonSystem::check_symmetry()
+{
+  // MUMPS's L D L^T reads one triangle only: an unsymmetric J would give a
+  // wrong Newton direction (slower or failed convergence, same fixed point).
+  _symmetry_checked = true;
+  PC pc;
+  petsc_check(KSPGetPC(_ksp, &pc), "KSPGetPC");
+  PCType pc_type;
+  petsc_check(PCGetType(pc, &pc_type), "PCGetType");
+  if (!pc_type or std::string(pc_type) != PCCHOLESKY)
+  {
+    _symmetric = false; // PETSC_OPTIONS chose another factorisation
+    return;
+  }
+  Mat A = _A->mat();
+  PetscReal scale;
+  petsc_check(MatNorm(A, NORM_INFINITY, &scale), "MatNorm");
+  PetscBool symmetric = PETSC_FALSE;
+  petsc_check(MatIsSymmetric(A, 1e-10 * scale, &symmetric), "MatIsSymmetric");
+  if (symmetric)
+    return;
+  const char* prefix;
+  petsc_check(KSPGetOptionsPrefix(_ksp, &prefix), "KSPGetOptionsPrefix");
+  logger()->warn("{}: the Jacobian is not symmetric; factorised by LU instead of L D L^T",
+                 prefix ? prefix : "newton system");
+  petsc_check(PCSetType(pc, PCLU), "PCSetType");
+  petsc_check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+  _symmetric = false;
+}
+
 void NewtonSystem::configure_factorization()
 {
-  // MUMPS scaling for the unsymmetric LU: one pass of row and column
-  // max-norm scaling (ICNTL(8) = 4) instead of the automatic choice, on
-  // these matrices the iterative simultaneous scaling recomputed at every
-  // numeric factorisation (measured: 9 % of a pipe-3 run, w(30 s) the same
-  // to 3e-15; no scaling at all cost pivoting on the 10 k plastic limit).
-  // MUMPS's LDL^T (PCCHOLESKY, e.g. ALG2's operator) does not take it. Set
-  // on each new factor matrix, so no other solver inherits it; a value in
-  // PETSC_OPTIONS wins.
+  // MUMPS scaling, set on each new factor matrix (so no other solver
+  // inherits it; a value in PETSC_OPTIONS wins):
+  // - LU: one pass of row and column max-norm scaling (ICNTL(8) = 4)
+  //   instead of the automatic choice, which on these matrices recomputed
+  //   an iterative simultaneous scaling at every numeric factorisation
+  //   (measured: 9 % of a pipe-3 run, w(30 s) the same to 3e-15; no
+  //   scaling at all cost pivoting on the 10 k plastic limit);
+  // - L D L^T: the symmetric iterative scaling (ICNTL(8) = 7; row and
+  //   column scaling does not apply). The automatic choice left the
+  //   interior point's rigid-plastic limit (tangents ~ s/t in the plugs)
+  //   stalled; 7 costs 9 % of the factorisation time (measured).
   PC pc;
   petsc_check(KSPGetPC(_ksp, &pc), "KSPGetPC");
   PCType pc_type;
   petsc_check(PCGetType(pc, &pc_type), "PCGetType");
   MatSolverType package;
   petsc_check(PCFactorGetMatSolverType(pc, &package), "PCFactorGetMatSolverType");
-  if (!pc_type or std::string(pc_type) != PCLU or !package or std::string(package) != MATSOLVERMUMPS)
+  if (!pc_type or !package or std::string(package) != MATSOLVERMUMPS)
+    return;
+  const bool lu = std::string(pc_type) == PCLU;
+  if (!lu and std::string(pc_type) != PCCHOLESKY)
     return;
   petsc_check(PCFactorSetUpMatSolverType(pc), "PCFactorSetUpMatSolverType");
   Mat F;
@@ -223,12 +272,14 @@ void NewtonSystem::configure_factorization()
   PetscBool set = PETSC_FALSE;
   petsc_check(PetscOptionsHasName(nullptr, nullptr, key.c_str(), &set), "PetscOptionsHasName");
   if (!set)
-    petsc_check(MatMumpsSetIcntl(F, 8, 4), "MatMumpsSetIcntl");
+    petsc_check(MatMumpsSetIcntl(F, 8, lu ? 4 : 7), "MatMumpsSetIcntl");
 }
 
 KSPConvergedReason NewtonSystem::solve()
 {
   petsc_check(KSPSetOperators(_ksp, _A->mat(), _A->mat()), "KSPSetOperators");
+  if (_symmetric and !_symmetry_checked)
+    check_symmetry();
   configure_factorization();
   petsc_check(KSPSolve(_ksp, _b, _dx), "KSPSolve");
   KSPConvergedReason reason;

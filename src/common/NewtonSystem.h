@@ -79,6 +79,16 @@ public:
   /// (on one rank: the default) or through PETSc's MatSetValuesLocal. The
   /// two give the same matrix; the switch is for tests and measurements.
   void set_direct_insertion(bool on) { _direct = on and _direct_possible; }
+  /// @brief Factorise J as L D L^T (MUMPS's symmetric indefinite
+  /// factorisation) instead of LU: measured 20-25 % less factorisation time
+  /// on the flow Jacobians, the same iterates to round-off. Other LU
+  /// packages keep LU. Call before the first solve; PETSC_OPTIONS win.
+  /// @pre J is symmetric. Checked at the first assembly (relative to the
+  /// largest row sum, 1e-10): an unsymmetric J switches back to LU with a
+  /// warning, so a wrong flag costs time, never results.
+  void use_symmetric_factorization();
+  /// Whether the factorisation is L D L^T (after the first assembly's check).
+  bool symmetric_factorization() const { return _symmetric; }
 
 private:
   std::shared_ptr<const dolfinx::fem::Form<double>> _F, _J;
@@ -94,6 +104,9 @@ private:
   std::int64_t _nonzeros = 0;
   std::map<const dolfinx::fem::Form<double>*, std::vector<std::int32_t>> _positions;
   const std::vector<std::int32_t>& positions_of(const dolfinx::fem::Form<double>& J);
+  std::string _lu_package;
+  bool _symmetric = false, _symmetry_checked = false;
+  void check_symmetry();
   // The MUMPS factor matrix configured last (configure_factorization).
   Mat _configured_factor = nullptr;
   void configure_factorization();

@@ -114,13 +114,8 @@ void AugmentedLagrangian::make_system()
   // The Stokes operator of (a) is symmetric (indefinite): LDL^T with MUMPS
   // (measured 1.85 s instead of 2.5 s of back-substitutions for 596
   // iterations at 4.5 k unknowns).
-  if (_p.lu_package == "mumps")
-  {
-    PC pc;
-    petsc_check(KSPGetPC(_system->ksp(), &pc), "KSPGetPC");
-    petsc_check(PCSetType(pc, PCCHOLESKY), "PCSetType");
-    petsc_check(PCFactorSetMatSolverType(pc, "mumps"), "PCFactorSetMatSolverType");
-  }
+  if (_p.symmetric_jacobian())
+    _system->use_symmetric_factorization();
   petsc_check(KSPSetFromOptions(_system->ksp()), "KSPSetFromOptions");
 }
 

@@ -92,6 +92,15 @@ void FlowParameters::validate() const
   require(a.window >= 1, "the convergence window must be >= 1 iteration");
 }
 
+bool FlowParameters::symmetric_jacobian() const
+{
+  if (lu_package != "mumps")
+    return false;
+  if (method != FlowMethod::regularized_newton)
+    return true;
+  return formulation == Formulation::primal and linearization == Linearization::newton;
+}
+
 std::string FlowParameters::describe() const
 {
   std::ostringstream s;
@@ -130,7 +139,7 @@ std::string FlowParameters::describe() const
     << "  continuation: " << (continuation ? "on" : "off") << ", start "
     << continuation_start << " x nominal rate, factor " << continuation_factor
     << " (max " << continuation_max_factor << ")\n"
-    << "  linear solver: LU (" << lu_package << ")"
+    << "  linear solver: " << (symmetric_jacobian() ? "LDL^T" : "LU") << " (" << lu_package << ")"
     << (reuse_factorization ? ", lagged as GMRES preconditioner" : "")
     << ", PETSc prefix flow_";
   if (method == FlowMethod::augmented_lagrangian)
@@ -342,6 +351,8 @@ void BinghamStokes::create_solver(bool mixed)
   // Linear algebra
   _system = std::make_unique<NewtonSystem>(_F, _J, _bcs, _dw, "flow_",
                                            _p.lu_package);
+  if (_p.symmetric_jacobian())
+    _system->use_symmetric_factorization();
   _ksp = _system->ksp();
   if (_p.reuse_factorization)
   {

@@ -192,6 +192,12 @@ struct FlowParameters
   void validate() const;
   /// @brief Human-readable listing (printed at start-up).
   std::string describe() const;
+  /// @brief Whether the method's linear systems are symmetric, so MUMPS
+  /// factorises them as L D L^T: the exact Newton Jacobian of the primal
+  /// formulation (the Hessian of the regularised dissipation potential),
+  /// the interior point's (the cone tangents are symmetric) and ALG2's
+  /// Stokes operator. The primal-dual Jacobian and the mixed form keep LU.
+  bool symmetric_jacobian() const;
 };
 
 /// Force on the pipe by the fluid, per unit length, full pipe [N/m].
