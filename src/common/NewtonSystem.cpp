@@ -194,8 +194,9 @@ void NewtonSystem::assemble_jacobian()
     positions_of(*_J);
 }
 
-void NewtonSystem::use_symmetric_factorization()
+void NewtonSystem::use_symmetric_factorization(bool iterative_scaling)
 {
+  _iterative_scaling = iterative_scaling;
   if (_lu_package != "mumps")
     return;
   PC pc;
@@ -245,10 +246,11 @@ void NewtonSystem::configure_factorization()
   //   an iterative simultaneous scaling at every numeric factorisation
   //   (measured: 9 % of a pipe-3 run, w(30 s) the same to 3e-15; no
   //   scaling at all cost pivoting on the 10 k plastic limit);
-  // - L D L^T: the symmetric iterative scaling (ICNTL(8) = 7; row and
-  //   column scaling does not apply). The automatic choice left the
-  //   interior point's rigid-plastic limit (tangents ~ s/t in the plugs)
-  //   stalled; 7 costs 9 % of the factorisation time (measured).
+  // - L D L^T: MUMPS's automatic choice, or where asked the symmetric
+  //   iterative scaling (ICNTL(8) = 7; row and column scaling does not
+  //   apply): the automatic choice left the interior point's rigid-plastic
+  //   limit (tangents ~ s/t in the plugs) stalled; 7 costs 9 % more
+  //   factorisation time (measured on pipe 3 and Towhata).
   PC pc;
   petsc_check(KSPGetPC(_ksp, &pc), "KSPGetPC");
   PCType pc_type;
@@ -258,7 +260,7 @@ void NewtonSystem::configure_factorization()
   if (!pc_type or !package or std::string(package) != MATSOLVERMUMPS)
     return;
   const bool lu = std::string(pc_type) == PCLU;
-  if (!lu and std::string(pc_type) != PCCHOLESKY)
+  if (!lu and (std::string(pc_type) != PCCHOLESKY or !_iterative_scaling))
     return;
   petsc_check(PCFactorSetUpMatSolverType(pc), "PCFactorSetUpMatSolverType");
   Mat F;

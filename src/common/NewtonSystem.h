@@ -83,10 +83,17 @@ public:
   /// factorisation) instead of LU: measured 20-25 % less factorisation time
   /// on the flow Jacobians, the same iterates to round-off. Other LU
   /// packages keep LU. Call before the first solve; PETSC_OPTIONS win.
+  /// @param[in] iterative_scaling MUMPS's symmetric iterative scaling at
+  /// every factorisation (ICNTL(8) = 7), for badly scaled matrices (Newton
+  /// Jacobians: the interior point's tangents ~ s/t in the plugs, the
+  /// regularised viscosity up to tau_y m; with MUMPS's automatic choice the
+  /// interior point's rigid-plastic limit stalled and a regularised coupled
+  /// solve at m = 1e6 s failed); else the automatic choice (ALG2's fixed
+  /// operator; 7 costs 9 % more factorisation time).
   /// @pre J is symmetric. Checked at the first assembly (relative to the
   /// largest row sum, 1e-10): an unsymmetric J switches back to LU with a
   /// warning, so a wrong flag costs time, never results.
-  void use_symmetric_factorization();
+  void use_symmetric_factorization(bool iterative_scaling = false);
   /// Whether the factorisation is L D L^T (after the first assembly's check).
   bool symmetric_factorization() const { return _symmetric; }
 
@@ -105,7 +112,7 @@ private:
   std::map<const dolfinx::fem::Form<double>*, std::vector<std::int32_t>> _positions;
   const std::vector<std::int32_t>& positions_of(const dolfinx::fem::Form<double>& J);
   std::string _lu_package;
-  bool _symmetric = false, _symmetry_checked = false;
+  bool _symmetric = false, _symmetry_checked = false, _iterative_scaling = false;
   void check_symmetry();
   // The MUMPS factor matrix configured last (configure_factorization).
   Mat _configured_factor = nullptr;

@@ -351,8 +351,11 @@ void BinghamStokes::create_solver(bool mixed)
   // Linear algebra
   _system = std::make_unique<NewtonSystem>(_F, _J, _bcs, _dw, "flow_",
                                            _p.lu_package);
+  // Scaled at every factorisation: the regularised viscosity spans
+  // eta ... eta + tau_y m (with MUMPS's automatic choice the coupled solves
+  // of a pipe 20 % above its yield resistance at m = 1e5-1e6 s failed).
   if (_p.symmetric_jacobian())
-    _system->use_symmetric_factorization();
+    _system->use_symmetric_factorization(true);
   _ksp = _system->ksp();
   if (_p.reuse_factorization)
   {

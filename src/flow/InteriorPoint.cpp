@@ -214,10 +214,11 @@ InteriorPoint::InteriorPoint(const meshing::Domain& domain, const FlowParameters
   coefficients["w"] = _dw;
   _increment_strain_expr = expr(expression_interior_point_strain_at_points);
   _system = std::make_unique<NewtonSystem>(_F, _J, _problem->bcs, _dw, "flow_", _p.lu_package);
-  // Symmetric: W_q is (Nesterov-Todd scaling), so L D L^T (measured 1.84
-  // instead of 2.31 s of factorisations on Towhata, the same iterates).
+  // Symmetric: W_q is (Nesterov-Todd scaling), so L D L^T, scaled at every
+  // factorisation (measured on Towhata: 1.99 instead of 2.31 s of
+  // factorisations, the same iterates to round-off).
   if (_p.symmetric_jacobian())
-    _system->use_symmetric_factorization();
+    _system->use_symmetric_factorization(true);
   petsc_check(KSPSetFromOptions(_system->ksp()), "KSPSetFromOptions");
 }
 
@@ -297,11 +298,22 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   const double speed = std::hypot(_U[0], _U[1]);
   const double gamma_ref
       = speed > 0 and !law ? speed / D : _p.augmented.reference_shear_rate;
-  const double dissipation_floor
-      = std::max((std::sqrt(2.0) * _problem->max_of(*_problem->yield_stress)
-                  + _problem->max_of(*_problem->viscosity) * gamma_ref)
-                     * gamma_ref * D * D,
-                 1e-300);
+  const double stress_scale = std::sqrt(2.0) * _problem->max_of(*_problem->yield_stress)
+                              + _problem->max_of(*_problem->viscosity) * gamma_ref;
+  const double dissipation_floor = std::max(stress_scale * gamma_ref * D * D, 1e-300);
+  // Points whose yield stress is negligible against the flow's stresses are
+  // viscous only (no cone). Early in re-consolidation tau_y ~ 1e-8 Pa where
+  // p' has barely grown: with so thin a ball |y| <= s the centring asks for
+  // t ~ mu/s, the steps there hit the ball at alpha ~ 1e-4, and each warm
+  // start stalled for 4-10 iterations (measured on Towhata). A yield stress
+  // below `tolerance` x the stress scale is dropped: it changes the
+  // dissipation by less than the gap tolerance admits. (Towhata: 271 -> 230
+  // iterations, F within 2.0e-6 of a 1e-8 solve, 1.6e-6 before; 1e-5 and
+  // 1e-4 of the scale: 222 iterations, 4.2e-6 and 4.7e-5.)
+  const double s_floor = _m.tolerance * stress_scale;
+  for (std::size_t k = 0; k < m; ++k)
+    if (s[k] <= s_floor)
+      s[k] = 0;
 
   // (from rest, 4 k / 20 k / 88 k unknowns, Bi = 1 ... 1e4: at most 23 /
   // 34 / 53 iterations without this start, 26 / 32 / 36 with it, its solve
