@@ -203,7 +203,13 @@ Solved DragCommand::solve(std::size_t k)
   };
   FlowParameters regularised = _s.flow;
   regularised.method = FlowMethod::regularized_newton;
-  s.sequence = solve_sequence(_build, _domain, regularised, _s.sequence, setup, progress);
+  // With exact yield the final mesh is solved by the exact method from
+  // rest: a regularised solve there would only be thrown away (measured:
+  // 1.4 of 4.6 s of plastic_limit_exact with the interior point). Kept for
+  // --verify, whose finer mesh comes from that solve's indicator.
+  const bool regularised_final = !exact_yield() or _options.verify;
+  s.sequence = solve_sequence(_build, _domain, regularised, _s.sequence, setup, progress,
+                              regularised_final);
   s.flow = s.sequence.flow.get();
   s.stats = s.sequence.levels.back().stats;
   s.final_iterations = s.stats.newton_iterations;
@@ -224,6 +230,14 @@ Solved DragCommand::solve(std::size_t k)
                  s.stats.converged ? "" : " (not converged)",
                  s.stats.seconds, sequence_seconds);
   s.final_iterations = s.stats.newton_iterations;
+  if (!regularised_final)
+  {
+    // The final level (made, not solved, by the sequence) is the exact solve.
+    MeshLevel& final_level = s.sequence.levels.back();
+    final_level.stats = s.stats;
+    final_level.reaction = s.exact->pipe_force().reaction;
+    final_level.unknowns = s.exact->num_dofs();
+  }
   s.stats.seconds += sequence_seconds;
   s.flow = s.exact.get();
   return s;

@@ -436,7 +436,8 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
                               const FlowParameters& flow,
                               const MeshSequenceParameters& seq,
                               const CaseSetup& setup,
-                              const std::function<void(const MeshLevel&)>& on_level)
+                              const std::function<void(const MeshLevel&)>& on_level,
+                              bool solve_final)
 {
   seq.validate();
   SequencedSolve result;
@@ -463,6 +464,15 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
   {
     std::unique_ptr<FlowSolver> solver;
     MeshLevel level;
+    if (last and !solve_final)
+    {
+      level.kind = "final";
+      level.mesh_seconds = mesh_seconds;
+      level.unknowns = entities_of(domain);
+      level.cells = cells_of(domain);
+      result.levels.push_back(level);
+      return;
+    }
     if (previous)
       level = solve_on(domain, *previous, last ? flow : loose, setup, solver);
     else
@@ -550,7 +560,9 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
     }
     result.domain = domain;
   }
-  result.converged = result.levels.back().stats.converged;
+  result.converged = result.levels.size() >= 2 and !solve_final
+                         ? result.levels[result.levels.size() - 2].stats.converged
+                         : result.levels.back().stats.converged;
   result.flow = std::move(previous);
   return result;
 }

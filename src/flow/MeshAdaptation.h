@@ -143,11 +143,16 @@ struct SequencedSolve
 /// @param[in] start The first mesh of an adaptive sequence / the
 /// scene's mesh (built by the caller; reused)
 /// @param[in] on_level Called after each level's solve (progress lines)
+/// @param[in] solve_final false: the final mesh is made but not solved
+/// (its level has kind "final", its mesh time, cells and unknowns, no
+/// solve; `flow` is the last solved level's solver): for a caller that
+/// solves it by another method from rest (exact yield)
 SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& start,
                               const FlowParameters& flow,
                               const MeshSequenceParameters& sequence,
                               const CaseSetup& setup,
-                              const std::function<void(const MeshLevel&)>& on_level = {});
+                              const std::function<void(const MeshLevel&)>& on_level = {},
+                              bool solve_final = true);
 
 /// @brief One more solve started from `from` on a new mesh (collective),
 /// to newton_rtol: the refined or coarsened mesh of a verification.
