@@ -620,7 +620,7 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
     std::array<double, 2> dU = {0, 0};
     if (_law and reason >= 0)
     {
-      auto increment = bordered_increment(R);
+      auto increment = bordered_increment(R, chord);
       if (!increment)
       {
         petsc_check(KSPReset(_ksp), "KSPReset");
@@ -948,9 +948,19 @@ bool BinghamStokes::unit_response(int i)
     g[d] = 1.0;
   const auto& column = _jacobian_primal_dual ? _rigid_column_pd : _rigid_column;
   const auto& row = _jacobian_primal_dual ? _rigid_row_pd : _rigid_row;
+  // A symmetric Jacobian (checked by the factorisation, NewtonSystem) has
+  // row = column: one assembly instead of two (the column and row forms
+  // were 10 % of a pipe-3 run, perf).
+  const bool symmetric = !_jacobian_primal_dual and _system->symmetric_factorization();
   for (auto [form, f] : {std::pair{column, _column[i]}, std::pair{row, _row[i]}})
   {
     std::span<T> b = f->x()->mutable_array();
+    if (symmetric and f == _row[i])
+    {
+      std::span<const T> c = _column[i]->x()->array();
+      std::copy(c.begin(), c.end(), b.begin());
+      continue;
+    }
     std::fill(b.begin(), b.end(), 0.0);
     dolfinx::fem::assemble_vector<T>(b, *form);
     f->x()->scatter_rev(std::plus<T>());
@@ -962,7 +972,7 @@ bool BinghamStokes::unit_response(int i)
 }
 
 std::optional<std::array<double, 2>>
-BinghamStokes::bordered_increment(const std::array<double, 2>& R)
+BinghamStokes::bordered_increment(const std::array<double, 2>& R, bool chord)
 {
   // Newton on (x, U) with x <- x - dx, U <- U - dU. With g_i the rigid mode
   // of component i, J the Jacobian without boundary conditions and J_bc the
@@ -979,8 +989,10 @@ BinghamStokes::bordered_increment(const std::array<double, 2>& R)
     if (_law->free[i])
       comps.push_back(i);
   const int n = comps.size();
+  // A chord iteration keeps the last Jacobian for the pipe's column and
+  // row too: its unit responses are those of the factors it reuses.
   for (int i : comps)
-    if (!unit_response(i))
+    if (!chord and !unit_response(i))
       return std::nullopt; // e.g. lagged factors too poor for this column
   // Local sums: d_ij, c_i . z_j, c_i . a over owned dofs (c_i: row_i with
   // the Dirichlet entries removed).

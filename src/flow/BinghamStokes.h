@@ -200,9 +200,10 @@ private:
   bool unit_response(int i);
   /// Newton update of the bordered (flow + pipe velocity) system; returns
   /// the pipe-velocity increments (x <- x - dx, U <- U - dU).
-  /// (empty if a linear solve failed).
+  /// (empty if a linear solve failed). `chord`: the last iteration's unit
+  /// responses, column and row are reused with its factors.
   std::optional<std::array<double, 2>>
-  bordered_increment(const std::array<double, 2>& R);
+  bordered_increment(const std::array<double, 2>& R, bool chord);
   /// Reaction force of the current residual (full pipe) [N/m].
   std::array<double, 2> reaction_of_residual();
   std::optional<PipeVelocityLaw> _law;
