@@ -25,6 +25,76 @@
 
 using namespace liquepipe;
 
+namespace
+{
+std::shared_ptr<dolfinx::fem::Constant<double>> constant(std::vector<double> v)
+{
+  std::vector<std::size_t> shape;
+  if (v.size() > 1)
+    shape = {v.size()};
+  return std::make_shared<dolfinx::fem::Constant<double>>(v, shape);
+}
+
+/// The mesh-motion extension problem (P2, variable coefficient (R/r)^k,
+/// symmetric) on the plastic-limit tank mesh: phi = 1 on the pipe and,
+/// with `walls`, 0 on the outer boundary.
+struct MeshMotionForms
+{
+  meshing::Domain d;
+  std::shared_ptr<dolfinx::fem::FunctionSpace> V;
+  std::shared_ptr<dolfinx::fem::Function<double>> phi, dphi;
+  std::shared_ptr<dolfinx::fem::Constant<double>> stiffening = constant({1.0});
+  std::shared_ptr<dolfinx::fem::Form<double>> F, J;
+  std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> bcs;
+
+  explicit MeshMotionForms(bool walls)
+  {
+    liquepipe::io::Scene scene
+        = liquepipe::io::Scene::from_file(LIQUEPIPE_SOURCE_DIR "/demos/drag/plastic_limit.toml");
+    d = liquepipe::io::build_domain(MPI_COMM_SELF, liquepipe::io::read_domain(scene));
+    V = std::make_shared<dolfinx::fem::FunctionSpace>(dolfinx::fem::create_functionspace(
+        functionspace_form_mesh_motion_F, "extension", d.mesh));
+    phi = std::make_shared<dolfinx::fem::Function<double>>(V);
+    dphi = std::make_shared<dolfinx::fem::Function<double>>(V);
+    const std::map<std::string, std::shared_ptr<const dolfinx::fem::Constant<double>>> constants
+        = {{"pipe_centre", constant({d.pipe_centre[0], d.pipe_centre[1]})},
+           {"pipe_radius", constant({d.pipe_radius})},
+           {"stiffening", stiffening}};
+    const std::map<std::string, std::shared_ptr<const dolfinx::fem::Function<double>>>
+        coefficients = {{"extension", phi}};
+    F = std::make_shared<dolfinx::fem::Form<double>>(dolfinx::fem::create_form<double>(
+        *form_mesh_motion_F, {V}, coefficients, constants, {}, d.mesh));
+    J = std::make_shared<dolfinx::fem::Form<double>>(dolfinx::fem::create_form<double>(
+        *form_mesh_motion_J, {V, V}, coefficients, constants, {}, d.mesh));
+    const int tdim = d.mesh->topology().dim();
+    d.mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
+    auto dofs_of = [&](std::vector<int> tags)
+    {
+      std::vector<std::int32_t> facets;
+      for (int tag : tags)
+      {
+        auto f = d.facet_tags->find(tag);
+        facets.insert(facets.end(), f.begin(), f.end());
+      }
+      std::sort(facets.begin(), facets.end());
+      auto dofs = dolfinx::fem::locate_dofs_topological(*V, tdim - 1,
+                                                        std::span<const std::int32_t>(facets));
+      REQUIRE(!dofs.empty());
+      return dofs;
+    };
+    using meshing::BoundaryTag;
+    bcs.push_back(std::make_shared<const dolfinx::fem::DirichletBC<double>>(
+        constant({1.0}), dofs_of({BoundaryTag::pipe}), V));
+    if (walls)
+      bcs.push_back(std::make_shared<const dolfinx::fem::DirichletBC<double>>(
+          constant({0.0}),
+          dofs_of({BoundaryTag::bottom, BoundaryTag::side_wall, BoundaryTag::free_surface,
+                   BoundaryTag::outer_wall}),
+          V));
+  }
+};
+} // namespace
+
 TEST_CASE("NewtonSystem: element matrices added straight into the AIJ values "
           "equal PETSc's MatSetValuesLocal assembly",
           "[newton_system]")
@@ -33,45 +103,13 @@ TEST_CASE("NewtonSystem: element matrices added straight into the AIJ values "
   // columns) on a half-tank mesh, assembled three times by each path with a
   // coefficient changed in between: the direct path's first assembly goes
   // through PETSc (it creates the sparsity), the later ones are direct.
-  liquepipe::io::Scene scene
-      = liquepipe::io::Scene::from_file(LIQUEPIPE_SOURCE_DIR "/demos/drag/plastic_limit.toml");
-  meshing::Domain d = liquepipe::io::build_domain(MPI_COMM_SELF, liquepipe::io::read_domain(scene));
-  auto V = std::make_shared<dolfinx::fem::FunctionSpace>(dolfinx::fem::create_functionspace(
-      functionspace_form_mesh_motion_F, "extension", d.mesh));
-  auto phi = std::make_shared<dolfinx::fem::Function<double>>(V);
-  auto dphi = std::make_shared<dolfinx::fem::Function<double>>(V);
-  auto c = [](std::vector<double> v)
-  {
-    std::vector<std::size_t> shape;
-    if (v.size() > 1)
-      shape = {v.size()};
-    return std::make_shared<dolfinx::fem::Constant<double>>(v, shape);
-  };
-  auto stiffening = c({1.0});
-  const std::map<std::string, std::shared_ptr<const dolfinx::fem::Constant<double>>> constants
-      = {{"pipe_centre", c({d.pipe_centre[0], d.pipe_centre[1]})},
-         {"pipe_radius", c({d.pipe_radius})},
-         {"stiffening", stiffening}};
-  const std::map<std::string, std::shared_ptr<const dolfinx::fem::Function<double>>> coefficients
-      = {{"extension", phi}};
-  auto F = std::make_shared<dolfinx::fem::Form<double>>(dolfinx::fem::create_form<double>(
-      *form_mesh_motion_F, {V}, coefficients, constants, {}, d.mesh));
-  auto J = std::make_shared<dolfinx::fem::Form<double>>(dolfinx::fem::create_form<double>(
-      *form_mesh_motion_J, {V, V}, coefficients, constants, {}, d.mesh));
-  const int tdim = d.mesh->topology().dim();
-  d.mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
-  auto pipe = d.facet_tags->find(meshing::BoundaryTag::pipe);
-  auto dofs = dolfinx::fem::locate_dofs_topological(*V, tdim - 1,
-                                                    std::span<const std::int32_t>(pipe));
-  REQUIRE(!dofs.empty());
-  std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> bcs
-      = {std::make_shared<const dolfinx::fem::DirichletBC<double>>(c({1.0}), std::move(dofs), V)};
-  NewtonSystem direct(F, J, bcs, dphi, "test_direct_", "mumps");
-  NewtonSystem petsc(F, J, bcs, dphi, "test_petsc_", "mumps");
+  MeshMotionForms m(false);
+  NewtonSystem direct(m.F, m.J, m.bcs, m.dphi, "test_direct_", "mumps");
+  NewtonSystem petsc(m.F, m.J, m.bcs, m.dphi, "test_petsc_", "mumps");
   petsc.set_direct_insertion(false);
   for (double k : {1.0, 2.0, 0.5})
   {
-    stiffening->value = {k};
+    m.stiffening->value = {k};
     direct.assemble_jacobian();
     petsc.assemble_jacobian();
     Mat D;
@@ -82,7 +120,7 @@ TEST_CASE("NewtonSystem: element matrices added straight into the AIJ values "
     REQUIRE(MatNorm(petsc.jacobian(), NORM_FROBENIUS, &norm) == 0);
     MatDestroy(&D);
     std::printf("stiffening exponent %g: |J_direct - J_petsc| / |J| = %.3e (%lld unknowns)\n",
-                k, double(diff / norm), (long long)V->dofmap()->index_map->size_global());
+                k, double(diff / norm), (long long)m.V->dofmap()->index_map->size_global());
     CHECK(norm > 0);
     CHECK(diff == 0.0); // the same sums in the same order
   }
@@ -95,50 +133,13 @@ TEST_CASE("NewtonSystem: L D L^T on a symmetric Jacobian equals LU; an unsymmetr
   // The same mesh-motion system (symmetric: k grad phi . grad psi with
   // Dirichlet rows and columns removed) solved by LU and by L D L^T; then
   // one off-diagonal entry changed, which the symmetry check must catch.
-  liquepipe::io::Scene scene
-      = liquepipe::io::Scene::from_file(LIQUEPIPE_SOURCE_DIR "/demos/drag/plastic_limit.toml");
-  meshing::Domain d = liquepipe::io::build_domain(MPI_COMM_SELF, liquepipe::io::read_domain(scene));
-  auto V = std::make_shared<dolfinx::fem::FunctionSpace>(dolfinx::fem::create_functionspace(
-      functionspace_form_mesh_motion_F, "extension", d.mesh));
-  auto phi = std::make_shared<dolfinx::fem::Function<double>>(V);
-  auto dphi = std::make_shared<dolfinx::fem::Function<double>>(V);
-  auto c = [](std::vector<double> v)
-  {
-    std::vector<std::size_t> shape;
-    if (v.size() > 1)
-      shape = {v.size()};
-    return std::make_shared<dolfinx::fem::Constant<double>>(v, shape);
-  };
-  const std::map<std::string, std::shared_ptr<const dolfinx::fem::Constant<double>>> constants
-      = {{"pipe_centre", c({d.pipe_centre[0], d.pipe_centre[1]})},
-         {"pipe_radius", c({d.pipe_radius})},
-         {"stiffening", c({2.0})}};
-  const std::map<std::string, std::shared_ptr<const dolfinx::fem::Function<double>>> coefficients
-      = {{"extension", phi}};
-  auto F = std::make_shared<dolfinx::fem::Form<double>>(dolfinx::fem::create_form<double>(
-      *form_mesh_motion_F, {V}, coefficients, constants, {}, d.mesh));
-  auto J = std::make_shared<dolfinx::fem::Form<double>>(dolfinx::fem::create_form<double>(
-      *form_mesh_motion_J, {V, V}, coefficients, constants, {}, d.mesh));
-  const int tdim = d.mesh->topology().dim();
-  d.mesh->topology_mutable().create_connectivity(tdim - 1, tdim);
-  auto pipe = d.facet_tags->find(meshing::BoundaryTag::pipe);
-  auto dofs = dolfinx::fem::locate_dofs_topological(*V, tdim - 1,
-                                                    std::span<const std::int32_t>(pipe));
-  // phi = 1 on the pipe, 0 on the walls: a nontrivial extension
-  std::vector<std::int32_t> walls;
-  for (int tag : {meshing::BoundaryTag::bottom, meshing::BoundaryTag::side_wall,
-                  meshing::BoundaryTag::free_surface, meshing::BoundaryTag::outer_wall})
-  {
-    auto f = d.facet_tags->find(tag);
-    walls.insert(walls.end(), f.begin(), f.end());
-  }
-  std::sort(walls.begin(), walls.end());
-  auto wall_dofs = dolfinx::fem::locate_dofs_topological(*V, tdim - 1,
-                                                         std::span<const std::int32_t>(walls));
-  REQUIRE(!wall_dofs.empty());
-  std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> bcs
-      = {std::make_shared<const dolfinx::fem::DirichletBC<double>>(c({1.0}), std::move(dofs), V),
-         std::make_shared<const dolfinx::fem::DirichletBC<double>>(c({0.0}), std::move(wall_dofs), V)};
+  MeshMotionForms m(true);
+  m.stiffening->value = {2.0};
+  auto& phi = m.phi;
+  auto& dphi = m.dphi;
+  auto& bcs = m.bcs;
+  auto& F = m.F;
+  auto& J = m.J;
 
   // The increment of one solve from phi = the boundary values, 0 inside
   // (as MeshMotion solves it).

@@ -90,11 +90,11 @@ public:
   /// interior point's rigid-plastic limit stalled and a regularised coupled
   /// solve at m = 1e6 s failed); else the automatic choice (ALG2's fixed
   /// operator; 7 costs 9 % more factorisation time).
-  /// @pre J is symmetric. Checked at the first assembly (relative to the
+  /// @pre J is symmetric. Checked at the first solve (relative to the
   /// largest row sum, 1e-10): an unsymmetric J switches back to LU with a
   /// warning, so a wrong flag costs time, never results.
   void use_symmetric_factorization(bool iterative_scaling = false);
-  /// Whether the factorisation is L D L^T (after the first assembly's check).
+  /// Whether the factorisation is L D L^T (after the first solve's check).
   bool symmetric_factorization() const { return _symmetric; }
 
 private:
