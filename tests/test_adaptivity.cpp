@@ -126,6 +126,11 @@ TEST_CASE("Mesh sequencing and adaptive meshes on the plastic-limit drag",
   //    with line search; continuation as fallback).
   FlowParameters cold_parameters = b.flow;
   cold_parameters.linearization = Linearization::newton;
+  // Newton's path alone in 1. and 2.: no chord iterations, which reuse the
+  // last factors at ~0.15 of an iteration's cost, so that a count mixes two
+  // kinds. (With the shipped chord settings: 44 factorisations cold, 17 on
+  // the fine level; with the earlier 1e-3 / 0.1 ones, 47 and 14.)
+  cold_parameters.chord_switch = 0;
   BinghamStokes cold(uniform, cold_parameters);
   setup(cold);
   const FlowSolveStats cold_stats = cold.solve();
@@ -136,20 +141,21 @@ TEST_CASE("Mesh sequencing and adaptive meshes on the plastic-limit drag",
   //    linearisation from the transferred state.
   FlowParameters pd = b.flow;
   pd.linearization = Linearization::primal_dual;
+  pd.chord_switch = 0;
   MeshSequenceParameters seq;
   seq.coarse_levels = 1;
   SequencedSolve sequenced = solve_sequence(build, uniform, pd, seq, setup);
   REQUIRE(sequenced.converged);
   const double F_seq = drag_of(sequenced.levels.back().reaction, b);
-  const int fine_iterations = sequenced.levels.back().stats.newton_iterations;
-  std::printf("uniform mesh, %lld unknowns: cold start %d Newton iterations "
-              "(%.1f s), F/(tau_y D) = %.9f; sequenced: %d on the fine level "
-              "(+%d on the coarse), F/(tau_y D) = %.9f, relative difference %.1e\n",
+  const FlowSolveStats& fine = sequenced.levels.back().stats;
+  std::printf("uniform mesh, %lld unknowns: cold start %d Newton iterations, %d of them "
+              "factorised (%.1f s), F/(tau_y D) = %.9f; sequenced: %d on the fine level, "
+              "%d factorised (+%d on the coarse), F/(tau_y D) = %.9f, relative difference %.1e\n",
               (long long)cold.num_dofs(), cold_stats.newton_iterations,
-              cold_stats.seconds, F_cold, fine_iterations,
-              sequenced.levels.front().stats.newton_iterations, F_seq,
+              cold_stats.factorizations, cold_stats.seconds, F_cold, fine.newton_iterations,
+              fine.factorizations, sequenced.levels.front().stats.newton_iterations, F_seq,
               std::abs(F_seq / F_cold - 1));
-  CHECK(cold_stats.newton_iterations >= 3 * fine_iterations);
+  CHECK(cold_stats.newton_iterations >= 3 * fine.newton_iterations);
   CHECK(std::abs(F_seq / F_cold - 1) <= 1e-8);
 
   // 3. Adaptive meshes from a coarse start (16 pipe edges, far size 8 D):

@@ -24,7 +24,9 @@ def override(text, key, value):
         if part not in t:
             t[part] = tomlkit.table()
         t = t[part]
-    t[name] = tomlkit.parse(f"v = {value}")["v"]
+    # (the newline: tomlkit 0.11 keeps a parsed item's trailing text, and a
+    # last key without one runs into the next table header)
+    t[name] = tomlkit.parse(f"v = {value}\n")["v"]
     return tomlkit.dumps(doc)
 
 

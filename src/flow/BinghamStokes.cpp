@@ -134,7 +134,8 @@ std::string FlowParameters::describe() const
     << (line_search ? "on" : "off") << ", chord iterations "
     << (chord_switch > 0 ? "on" : "off");
   if (chord_switch > 0)
-    s << " (below |du|/|u| = " << chord_switch << ")";
+    s << " (below |du|/|u| = " << chord_switch << ", while each increment is <= "
+      << chord_contraction << " x the last)";
   s << "\n"
     << "  continuation: " << (continuation ? "on" : "off") << ", start "
     << continuation_start << " x nominal rate, factor " << continuation_factor
@@ -641,7 +642,7 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
     const std::array<double, 6> g = increment_norms();
     const bool converged = g[0] <= rtol * std::max(g[1], 1e-14)
                            and g[2] <= rtol * std::max(g[3], 1e-10) and g[4] <= rtol;
-    const bool contracted = !chord or g[0] <= 0.1 * last_increment;
+    const bool contracted = !chord or g[0] <= _p.chord_contraction * last_increment;
     last_increment = g[0];
     // The dual after a full step, linearised at the current iterate.
     if (dual_active)

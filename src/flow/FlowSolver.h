@@ -156,9 +156,12 @@ struct FlowParameters
   double newton_rtol = 1e-9;
   /// Chord iterations at the end: after a full step with max|delta u| <=
   /// this max|u|, the next increments reuse the last factorisation (no
-  /// Jacobian assembly or factorisation) while they contract by 10x or
-  /// more; 0 disables.
-  double chord_switch = 1e-3;
+  /// Jacobian assembly or factorisation) while each is at most
+  /// `chord_contraction` times the last; 0 disables. (A chord iteration
+  /// costs about 0.15 of a full one here: pipe 3 and Towhata,
+  /// demos/drag/README.md "Where a time step's time goes".)
+  double chord_switch = 0.1;
+  double chord_contraction = 0.3; ///< in (0, 1): the chord's slowest accepted rate
   /// Looser tolerance of the intermediate continuation stages.
   double stage_rtol = 1e-3;
   bool line_search = true;          ///< backtracking on the residual norm

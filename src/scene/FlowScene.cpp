@@ -159,6 +159,8 @@ FlowParameters read_flow_parameters(Scene& s)
                                   Range{0.0, 1.0, true, true, ""});
   p.chord_switch = s.number("solver.chord_switch", p.chord_switch,
                             Range{0.0, 1.0, true, false, "(0: every iteration refactorises)"});
+  p.chord_contraction = s.number("solver.chord_contraction", p.chord_contraction,
+                                 Range{0.0, 1.0, false, false, ""});
   p.newton_max_iterations = int(s.integer(
       "solver.newton_max_iterations", p.newton_max_iterations, Range::between(1, 1000)));
   p.newton_patience = int(s.integer("solver.newton_patience", p.newton_patience,
