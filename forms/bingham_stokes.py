@@ -17,7 +17,8 @@ from ufl import (Coefficient, Constant, FacetNormal, FiniteElement,
                  FunctionSpace, Identity, Measure, Mesh, MixedElement,
                  TestFunction, TestFunctions, TrialFunction, VectorElement,
                  action, as_tensor, as_vector, conditional, derivative, div, eq, exp,
-                 grad, gt, inner, replace, split, sqrt, sym, triangle)
+                 grad, gt, inner, max_value, replace, split, sqrt, sym,
+                 triangle)
 
 coordinate_element = VectorElement("Lagrange", triangle, 2)
 mesh = Mesh(coordinate_element)
@@ -57,9 +58,17 @@ def shear_rate(u):
     return sqrt(2.0 * inner(e, e) + strain_rate_floor**2)
 
 
+def decay(gd):
+    """exp(-m gamma_dot) with the argument floored at -700: below it the
+    exponential is < 1e-304 (1 - it is 1 in double precision anyway), and
+    glibc's exp takes its slow underflow path there (1.3 % of a pipe-3 run
+    at m = 1e5 s in perf)."""
+    return exp(max_value(-papanastasiou_m * gd, -700.0))
+
+
 def plastic_viscosity(gd):
     """Regularised tau_y / gamma_dot [Pa s]."""
-    papanastasiou = yield_stress * (1.0 - exp(-papanastasiou_m * gd)) / gd
+    papanastasiou = yield_stress * (1.0 - decay(gd)) / gd
     simple = yield_stress / (gd + epsilon)
     root = yield_stress / sqrt(gd**2 + epsilon**2)
     return conditional(eq(law, 0.0), papanastasiou,
@@ -131,7 +140,7 @@ eL = strain_rate(uL)
 gdL = shear_rate(uL)
 # g >= 1/m or epsilon > 0 keeps the L-block of the Jacobian invertible in
 # rigid (unyielded) zones, where gamma_dot -> 0.
-g_law = conditional(eq(law, 0.0), gdL / (1.0 - exp(-papanastasiou_m * gdL)),
+g_law = conditional(eq(law, 0.0), gdL / (1.0 - decay(gdL)),
                     conditional(eq(law, 1.0), gdL + epsilon,
                                 sqrt(gdL**2 + epsilon**2)))
 h_law = 1.0
@@ -208,14 +217,14 @@ e_u = strain_rate(u)
 
 def g_of(gd):
     """g(gamma_dot) with tau_y L = tau_y 2 e / g the regularised plastic stress [1/s]."""
-    return conditional(eq(law, 0.0), gd / (1.0 - exp(-papanastasiou_m * gd)),
+    return conditional(eq(law, 0.0), gd / (1.0 - decay(gd)),
                        conditional(eq(law, 1.0), gd + epsilon,
                                    sqrt(gd**2 + epsilon**2)))
 
 
 def g_prime(gd):
     """dg/dgamma_dot [-]."""
-    E = exp(-papanastasiou_m * gd)
+    E = decay(gd)
     return conditional(eq(law, 0.0),
                        (1.0 - E - papanastasiou_m * gd * E) / (1.0 - E)**2,
                        conditional(eq(law, 1.0), 1.0, gd / sqrt(gd**2 + epsilon**2)))

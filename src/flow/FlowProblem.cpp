@@ -4,6 +4,7 @@
 #include "common/fem_names.h"
 
 #include <algorithm>
+#include <cassert>
 #include <limits>
 #include <stdexcept>
 
@@ -62,6 +63,10 @@ FlowProblem::FlowProblem(const meshing::Domain& domain,
   {
     auto [V0, map] = W->sub({0})->collapse();
     V = std::make_shared<FunctionSpace>(std::move(V0));
+    _velocity_entries = std::move(map);
+    auto [P0, pmap] = W->sub({1})->collapse();
+    _P1 = std::make_shared<FunctionSpace>(std::move(P0));
+    _pressure_entries = std::move(pmap);
   }
   Q2 = std::make_shared<FunctionSpace>(dolfinx::fem::create_functionspace(
       mesh,
@@ -235,14 +240,13 @@ void FlowProblem::set_uniform_rheology(double eta, double tau_y)
 
 void FlowProblem::set_pipe_velocity(std::array<double, 2> U)
 {
-  pipe_velocity->interpolate(
-      [U](auto&& x) -> xt::xarray<T>
-      {
-        xt::xarray<T> v = xt::zeros<T>({std::size_t(2), x.shape(1)});
-        xt::row(v, 0) = U[0];
-        xt::row(v, 1) = U[1];
-        return v;
-      });
+  // A uniform field: its Lagrange interpolant is U at every node (the same
+  // values as interpolate(), without evaluating it at the dof coordinates,
+  // which was 2.5 % of a pipe-3 run: every line-search trial sets U).
+  assert(V->dofmap()->index_map_bs() == 2);
+  std::span<T> v = pipe_velocity->x()->mutable_array();
+  for (std::size_t i = 0; i + 1 < v.size(); i += 2)
+    v[i] = U[0], v[i + 1] = U[1];
 }
 
 std::array<double, 2> FlowProblem::full_pipe(std::array<double, 2> local) const
@@ -290,9 +294,19 @@ double FlowProblem::max_of(const Function<T>& f) const
 std::vector<std::shared_ptr<const Function<T>>>
 FlowProblem::velocity_pressure_output(const Function<T>& w) const
 {
-  auto u = std::make_shared<Function<T>>(w.sub(0).collapse());
+  // As w.sub(i).collapse(), with the entry maps kept from the constructor
+  // (collapsing rebuilds the dofmap every time).
+  assert(w.function_space() == W);
+  std::span<const T> x = w.x()->array();
+  auto u = std::make_shared<Function<T>>(V);
+  std::span<T> ux = u->x()->mutable_array();
+  for (std::size_t i = 0; i < _velocity_entries.size(); ++i)
+    ux[i] = x[_velocity_entries[i]];
   u->name = "velocity";
-  auto p1 = w.sub(1).collapse();
+  Function<T> p1(_P1);
+  std::span<T> px = p1.x()->mutable_array();
+  for (std::size_t i = 0; i < _pressure_entries.size(); ++i)
+    px[i] = x[_pressure_entries[i]];
   auto p = std::make_shared<Function<T>>(Q2);
   p->interpolate(p1);
   p->name = "pressure";

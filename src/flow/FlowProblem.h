@@ -118,6 +118,10 @@ struct FlowProblem
   double pipe_diameter;  ///< [m]
 
 private:
+  /// The entries of W's velocity and pressure for those of V and of the
+  /// collapsed pressure space P1 (outputs without collapsing again).
+  std::vector<std::int32_t> _velocity_entries, _pressure_entries;
+  std::shared_ptr<dolfinx::fem::FunctionSpace> _P1;
   void pin_pressure(bool lid);
   void index_dofs();
 };
