@@ -17,8 +17,6 @@
 #include <dolfinx/fem/utils.h>
 #include <dolfinx/mesh/Mesh.h>
 #include <dolfinx/mesh/MeshTags.h>
-#include <xtensor/xtensor.hpp>
-#include <xtensor/xview.hpp>
 
 namespace liquepipe
 {
