@@ -20,6 +20,16 @@
 
 namespace liquepipe
 {
+namespace
+{
+/// The direct solve: factorisation `type` (PCLU, PCCHOLESKY) by `package`.
+void set_factorization(PC pc, PCType type, const char* package)
+{
+  petsc_check(PCSetType(pc, type), "PCSetType");
+  petsc_check(PCFactorSetMatSolverType(pc, package), "PCFactorSetMatSolverType");
+}
+} // namespace
+
 
 NewtonSystem::NewtonSystem(
     std::shared_ptr<const dolfinx::fem::Form<double>> F,
@@ -54,8 +64,7 @@ NewtonSystem::NewtonSystem(
   petsc_check(KSPSetType(_ksp, KSPPREONLY), "KSPSetType");
   PC pc;
   petsc_check(KSPGetPC(_ksp, &pc), "KSPGetPC");
-  petsc_check(PCSetType(pc, PCLU), "PCSetType");
-  petsc_check(PCFactorSetMatSolverType(pc, lu_package.c_str()), "PCFactorSetMatSolverType");
+  set_factorization(pc, PCLU, lu_package.c_str());
   // MUMPS under mpirun, bit for bit the same from run to run (measured
   // without these: a 2-rank run's forces differed by 5e-15 between runs):
   // - ICNTL(28) = 1: the analysis (fill-reducing ordering) on one rank,
@@ -201,8 +210,7 @@ void NewtonSystem::use_symmetric_factorization(bool iterative_scaling)
     return;
   PC pc;
   petsc_check(KSPGetPC(_ksp, &pc), "KSPGetPC");
-  petsc_check(PCSetType(pc, PCCHOLESKY), "PCSetType");
-  petsc_check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+  set_factorization(pc, PCCHOLESKY, MATSOLVERMUMPS);
   _symmetric = true;
   _symmetry_checked = false;
 }
@@ -232,8 +240,7 @@ void NewtonSystem::check_symmetry()
   petsc_check(KSPGetOptionsPrefix(_ksp, &prefix), "KSPGetOptionsPrefix");
   logger()->warn("{}: the Jacobian is not symmetric; factorised by LU instead of L D L^T",
                  prefix ? prefix : "newton system");
-  petsc_check(PCSetType(pc, PCLU), "PCSetType");
-  petsc_check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+  set_factorization(pc, PCLU, MATSOLVERMUMPS);
   _symmetric = false;
 }
 
