@@ -61,6 +61,13 @@ NewtonSystem::NewtonSystem(
 
   petsc_check(KSPCreate(map->comm(), &_ksp), "KSPCreate");
   petsc_check(KSPSetOptionsPrefix(_ksp, prefix.c_str()), "KSPSetOptionsPrefix");
+  // The factor matrices MatGetFactor makes read their options (MUMPS's
+  // -<prefix>mat_mumps_icntl_*) under the operator's factor prefix, which
+  // PETSc 3.18 leaves empty: without this line every "-flow_mat_mumps_*"
+  // option, ours below included, was silently ignored and the unprefixed
+  // "-mat_mumps_*" ones reached every solver (found with -options_left).
+  petsc_check(MatSetOptionsPrefixFactor(_A->mat(), prefix.c_str()),
+              "MatSetOptionsPrefixFactor");
   petsc_check(KSPSetType(_ksp, KSPPREONLY), "KSPSetType");
   PC pc;
   petsc_check(KSPGetPC(_ksp, &pc), "KSPGetPC");
