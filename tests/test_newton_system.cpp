@@ -209,3 +209,41 @@ TEST_CASE("NewtonSystem: L D L^T on a symmetric Jacobian equals LU; an unsymmetr
     }
   }
 }
+
+TEST_CASE("NewtonSystem: MUMPS reads the options under the system's prefix", "[newton_system]")
+{
+  // PETSc 3.18 reads a factor matrix's options under its operator's factor
+  // prefix: left empty, "-<prefix>mat_mumps_icntl_*" never reached MUMPS
+  // (so neither did the reproducibility settings ICNTL(28) = ICNTL(13) = 1
+  // that the constructor puts in the options database).
+  MeshMotionForms m(true);
+  dolfinx::fem::set_bc<double>(m.phi->x()->mutable_array(), m.bcs);
+  REQUIRE(PetscOptionsSetValue(nullptr, "-test_prefix_mat_mumps_icntl_7", "0") == 0);
+  for (bool symmetric : {false, true})
+  {
+    NewtonSystem system(m.F, m.J, m.bcs, m.dphi, "test_prefix_", "mumps");
+    if (symmetric)
+      system.use_symmetric_factorization();
+    system.assemble_residual();
+    system.apply_boundary_conditions(m.phi->x()->array());
+    system.assemble_jacobian();
+    REQUIRE(system.solve() >= 0);
+    PC pc;
+    REQUIRE(KSPGetPC(system.ksp(), &pc) == 0);
+    Mat F;
+    REQUIRE(PCFactorGetMatrix(pc, &F) == 0);
+    PetscInt icntl7 = -1, icntl13 = -1, icntl28 = -1, infog7 = -1;
+    REQUIRE(MatMumpsGetIcntl(F, 7, &icntl7) == 0);
+    REQUIRE(MatMumpsGetIcntl(F, 13, &icntl13) == 0);
+    REQUIRE(MatMumpsGetIcntl(F, 28, &icntl28) == 0);
+    REQUIRE(MatMumpsGetInfog(F, 7, &infog7) == 0);
+    std::printf("%s: ICNTL(7) = %d (ordering used %d), ICNTL(13) = %d, ICNTL(28) = %d\n",
+                symmetric ? "L D L^T" : "LU", int(icntl7), int(infog7), int(icntl13),
+                int(icntl28));
+    CHECK(icntl7 == 0); // AMD, asked for above (MUMPS's default is 7, automatic)
+    CHECK(infog7 == 0);
+    CHECK(icntl13 == 1);
+    CHECK(icntl28 == 1);
+  }
+  REQUIRE(PetscOptionsClearValue(nullptr, "-test_prefix_mat_mumps_icntl_7") == 0);
+}
