@@ -49,19 +49,31 @@ struct InteriorPointParameters
   double tolerance = 1e-6;
   /// Fraction of the way to the cones' boundaries that a step may go.
   double step_to_boundary = 0.99;
-  /// When a solve starts from the previous yield stress y (|y| <= 0.99 s)
-  /// instead of y = 0 (t = |d| + gamma_ref either way).
+  /// When a solve starts from the previous one instead of cold (y = 0,
+  /// t = |d| + gamma_ref): from the iterate the previous solve kept (see
+  /// warm_start_gap), else from its solution, y pushed inside its ball
+  /// (|y| <= 0.99 s) and t re-centred at |d| + gamma_ref.
   enum class WarmStart
   {
-    /// for a prescribed pipe velocity (dragging), not for a free pipe:
-    /// measured 271 against 348 iterations on Towhata's dragging, but 470
-    /// against 335 on pipe 3's flotation (interior-point warm starts are
-    /// delicate)
+    /// from a kept iterate always; from a solution for a prescribed pipe
+    /// velocity only (re-centred, measured: 271 against 348 iterations on
+    /// Towhata's dragging, but 470 against 335 on pipe 3's flotation)
     automatic,
     on,
     off
   };
   WarmStart warm_start = WarmStart::automatic;
+  /// A solve keeps its iterate at the first iteration whose gap is below
+  /// warm_start_gap x the dissipation, still near the central path, and the
+  /// next warm start resumes from it (0: not kept). Measured on Towhata
+  /// (with one corrector): 204 iterations without, 172 at 1e-2, 174 at
+  /// 1e-3, 179 at 3e-4; pipe 3 warm from it 258 against 284 cold.
+  double warm_start_gap = 1e-2;
+  /// Gondzio's centrality correctors per iteration, each a solve with the
+  /// iteration's factors (0: Mehrotra's predictor-corrector alone).
+  /// Measured on Towhata: 230 iterations with none, 205, 191, 183 with 1-3
+  /// (reach 0.1); with reach 0.5, one: 174 (and the plastic limit 34 -> 24).
+  int centrality_correctors = 1;
 };
 
 /// @brief Parameters of the augmented-Lagrangian (ALG2) method, SI units.

@@ -145,6 +145,41 @@ void jordan_solve(const double l[4], const double b[4], double r[4])
     r[i] = (b[i] - r[0] * l[i]) / l[0];
 }
 
+/// Gondzio's centrality corrector for one cone pair (Gondzio, Comput.
+/// Optim. Appl. 6, 1996; for cones in the scaled Jordan frame): the scaled
+/// pair at the trial step a, u = lambda + a W dx and v = lambda + a W^-1 dz,
+/// has the product p = u o v with eigenvalues p0 +- |p_1..3|. An eigenvalue
+/// outside [0.1, 10] x target moves to the interval (a decrease capped at
+/// 10 target), and the change, in p's own frame, is added to the
+/// complementarity right-hand side b.
+void add_centrality_correction(const Scaling& sc, const double dx[4], const double dz[4],
+                               double a, double target, double b[4])
+{
+  constexpr double beta_min = 0.1, beta_max = 10;
+  double u[4], v[4], p[4];
+  for (int i = 0; i < 4; ++i)
+  {
+    u[i] = v[i] = sc.lambda[i];
+    for (int j = 0; j < 4; ++j)
+      u[i] += a * sc.W[i][j] * dx[j], v[i] += a * sc.Winv[i][j] * dz[j];
+  }
+  jordan(u, v, p);
+  const double pn = std::sqrt(dot3(p + 1, p + 1));
+  auto change = [&](double l)
+  { return std::max(std::clamp(l, beta_min * target, beta_max * target) - l, -beta_max * target); };
+  const double r1 = change(p[0] + pn), r2 = change(p[0] - pn);
+  // r1 c1 + r2 c2 with c_1,2 = (1, +-p_1..3/|p_1..3|)/2
+  b[0] += 0.5 * (r1 + r2);
+  if (pn > 0)
+    for (int i = 1; i < 4; ++i)
+      b[i] += 0.5 * (r1 - r2) * p[i] / pn;
+}
+
+/// How far beyond the step so far a centrality corrector aims (Gondzio's
+/// delta; measured on Towhata and the plastic limit: 0.1, 0.2, 0.3, 0.5,
+/// 0.7, 1.0 with one corrector, 0.5 best).
+constexpr double corrector_reach = 0.5;
+
 /// Largest alpha in (0, limit] with |y + alpha dy| <= s.
 double ball_step(double s, const double* y, const double* dy, double limit)
 {
@@ -282,6 +317,25 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   const bool trace = logger()->should_log(spdlog::level::debug);
   const std::size_t m = 3 * std::size_t(_num_cells); // cone points
   std::span<T> x = _w->x()->mutable_array();
+  // Warm starts (measured on Towhata's dragging and pipe 3's flotation,
+  // demos/drag/README.md): from the iterate that the last solve kept when
+  // its gap first fell below warm_start_gap x the dissipation, a point still
+  // near the central path; without one (warm_start_gap = 0) from the last
+  // solution with t re-centred, which pays for a prescribed pipe velocity
+  // only.
+  using WarmStart = InteriorPointParameters::WarmStart;
+  const bool can_resume = _m.warm_start_gap > 0 and _kept_w.size() == x.size();
+  const bool warm = _has_solution
+                    and (_m.warm_start == WarmStart::on
+                         or (_m.warm_start == WarmStart::automatic and (!law or can_resume)));
+  const bool resume = warm and can_resume;
+  if (resume)
+  {
+    std::copy(_kept_w.begin(), _kept_w.end(), x.begin());
+    _t = _kept_t;
+    _y = _kept_y;
+  }
+  bool kept = false; // (this solve's iterate for the next warm start)
   // The Dirichlet values (the pipe's velocity, walls) into the state: the
   // steps below are damped, and a damped increment would impose them only
   // partly.
@@ -328,13 +382,21 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   std::vector<double> d = _points->at_points(*_strain_expr);
   // A start strictly inside both cones: t = |d| + gamma_ref, y = 0 (cold),
   // or the previous solution pushed inside (warm).
-  using WarmStart = InteriorPointParameters::WarmStart;
-  const bool warm = _has_solution
-                    and (_m.warm_start == WarmStart::on
-                         or (_m.warm_start == WarmStart::automatic and !law));
   for (std::size_t k = 0; k < m; ++k)
   {
     const double nd = std::sqrt(dot3(&d[3 * k], &d[3 * k]));
+    if (resume)
+    {
+      // (the pipe velocity may have changed |d| on the pipe: t lifted
+      // inside the cone where it must be, by 1e-3 gamma_ref; 1e-2 and 1e-4
+      // took 10 % and 1 % more iterations on Towhata)
+      _t[k] = std::max(_t[k], nd + 1e-3 * gamma_ref);
+      const double ny = std::sqrt(dot3(&_y[3 * k], &_y[3 * k]));
+      if (ny >= 0.99 * s[k])
+        for (int i = 0; i < 3; ++i)
+          _y[3 * k + i] *= s[k] > 0 ? 0.99 * s[k] / ny : 0.0;
+      continue;
+    }
     // (t re-centred in both: keeping the previous t, barely above the new
     // |d|, cost 27-46 % more iterations; t = |d| + 0.1 or 0.01 gamma_ref and
     // |y| <= 0.5 or 0.9 s were worse too: measured on pipe 3 and Towhata.)
@@ -608,7 +670,49 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
       break;
     }
     recover(dd, dt, dy);
-    const double alpha = max_step(dd, dt, dy);
+    double alpha = max_step(dd, dt, dy);
+    // Centrality correctors (Gondzio): re-solves with the same factors that
+    // lengthen a step cut short by a few badly centred points (in the tail
+    // of a solve, often a single yielded point near the pipe limited alpha
+    // to 0.2-0.4; measured). A corrector is kept when it lengthens the step
+    // by at least a tenth of the reach it aimed for.
+    for (int corrector = 0; corrector < _m.centrality_correctors and alpha < 1; ++corrector)
+    {
+      const double alpha_try = std::min(1.0, alpha + corrector_reach);
+      std::vector<double> b_corrected = bvec;
+      for (std::size_t k = 0; k < m; ++k)
+        if (s[k] > 0)
+        {
+          const double dx4[4] = {dt[k], dd[3 * k], dd[3 * k + 1], dd[3 * k + 2]};
+          const double dz4[4] = {0.0, -dy[3 * k], -dy[3 * k + 1], -dy[3 * k + 2]};
+          add_centrality_correction(scaling[k], dx4, dz4, alpha_try, sigma * mu,
+                                    &b_corrected[4 * k]);
+        }
+      const std::vector<T> dx_kept(_dw->x()->array().begin(), _dw->x()->array().end());
+      const auto dU_kept = dU_step;
+      eliminate(b_corrected);
+      if (solve_with(false) < 0)
+      {
+        stats.message = "interior point: the linear solve failed";
+        break;
+      }
+      std::vector<double> dd_c(3 * m), dt_c(m), dy_c(3 * m);
+      recover(dd_c, dt_c, dy_c);
+      const double alpha_c = max_step(dd_c, dt_c, dy_c);
+      if (trace)
+        logger()->debug("    corrector {}: alpha {:.3f} -> {:.3f}", corrector + 1, alpha, alpha_c);
+      if (alpha_c < alpha + 0.1 * corrector_reach)
+      {
+        std::copy(dx_kept.begin(), dx_kept.end(), _dw->x()->mutable_array().begin());
+        dU_step = dU_kept;
+        break;
+      }
+      dd.swap(dd_c), dt.swap(dt_c), dy.swap(dy_c);
+      alpha = alpha_c;
+      bvec.swap(b_corrected);
+    }
+    if (!stats.message.empty())
+      break;
     std::span<const T> dx = _dw->x()->array();
     for (std::int32_t j = 0; j < n_owned; ++j)
       x[j] -= alpha * dx[j];
@@ -636,6 +740,13 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
       logger()->debug("  IP {:3d}  alpha {:.3f} (predictor {:.3f})  sigma {:.2e}  gap/dissipation "
                       "{:.3e}  residual {:.2e}",
                       it, alpha, alpha_a, sigma, gap / scale, infeasibility);
+    if (_m.warm_start_gap > 0 and !kept and gap <= _m.warm_start_gap * scale)
+    {
+      kept = true;
+      _kept_w.assign(x.begin(), x.end());
+      _kept_t = _t;
+      _kept_y = _y;
+    }
     if (!std::isfinite(gap))
     {
       stats.message = "interior point: non-finite iterate";
@@ -731,6 +842,7 @@ void InteriorPoint::checkpoint()
   _cp_t = _t;
   _cp_y = _y;
   _cp_U = _U;
+  _cp_kept = {_kept_w, _kept_t, _kept_y};
   _cp_has_solution = _has_solution;
   _cp_velocity_guess = _velocity_guess;
 }
@@ -743,6 +855,9 @@ void InteriorPoint::restore_checkpoint()
   _t = _cp_t;
   _y = _cp_y;
   set_pipe_velocity(_cp_U);
+  _kept_w = _cp_kept[0];
+  _kept_t = _cp_kept[1];
+  _kept_y = _cp_kept[2];
   _has_solution = _cp_has_solution;
   _velocity_guess = _cp_velocity_guess;
 }
@@ -757,6 +872,17 @@ void InteriorPoint::save_state(io::StateArchive& a, const std::string& prefix) c
   a.put_distributed(prefix + "y", std::span(_y).subspan(0, 9 * cells), cell_keys, 9);
   a.put(prefix + "U", std::vector<double>{_U[0], _U[1]});
   a.put(prefix + "has_solution", double(_has_solution));
+  // The next warm start's iterate: a restart continues as the run would.
+  const bool kept = _kept_w.size() == _w->x()->array().size();
+  a.put(prefix + "kept", double(kept));
+  if (kept)
+  {
+    Function<T> w(_problem->W);
+    std::copy(_kept_w.begin(), _kept_w.end(), w.x()->mutable_array().begin());
+    _problem->save_function(a, prefix + "kept_w", w);
+    a.put_distributed(prefix + "kept_t", std::span(_kept_t).subspan(0, 3 * cells), cell_keys, 3);
+    a.put_distributed(prefix + "kept_y", std::span(_kept_y).subspan(0, 9 * cells), cell_keys, 9);
+  }
 }
 
 void InteriorPoint::load_state(const io::StateArchive& a, const std::string& prefix)
@@ -774,6 +900,22 @@ void InteriorPoint::load_state(const io::StateArchive& a, const std::string& pre
   set_pipe_velocity({U[0], U[1]});
   _has_solution = a.scalar(prefix + "has_solution") != 0;
   _velocity_guess = true; // (the archived velocity)
+  forget_kept_iterate();
+  if (a.has(prefix + "kept") and a.scalar(prefix + "kept") != 0)
+  {
+    Function<T> w(_problem->W);
+    _problem->load_function(a, prefix + "kept_w", w);
+    _kept_w.assign(w.x()->array().begin(), w.x()->array().end());
+    _kept_t = a.get_distributed(comm, prefix + "kept_t", cell_keys, 3);
+    _kept_y = a.get_distributed(comm, prefix + "kept_y", cell_keys, 9);
+  }
+}
+
+void InteriorPoint::forget_kept_iterate()
+{
+  _kept_w.clear();
+  _kept_t.clear();
+  _kept_y.clear();
 }
 
 PipeForce InteriorPoint::pipe_force()
@@ -801,6 +943,7 @@ void InteriorPoint::reset()
   std::fill(_y.begin(), _y.end(), 0.0);
   _has_solution = false;
   _velocity_guess = false;
+  forget_kept_iterate();
 }
 
 void InteriorPoint::set_rest_state(double surface_elevation)
@@ -812,6 +955,7 @@ void InteriorPoint::set_rest_state(double surface_elevation)
   std::fill(_y.begin(), _y.end(), 0.0);
   _has_solution = false; // (the cones start cold)
   _velocity_guess = false;
+  forget_kept_iterate();
 }
 
 void InteriorPoint::initial_guess_from(const FlowSolver& other_solver)
@@ -831,6 +975,7 @@ void InteriorPoint::initial_guess_from(const FlowSolver& other_solver)
   set_pipe_velocity(same->_U);
   _has_solution = false; // the cone variables start cold on the new mesh
   _velocity_guess = true;
+  forget_kept_iterate();
 }
 
 double InteriorPoint::yielded_extent(std::array<double, 2> centre, double rigid) const

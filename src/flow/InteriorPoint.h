@@ -108,7 +108,12 @@ private:
   /// Whether _w holds a flow field (else the boundary values alone: the
   /// Stokes start, from rest)
   bool _velocity_guess = false;
+  /// The iterate of the last solve at which its gap first fell below
+  /// warm_start_gap x the dissipation (w, t, y): the next warm start's point.
+  std::vector<double> _kept_w, _kept_t, _kept_y;
+  void forget_kept_iterate();
   std::vector<double> _cp_w, _cp_t, _cp_y;
+  std::array<std::vector<double>, 3> _cp_kept;
   std::array<double, 2> _cp_U = {0, 0};
   bool _cp_has_solution = false;
   bool _cp_velocity_guess = false;

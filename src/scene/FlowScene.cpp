@@ -120,6 +120,10 @@ FlowParameters read_flow_parameters(Scene& s)
                             Range::between(1e-14, 0.1));
     ip.step_to_boundary = s.number("interior_point.step_to_boundary", ip.step_to_boundary,
                                    Range::between(0.5, 0.9999));
+    ip.warm_start_gap = s.number("interior_point.warm_start_gap", ip.warm_start_gap,
+                                 Range{0.0, 0.5, true, true, ""});
+    ip.centrality_correctors = int(s.integer("interior_point.centrality_correctors",
+                                             ip.centrality_correctors, Range::between(0, 10)));
     const std::string warm
         = s.choice("interior_point.warm_start", "auto", {"auto", "on", "off"});
     ip.warm_start = warm == "on"    ? InteriorPointParameters::WarmStart::on
