@@ -199,11 +199,18 @@ add_test(NAME pipeline.mpi
           --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/pipeline_mpi.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_pipeline --rtol 1e-10
           pipeline pipeline.csv profile.csv steps.csv section_001/pipe.csv section_008/pipe.csv)
+# A group of 2 ranks partitions each section: its Newton iterates (to
+# rtol 1e-11, the round-off floor: 1e-12 does not converge) differ from
+# serial by round-off, which the step controller's error estimate amplifies
+# into dt. Measured: 2-4e-11 of each column's scale with OpenBLAS's Haswell
+# kernels (this machine), 1.4-1.6e-10 in 2 of 5 runs with its SkylakeX
+# kernels (OPENBLAS_CORETYPE=SkylakeX, as on an AVX-512 Intel server), on dt;
+# 1e-10 failed there, 1e-9 holds on both (demos/pipeline/README.md).
 add_test(NAME pipeline.mpi_group
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
           --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/pipeline_mpi.toml
-          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_pipeline_group --rtol 1e-10
+          --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_pipeline_group --rtol 1e-9
           --parallel-args "--group-size 2" --relative-floor 1
           --ignore newton_iterations,coupling_residual,error_estimate
           pipeline pipeline.csv profile.csv steps.csv section_001/pipe.csv section_008/pipe.csv)
