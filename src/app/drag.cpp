@@ -221,6 +221,24 @@ Solved DragCommand::solve(std::size_t k)
   // The sequence's time counts; its iterations are Newton's, the final ones the exact method's.
   s.exact = make_flow_solver(s.sequence.domain, _s.flow);
   setup(*s.exact);
+  // The interior point starts from the sequence's last regularised flow:
+  // its velocity on the final mesh, the cones cold (plastic_limit_exact.toml:
+  // 24 -> 21 iterations, 0.977 of the process wall, the same force to 6
+  // digits). ALG2 keeps its start from rest.
+  if (_s.flow.method == FlowMethod::interior_point)
+    try
+    {
+      s.exact->initial_guess_from(*s.flow);
+    }
+    catch (const std::runtime_error& e)
+    {
+      // (thrown on every rank alike, as in a remesh's transfer)
+      logger()->warn("  case {}: the regularised flow did not transfer to the final mesh "
+                     "({}); the interior point starts from rest",
+                     k + 1, e.what());
+      s.exact->reset();
+      setup(*s.exact);
+    }
   const double sequence_seconds = s.stats.seconds;
   s.stats = s.exact->solve();
   logger()->info("  case {}, exact yield on the final mesh: {} unknowns, F_drag = {:.6g} N/m, "

@@ -157,15 +157,20 @@ std::string FlowParameters::describe() const
       << ", acceleration " << (a.accelerate ? "fast ADMM with restart" : "off");
   }
   if (method == FlowMethod::interior_point)
-    s << "\n  interior point: Mehrotra predictor-corrector + " << interior_point.centrality_correctors
-      << " centrality corrector(s), gap tolerance "
+  {
+    s << "\n  interior point: Mehrotra predictor-corrector + "
+      << interior_point.centrality_correctors << " centrality corrector(s), gap tolerance "
       << interior_point.tolerance << " x the dissipation, max " << interior_point.max_iterations
       << " iterations, step to the boundary " << interior_point.step_to_boundary
       << ", warm starts "
       << (interior_point.warm_start == InteriorPointParameters::WarmStart::on    ? "on"
           : interior_point.warm_start == InteriorPointParameters::WarmStart::off ? "off"
-                                                                                  : "auto")
-      << ", resumed from the iterate at gap " << interior_point.warm_start_gap << " x the dissipation";
+                                                                                  : "auto");
+    if (interior_point.warm_start != InteriorPointParameters::WarmStart::off
+        and interior_point.warm_start_gap > 0)
+      s << ", resumed from the iterate at gap " << interior_point.warm_start_gap
+        << " x the dissipation";
+  }
   return s.str();
 }
 

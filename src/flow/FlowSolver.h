@@ -339,7 +339,9 @@ public:
   /// resolution. Only exact-yield methods can say so (regularised: false).
   virtual bool pipe_rigidly_held() const { return false; }
   /// @brief Initial guess from a solver of the same method on another mesh
-  /// of the same domain (collective).
+  /// of the same domain (collective). The interior point also takes
+  /// another method's flow (its velocity; the cones start cold); the other
+  /// methods throw std::invalid_argument for it.
   virtual void initial_guess_from(const FlowSolver& other) = 0;
 
   /// @brief A posteriori error indicator per owned cell, eta_K^2 [W/m]: each

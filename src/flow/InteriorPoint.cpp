@@ -166,7 +166,10 @@ void add_centrality_correction(const Scaling& sc, const double dx[4], const doub
   jordan(u, v, p);
   const double pn = std::sqrt(dot3(p + 1, p + 1));
   auto change = [&](double l)
-  { return std::max(std::clamp(l, beta_min * target, beta_max * target) - l, -beta_max * target); };
+  {
+    const double to = std::clamp(l, beta_min * target, beta_max * target);
+    return std::max(to - l, -beta_max * target);
+  };
   const double r1 = change(p[0] + pn), r2 = change(p[0] - pn);
   // r1 c1 + r2 c2 with c_1,2 = (1, +-p_1..3/|p_1..3|)/2
   b[0] += 0.5 * (r1 + r2);
@@ -962,7 +965,23 @@ void InteriorPoint::initial_guess_from(const FlowSolver& other_solver)
 {
   auto* same = dynamic_cast<const InteriorPoint*>(&other_solver);
   if (!same)
-    throw std::invalid_argument("initial_guess_from: the other solver uses another method");
+  {
+    // Another method's flow (a regularised mesh sequence's last level):
+    // its velocity, the cones cold.
+    std::span<T> x = _w->x()->mutable_array();
+    std::fill(x.begin(), x.end(), 0.0);
+    auto u_old = other_solver.velocity_field();
+    auto W = _problem->W;
+    BlockTransfer set_block(_problem->comm, *other_solver.mesh());
+    set_block(x, W->sub({0})->sub({0}), *u_old, 0);
+    set_block(x, W->sub({0})->sub({1}), *u_old, 1);
+    _w->x()->scatter_fwd();
+    set_pipe_velocity(other_solver.pipe_velocity());
+    _has_solution = false;
+    _velocity_guess = true;
+    forget_kept_iterate();
+    return;
+  }
   std::span<T> x = _w->x()->mutable_array();
   const Function<T> u_old = same->_w->sub(0).collapse();
   const Function<T> p_old = same->_w->sub(1).collapse();
