@@ -963,36 +963,22 @@ void InteriorPoint::set_rest_state(double surface_elevation)
 
 void InteriorPoint::initial_guess_from(const FlowSolver& other_solver)
 {
+  // From another interior point its velocity and pressure; from another
+  // method (the last level of a regularised mesh sequence) its velocity.
+  // The cone variables start cold on the new mesh either way.
   auto* same = dynamic_cast<const InteriorPoint*>(&other_solver);
-  if (!same)
-  {
-    // Another method's flow (a regularised mesh sequence's last level):
-    // its velocity, the cones cold.
-    std::span<T> x = _w->x()->mutable_array();
-    std::fill(x.begin(), x.end(), 0.0);
-    auto u_old = other_solver.velocity_field();
-    auto W = _problem->W;
-    BlockTransfer set_block(_problem->comm, *other_solver.mesh());
-    set_block(x, W->sub({0})->sub({0}), *u_old, 0);
-    set_block(x, W->sub({0})->sub({1}), *u_old, 1);
-    _w->x()->scatter_fwd();
-    set_pipe_velocity(other_solver.pipe_velocity());
-    _has_solution = false;
-    _velocity_guess = true;
-    forget_kept_iterate();
-    return;
-  }
   std::span<T> x = _w->x()->mutable_array();
-  const Function<T> u_old = same->_w->sub(0).collapse();
-  const Function<T> p_old = same->_w->sub(1).collapse();
+  std::fill(x.begin(), x.end(), 0.0);
   auto W = _problem->W;
-  BlockTransfer set_block(_problem->comm, *same->_problem->mesh);
-  set_block(x, W->sub({0})->sub({0}), u_old, 0);
-  set_block(x, W->sub({0})->sub({1}), u_old, 1);
-  set_block(x, W->sub({1}), p_old, 0);
+  BlockTransfer set_block(_problem->comm, *other_solver.mesh());
+  const auto u_old = other_solver.velocity_field();
+  set_block(x, W->sub({0})->sub({0}), *u_old, 0);
+  set_block(x, W->sub({0})->sub({1}), *u_old, 1);
+  if (same)
+    set_block(x, W->sub({1}), same->_w->sub(1).collapse(), 0);
   _w->x()->scatter_fwd();
-  set_pipe_velocity(same->_U);
-  _has_solution = false; // the cone variables start cold on the new mesh
+  set_pipe_velocity(other_solver.pipe_velocity());
+  _has_solution = false;
   _velocity_guess = true;
   forget_kept_iterate();
 }
