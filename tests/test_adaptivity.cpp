@@ -155,6 +155,9 @@ TEST_CASE("Mesh sequencing and adaptive meshes on the plastic-limit drag",
               cold_stats.factorizations, cold_stats.seconds, F_cold, fine.newton_iterations,
               fine.factorizations, sequenced.levels.front().stats.newton_iterations, F_seq,
               std::abs(F_seq / F_cold - 1));
+  // (51 against 17: the bound is met exactly. The counts were the same
+  // with OpenBLAS's SkylakeX, Sandybridge and Prescott kernels forced on
+  // this machine, OPENBLAS_CORETYPE; issue 22's fourth round.)
   CHECK(cold_stats.newton_iterations >= 3 * fine.newton_iterations);
   CHECK(std::abs(F_seq / F_cold - 1) <= 1e-8);
 
