@@ -11,7 +11,8 @@ accuracy. Every run goes through the CLI (`liquepipe run`), into --work.
                                    and ALE (best of --repeat), where it goes;
                                    force error vs wall time for four meshes,
                                    and the exact yield stress by the interior
-                                   point on the fixed meshes (issue 22)
+                                   point on the fixed meshes, at gap tolerances
+                                   1e-6 and 1e-4 (issue 22)
                                    (speed_accuracy.csv / .png)
   dragging_studies.py replot       redraw speed_accuracy.png from the CSV
 
@@ -167,9 +168,13 @@ def bench(a):
         print(f"reference: {s['unknowns']} unknowns, {wall:.1f} s")
     results = []
     # The interior point: exact yield against the same (regularised)
-    # reference, whose own regularisation error is 1.3e-3 (README).
+    # reference, whose own regularisation error is 1.3e-3 (README); at its
+    # default gap tolerance (1e-6 of the dissipation, F to ~1e-6) and at
+    # 1e-4 (F to ~1e-4, ALG2's force tolerance).
+    ip = ['solver.method="interior_point"']
     series = (("fixed_mesh", "towhata_8mms", []), ("ale", "towhata_8mms_ale", []),
-              ("interior_point", "towhata_8mms", ['solver.method="interior_point"']))
+              ("interior_point", "towhata_8mms", ip),
+              ("interior_point_1e-4", "towhata_8mms", ip + ["interior_point.tolerance=1e-4"]))
     for frame, scene_name, method in series:
         for label, n, far, g in MESHES:
             best = None
@@ -216,14 +221,17 @@ def plot_speed_accuracy(results, path):
     p = plt
     fig, ax = p.subplots(figsize=(6.5, 4.4))
     labels = {"fixed_mesh": "fixed mesh", "ale": "ALE",
-              "interior_point": "fixed mesh, exact yield (interior point)"}
-    for frame, marker in (("fixed_mesh", "o-"), ("ale", "s--"), ("interior_point", "^-.")):
+              "interior_point": "fixed mesh, exact yield (interior point)",
+              "interior_point_1e-4": "the same, gap tolerance 1e-4"}
+    for frame, marker in (("fixed_mesh", "o-"), ("ale", "s--"), ("interior_point", "^-."),
+                          ("interior_point_1e-4", "v:")):
         rs = [r for r in results if r["frame"] == frame]
         if not rs:
             continue
         ax.loglog([r["wall"] for r in rs], [r["error"] for r in rs], marker, lw=1.6,
                   label=labels[frame])
-        for r in rs:
+        # (the interior-point series use the fixed meshes: labelled once)
+        for r in rs if not frame.startswith("interior_point") else []:
             ax.annotate(f"{r['mesh']}\n{r['unknowns']} dofs", (r["wall"], r["error"]),
                         textcoords="offset points", xytext=(5, 4), fontsize=7)
     ax.axhline(0.01, color="k", lw=0.8, ls=":", label="1 % target")

@@ -188,12 +188,13 @@ def plot(rows, png):
               ("dragging", "(d) dragging force history, 8 mm/s (dragging_studies.py bench data)")]
     if os.path.exists(dragging):
         for r in csv.DictReader(open(dragging)):
-            method = ("interior point (fixed mesh, exact yield)" if r["frame"] == "interior_point"
-                      else f"{r['frame']} frame")
+            method = {"interior_point": "interior point (fixed mesh, exact yield)",
+                      "interior_point_1e-4": "interior point, gap tolerance 1e-4"}.get(
+                          r["frame"], f"{r['frame']} frame")
             rows.append(dict(panel="dragging", method=method, label=r["mesh"],
                              error=float(r["error"]), wall=float(r["wall"]),
                              shipped=int(r["mesh"] == "shipped"
-                                         and r["frame"] != "interior_point")))
+                                         and not r["frame"].startswith("interior_point"))))
     fig, axes = plt.subplots(2, 3, figsize=(15, 9))
     markers = "osD^v<>p"
     for ax, (key, title) in zip(axes.flat, panels):
