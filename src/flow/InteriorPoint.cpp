@@ -678,8 +678,12 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
     // lengthen a step cut short by a few badly centred points (in the tail
     // of a solve, often a single yielded point near the pipe limited alpha
     // to 0.2-0.4; measured). A corrector is kept when it lengthens the step
-    // by at least a tenth of the reach it aimed for.
-    for (int corrector = 0; corrector < _m.centrality_correctors and alpha < 1; ++corrector)
+    // by at least a tenth of the reach it aimed for, so none is tried where
+    // that would pass alpha = 1 (the same iterates, without the solves that
+    // could only be rejected: 0.95 < alpha < 1 in about half the iterations).
+    const double min_gain = 0.1 * corrector_reach;
+    for (int corrector = 0; corrector < _m.centrality_correctors and alpha + min_gain <= 1;
+         ++corrector)
     {
       const double alpha_try = std::min(1.0, alpha + corrector_reach);
       std::vector<double> b_corrected = bvec;
@@ -704,7 +708,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
       const double alpha_c = max_step(dd_c, dt_c, dy_c);
       if (trace)
         logger()->debug("    corrector {}: alpha {:.3f} -> {:.3f}", corrector + 1, alpha, alpha_c);
-      if (alpha_c < alpha + 0.1 * corrector_reach)
+      if (alpha_c < alpha + min_gain)
       {
         std::copy(dx_kept.begin(), dx_kept.end(), _dw->x()->mutable_array().begin());
         dU_step = dU_kept;
