@@ -421,8 +421,18 @@ add_test(NAME run.restart_interior_point
           --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3_exact.toml
           --set solver.method=\"interior_point\" --set time.end_time=4.0 --stop-after 6
           --work ${CMAKE_CURRENT_BINARY_DIR}/restart_interior_point)
+# The same across the start of a prescribed motion: stopped after the last
+# step at rest (set_rest_state clears the Stokes-start flag), the restart
+# must make the Stokes start as the uninterrupted run does (failed before
+# the flag was archived: 6 against 7 iterations in the first moving step).
+add_test(NAME run.restart_interior_point_rest
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/dragging/towhata_8mms.toml
+          --set solver.method=\"interior_point\" --set time.end_time=6.0 --stop-at-time 4.0
+          --work ${CMAKE_CURRENT_BINARY_DIR}/restart_interior_point_rest)
 set_tests_properties(run.restart run.restart_mpi run.restart_exact run.restart_interior_point
-  PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+  run.restart_interior_point_rest PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 
 # Scene fuzzing (issue 11): every leaf key of short consolidate, drag and run
 # scenes deleted, non-finite, huge, negative, zero, mistyped or misspelt; each
@@ -694,6 +704,7 @@ tier(run.restart 5 cli)
 tier(plane.restart 5 cli)
 tier(run.restart_exact 5 cli)
 tier(run.restart_interior_point 12 cli)
+tier(run.restart_interior_point_rest 5 cli)
 tier(drag.interrupt 5 cli)
 tier(calibration.bad 4 cli)
 tier(flotation.paraview 10 cli)

@@ -44,6 +44,9 @@ def main():
     ap.add_argument("--work", required=True)
     ap.add_argument("--mpirun", default="")
     ap.add_argument("--stop-after", type=int, default=8, help="steps before SIGTERM")
+    ap.add_argument("--stop-at-time", type=float, default=None,
+                    help="instead: stop after the step that ends at this time [s] in the "
+                         "uninterrupted run (e.g. the last one before a prescribed motion)")
     ap.add_argument("--rtol", type=float, default=1e-8)
     ap.add_argument("--set", action="append", default=[])
     a = ap.parse_args()
@@ -64,6 +67,14 @@ def main():
         return 1
     print(f"uninterrupted run: {len(rows(os.path.join(full, 'pipe.csv')))} steps, "
           f"{time.time() - t0:.1f} s")
+    if a.stop_at_time is not None:
+        times = [float(r["t"]) for r in rows(os.path.join(full, "pipe.csv"))]
+        at = [i for i, t in enumerate(times) if abs(t - a.stop_at_time) <= 1e-9 * max(1, t)]
+        if not at:
+            print(f"FAIL: no step of the uninterrupted run ends at t = {a.stop_at_time} s")
+            return 1
+        a.stop_after = at[0] + 1
+        print(f"stopping after step {a.stop_after}, which ends at t = {times[at[0]]} s")
 
     # Interrupted at a known step whatever the machine's speed: the run
     # raises SIGTERM itself after --stop-after steps (on every rank under

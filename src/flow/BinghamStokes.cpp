@@ -90,6 +90,17 @@ void FlowParameters::validate() const
               and a.force_tolerance < 1,
           "augmented-Lagrangian tolerances must be in (0, 1)");
   require(a.window >= 1, "the convergence window must be >= 1 iteration");
+  // (the ranges the scene parser enforces, for callers of the C++ API)
+  const auto& ip = interior_point;
+  require(ip.max_iterations >= 1, "interior_point.max_iterations must be >= 1");
+  require(ip.tolerance >= 1e-14 and ip.tolerance <= 0.1,
+          "interior_point.tolerance must be in [1e-14, 0.1]");
+  require(ip.step_to_boundary >= 0.5 and ip.step_to_boundary <= 0.9999,
+          "interior_point.step_to_boundary must be in [0.5, 0.9999]");
+  require(ip.warm_start_gap >= 0 and ip.warm_start_gap <= 0.5,
+          "interior_point.warm_start_gap must be in [0, 0.5]");
+  require(ip.centrality_correctors >= 0 and ip.centrality_correctors <= 10,
+          "interior_point.centrality_correctors must be in [0, 10]");
 }
 
 bool FlowParameters::symmetric_jacobian() const

@@ -191,7 +191,10 @@ double ball_step(double s, const double* y, const double* dy, double limit)
     return limit;
   const double B = dot3(y, dy);
   const double C = dot3(y, y) - s * s; // < 0: strictly inside
-  const double root = (-B + std::sqrt(std::max(B * B - A * C, 0.0))) / A;
+  // The positive root of A a^2 + 2 B a + C; for B > 0 in the form without
+  // the cancellation of -B + sqrt(B^2 - A C) next to the ball's surface.
+  const double q = std::sqrt(std::max(B * B - A * C, 0.0));
+  const double root = B > 0 ? -C / (B + q) : (q - B) / A;
   return std::min(limit, root);
 }
 } // namespace
@@ -327,16 +330,20 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   // solution with t re-centred, which pays for a prescribed pipe velocity
   // only.
   using WarmStart = InteriorPointParameters::WarmStart;
-  const bool can_resume = _m.warm_start_gap > 0 and _kept_w.size() == x.size();
+  const bool can_resume = _m.warm_start_gap > 0 and _has_kept;
   const bool warm = _has_solution
                     and (_m.warm_start == WarmStart::on
                          or (_m.warm_start == WarmStart::automatic and (!law or can_resume)));
   const bool resume = warm and can_resume;
   if (resume)
   {
+    // (consumed: a solve that keeps none, e.g. with tolerance above
+    // warm_start_gap, leaves the next one to re-centre its solution rather
+    // than resume from an ever older iterate)
     std::copy(_kept_w.begin(), _kept_w.end(), x.begin());
-    _t = _kept_t;
-    _y = _kept_y;
+    _t.swap(_kept_t);
+    _y.swap(_kept_y);
+    forget_kept_iterate();
   }
   bool kept = false; // (this solve's iterate for the next warm start)
   // The Dirichlet values (the pipe's velocity, walls) into the state: the
@@ -368,6 +375,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   // iterations, F within 2.0e-6 of a 1e-8 solve, 1.6e-6 before; 1e-5 and
   // 1e-4 of the scale: 222 iterations, 4.2e-6 and 4.7e-5.)
   const double s_floor = _m.tolerance * stress_scale;
+  _s_floor = s_floor;
   for (std::size_t k = 0; k < m; ++k)
     if (s[k] <= s_floor)
       s[k] = 0;
@@ -751,6 +759,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
     {
       kept = true;
       _kept_w.assign(x.begin(), x.end());
+      _has_kept = true;
       _kept_t = _t;
       _kept_y = _y;
     }
@@ -850,19 +859,22 @@ void InteriorPoint::checkpoint()
   _cp_y = _y;
   _cp_U = _U;
   _cp_kept = {_kept_w, _kept_t, _kept_y};
+  _cp_has_kept = _has_kept;
   _cp_has_solution = _has_solution;
   _cp_velocity_guess = _velocity_guess;
+  _cp_valid = true;
 }
 
 void InteriorPoint::restore_checkpoint()
 {
-  if (_cp_w.empty())
+  if (!_cp_valid)
     return;
   std::copy(_cp_w.begin(), _cp_w.end(), _w->x()->mutable_array().begin());
   _t = _cp_t;
   _y = _cp_y;
   set_pipe_velocity(_cp_U);
   _kept_w = _cp_kept[0];
+  _has_kept = _cp_has_kept;
   _kept_t = _cp_kept[1];
   _kept_y = _cp_kept[2];
   _has_solution = _cp_has_solution;
@@ -879,10 +891,10 @@ void InteriorPoint::save_state(io::StateArchive& a, const std::string& prefix) c
   a.put_distributed(prefix + "y", std::span(_y).subspan(0, 9 * cells), cell_keys, 9);
   a.put(prefix + "U", std::vector<double>{_U[0], _U[1]});
   a.put(prefix + "has_solution", double(_has_solution));
+  a.put(prefix + "velocity_guess", double(_velocity_guess));
   // The next warm start's iterate: a restart continues as the run would.
-  const bool kept = _kept_w.size() == _w->x()->array().size();
-  a.put(prefix + "kept", double(kept));
-  if (kept)
+  a.put(prefix + "kept", double(_has_kept));
+  if (_has_kept)
   {
     Function<T> w(_problem->W);
     std::copy(_kept_w.begin(), _kept_w.end(), w.x()->mutable_array().begin());
@@ -906,20 +918,28 @@ void InteriorPoint::load_state(const io::StateArchive& a, const std::string& pre
   const auto& U = a.array(prefix + "U", 2);
   set_pipe_velocity({U[0], U[1]});
   _has_solution = a.scalar(prefix + "has_solution") != 0;
-  _velocity_guess = true; // (the archived velocity)
+  // (whether the run would have made the Stokes start: absent in archives
+  // written before it was kept, which then start from the archived flow)
+  _velocity_guess = !a.has(prefix + "velocity_guess")
+                    or a.scalar(prefix + "velocity_guess") != 0;
   forget_kept_iterate();
   if (a.has(prefix + "kept") and a.scalar(prefix + "kept") != 0)
   {
     Function<T> w(_problem->W);
     _problem->load_function(a, prefix + "kept_w", w);
     _kept_w.assign(w.x()->array().begin(), w.x()->array().end());
+    _has_kept = true;
     _kept_t = a.get_distributed(comm, prefix + "kept_t", cell_keys, 3);
     _kept_y = a.get_distributed(comm, prefix + "kept_y", cell_keys, 9);
+    if (_kept_t.size() != _t.size() or _kept_y.size() != _y.size())
+      throw std::runtime_error("checkpoint: the interior point's kept iterate does not fit "
+                               "this mesh");
   }
 }
 
 void InteriorPoint::forget_kept_iterate()
 {
+  _has_kept = false;
   _kept_w.clear();
   _kept_t.clear();
   _kept_y.clear();
@@ -1050,10 +1070,13 @@ std::vector<std::shared_ptr<const Function<T>>> InteriorPoint::output_fields()
     {
       const std::size_t k = 3 * std::size_t(c) + q;
       gd += std::sqrt(2 * dot3(&d[3 * k], &d[3 * k])) / 3;
+      // (a yield stress the last solve dropped as negligible: viscous,
+      // yielded, as where tau_y = 0)
       const double s = cone[3 * k];
-      count += s > 0 and std::sqrt(dot3(&_y[3 * k], &_y[3 * k])) >= (1 - 1e-3) * s ? 1.0 / 3
-               : s > 0                                                            ? 0.0
-                                                                                  : 1.0 / 3;
+      const bool cone_point = s > _s_floor;
+      count += !cone_point or std::sqrt(dot3(&_y[3 * k], &_y[3 * k])) >= (1 - 1e-3) * s
+                   ? 1.0 / 3
+                   : 0.0;
     }
     const auto k0 = dofs0->cell_dofs(c)[0];
     sh[k0] = gd;

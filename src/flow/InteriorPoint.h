@@ -108,13 +108,18 @@ private:
   /// Whether _w holds a flow field (else the boundary values alone: the
   /// Stokes start, from rest)
   bool _velocity_guess = false;
+  /// Yield stresses (as sqrt 2 tau_y) at or below this were dropped by the
+  /// last solve (viscous points, no cone): output_fields marks them yielded.
+  double _s_floor = 0;
   /// The iterate of the last solve at which its gap first fell below
   /// warm_start_gap x the dissipation (w, t, y): the next warm start's point.
   std::vector<double> _kept_w, _kept_t, _kept_y;
+  bool _has_kept = false; ///< (the same on every rank, even one without points)
   void forget_kept_iterate();
   std::vector<double> _cp_w, _cp_t, _cp_y;
   std::array<std::vector<double>, 3> _cp_kept;
   std::array<double, 2> _cp_U = {0, 0};
+  bool _cp_valid = false, _cp_has_kept = false;
   bool _cp_has_solution = false;
   bool _cp_velocity_guess = false;
 };
