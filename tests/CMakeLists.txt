@@ -638,7 +638,7 @@ tier(dragging.table 1 unit)
 tier(dragging.transfer 1 unit)
 tier(plane.zones_layout 1 unit)
 tier(rheology.fields 2 unit)
-tier(flotation.history 1 unit)
+tier(flotation.history 7 unit)
 tier(meshing.size_bound 2 unit)
 tier(unit.newton_system 2 unit)
 

@@ -79,6 +79,10 @@ def main():
          ["adaptivity.cycles", "40", "0 <= cycles <= 12"]),
         ("repeat_all_cycles", good + "\n[adaptivity]\ncycles = 2\nrepeat_final = 2\n",
          ["adaptivity.repeat_final", "smaller than adaptivity.cycles"]),
+        # (before: ran, and wrote Bi = inf for the Bi = 100 asked for)
+        ("bingham_sweep_at_rest",
+         mutate(good, "speeds", "speeds = [0.0]\nbingham_numbers = [100.0]"),
+         ["drag.speeds", "[0]", "> 0 m/s", "bingham_numbers"]),
     ]
     consolidate_cases = lambda: [
         ("missing_key", mutate(good, "layer_thickness", ""),
@@ -127,6 +131,9 @@ def main():
          ["coupling.scheme", '"monolithic"', '"implicit"', '"staggered"']),
         ("bad_order", mutate(good, "end_time", "end_time = 30.0\norder = 3"),
          ["time.order", "3"]),
+        # (before: meshed x in [pipe_x, width], a wider symmetric tank, silently)
+        ("half_tank_off_centre", mutate(good, "pipe_x", "pipe_x = 1.0"),
+         ["domain.pipe_x", "1", "domain.width/2", "half_tank"]),
         ("sideways_on_half_tank", mutate(good, "displacement", "displacement = [0.01, 0.0]"),
          ["initial.displacement", "x component"]),
         ("negative_viscosity", mutate(good, "viscosity_liquefied", "viscosity_liquefied = -1.0"),

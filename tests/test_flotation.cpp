@@ -310,6 +310,39 @@ TEST_CASE("ConsolidationHistory: p'(z, t) between the solver's steps matches a "
   CHECK(worst < 1.0);
 }
 
+TEST_CASE("ConsolidationHistory: a start far beyond the re-consolidation is held, "
+          "not stepped; one still consolidating after its step budget is refused",
+          "[flotation][history]")
+{
+  ConsolidationParameters p; // Table 2 set 1: fully re-consolidated after ~10^3 s
+  p.sigma_v_eff_floor = 200;
+  Reconsolidation1D final_state(MPI_COMM_SELF, p);
+  final_state.advance_to(1e4);
+  REQUIRE(final_state.fully_reconsolidated());
+  // (before: 1e12 s stepped for hours at max_step = 10 s; 1e5 s then failed
+  // reading t = 0.003 s, "not reached yet": the round-off of start + t)
+  for (double start : {1e5, 1e12})
+  {
+    ConsolidationHistory history(MPI_COMM_SELF, p, start);
+    for (double t : {1e-3, 3e-3, 0.5, 30.0})
+      history.advance_to(t);
+    double worst = 0;
+    for (double z : {0.1, 0.41, 0.7, 1.1})
+      worst = std::max(worst, std::abs(history.mean_effective_stress(z, 3e-3)
+                                       - final_state.mean_effective_stress(z)));
+    // (both fully re-consolidated: max |u_e| <= 1e-6 of its start, gamma' H)
+    const double tolerance = 2e-6 * p.buoyant_unit_weight() * p.layer_thickness;
+    std::printf("start %.0e s: %d steps after the start, max |p' - p'_final| = %.3e Pa "
+                "at t = 3 ms (tolerance %.3e Pa)\n",
+                start, history.steps(), worst, tolerance);
+    CHECK(history.steps() == 0);
+    CHECK(worst < tolerance);
+  }
+  // A layer 10^6 times less permeable: still consolidating at 5e5 s.
+  p.C_T *= 1e-6;
+  CHECK_THROWS_AS(ConsolidationHistory(MPI_COMM_SELF, p, 1e12), ConsolidationError);
+}
+
 
 TEST_CASE("Full tank with both pipe velocity components free reproduces the "
           "half tank (mirror symmetry), with no sideways motion",

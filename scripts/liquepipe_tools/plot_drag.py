@@ -16,7 +16,7 @@ import os
 import sys
 import tomllib
 
-from .plotting import plt, save  # Agg backend, atomic PNGs
+from .plotting import plt, save, yielded_panel  # Agg backend, atomic PNGs
 import matplotlib.tri as mtri  # noqa: E402
 
 LIMIT = 2 * math.pi + 4 * math.sqrt(2)
@@ -77,17 +77,13 @@ def main(d):
     tri = mtri.Triangulation(xy[:, 0], xy[:, 1], cells)
     speed = (vel[:, 0] ** 2 + vel[:, 1] ** 2) ** 0.5
     fig, ax = plt.subplots(figsize=(6, 6))
-    ax.tripcolor(tri, facecolors=yielded, cmap="coolwarm", vmin=0, vmax=1, edgecolors="none")
-    if speed.max() > 0:
-        ax.tricontour(tri, speed, levels=[0.01 * speed.max(), 0.1 * speed.max(), 0.5 * speed.max()],
-                      colors="k", linewidths=0.6)
+    yielded_panel(ax, tri, yielded, speed)
     cx = dom.get("pipe_x", dom.get("width", 0) / 2) if dom["kind"] != "annulus" else 0.0
     cy = dom.get("pipe_y", 0.0)
     ax.set_xlim(cx - 2.5 * D, cx + 2.5 * D)
     ax.set_ylim(cy - 2.5 * D, cy + 2.5 * D)
-    ax.set_aspect("equal")
     ax.set_title(f"{scene['scene']['name']}, case {int(last) + 1}: yielded (red) / rigid (blue)\n"
-                 "contours: |u| = 1 %, 10 %, 50 % of max")
+                 "contours: |u| = 1 % (dotted), 10 % (dashed), 50 % (solid) of max")
     save(fig, os.path.join(d, "yielded.png"))
     print(f"plots: {d}/" + ("drag.png, " if len(rows) > 1 else "") + "yielded.png")
 

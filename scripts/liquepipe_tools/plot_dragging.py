@@ -16,7 +16,7 @@ import csv
 import os
 import tomllib
 
-from .plotting import plt, save, results_parser  # Agg backend, atomic PNGs
+from .plotting import plt, rheology_figure, save, results_parser  # Agg backend, atomic PNGs
 from .plot_plane_consolidation import pipe_pore_pressure, run_maps
 
 
@@ -126,21 +126,9 @@ def main():
     save(fig, os.path.join(a.results, "drag_force.png"))
 
     # Rheology at the pipe depth (Eqs. 4-7).
-    fig, ax1 = plt.subplots(figsize=(7, 4.2))
-    shade(ax1, scene)
-    ax1.plot(t, col("tau_y_pipe"), "C1", label="yield stress tau_y [Pa]")
-    ax1.plot(t, col("p_eff_pipe"), "C2", ls="--", label="p' [Pa]")
-    ax1.set_xlabel("time t [s]")
-    ax1.set_ylabel("stress [Pa]")
-    ax2 = ax1.twinx()
-    ax2.plot(t, col("eta_pipe"), "C0", label="viscosity eta [Pa s]")
-    ax2.set_ylabel("viscosity [Pa s]")
-    h1, l1 = ax1.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax1.legend(h1 + h2, l1 + l2, loc="upper left")
-    ax1.set_title(f"{name}: rheology at the pipe centre depth (Eqs. 4-7)")
-    ax1.grid(alpha=0.3)
-    save(fig, os.path.join(a.results, "rheology.png"))
+    rheology_figure(t, col("p_eff_pipe"), col("tau_y_pipe"), col("eta_pipe"),
+                    f"{name}: rheology at the pipe centre depth (Eqs. 4-7)",
+                    os.path.join(a.results, "rheology.png"), lambda ax: shade(ax, scene))
     if os.path.exists(os.path.join(a.results, "maps.csv")):
         run_maps(a.results)  # plane re-consolidation: u_e around the moving pipe
 

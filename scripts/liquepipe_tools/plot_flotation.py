@@ -16,7 +16,7 @@ import csv
 import os
 import tomllib
 
-from .plotting import plt, save, results_parser  # Agg backend, atomic PNGs
+from .plotting import plt, rheology_figure, save, results_parser  # Agg backend, atomic PNGs
 from .plot_plane_consolidation import pipe_pore_pressure, run_maps
 
 
@@ -91,20 +91,9 @@ def main():
     ax.legend()
     save(fig, os.path.join(a.results, "velocity.png"))
 
-    fig, ax1 = plt.subplots(figsize=(7, 4.2))
-    ax1.plot(col("t"), col("p_eff_pipe"), c="C0", label="p' [Pa]")
-    ax1.plot(col("t"), col("tau_y_pipe"), c="C1", label="tau_y [Pa]")
-    ax1.set_xlabel("t [s]")
-    ax1.set_ylabel("p', tau_y at the pipe centre depth [Pa]")
-    ax2 = ax1.twinx()
-    ax2.plot(col("t"), col("eta_pipe"), c="C2", label="eta [Pa s]")
-    ax2.set_ylabel("eta [Pa s]")
-    h1, l1 = ax1.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax1.legend(h1 + h2, l1 + l2, loc="upper left")
-    ax1.grid(alpha=0.3)
-    ax1.set_title("Re-consolidation at the pipe (Eqs. 4-7, 10-14)")
-    save(fig, os.path.join(a.results, "rheology.png"))
+    rheology_figure(col("t"), col("p_eff_pipe"), col("tau_y_pipe"), col("eta_pipe"),
+                    "Re-consolidation at the pipe centre depth (Eqs. 4-7, 10-14)",
+                    os.path.join(a.results, "rheology.png"))
     if os.path.exists(os.path.join(a.results, "maps.csv")):
         run_maps(a.results)  # plane re-consolidation: u_e around the moving pipe
 

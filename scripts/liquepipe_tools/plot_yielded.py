@@ -16,7 +16,7 @@ import csv
 import os
 import tomllib
 
-from .plotting import plt, save  # noqa: E402
+from .plotting import plt, save, yielded_panel  # noqa: E402
 
 
 def main():
@@ -46,11 +46,7 @@ def main():
             yielded = f[f"/Function/yielded/{keys[i]}"][:, 0]
             vel = f[f"/Function/velocity/{keys[i]}"][:]
             tri = mtri.Triangulation(xy[:, 0], xy[:, 1], cells)
-            ax.tripcolor(tri, facecolors=yielded, cmap="coolwarm", vmin=0, vmax=1, edgecolors="none")
-            speed = (vel[:, 0] ** 2 + vel[:, 1] ** 2) ** 0.5
-            if speed.max() > 0:
-                ax.tricontour(tri, speed, levels=[0.01 * speed.max(), 0.1 * speed.max(),
-                                                  0.5 * speed.max()], colors="k", linewidths=0.5)
+            yielded_panel(ax, tri, yielded, (vel[:, 0] ** 2 + vel[:, 1] ** 2) ** 0.5)
             # the pipe centre at this time from pipe.csv
             r = min(rows, key=lambda q: abs(float(q["t"]) - times[i]))
             cx = scene["domain"]["pipe_x"] + float(r.get("w_x", 0.0) or 0.0)
@@ -58,14 +54,14 @@ def main():
             half = scene["domain"]["kind"] == "half_tank"
             ax.set_xlim(cx - (0.2 if half else 2.5) * D, cx + 2.5 * D)
             ax.set_ylim(cy - 2.5 * D, cy + 2.5 * D)
-            ax.set_aspect("equal")
             ax.set_title(f"t = {times[i]:.2f} s: v = {float(r['v_y']):.1e} m/s\n"
                          f"{100 * yielded.mean():.0f} % of the cells yielded", fontsize=9)
         for ax in list(axes.flat)[n:]:
             ax.axis("off")
         method = scene.get("solver", {}).get("method", "regularized_newton")
         fig.suptitle(f"{scene['scene']['name']}: yielded (red) / rigid (blue), {method}; "
-                     "contours |u| = 1, 10, 50 % of max", fontsize=10)
+                     "contours |u| = 1 % (dotted), 10 % (dashed), 50 % (solid) of max", fontsize=10,
+                     y=1.04)
     out = a.out or os.path.join(a.results, "yielded_times.png")
     save(fig, out)
     print(f"plot: {out}")

@@ -53,11 +53,13 @@ CLI::App* Cli::subcommand(const std::string& name, const std::string& help,
   CLI::App* sub = app.add_subcommand(name, help);
   sub->add_option(what, opts.scene_file, file_help)->required();
   sub->add_option("--out", opts.out_dir, "results directory (default results/<" + what + " name>)");
-  sub->add_flag("--quiet", [this](std::int64_t) { opts.verbosity = liquepipe::Verbosity::quiet; },
-                "only warnings and errors");
+  auto* quiet
+      = sub->add_flag("--quiet", [this](std::int64_t) { opts.verbosity = liquepipe::Verbosity::quiet; },
+                      "only warnings and errors");
   sub->add_flag("--verbose",
                 [this](std::int64_t) { opts.verbosity = liquepipe::Verbosity::verbose; },
-                "also the solvers' iteration traces (Newton, ALG2)");
+                "also the solvers' iteration traces (Newton, ALG2, interior point)")
+      ->excludes(quiet);
   sub->add_flag("--no-plots", [this](std::int64_t) { opts.plots = false; },
                 "skip the matplotlib plots");
   sub->add_flag("--force", opts.force,
@@ -86,10 +88,12 @@ void Cli::add_stop_after(CLI::App* sub, const std::string& unit)
 
 void Cli::add_verify(CLI::App* sub, const std::string& help)
 {
-  sub->add_flag("--verify", opts.verify, help);
+  auto* verify = sub->add_flag("--verify", opts.verify, help);
   sub->add_option("--verify-tolerance", opts.verify_tolerance,
-                  "warn when the estimated relative error exceeds this (default 0.01)")
-      ->check(CLI::Range(1e-6, 1.0));
+                  "with --verify: warn when the estimated relative error exceeds this (default "
+                  "0.01)")
+      ->check(CLI::Range(1e-6, 1.0))
+      ->needs(verify);
 }
 
 Cli::Cli()
@@ -107,8 +111,9 @@ Cli::Cli()
   add_verify(drag, "estimate each force's error: reruns on a coarser and a finer mesh and (regularised methods) with "
                    "a 3x sharper regularisation (verify.csv)");
   auto* run = subcommand("run",
-                         "coupled pipe flotation in re-consolidating liquefied sand (rigid pipe, "
-                         "Bingham flow, ALE mesh)",
+                         "a rigid pipe in re-consolidating liquefied sand over time: free to "
+                         "float or sink (Eq. 9) or dragged at a prescribed velocity (Bingham "
+                         "flow; ALE or fixed mesh)",
                          [this](MPI_Comm c) { return a::run(c, opts); });
   add_stop_after(run, "steps");
   add_verify(run, "estimate the error of the result (w at the end, or the final drag force): "

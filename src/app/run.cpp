@@ -6,7 +6,7 @@
 #include "app/commands.h"
 #include "app/consolidate_plane.h"
 #include "common/Clock.h"
-
+#include "consolidation/ConsolidationParameters.h"
 #include "flow/Verification.h"
 #include "format/CsvTable.h"
 #include "format/Results.h"
@@ -328,9 +328,17 @@ void RunCommand::set_up()
 {
   auto log = logger();
   const auto t0 = Clock::now();
-  _sim = std::make_unique<PipeSoilInteraction>(_comm, _spec.tank, _spec.flow, _spec.rheology,
-                                               _spec.pipe, _spec.consolidation, _spec.motion,
-                                               _spec.interaction, _spec.plane);
+  try
+  {
+    _sim = std::make_unique<PipeSoilInteraction>(_comm, _spec.tank, _spec.flow, _spec.rheology,
+                                                 _spec.pipe, _spec.consolidation, _spec.motion,
+                                                 _spec.interaction, _spec.plane);
+  }
+  catch (const ConsolidationError& e)
+  {
+    // (the re-consolidation up to consolidation.start_time: before any result)
+    throw std::runtime_error(_options.scene_file.string() + ": " + e.what());
+  }
   _unknowns = _sim->flow().num_dofs();
   log->info("{} mesh: D = {} m, pipe centre at {:.4f} m, {} unknowns (P2/P1) on {} MPI "
             "rank(s); set up in {:.2f} s",
@@ -740,6 +748,7 @@ void RunCommand::write_summary()
   }
   s.set("frame", _spec.interaction.mesh_policy.frame == MeshFrame::ale ? "ale" : "fixed_mesh");
   s.set("max_remesh_jump", _c.max_jump).set("final_displacement_x", sim.pipe().displacement()[0]);
+  s.set("final_velocity_x", sim.pipe().velocity()[0]);
   s.set("transfer_failures", sim.transfer_failures());
   if (dragging())
   {

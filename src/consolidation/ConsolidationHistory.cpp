@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -16,8 +17,31 @@ ConsolidationHistory::ConsolidationHistory(MPI_Comm comm,
 {
   if (!(start_time >= 0))
     throw std::invalid_argument("consolidation start time must be >= 0 s");
-  if (start_time > 0)
-    _solver->advance_to(start_time);
+  // Up to the start: stepped while the sand re-consolidates, then held (p'
+  // is final: a start time far beyond the re-consolidation costs nothing).
+  // A re-consolidation still under way after start_steps_limit steps is
+  // refused rather than stepped for minutes before the run's first step,
+  // where no signal is yet looked at.
+  constexpr int start_steps_limit = 50000;
+  for (int steps = 0; _solver->time() < start_time; ++steps)
+  {
+    if (_solver->fully_reconsolidated())
+    {
+      _solver->hold_until(start_time);
+      break;
+    }
+    if (steps == start_steps_limit)
+    {
+      std::ostringstream m;
+      m << "consolidation.start_time = " << start_time
+        << " s: the re-consolidation is still under way after " << start_steps_limit
+        << " steps (t = " << _solver->time() << " s, max u_e = "
+        << _solver->max_excess_pore_pressure()
+        << " Pa); choose an earlier start time or a larger consolidation_time.max_step";
+      throw ConsolidationError(m.str());
+    }
+    _solver->advance_one_step(start_time);
+  }
   _z = _solver->node_depths();
   record();
 }
@@ -67,7 +91,9 @@ double ConsolidationHistory::at(double z, double t,
                              [](const Snapshot& s, double t) { return s.t < t; });
   if (it == _snapshots.end())
   {
-    if (t > _snapshots.back().t * (1 + 1e-12) + 1e-12)
+    // (relative times are differences from the start time: their
+    // round-off grows with it)
+    if (t > _snapshots.back().t + 1e-12 * (_snapshots.back().t + _start) + 1e-12)
       throw std::logic_error("ConsolidationHistory: time " + std::to_string(t)
                              + " s not reached yet");
     it = _snapshots.end() - 1;

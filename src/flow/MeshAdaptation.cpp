@@ -505,7 +505,7 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
   }
   else
   {
-    run_level(start, 0.0, "adapted", false);
+    run_level(start, 0.0, "coarse", false); // (the scene's own mesh, not yet adapted)
     meshing::Domain domain = start;
     const std::int64_t n0 = result.levels.back().unknowns;
     double overshoot = 1;

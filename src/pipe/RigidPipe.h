@@ -32,6 +32,9 @@ struct RigidPipeParameters
   /// K_struct [N/m^2], >= 0 (0: no spring); NaN (default): from the
   /// cantilever, K = 384 E I / (17 L^4) (mid-section under uniform load).
   double stiffness = std::numeric_limits<double>::quiet_NaN();
+  /// The no-soil equilibrium w [m] that `stiffness` was chosen for (NaN:
+  /// the stiffness was given, or comes from the cantilever); for describe().
+  double stiffness_equilibrium = std::numeric_limits<double>::quiet_NaN();
   double youngs_modulus = 1.1e9; ///< E_p [Pa]
   double second_moment = 2.3e-5; ///< I_p [m^4]
   double length = 3;             ///< L_p [m]

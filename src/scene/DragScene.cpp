@@ -37,6 +37,11 @@ DragSpec read_drag(Scene& scene)
   if ((!bingham.empty() or !sweep.empty()) and speeds.size() != 1)
     scene.fail("drag.speeds", "must hold exactly one speed when sweeping Bingham "
                               "numbers or regularization values");
+  // (Bi = tau_y D / (eta U): at U = 0 no yield stress gives the Bingham
+  // number asked for)
+  if (!bingham.empty() and !(speeds[0] > 0))
+    scene.fail("drag.speeds", "must be > 0 m/s when sweeping drag.bingham_numbers "
+                              "(Bi = tau_y D / (eta U))");
   s.sequence = read_mesh_sequence(scene, s.domain);
   s.xdmf = scene.flag("output.xdmf", true);
   s.plots = scene.flag("output.plots", true);

@@ -53,6 +53,12 @@ DomainSpec read_domain(Scene& s)
     t.pipe_x = s.number("domain.pipe_x", t.width / 2, Range{});
     t.pipe_y = s.number("domain.pipe_y", std::nullopt, Range{});
     t.half = d.kind == "half_tank";
+    // (the half tank is the part x >= pipe_x of a tank of this width,
+    // symmetric about the pipe: another pipe_x would mesh a different tank)
+    if (t.half and std::abs(t.pipe_x - t.width / 2) > 1e-12 * t.width)
+      s.fail("domain.pipe_x", "must be domain.width/2 = " + std::to_string(t.width / 2)
+                                  + " m on a half_tank (the symmetry line of the full tank), "
+                                    "or left out");
     t.pipe_segments = int(s.integer("domain.pipe_segments", t.pipe_segments,
                                     Range::between(8, 4000, "(pi D/4000 on the pipe: finer than any study here needs)")));
     t.far_size = s.number("domain.far_size", std::nullopt, pos);

@@ -199,6 +199,7 @@ void read_pipe(Scene& s, RunSpec& r)
              "and the weight " + std::to_string(-p.weight()[1])
              + " N/m (pipe.density, pipe.contents_density, pipe.wall_area)");
     p.stiffness = p.stiffness_for_equilibrium(w_eq, r.flow.density);
+    p.stiffness_equilibrium = w_eq;
   }
 }
 
