@@ -64,13 +64,12 @@ std::string RigidPipeParameters::describe() const
     << "  D = " << outer_diameter << " m, A_p = " << wall_area
     << " m2, rho_p = " << density << " kg/m3, contents " << contents_density
     << " kg/m3 -> mass " << mass() << " kg/m, weight " << -weight()[1] << " N/m\n"
-    << "  K_struct = " << structural_stiffness() << " N/m2"
-    << (!std::isnan(stiffness_equilibrium)
-            ? " (for the no-soil equilibrium w = " + std::to_string(1e3 * stiffness_equilibrium)
-                  + " mm)"
-        : !std::isnan(stiffness) ? std::string(" (given)")
-                                 : std::string(" (= 384 E I/(17 L^4), cantilever mid-section)"))
-    << ", inertial mass factor " << mass_factor;
+    << "  K_struct = " << structural_stiffness() << " N/m2";
+  if (!std::isnan(stiffness_equilibrium))
+    s << " (for the no-soil equilibrium w = " << 1e3 * stiffness_equilibrium << " mm)";
+  else
+    s << (!std::isnan(stiffness) ? " (given)" : " (= 384 E I/(17 L^4), cantilever mid-section)");
+  s << ", inertial mass factor " << mass_factor;
   return s.str();
 }
 
