@@ -262,7 +262,7 @@ add_test(NAME flotation.staggered_cli
           --liquepipe $<TARGET_FILE:liquepipe>
           --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/run_staggered
-          --set coupling.scheme=\"staggered\" --set output.xdmf=false
+          --set coupling.scheme=\"staggered\"
           --expect-exit 3 --expect-status failed --message "staggered coupling diverged")
 add_test(NAME flotation.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py

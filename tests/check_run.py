@@ -53,6 +53,11 @@ def main():
         summary = tomllib.load(open(summary_path, "rb"))
         if summary.get("status") != a.expect_status:
             problems.append(f"status {summary.get('status')!r}, expected {a.expect_status!r}")
+    # (a run that stops before its first output writes no fields at all:
+    # before, an empty fields.h5 stayed behind without its fields.xdmf)
+    if os.path.exists(os.path.join(out_dir, "fields.h5")) and \
+            not os.path.exists(os.path.join(out_dir, "fields.xdmf")):
+        problems.append("fields.h5 without fields.xdmf")
     rows = list(csv.DictReader(open(os.path.join(out_dir, "pipe.csv")))) \
         if os.path.exists(os.path.join(out_dir, "pipe.csv")) else None
     if rows is None:

@@ -892,6 +892,7 @@ void InteriorPoint::save_state(io::StateArchive& a, const std::string& prefix) c
   a.put(prefix + "U", std::vector<double>{_U[0], _U[1]});
   a.put(prefix + "has_solution", double(_has_solution));
   a.put(prefix + "velocity_guess", double(_velocity_guess));
+  a.put(prefix + "s_floor", _s_floor);
   // The next warm start's iterate: a restart continues as the run would.
   a.put(prefix + "kept", double(_has_kept));
   if (_has_kept)
@@ -922,6 +923,7 @@ void InteriorPoint::load_state(const io::StateArchive& a, const std::string& pre
   // written before it was kept, which then start from the archived flow)
   _velocity_guess = !a.has(prefix + "velocity_guess")
                     or a.scalar(prefix + "velocity_guess") != 0;
+  _s_floor = a.has(prefix + "s_floor") ? a.scalar(prefix + "s_floor") : 0.0;
   forget_kept_iterate();
   if (a.has(prefix + "kept") and a.scalar(prefix + "kept") != 0)
   {

@@ -38,6 +38,16 @@ pugi::xml_node referenced_grid(const pugi::xml_document& doc, const std::string&
 
 int merge_on_root(const fs::path& xdmf, const XdmfEarlierSteps* earlier)
 {
+  // A run that stopped before its first output: dolfinx created the HDF5
+  // file but wrote no XDMF. The HDF5 file holds nothing then; it is removed
+  // rather than left behind without its XDMF.
+  if (!earlier and !fs::exists(xdmf))
+  {
+    fs::path h5 = xdmf;
+    std::error_code ignored;
+    fs::remove(h5.replace_extension(".h5"), ignored);
+    return 0;
+  }
   pugi::xml_document doc;
   if (!doc.load_file(xdmf.c_str()))
     throw std::runtime_error("cannot read the XDMF file '" + xdmf.string()
