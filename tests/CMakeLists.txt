@@ -85,6 +85,28 @@ add_test(NAME plane.restart
           --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_flotation_mpi.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/restart_plane)
 set_tests_properties(plane.flotation_mpi plane.trench_mpi plane.restart PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+# A result must not move with the number of mesh regenerations (issue 36):
+# a drained pipe 3 (w(2 s) fell 18 % with 10 meshes, its water balance off
+# by 10 %) and the trench (the jump of r_u,0 at its outline; -34 % with 11
+# meshes). Tolerances: what the run moves by with a numerical knob that is
+# not the regenerations (drained pipe: -0.9 % from time.displacement_tolerance
+# 2e-5 to 2e-6, +-0.5 % from a 1 mm shift of the first mesh; trench: -1.4 %
+# from time.max_step 0.3 to 0.05 s); measured -0.7 .. -1.8 % (drained, 8-15
+# meshes) and +0.5 .. +1.2 % (trench, 7-11 meshes).
+add_test(NAME plane.regeneration_drained
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_plane_regeneration.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_flotation_mpi.toml
+          --set time.end_time=2.0 --set drainage.pipe=\"drained\"
+          --travel 0.001 --min-meshes 10 --rtol 0.02
+          --work ${CMAKE_CURRENT_BINARY_DIR}/regeneration_drained)
+add_test(NAME plane.regeneration_trench
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_plane_regeneration.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/trench_mpi.toml
+          --travel 0.0005 --min-meshes 8 --rtol 0.015
+          --work ${CMAKE_CURRENT_BINARY_DIR}/regeneration_trench)
+set_tests_properties(plane.regeneration_drained plane.regeneration_trench PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME plane.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
@@ -645,6 +667,8 @@ tier(unit.newton_system 2 unit)
 tier(consolidation.terzaghi 1 physics)
 tier(plane.transport 10 physics)
 tier(plane.trench 5 physics)
+tier(plane.regeneration_drained 7 physics)
+tier(plane.regeneration_trench 12 physics)
 tier(consolidation.terzaghi_order 3 physics)
 tier(consolidation.scenes 2 physics)
 tier(consolidation.refinement 10 physics)

@@ -1,5 +1,6 @@
 // liquepipe — the plane re-consolidation's state carried with the sand
-// (MovingPlaneConsolidation, issue 21): a smooth effective-stress field in a
+// (MovingPlaneConsolidation, issue 21): a smooth strain field (what the sand
+// carries, PlaneConsolidation::material_state) in a
 // uniform translation of the soil, without diffusion, on a fixed mesh (the
 // semi-Lagrangian update: error bound and its convergence) and on a mesh
 // that moves with the sand (exact).
@@ -65,16 +66,20 @@ double transport_error(int nx, int steps, bool moving_mesh)
   // No diffusion: k = 1e-30 m/s (the storage term alone: u_e stays).
   p.permeability_law = PermeabilityLaw::constant;
   p.permeability = 1e-30;
-  MovingPlaneConsolidation c(d, p, H, PlaneSoilParameters{}, 0.0);
+  PlaneSoilParameters open;
+  open.closed = false; // (the sand comes in and goes out through the walls)
+  MovingPlaneConsolidation c(d, p, H, open, 0.0);
   // The bump, at every owned node.
   {
     const auto space = c.solver().space();
     const std::int32_t n = space->dofmap()->index_map->size_local();
     const std::vector<double> x = space->tabulate_dof_coordinates(false);
-    std::vector<double> s(n);
+    // (a bump in the strain the sand carries, from sigma'_v0 = 0: r_u,0 = 1)
+    const double amplitude = CompressionCurve(p).strain(A);
+    std::vector<double> strain(n);
     for (std::int32_t i = 0; i < n; ++i)
-      s[i] = bump(x[3 * i], x[3 * i + 1]);
-    c.solver().set_material_state({s, s, s});
+      strain[i] = amplitude * bump(x[3 * i], x[3 * i + 1]) / A;
+    c.solver().set_material_state({strain, strain});
     c.commit();
   }
   // A uniform velocity U = (0.01, 0) m/s (P1 vector field).
@@ -106,16 +111,19 @@ double transport_error(int nx, int steps, bool moving_mesh)
   const auto space = c.solver().space();
   const std::int32_t n = space->dofmap()->index_map->size_local();
   const std::vector<double> x = space->tabulate_dof_coordinates(false);
-  const auto state = c.solver().material_state();
-  std::span<const double> s = state[0]->x()->array();
+  const std::vector<double> s = c.solver().effective_stress();
   // (The drained surface holds u_e = 0, so sigma'_v = 0 there, where the
   // bump is 3.7e-6 A: compared below it.)
+  // The strain Psi(sigma'_v) (what the sand carries) against the bump moved.
+  const CompressionCurve curve(p);
+  const double amplitude = curve.strain(A);
   double error = 0;
   for (std::int32_t i = 0; i < n; ++i)
     if (x[3 * i + 1] < H - 1e-9)
-      error = std::max(error, std::abs(s[i] - bump(x[3 * i] - travel, x[3 * i + 1])));
+      error = std::max(error, std::abs(curve.strain(s[i])
+                                       - amplitude * bump(x[3 * i] - travel, x[3 * i + 1]) / A));
   MPI_Allreduce(MPI_IN_PLACE, &error, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-  return error / A;
+  return error / amplitude;
 }
 } // namespace
 

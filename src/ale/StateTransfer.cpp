@@ -370,13 +370,31 @@ void PointEvaluator::compute_vertex_weights(const dolfinx::fem::FunctionSpace& V
       X = {nodes_ref[nearest][0], nodes_ref[nearest][1]};
     }
     // The P1 basis on the reference triangle (extrapolates linearly for a
-    // point outside its cell, as Function::eval does).
+    // point outside its cell, as Function::eval does; evaluate_vertex_fields
+    // bounds such values by the cell's).
     const double w[3] = {1.0 - X[0] - X[1], X[0], X[1]};
     auto dofs = V.dofmap()->cell_dofs(c);
     for (int i = 0; i < 3; ++i)
       _vertex_dofs[3 * p + i] = dofs[i], _vertex_weights[3 * p + i] = w[i];
   }
 }
+
+namespace
+{
+/// The P1 value with vertex weights w and vertex values v; where a weight is
+/// negative (a point outside its cell: no cell holds it) the linear
+/// extrapolation bounded by the vertex values: a curved boundary's sliver
+/// (O(h^3) wide) changes nothing, and sand coming in through an open
+/// boundary takes the boundary's values instead of making new extrema (a
+/// strain of the wrong sign, growing step by step at an inflow).
+double weighted(const double* w, std::array<double, 3> v)
+{
+  const double value = w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
+  if (w[0] >= 0 and w[1] >= 0 and w[2] >= 0)
+    return value;
+  return std::clamp(value, std::min({v[0], v[1], v[2]}), std::max({v[0], v[1], v[2]}));
+}
+} // namespace
 
 std::vector<std::vector<double>> PointEvaluator::evaluate_vertex_fields(
     const std::vector<const dolfinx::fem::Function<double>*>& fields) const
@@ -394,15 +412,28 @@ std::vector<std::vector<double>> PointEvaluator::evaluate_vertex_fields(
   std::vector<double> values(m * k, 0.0);
   for (std::size_t j = 0; j < k; ++j)
   {
-    if (fields[j]->function_space()->dofmap() != V.dofmap())
-      throw std::invalid_argument("PointEvaluator::evaluate_vertex_fields: fields of different spaces");
+    const auto& W = *fields[j]->function_space();
     std::span<const double> a = fields[j]->x()->array();
+    if (W.dofmap() == V.dofmap())
+    {
+      for (std::size_t p = 0; p < m; ++p)
+        values[k * p + j] = weighted(&_vertex_weights[3 * p],
+                                     {a[_vertex_dofs[3 * p]], a[_vertex_dofs[3 * p + 1]],
+                                      a[_vertex_dofs[3 * p + 2]]});
+      continue;
+    }
+    // Another space of degree 1 (a DG1 field: one value per cell and
+    // vertex): the same weights, its own dofs (the same vertex order).
+    if (W.element()->space_dimension() != 3 or W.element()->value_size() != 1
+        or W.mesh().get() != _source)
+      throw std::invalid_argument("PointEvaluator::evaluate_vertex_fields: not a scalar field "
+                                  "of degree 1 on the source mesh");
     for (std::size_t p = 0; p < m; ++p)
     {
-      double v = 0;
-      for (int i = 0; i < 3; ++i)
-        v += _vertex_weights[3 * p + i] * a[_vertex_dofs[3 * p + i]];
-      values[k * p + j] = v;
+      if (_cells[p] < 0)
+        continue;
+      auto dofs = W.dofmap()->cell_dofs(_cells[p]);
+      values[k * p + j] = weighted(&_vertex_weights[3 * p], {a[dofs[0]], a[dofs[1]], a[dofs[2]]});
     }
   }
   const std::vector<double> out = return_values(values, int(k));

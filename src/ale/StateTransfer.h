@@ -41,9 +41,12 @@ public:
   /// cell once and keeps the weights of the cell's vertices; a call then
   /// costs a weighted sum and one exchange for all the functions (evaluate()
   /// pulls back at every call: 1.5 ms per field on the Towhata mesh, the
-  /// bulk of the semi-Lagrangian transport). Collective.
+  /// bulk of the semi-Lagrangian transport). At a point outside every cell
+  /// the closest cell's linear extrapolation is bounded by its vertex values
+  /// (unlike evaluate()). Collective.
   /// @pre every function is scalar P1 (its dofs at the cell's vertices) on
-  /// the source mesh, all on the space of the first
+  /// the source mesh; the first's space fixes the vertex weights, the others
+  /// may be of another space of degree 1 (DG1: a value per cell and vertex)
   std::vector<std::vector<double>>
   evaluate_vertex_fields(const std::vector<const dolfinx::fem::Function<double>*>& fields) const;
 

@@ -260,6 +260,9 @@ private:
   LoopCounters _c;
   StepRecord _last;
   double _checkpoint_time = -1;
+  /// Largest |water_balance_error| without a warning.
+  static constexpr double water_balance_tolerance = 5e-3;
+  bool _balance_warned = false;
   std::int64_t _unknowns = 0;
   int _interrupted = 0, _code = 0;
   std::string _failure;
@@ -415,7 +418,7 @@ void RunCommand::open_results()
     // The water balance: through each drained boundary, and (zones) the
     // surface's share above each zone; the average degree of dissipation.
     std::vector<std::string> columns = {"t", "degree_of_dissipation", "volume_change",
-                                        "expelled_water"};
+                                        "expelled_water", "water_balance_error"};
     for (int tag : _spec.plane->drained_tags)
       columns.push_back("expelled_" + boundary_name(tag));
     if (!_spec.plane->zones.empty())
@@ -431,6 +434,19 @@ void RunCommand::open_results()
     _fields = std::make_unique<FieldsFile>(_comm, _results->staged("fields.xdmf"), _c.outputs);
 }
 
+namespace
+{
+/// (volume change - water expelled) / volume change of a plane
+/// re-consolidation [-] (0 while nothing has changed): conserved by the
+/// model (issue 36) to the Newton tolerance.
+double water_balance_error(const PlaneConsolidation& c)
+{
+  const double change = c.volume_change(), expelled = c.expelled_water();
+  const double scale = std::max(std::abs(change), std::abs(expelled));
+  return scale > 1e-15 ? (change - expelled) / scale : 0.0;
+}
+} // namespace
+
 /// maps.csv at an output time: u_e, p', tau_y, eta, the zone at the nodes
 /// (all in the re-consolidation's P1 space); drainage.csv's row.
 void RunCommand::write_maps(double t)
@@ -441,11 +457,23 @@ void RunCommand::write_maps(double t)
   const auto& solver = plane->solver();
   if (_drainage)
   {
+    const double balance = water_balance_error(solver);
+    if (std::abs(balance) > water_balance_tolerance and !_balance_warned)
+    {
+      logger()->warn("t = {:.4g} s: the water balance of the plane re-consolidation is off by "
+                     "{:.2g} % (volume change {:.6g} against water expelled {:.6g} m^2/m; "
+                     "tolerance {:.2g} %): a tighter consolidation_time.newton_tolerance, or "
+                     "report it (drainage.csv: water_balance_error)",
+                     t, 100 * balance, solver.volume_change(), solver.expelled_water(),
+                     100 * water_balance_tolerance);
+      _balance_warned = true;
+    }
     auto row = _drainage->row()
                    .set("t", t)
                    .set("degree_of_dissipation", solver.degree_of_dissipation())
                    .set("volume_change", solver.volume_change())
-                   .set("expelled_water", solver.expelled_water());
+                   .set("expelled_water", solver.expelled_water())
+                   .set("water_balance_error", balance);
     for (int tag : _spec.plane->drained_tags)
       row.set("expelled_" + boundary_name(tag), solver.expelled_water(tag));
     if (!_spec.plane->zones.empty())
@@ -745,6 +773,9 @@ void RunCommand::write_summary()
     s.set("max_sand_slip", plane->max_slip());
     s.set("degree_of_dissipation", plane->solver().degree_of_dissipation());
     s.set("expelled_water", plane->solver().expelled_water());
+    s.set("volume_change", plane->solver().volume_change());
+    s.set("water_balance_error", water_balance_error(plane->solver()));
+    s.set("max_water_correction", plane->max_water_correction());
   }
   s.set("frame", _spec.interaction.mesh_policy.frame == MeshFrame::ale ? "ale" : "fixed_mesh");
   s.set("max_remesh_jump", _c.max_jump).set("final_displacement_x", sim.pipe().displacement()[0]);

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <dolfinx/common/IndexMap.h>
@@ -76,6 +77,44 @@ std::map<std::string, double> law_values(const ConsolidationParameters& p)
           {"floor_power", std::pow(floor, 1.0 - alpha)},
           {"inverse_one_minus_alpha", log_branch ? 0.0 : 1.0 / (1.0 - alpha)},
           {"log_branch", log_branch ? 1.0 : 0.0}};
+}
+
+CompressionCurve::CompressionCurve(const ConsolidationParameters& soil)
+{
+  const auto v = law_values(soil);
+  _floor = v.at("sigma_floor");
+  _compliance_floor = v.at("compliance_floor");
+  _coefficient = v.at("compliance_coefficient");
+  _floor_power = v.at("floor_power");
+  _one_minus_alpha = 1.0 - v.at("alpha");
+  _log_branch = v.at("log_branch") == 1.0;
+}
+
+double CompressionCurve::strain(double s) const
+{
+  // (as compliance_integral_of in forms/consolidation_laws.py)
+  if (s <= _floor)
+    return s * _compliance_floor;
+  const double power = _log_branch ? std::log(s / _floor)
+                                   : (std::pow(s, _one_minus_alpha) - _floor_power) / _one_minus_alpha;
+  return _floor * _compliance_floor + _coefficient * power;
+}
+
+double CompressionCurve::stress(double psi) const
+{
+  const double at_floor = _floor * _compliance_floor;
+  if (psi <= at_floor)
+    return psi / _compliance_floor;
+  const double q = (psi - at_floor) / _coefficient;
+  if (_log_branch)
+    return std::min(_floor * std::exp(std::min(q, 700.0)), std::numeric_limits<double>::max());
+  // s^(1 - alpha) = floor^(1 - alpha) + (1 - alpha) q; for alpha > 1 its
+  // right side reaches 0 at the curve's bound (s -> infinity).
+  const double base = _floor_power + _one_minus_alpha * q;
+  if (!(base > 0))
+    return std::numeric_limits<double>::max();
+  const double s = std::pow(base, 1.0 / _one_minus_alpha);
+  return std::isfinite(s) ? s : std::numeric_limits<double>::max();
 }
 
 ConsolidationSolver::Constants ConsolidationSolver::law_constants()

@@ -30,6 +30,26 @@ class StateArchive;
 /// parameters and the constant factors precomputed from them.
 std::map<std::string, double> law_values(const ConsolidationParameters& soil);
 
+/// @brief The compliance integral of Eq. (12) with Eq. (14), Psi(s) = int_0^s
+/// ds'/E_oed(max(s', floor)) (the natural volumetric strain of loading from 0
+/// to s [-]), and its inverse, in closed form: the law that
+/// forms/consolidation_laws.py compiles, for the C++ side of a state
+/// transfer (tests/test_plane_consolidation.cpp compares the two).
+class CompressionCurve
+{
+public:
+  explicit CompressionCurve(const ConsolidationParameters& soil);
+  /// Psi(s) [-] for a vertical effective stress s [Pa] (linear below the floor).
+  double strain(double s) const;
+  /// The stress s [Pa] with Psi(s) = psi (strictly increasing; for alpha > 1
+  /// Psi is bounded: a psi at or above its bound gives the largest finite s).
+  double stress(double psi) const;
+
+private:
+  double _floor, _compliance_floor, _coefficient, _floor_power, _one_minus_alpha;
+  bool _log_branch;
+};
+
 /// @brief The time integration shared by Reconsolidation1D and
 /// PlaneConsolidation. A derived class builds its mesh, space and forms
 /// (with law_constants() and the coefficients u, psi_previous,

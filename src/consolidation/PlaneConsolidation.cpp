@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <stdexcept>
 
@@ -143,6 +144,19 @@ PlaneConsolidation::PlaneConsolidation(std::shared_ptr<dolfinx::mesh::Mesh> mesh
     std::span<T> u0 = _u_initial->x()->mutable_array();
     for (std::size_t i = 0; i < u0.size(); ++i)
       u0[i] = ru[i] * S[i];
+    _initial_ratio = ru;
+    // The zones around each node and their shares of its cells.
+    for (int z = 0; z < _layout->size(); ++z)
+      _curves.emplace_back(_layout->soil(z));
+    _node_zones.resize(u0.size());
+    for (int z = 0; z < _layout->size(); ++z)
+    {
+      const std::vector<double> share
+          = nodal_mean(_cell_zone, [z](int zone) { return zone == z ? 1.0 : 0.0; });
+      for (std::size_t i = 0; i < share.size(); ++i)
+        if (share[i] > 0)
+          _node_zones[i].emplace_back(z, share[i]);
+    }
   }
   else
   {
@@ -151,6 +165,9 @@ PlaneConsolidation::PlaneConsolidation(std::shared_ptr<dolfinx::mesh::Mesh> mesh
     const double ru = _p.initial_pore_pressure_ratio;
     _u_initial->interpolate([gamma_b, ru, ys](auto&& x) -> xt::xarray<T>
                             { return ru * gamma_b * (ys - xt::row(x, 1)); });
+    _initial_ratio.assign(_u_initial->x()->array().size(), ru);
+    _curves.emplace_back(_p);
+    _node_zones.assign(_u_initial->x()->array().size(), {{0, 1.0}});
   }
   std::copy(_u_initial->x()->array().begin(), _u_initial->x()->array().end(),
             _u->x()->mutable_array().begin());
@@ -489,51 +506,150 @@ std::vector<double> PlaneConsolidation::effective_stress() const
   return s;
 }
 
+double PlaneConsolidation::node_strain(std::size_t i, double s, double s0) const
+{
+  double strain = 0;
+  for (auto [zone, share] : _node_zones[i])
+    strain += share * (_curves[zone].strain(s) - _curves[zone].strain(s0));
+  return strain;
+}
+
+double PlaneConsolidation::node_stress(std::size_t i, double psi) const
+{
+  const auto& zones = _node_zones[i];
+  if (zones.size() == 1)
+    return _curves[zones[0].first].stress(psi);
+  // On a zone outline: the mean of increasing curves, its root between the
+  // roots of the single curves (bisection to round-off).
+  double lo = std::numeric_limits<double>::max(), hi = std::numeric_limits<double>::lowest();
+  for (auto [zone, share] : zones)
+  {
+    const double s = _curves[zone].stress(psi);
+    lo = std::min(lo, s), hi = std::max(hi, s);
+  }
+  for (int k = 0; k < 200 and hi - lo > 1e-14 * std::max(std::abs(lo), std::abs(hi)); ++k)
+  {
+    const double mid = 0.5 * (lo + hi);
+    double m = 0;
+    for (auto [zone, share] : zones)
+      m += share * _curves[zone].strain(mid);
+    (m < psi ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 std::vector<std::shared_ptr<Function<T>>>
 PlaneConsolidation::material_state(const std::vector<double>& positions) const
 {
-  std::vector<std::shared_ptr<Function<T>>> f;
   const std::vector<double> S
       = overburden_at(positions.empty() ? _V->tabulate_dof_coordinates(false) : positions);
-  for (const Function<T>* u : {_u_previous.get(), _u_older.get(), _u_initial.get()})
+  std::vector<std::shared_ptr<Function<T>>> f;
+  for (const Function<T>* u : {_u_previous.get(), _u_older.get()})
   {
     f.push_back(std::make_shared<Function<T>>(_V));
     const std::vector<double> s = effective_stress_of(*u, S);
-    std::copy(s.begin(), s.end(), f.back()->x()->mutable_array().begin());
+    std::span<T> strain = f.back()->x()->mutable_array();
+    for (std::size_t i = 0; i < s.size(); ++i)
+      strain[i] = node_strain(i, s[i], (1 - _initial_ratio[i]) * S[i]);
+    for (auto d : _drained_dofs)
+      strain[d] = 0; // (u_e = 0 from t = 0 on: no strain)
   }
   return f;
 }
 
-void PlaneConsolidation::set_material_state(const std::vector<std::vector<double>>& values)
+std::shared_ptr<Function<T>> PlaneConsolidation::water_content() const
+{
+  auto f = std::make_shared<Function<T>>(_psi_previous->function_space());
+  std::span<const T> psi = _psi_previous->x()->array(), psi0 = _psi_initial->x()->array();
+  std::span<T> a = f->x()->mutable_array();
+  for (std::size_t i = 0; i < a.size(); ++i)
+    a[i] = psi[i] - psi0[i];
+  return f;
+}
+
+void PlaneConsolidation::set_initial_state_here()
+{
+  // sigma'_v0 = (1 - r_u,0) gamma' d where the nodes are now; u_e = 0 on
+  // the drained boundaries from t = 0 on.
+  const std::vector<double> S = overburden_at(_V->tabulate_dof_coordinates(false));
+  std::span<T> u0 = _u_initial->x()->mutable_array();
+  for (std::size_t i = 0; i < u0.size(); ++i)
+    u0[i] = _initial_ratio[i] * S[i];
+  for (auto d : _drained_dofs)
+    u0[d] = 0;
+}
+
+double PlaneConsolidation::current_volume_change() const
+{
+  return sum_all(_comm, dolfinx::fem::assemble_scalar(*_expelled_form));
+}
+
+double PlaneConsolidation::set_material_state(const std::vector<std::vector<double>>& values,
+                                              std::optional<double> volume_change)
 {
   const std::int32_t n = _V->dofmap()->index_map->size_local();
-  if (values.size() != 3)
-    throw std::invalid_argument("plane consolidation: a material state has 3 fields");
-  // The nodes moved: the overburden where they are now.
-  refresh_overburden();
-  const std::vector<double> S = overburden_at(_V->tabulate_dof_coordinates(false));
-  Function<T>* u_like[] = {_u_previous.get(), _u_older.get(), _u_initial.get()};
-  for (int k = 0; k < 3; ++k)
-  {
-    if (values[k].size() != std::size_t(n))
+  if (values.size() != 2)
+    throw std::invalid_argument("plane consolidation: a material state has 2 fields");
+  for (auto& v : values)
+    if (v.size() != std::size_t(n))
       throw std::invalid_argument("plane consolidation: a material state field of the wrong size");
-    std::span<T> a = u_like[k]->x()->mutable_array();
-    for (std::int32_t i = 0; i < n; ++i)
-      a[i] = S[i] - values[k][i];
-    u_like[k]->x()->scatter_fwd();
-  }
+  // The nodes moved: the overburden and the initial state where they are now.
+  refresh_overburden();
+  set_initial_state_here();
+  const std::vector<double> S = overburden_at(_V->tabulate_dof_coordinates(false));
+  std::vector<char> drained(S.size(), 0);
   for (auto d : _drained_dofs)
-    for (Function<T>* f : u_like)
-      f->x()->mutable_array()[d] = 0;
-  // Eq. (12) at the nodes where they are now: Psi(sigma'_v) of the last
-  // step and of t = 0 (what fixes the void ratio).
-  compliance_integral_of(*_u_previous, *_psi_previous);
+    drained[d] = 1;
+  // u_e of the two steps from their strains (scaled by `factor`), by the
+  // compression curves.
+  auto set_steps = [&](double factor)
+  {
+    Function<T>* u_like[] = {_u_previous.get(), _u_older.get()};
+    for (int k = 0; k < 2; ++k)
+    {
+      std::span<T> a = u_like[k]->x()->mutable_array();
+      for (std::int32_t i = 0; i < n; ++i)
+      {
+        if (drained[i])
+        {
+          a[i] = 0;
+          continue;
+        }
+        const double s0 = (1 - _initial_ratio[i]) * S[i];
+        double psi0 = 0;
+        for (auto [zone, share] : _node_zones[i])
+          psi0 += share * _curves[zone].strain(s0);
+        a[i] = S[i] - node_stress(i, psi0 + factor * values[k][i]);
+      }
+      u_like[k]->x()->scatter_fwd();
+    }
+    std::copy(_u_previous->x()->array().begin(), _u_previous->x()->array().end(),
+              _u->x()->mutable_array().begin());
+  };
+  set_steps(1.0);
+  // Eq. (12) at the nodes where they are now: Psi(sigma'_v) at t = 0 (what
+  // fixes the void ratio).
   compliance_integral_of(*_u_initial, *_psi_initial);
-  std::copy(_u_previous->x()->array().begin(), _u_previous->x()->array().end(),
-            _u->x()->mutable_array().begin());
+  double factor = 1;
+  if (volume_change and *volume_change != 0)
+  {
+    // The volume change is linear in the strains (exactly at nodes of one
+    // zone, nearly on zone outlines): two corrections reach round-off.
+    for (int k = 0; k < 2; ++k)
+    {
+      const double now = current_volume_change();
+      if (!(std::abs(now) > 1e-300) or !std::isfinite(*volume_change / now))
+        break;
+      factor *= *volume_change / now;
+      set_steps(factor);
+    }
+  }
+  // Eq. (12): Psi(sigma'_v) of the last step.
+  compliance_integral_of(*_u_previous, *_psi_previous);
   // int u_e(t = 0) dA = int u_e dA + int (u_e(0) - u_e) dA (u = u_previous now)
   _u_integral_initial = sum_all(_comm, dolfinx::fem::assemble_scalar(*_u_integral_form))
                         + sum_all(_comm, dolfinx::fem::assemble_scalar(*_dissipated_form));
+  return factor;
 }
 
 void PlaneConsolidation::continue_from(const PlaneConsolidation& other)

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <memory>
 #include <vector>
@@ -92,24 +93,50 @@ public:
 
   /// @brief What the sand carries, as P1 functions on the nodes, for the
   /// state computed with the nodes at `positions` (all dofs, (n, 3); the
-  /// current ones if empty): sigma'_v of u_e at the last accepted step, at
-  /// the step before it and at t = 0 [Pa]. The void ratio follows from them
-  /// (Eq. 12: the compliance integrals Psi(sigma'_v) are recomputed where
-  /// the state is set).
+  /// current ones if empty): the volumetric strain since t = 0, Psi(sigma'_v)
+  /// - Psi(sigma'_v0) [-], at the last accepted step and at the step before
+  /// it (on a zone outline the mean over the zones around the node).
   ///
   /// Saturated sand that moves to another depth takes the change of total
-  /// (geostatic) stress undrained, with Skempton's B = 1: its effective
-  /// stress and void ratio stay, its u_e = gamma' d - sigma'_v follows the
-  /// total stress. (Carrying u_e itself would put the moved sand off its
-  /// compression curve, sigma'_v changing by gamma' per metre with no
-  /// volume change, and the storage term would turn that into a spurious
-  /// flow of water.) Collective.
+  /// (geostatic) stress undrained, with Skempton's B = 1: its strain (void
+  /// ratio) and so its effective stress stay, its u_e = gamma' d - sigma'_v
+  /// follows the total stress. (Carrying u_e itself would put the moved sand
+  /// off its compression curve, sigma'_v changing by gamma' per metre with
+  /// no volume change, and the storage term would turn that into a spurious
+  /// flow of water.)
+  ///
+  /// Why strain and not sigma'_v: the strain is the water the sand has
+  /// given off (expelled_water() is its integral), so a transfer that
+  /// carries it can conserve water. And on a drained boundary u_e = 0 from
+  /// t = 0 on, so there sigma'_v = sigma'_v0 = gamma' d with no strain:
+  /// carrying sigma'_v would spread that consolidated boundary into the
+  /// nodes of a new mesh next to it at every regeneration (sand consolidated
+  /// with no water expelled: a drained pipe's w fell 18 % with 10
+  /// regenerations, issue 36), while its strain, 0, spreads nothing.
+  ///
+  /// The initial state sigma'_v0 = (1 - r_u,0) gamma' d is not carried: it
+  /// belongs to the soil zones, which stay where the mesh puts them (a zone
+  /// outline is a mesh curve), and is set where the nodes are
+  /// (set_material_state). Carried, its jump at a zone outline (r_u,0 = 1 in
+  /// a backfill, 0 in the native soil) would be smeared over a cell at
+  /// every transport and regeneration. Collective.
   std::vector<std::shared_ptr<dolfinx::fem::Function<double>>>
   material_state(const std::vector<double>& positions = {}) const;
+  /// @brief The strain of the last accepted step, Psi(sigma'_v) -
+  /// Psi(sigma'_v0), as the storage term holds it: per cell at its vertices
+  /// where soil zones meet at nodes (the space of Psi), so that its
+  /// integral by the nodal rule is volume_change() [-].
+  std::shared_ptr<dolfinx::fem::Function<double>> water_content() const;
   /// @brief Set the state from values of material_state() at the owned
   /// dofs (one array per field, in its order), for the nodes where they are
-  /// now; u_e = 0 stays on the drained boundaries. Collective.
-  void set_material_state(const std::vector<std::vector<double>>& owned_values);
+  /// now; u_e = 0 stays on the drained boundaries. With `volume_change`
+  /// (the volume_change() of the state the values came from [m^2/m]), the
+  /// strains are scaled so that the state's volume change is exactly that:
+  /// what the interpolation of a transfer left of an error in the total is
+  /// scaled out. Collective.
+  /// @return the factor applied to the strains (1 without a target)
+  double set_material_state(const std::vector<std::vector<double>>& owned_values,
+                            std::optional<double> volume_change = std::nullopt);
   /// @brief Continue the time integration of `other` (the same soil on
   /// another mesh of the same domain, after set_material_state()): its
   /// clock, step controller and expelled water.
@@ -123,6 +150,8 @@ public:
   void load_state(const io::StateArchive& archive, const std::string& prefix);
   /// The P1 space of u_e.
   std::shared_ptr<const dolfinx::fem::FunctionSpace> space() const { return _V; }
+  /// The dofs with u_e = 0 (owned and ghosts).
+  const std::vector<std::int32_t>& drained_dofs() const { return _drained_dofs; }
   /// Owned dofs on the boundary tagged `tag` (one boundary per node).
   const std::vector<std::int32_t>& boundary_dofs(int tag) const;
   /// @brief p' = max(sigma'_v, 0) at every dof (owned and ghosts) [Pa].
@@ -139,6 +168,17 @@ private:
   /// Mean over the cells around each node of value(zone of the cell).
   std::vector<double> nodal_mean(const std::vector<int>& cell_zone,
                                  const std::function<double(int)>& value) const;
+  /// The volumetric strain at dof `i` for sigma'_v = s since sigma'_v0 =
+  /// s0 (the mean over the zones of the cells around it).
+  double node_strain(std::size_t i, double s, double s0) const;
+  /// The sigma'_v at dof `i` whose compliance integral (the mean over the
+  /// zones around it) is `psi`.
+  double node_stress(std::size_t i, double psi) const;
+  /// u_e(t = 0) from sigma'_v0 = (1 - r_u,0) gamma' d at the nodes where
+  /// they are now (0 on the drained boundaries).
+  void set_initial_state_here();
+  /// The volume change int (Psi - Psi_0) dA of the current u [m^2/m].
+  double current_volume_change() const;
   /// The buoyant overburden at points (n, 3) [Pa].
   std::vector<double> overburden_at(const std::vector<double>& points) const;
   /// The overburden coefficient at the nodes where they are now.
@@ -156,6 +196,13 @@ private:
   double _u_integral_initial = 0, _degree = 0;
   double _surface_elevation = 0;
   std::vector<std::int32_t> _drained_dofs; ///< owned and ghosts
+  /// r_u,0 at every dof (owned and ghosts; averaged over the zones around
+  /// it), which fixes sigma'_v0
+  std::vector<double> _initial_ratio;
+  /// The compression curve of each zone (0: the base soil).
+  std::vector<CompressionCurve> _curves;
+  /// The zones of the cells around each dof and their shares (owned and ghosts).
+  std::vector<std::vector<std::pair<int, double>>> _node_zones;
   std::unique_ptr<SoilLayout> _layout;
   std::vector<int> _cell_zone; ///< local cells
   std::shared_ptr<dolfinx::fem::Function<double>> _node_zone, _overburden;

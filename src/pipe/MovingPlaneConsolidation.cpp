@@ -1,8 +1,11 @@
 #include "pipe/MovingPlaneConsolidation.h"
 
 #include "ale/StateTransfer.h"
+#include "common/Log.h"
 #include "common/fem_names.h"
 #include "format/StateArchive.h"
+
+#include <basix/quadrature.h>
 
 #include <chrono>
 #include <cmath>
@@ -73,10 +76,113 @@ void MovingPlaneConsolidation::commit()
 {
   _solver->checkpoint();
   _x_committed = _solver->space()->tabulate_dof_coordinates(false);
+  _committed_volume_change = _solver->volume_change();
   _committed_time = _solver->time();
   _committed_steps = _steps;
   _tentative = false;
 }
+
+namespace
+{
+/// @brief Correct strains interpolated onto `target`'s nodes so that each
+/// node holds the water the old state had around it: with I the new mesh's
+/// P1 interpolant of the values and phi_v its hat functions,
+///     eps_v += int psi_v (eps_old - I) dA / int phi_v dA,
+/// psi_v = phi_v plus an equal share of the drained vertices' phi in each
+/// cell (a drained node holds no strain: what the old state had there goes
+/// to its neighbours). Where the fields are smooth the correction is of the
+/// interpolation's order; where a thin layer (a drained boundary's) is
+/// under-resolved it puts back the water the interpolation moved or made,
+/// where it was. Integrals by a degree-6 rule on the new cells, eps_old at
+/// the rule's points by `old_at` (a PointEvaluator on the old mesh).
+/// Collective.
+void conserve_locally(const PlaneConsolidation& target,
+                      std::vector<const dolfinx::fem::Function<double>*> old_fields,
+                      const dolfinx::mesh::Mesh& old_mesh, std::vector<std::vector<double>>& values)
+{
+  // (old_fields[0] is a P1 field, for the evaluator's weights; the others
+  // are the old values of `values`, in order)
+  const auto V = target.space();
+  const auto& mesh = *V->mesh();
+  const auto& cmap = mesh.geometry().cmap();
+  const auto [X, weights] = basix::quadrature::make_quadrature(basix::cell::type::triangle, 6);
+  const std::size_t nq = weights.size();
+  const auto shape = cmap.tabulate_shape(1, nq);
+  std::vector<double> basis(shape[0] * shape[1] * shape[2] * shape[3]);
+  cmap.tabulate(1, X, {nq, 2}, basis);
+  const std::size_t ng = shape[2];
+  auto N = [&](int d, std::size_t q, std::size_t k) { return basis[(d * nq + q) * ng + k]; };
+  const int tdim = mesh.topology().dim();
+  const std::int32_t cells = mesh.topology().index_map(tdim)->size_local();
+  const auto& gdofs = mesh.geometry().dofmap();
+  std::span<const double> gx = mesh.geometry().x();
+  // Quadrature points and weights (w |J|) of every owned cell.
+  std::vector<double> points(3 * cells * nq, 0.0), dA(cells * nq);
+  for (std::int32_t c = 0; c < cells; ++c)
+  {
+    auto g = gdofs.links(c);
+    for (std::size_t q = 0; q < nq; ++q)
+    {
+      double x = 0, y = 0, J[2][2] = {{0, 0}, {0, 0}};
+      for (std::size_t k = 0; k < ng; ++k)
+      {
+        const double xk = gx[3 * g[k]], yk = gx[3 * g[k] + 1];
+        x += N(0, q, k) * xk, y += N(0, q, k) * yk;
+        for (int d = 0; d < 2; ++d)
+          J[0][d] += N(d + 1, q, k) * xk, J[1][d] += N(d + 1, q, k) * yk;
+      }
+      points[3 * (c * nq + q)] = x, points[3 * (c * nq + q) + 1] = y;
+      dA[c * nq + q] = weights[q] * std::abs(J[0][0] * J[1][1] - J[0][1] * J[1][0]);
+    }
+  }
+  const PointEvaluator at(old_mesh, points);
+  std::vector<std::vector<double>> old_values = at.evaluate_vertex_fields(old_fields);
+  old_values.erase(old_values.begin());
+  old_fields.erase(old_fields.begin());
+  std::vector<char> drained(V->dofmap()->index_map->size_local()
+                                + V->dofmap()->index_map->num_ghosts(),
+                            0);
+  for (auto d : target.drained_dofs())
+    drained[d] = 1;
+  const std::int32_t n = V->dofmap()->index_map->size_local();
+  for (std::size_t j = 0; j < old_fields.size(); ++j)
+  {
+    dolfinx::fem::Function<double> interpolant(V), change(V), area(V);
+    std::copy(values[j].begin(), values[j].end(), interpolant.x()->mutable_array().begin());
+    interpolant.x()->scatter_fwd();
+    std::span<const double> I = interpolant.x()->array();
+    std::span<double> R = change.x()->mutable_array(), A = area.x()->mutable_array();
+    for (std::int32_t c = 0; c < cells; ++c)
+    {
+      auto dofs = V->dofmap()->cell_dofs(c);
+      int wet = 0;
+      for (auto d : dofs)
+        wet += !drained[d];
+      for (std::size_t q = 0; q < nq; ++q)
+      {
+        // P1 hat functions at the rule's points (basix's vertex order).
+        const double xi = X[2 * q], eta = X[2 * q + 1];
+        const double phi[3] = {1 - xi - eta, xi, eta};
+        double here = 0, dry = 0;
+        for (int v = 0; v < 3; ++v)
+          here += phi[v] * I[dofs[v]], dry += drained[dofs[v]] ? phi[v] : 0.0;
+        const double missing = (old_values[j][c * nq + q] - here) * dA[c * nq + q];
+        for (int v = 0; v < 3; ++v)
+        {
+          A[dofs[v]] += phi[v] * dA[c * nq + q];
+          if (!drained[dofs[v]] and wet > 0)
+            R[dofs[v]] += (phi[v] + dry / wet) * missing;
+        }
+      }
+    }
+    change.x()->scatter_rev(std::plus<double>());
+    area.x()->scatter_rev(std::plus<double>());
+    for (std::int32_t i = 0; i < n; ++i)
+      if (!drained[i] and A[i] > 0)
+        values[j][i] += R[i] / A[i];
+  }
+}
+} // namespace
 
 void MovingPlaneConsolidation::carry(PlaneConsolidation& target, std::span<const double> points)
 {
@@ -84,10 +190,24 @@ void MovingPlaneConsolidation::carry(PlaneConsolidation& target, std::span<const
   // (its values computed with the nodes at _x_committed).
   const auto fields = _solver->material_state(_x_committed);
   PointEvaluator at(*_solver->mesh(), points);
-  std::vector<std::vector<double>> values;
-  for (auto& f : fields)
-    values.push_back(at.evaluate(*f));
-  target.set_material_state(values);
+  std::vector<std::vector<double>> values
+      = at.evaluate_vertex_fields({fields[0].get(), fields[1].get()});
+  // The water as the storage term holds it (on a zone outline one value per
+  // side: the strains jump there), and the step before, node by node.
+  const auto water = _solver->water_content();
+  conserve_locally(target, {fields[0].get(), water.get(), fields[1].get()}, *_solver->mesh(),
+                   values);
+  record_correction(target.set_material_state(values, _committed_volume_change),
+                    "transfer onto the new mesh");
+}
+
+void MovingPlaneConsolidation::record_correction(double factor, const char* what)
+{
+  if (factor != 1)
+    logger()->debug("plane re-consolidation: the {} kept the water by scaling the strains by "
+                    "{:.6f}",
+                    what, factor);
+  _max_correction = std::max(_max_correction, std::abs(factor - 1));
 }
 
 namespace
@@ -189,7 +309,10 @@ void MovingPlaneConsolidation::transport(const std::vector<double>& departure)
       if (values[j][i] < lo[i] or values[j][i] > hi[i])
         values[j][i] = first[j][i];
   }
-  _solver->set_material_state(values);
+  record_correction(_solver->set_material_state(values, _plane.closed ? std::optional<double>(
+                                                                            _committed_volume_change)
+                                                                      : std::nullopt),
+                    "transport");
 }
 
 void MovingPlaneConsolidation::move_to_mesh(const meshing::Domain& domain)
@@ -310,6 +433,7 @@ void MovingPlaneConsolidation::save_state(io::StateArchive& a, const std::string
   _solver->save_state(a, prefix);
   a.put(prefix + "positions", _x_committed);
   a.put(prefix + "slip", std::vector<double>{_max_slip, double(_committed_steps)});
+  a.put(prefix + "water", std::vector<double>{_max_correction, _committed_volume_change});
   a.put(prefix + "timings",
         std::vector<double>{_timings.diffusion, _timings.transport, _timings.transfer});
 }
@@ -323,6 +447,9 @@ void MovingPlaneConsolidation::load_state(const io::StateArchive& a, const std::
   _steps = _committed_steps = int(slip[1]);
   const auto& tm = a.array(prefix + "timings", 3);
   _timings = {tm[0], tm[1], tm[2]};
+  const auto& water = a.array(prefix + "water", 2);
+  _max_correction = water[0];
+  _committed_volume_change = water[1]; // (of the state on its nodes: the mesh may not be there yet)
   _solver->checkpoint();
   _committed_time = _solver->time();
   _tentative = false;

@@ -26,6 +26,10 @@ struct PlaneSoilParameters
   std::vector<SoilZone> zones;
   /// The rheology (Eqs. 4-7) of each zone, as `zones`.
   std::vector<EnhancedBinghamParameters> zone_rheology;
+  /// The sand stays in the domain (walls and pipe hold it; the drained
+  /// surface carries no strain out): the transport conserves its water. A
+  /// velocity through the walls (a test's uniform translation) is not.
+  bool closed = true;
 };
 
 /// u_e and p' at the pipe: crown, invert, springlines (SI).
@@ -49,13 +53,24 @@ struct PipeProbes
 /// diffusion step runs on the nodes where they are. v is the last accepted
 /// flow's velocity (explicit in the transport, as the data flow of a step
 /// is consolidation -> rheology -> flow). The state carried is
-/// PlaneConsolidation::material_state() (effective stress and void ratio;
-/// u_e follows the total stress). Numerical diffusion, measured in
-/// tests/test_plane_transport.cpp (a Gaussian of width sigma carried 5 D at
-/// Courant number 0.5): 4.0 % of its amplitude with sigma/h = 6, order 1.4;
-/// plain linear interpolation lost 35 % there. Where the mesh follows the
-/// sand (delta = 0) nothing is interpolated: exact. A regenerated mesh
-/// takes the state at its nodes by one interpolation.
+/// PlaneConsolidation::material_state() (the volumetric strain and the
+/// initial effective stress; u_e follows the total stress). Numerical
+/// diffusion, measured in tests/test_plane_transport.cpp (a Gaussian of
+/// width sigma carried 5 D at Courant number 0.5): 4.0 % of its amplitude
+/// with sigma/h = 6, order 1.4; plain linear interpolation lost 35 % there.
+/// Where the mesh follows the sand (delta = 0) nothing is interpolated:
+/// exact.
+///
+/// Water is conserved: the semi-Lagrangian update and the transfer onto a
+/// regenerated mesh neither create nor destroy strain (the water the sand
+/// has given off). A regenerated mesh takes the state by interpolation at
+/// its nodes, corrected so that each node holds the water the old state had
+/// around it (conserve_locally in the .cpp: an interpolation of a drained
+/// boundary's thin consolidated layer would otherwise move water towards it
+/// or make some, at every regeneration); what remains of the total, after
+/// either update, is scaled out (max_water_correction()). The water balance
+/// (volume change against water expelled) then holds to the Newton
+/// tolerance however often the mesh is regenerated (issue 36).
 ///
 /// Steps are tentative until committed (a coupled step that is retried
 /// starts again from the committed state).
@@ -121,6 +136,10 @@ public:
   int steps() const { return _steps; }
   /// Largest slip of the sand past the nodes in one transport [m].
   double max_slip() const { return _max_slip; }
+  /// @brief Largest relative correction of the strains that kept a
+  /// transport or a transfer from creating or destroying water (|factor -
+  /// 1| of PlaneConsolidation::set_material_state) [-].
+  double max_water_correction() const { return _max_correction; }
 
 private:
   /// Set the solver's state to the committed one evaluated at `points`
@@ -129,6 +148,7 @@ private:
   /// The committed state moved with the sand: each owned node takes it from
   /// its departure point ((n, 3)), second order (BFECC).
   void transport(const std::vector<double>& departure);
+  void record_correction(double factor, const char* what);
 
   ConsolidationParameters _parameters;
   PlaneSoilParameters _plane;
@@ -140,6 +160,8 @@ private:
   bool _tentative = false;
   Timings _timings;
   double _max_slip = 0;
+  double _committed_volume_change = 0; ///< of the committed state, on its nodes [m^2/m]
+  double _max_correction = 0;
   int _steps = 0, _committed_steps = 0;
 };
 
