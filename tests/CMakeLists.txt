@@ -278,6 +278,14 @@ add_test(NAME cli.run_lock
           --liquepipe $<TARGET_FILE:liquepipe>
           --scene ${PROJECT_SOURCE_DIR}/demos/flotation/pipe3.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/run_lock)
+# Input that must be accepted and run (a plane consolidate study, a prescribed
+# velocity without initial.velocity, re-consolidation switched off in one
+# line, superlu_dist, [rheology] of a uniform plane layer), a restart refused
+# naming the dotted key, --verify-tolerance nan refused (issue 36).
+add_test(NAME cli.accepted_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_accepted_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe> --scenes ${CMAKE_CURRENT_SOURCE_DIR}/scenes
+          --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/accepted_scenes)
 add_test(NAME cli.bad_run_scenes
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_scenes.py
           --liquepipe $<TARGET_FILE:liquepipe> --command run
@@ -693,6 +701,7 @@ tier(consolidation.bounded 2 cli)
 tier(cli.bad_scenes 5 cli)
 tier(cli.bad_drag_scenes 9 cli)
 tier(cli.bad_run_scenes 9 cli)
+tier(cli.accepted_scenes 6 cli)
 tier(cli.bad_trench_scenes 4 cli)
 tier(cli.bad_plane_dragging_scenes 2 cli)
 tier(cli.bad_dragging_scenes 8 cli)

@@ -2,7 +2,8 @@
 #include "app/cases.h"
 #include "common/Clock.h"
 
-#include "scene/ConsolidationScene.h"
+#include "scene/DragScene.h"
+#include "scene/PlaneConsolidationScene.h"
 #include "format/Results.h"
 #include "scene/RunScene.h"
 #include "scene/Scene.h"
@@ -18,6 +19,7 @@ namespace fs = std::filesystem;
 
 void check_scene(const std::string& command, const std::string& text, const std::string& name)
 {
+  // The commands' own readers (each refuses the keys it did not use).
   io::Scene scene = io::Scene::from_string(text, name);
   if (command == "run")
   {
@@ -26,12 +28,9 @@ void check_scene(const std::string& command, const std::string& text, const std:
     scene.check_no_unknown_keys();
   }
   else if (command == "consolidate")
-  {
-    io::read_scene_name(scene);
-    auto p = io::read_consolidation_parameters(scene);
-    io::read_consolidation_output(scene, p);
-    scene.check_no_unknown_keys();
-  }
+    io::read_consolidate(scene);
+  else if (command == "drag")
+    io::read_drag(scene);
 }
 
 CaseResult run_case(MPI_Comm group, const std::string& command, const std::string& text,

@@ -14,8 +14,8 @@ namespace liquepipe::app::cases
 {
 
 /// @brief Reject a scene the command would refuse (unknown keys with a
-/// did-you-mean, out-of-range values), without running it. `drag` scenes are
-/// read inside the command: nothing is checked for them here.
+/// did-you-mean, out-of-range values), without running it: read by the
+/// command's own reader (io::read_run, io::read_consolidate, io::read_drag).
 /// @param[in] command "run", "drag" or "consolidate"
 /// @param[in] text the scene (TOML)
 /// @param[in] name the file name used in error messages

@@ -40,7 +40,8 @@ std::string depth_column(double z)
 class ConsolidateCommand : SceneCommand
 {
 public:
-  ConsolidateCommand(MPI_Comm comm, const CommonOptions& options, io::Scene scene);
+  ConsolidateCommand(MPI_Comm comm, const CommonOptions& options, io::Scene scene,
+                     const io::ConsolidateSpec& spec);
   void open_results();
   void loop();
   int finish();
@@ -66,15 +67,11 @@ private:
 };
 
 ConsolidateCommand::ConsolidateCommand(MPI_Comm comm, const CommonOptions& options,
-                                       io::Scene scene)
-    : SceneCommand(comm, options, std::move(scene))
+                                       io::Scene scene, const io::ConsolidateSpec& spec)
+    : SceneCommand(comm, options, std::move(scene)), _params(spec.column), _out(spec.output)
 {
-  // Read and validate everything before touching the results directory.
-  _name = io::read_scene_name(_scene);
-  io::refuse_plane_keys(_scene);
-  _params = io::read_consolidation_parameters(_scene);
-  _out = io::read_consolidation_output(_scene, _params);
-  _scene.check_no_unknown_keys();
+  // (read and validated before the results directory is touched)
+  _name = spec.name;
   _dir = options.out_dir ? *options.out_dir : fs::path("results") / _name;
   logger()->info("liquepipe consolidate: scene '{}' from {}", _name, options.scene_file.string());
   logger()->info("{}", _params.describe());
@@ -276,12 +273,15 @@ int ConsolidateCommand::finish()
 int consolidate(MPI_Comm comm, const CommonOptions& options)
 {
   io::Scene scene = io::Scene::from_file(options.scene_file);
+  // Read and validate everything before touching the results directory
+  // (the reader of a study's cases too).
+  io::ConsolidateSpec spec = io::read_consolidate(scene);
   // The paper's column model, or the plane model (a room of its own).
-  if (io::read_consolidation_model(scene) == "plane")
-    return consolidate_plane(comm, options, std::move(scene));
+  if (spec.plane)
+    return consolidate_plane(comm, options, std::move(scene), spec.name, std::move(*spec.plane));
   // Stop when the layer has fully re-consolidated (the state is final) or
   // at end_time, whichever comes first; SIGINT/SIGTERM stop after the step.
-  ConsolidateCommand command(comm, options, std::move(scene));
+  ConsolidateCommand command(comm, options, std::move(scene), spec);
   return open_loop_finish(command);
 }
 

@@ -56,7 +56,8 @@ struct Probe
 class PlaneConsolidateCommand : SceneCommand
 {
 public:
-  PlaneConsolidateCommand(MPI_Comm comm, const CommonOptions& options, io::Scene scene);
+  PlaneConsolidateCommand(MPI_Comm comm, const CommonOptions& options, io::Scene scene,
+                          const std::string& name, io::PlaneConsolidationSpec spec);
   void open_results();
   void loop();
   int finish();
@@ -83,12 +84,11 @@ private:
 };
 
 PlaneConsolidateCommand::PlaneConsolidateCommand(MPI_Comm comm, const CommonOptions& options,
-                                                 io::Scene scene)
-    : SceneCommand(comm, options, std::move(scene))
+                                                 io::Scene scene, const std::string& name,
+                                                 io::PlaneConsolidationSpec spec)
+    : SceneCommand(comm, options, std::move(scene)), _spec(std::move(spec))
 {
-  _name = io::read_scene_name(_scene);
-  _spec = io::read_plane_consolidation(_scene);
-  _scene.check_no_unknown_keys();
+  _name = name;
   _dir = options.out_dir ? *options.out_dir : fs::path("results") / _name;
   auto log = logger();
   log->info("liquepipe consolidate (plane): scene '{}' from {}", _name,
@@ -431,9 +431,10 @@ void write_nodal_map(MPI_Comm comm, io::CsvTable& table, double t,
   }
 }
 
-int consolidate_plane(MPI_Comm comm, const CommonOptions& options, io::Scene scene)
+int consolidate_plane(MPI_Comm comm, const CommonOptions& options, io::Scene scene,
+                      const std::string& name, io::PlaneConsolidationSpec spec)
 {
-  PlaneConsolidateCommand command(comm, options, std::move(scene));
+  PlaneConsolidateCommand command(comm, options, std::move(scene), name, std::move(spec));
   return open_loop_finish(command);
 }
 

@@ -3,6 +3,7 @@
 
 #include "app/commands.h"
 #include "format/Results.h"
+#include "scene/PlaneConsolidationScene.h"
 #include "scene/Scene.h"
 
 #include "common/dolfinx_fwd.h"
@@ -36,9 +37,12 @@ struct SceneCommand
 };
 
 /// @brief The plane (2D) re-consolidation around a pipe held in place, for
-/// a scene already opened (its consolidation.model read).
+/// a scene already read and validated (io::read_consolidate).
+/// @param[in] name the scene's name
+/// @param[in] spec what the scene asks for
 /// @return process exit code (0; 2 if the time stepping failed)
-int consolidate_plane(MPI_Comm comm, const CommonOptions& options, io::Scene scene);
+int consolidate_plane(MPI_Comm comm, const CommonOptions& options, io::Scene scene,
+                      const std::string& name, io::PlaneConsolidationSpec spec);
 
 /// @brief Rows (t, x, y, then the fields in order) of maps.csv at time `t`:
 /// the owned nodes of P1 fields sharing one space, gathered on rank 0 (a

@@ -93,4 +93,20 @@ PlaneConsolidationSpec read_plane_consolidation(Scene& s)
   return p;
 }
 
+ConsolidateSpec read_consolidate(Scene& s)
+{
+  ConsolidateSpec c;
+  c.name = read_scene_name(s);
+  if (read_consolidation_model(s) == "plane")
+    c.plane = read_plane_consolidation(s);
+  else
+  {
+    refuse_plane_keys(s);
+    c.column = read_consolidation_parameters(s);
+    c.output = read_consolidation_output(s, c.column);
+  }
+  s.check_no_unknown_keys();
+  return c;
+}
+
 } // namespace liquepipe::io

@@ -57,4 +57,20 @@ struct PlaneConsolidationSpec
 /// [time]/[output]. SceneError on bad input.
 PlaneConsolidationSpec read_plane_consolidation(Scene& scene);
 
+/// What a `consolidate` scene asks for: the column model or the plane one.
+struct ConsolidateSpec
+{
+  std::string name;                           ///< scene.name
+  std::optional<PlaneConsolidationSpec> plane; ///< consolidation.model = "plane"
+  ConsolidationParameters column;             ///< the column model (no `plane`)
+  ConsolidationOutput output;                 ///< the column model's [time], [output]
+};
+
+/// @brief Read and validate a whole `consolidate` scene as the command runs
+/// it: [scene], consolidation.model, then the column or the plane model's
+/// tables; keys no reader used are refused (check_no_unknown_keys). The one
+/// reader of `consolidate` scenes (the command, and the cases of a study).
+/// SceneError on bad input.
+ConsolidateSpec read_consolidate(Scene& scene);
+
 } // namespace liquepipe::io

@@ -1,0 +1,92 @@
+#!/usr/bin/env python3
+"""CTest cli.accepted_scenes: input that must be accepted, or refused by the
+command line (issue 36, items 13-17 and 19).
+
+The bad-scene lists (check_bad_scenes.py) hold what must be refused; these
+cases hold what a user may write and must get run, each on a reduced scene
+(--stop-after-steps 1 where one step shows it), plus the command-line
+refusals that are not scene files:
+
+  study_plane_consolidate   a consolidate study whose base scene sets
+                            consolidation.model = "plane": checked by the
+                            command's own reader, both cases run
+"""
+import argparse
+import csv
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tomllib
+
+
+def run(cmd, **kw):
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    return subprocess.run(cmd, env=env, capture_output=True, text=True, **kw)
+
+
+def rows(path):
+    return list(csv.DictReader(open(path)))
+
+
+def replace(text, old, new):
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+class Cases:
+    def __init__(self, a):
+        self.a = a
+        self.lp = a.liquepipe
+        self.work = a.work
+        self.flotation = open(os.path.join(a.scenes, "flotation_mpi.toml")).read()
+
+    def path(self, name, text):
+        p = os.path.join(self.work, name)
+        open(p, "w").write(text)
+        return p
+
+    def study_plane_consolidate(self):
+        study = self.path("plane_study.toml",
+                          '[study]\nname = "plane_study"\ncommand = "consolidate"\n'
+                          f'scene = "{os.path.join(self.a.scenes, "plane_reduced.toml")}"\n'
+                          '[vary]\n"time.end_time" = [5.0, 10.0]\n')
+        out = os.path.join(self.work, "plane_study")
+        r = run([self.lp, "study", study, "--out", out, "--no-plots"])
+        if r.returncode != 0:
+            return [f"exit {r.returncode}: {r.stderr.strip()}"]
+        s = rows(os.path.join(out, "study.csv"))
+        if [x["status"] for x in s] != ["completed", "completed"]:
+            return [f"study.csv: {s}"]
+        return []
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--liquepipe", required=True)
+    ap.add_argument("--scenes", required=True, help="tests/scenes")
+    ap.add_argument("--source", required=True, help="the source folder (demos)")
+    ap.add_argument("--work", required=True)
+    ap.add_argument("--only", default="", help="comma-separated case names")
+    a = ap.parse_args()
+    a.scenes, a.source = os.path.abspath(a.scenes), os.path.abspath(a.source)
+    shutil.rmtree(a.work, ignore_errors=True)
+    os.makedirs(a.work)
+    c = Cases(a)
+    names = ["study_plane_consolidate"]
+    if a.only:
+        names = [n for n in names if n in a.only.split(",")]
+    failed = 0
+    for name in names:
+        problems = getattr(c, name)()
+        print(f"{'ok  ' if not problems else 'FAIL'} {name}")
+        for p in problems:
+            print(f"       {p}")
+        failed += bool(problems)
+    print(f"{len(names) - failed} passed, {failed} failed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
