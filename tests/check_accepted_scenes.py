@@ -10,6 +10,9 @@ refusals that are not scene files:
   study_plane_consolidate   a consolidate study whose base scene sets
                             consolidation.model = "plane": checked by the
                             command's own reader, both cases run
+  prescribed_no_initial     motion.velocity_y prescribed, no initial.velocity:
+                            the pipe starts at the table's first velocity
+                            (and the written scene.toml runs again)
 """
 import argparse
 import csv
@@ -61,6 +64,31 @@ class Cases:
             return [f"study.csv: {s}"]
         return []
 
+    def prescribed_no_initial(self):
+        text = replace(self.flotation, "velocity = [0.0, 0.0]\n", "")
+        text = replace(text, "no_soil_equilibrium = 0.0217   # [m]\n", "")
+        text += '\n[motion]\ny = "prescribed"\nvelocity_y = [0.002]\n'
+        scene = self.path("prescribed.toml", text)
+        out = os.path.join(self.work, "prescribed")
+        r = run([self.lp, "run", scene, "--out", out, "--no-plots", "--quiet",
+                 "--stop-after-steps", "1"])
+        if r.returncode != 143:
+            return [f"exit {r.returncode} (expected 143 after one step): {r.stderr.strip()}"]
+        problems = []
+        v = float(rows(os.path.join(out, "pipe.csv"))[0]["v_y"])
+        if v != 0.002:
+            problems.append(f"v_y = {v} after the first step, expected the table's 0.002")
+        resolved = tomllib.load(open(os.path.join(out, "scene.toml"), "rb"))
+        if resolved["initial"]["velocity"] != [0.0, 0.002]:
+            problems.append(f"scene.toml initial.velocity = {resolved['initial']['velocity']}")
+        # The resolved scene is a scene: it runs again.
+        again = os.path.join(self.work, "prescribed_again")
+        r = run([self.lp, "run", os.path.join(out, "scene.toml"), "--out", again, "--no-plots",
+                 "--quiet", "--stop-after-steps", "1"])
+        if r.returncode != 143:
+            problems.append(f"its scene.toml: exit {r.returncode}: {r.stderr.strip()}")
+        return problems
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -74,7 +102,7 @@ def main():
     shutil.rmtree(a.work, ignore_errors=True)
     os.makedirs(a.work)
     c = Cases(a)
-    names = ["study_plane_consolidate"]
+    names = ["study_plane_consolidate", "prescribed_no_initial"]
     if a.only:
         names = [n for n in names if n in a.only.split(",")]
     failed = 0

@@ -256,13 +256,21 @@ void read_initial(Scene& s, RunSpec& r)
     return std::array<double, 2>{v[0], v[1]};
   };
   it.initial_displacement = vec2("initial.displacement", {0, 0});
-  it.initial_velocity = vec2("initial.velocity", {0, 0});
+  // A prescribed component starts at its table's first velocity: the
+  // default (0 for a free one); a value the scene gives must agree.
+  std::array<double, 2> v0 = {0, 0};
   for (int i = 0; i < 2; ++i)
-    if (m.prescribed(i) and it.initial_velocity[i] != m.velocity[i].at(0))
-      s.fail("initial.velocity", std::string("component ") + (i ? "y" : "x")
-                                     + " is prescribed: its initial velocity is "
-                                       "the first entry of motion.velocity_"
-                                     + (i ? "y" : "x"));
+    if (m.prescribed(i))
+      v0[i] = m.velocity[i].at(0);
+  const bool given = s.has("initial.velocity");
+  it.initial_velocity = vec2("initial.velocity", v0);
+  for (int i = 0; i < 2; ++i)
+    if (given and m.prescribed(i) and it.initial_velocity[i] != v0[i])
+      s.fail("initial.velocity",
+             fmt::format("component {0} is prescribed: its initial velocity is the first entry "
+                         "of motion.velocity_{0} ({1:g} m/s at t = 0): give {1:g} there, or "
+                         "leave initial.velocity out",
+                         i ? "y" : "x", v0[i]));
   it.initial_elevation_shift = s.number("initial.elevation_shift", 0.0,
                                         Range{-1.0, 1.0, true, true, "m"});
   {
