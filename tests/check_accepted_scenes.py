@@ -13,6 +13,9 @@ refusals that are not scene files:
   prescribed_no_initial     motion.velocity_y prescribed, no initial.velocity:
                             the pipe starts at the table's first velocity
                             (and the written scene.toml runs again)
+  consolidation_off         consolidation.enabled = false with the
+                            re-consolidation's tables left in: one warning
+                            naming every ignored key, the run goes on
 """
 import argparse
 import csv
@@ -89,6 +92,27 @@ class Cases:
             problems.append(f"its scene.toml: exit {r.returncode}: {r.stderr.strip()}")
         return problems
 
+    def consolidation_off(self):
+        text = replace(self.flotation, "enabled = true", 'enabled = false\nmodel = "plane"')
+        text = replace(text, "interval = 0.5", "interval = 0.5\nmaps = true")
+        text += ('\n[drainage]\npipe = "drained"\n'
+                 '\n[consolidation_time]\ntime_tolerance = 1e-5\n')
+        scene = self.path("off.toml", text)
+        out = os.path.join(self.work, "off")
+        r = run([self.lp, "run", scene, "--out", out, "--no-plots", "--stop-after-steps", "1"])
+        if r.returncode != 143:
+            return [f"exit {r.returncode} (expected 143 after one step): {r.stderr.strip()}"]
+        warnings = [l for l in r.stdout.splitlines() if "ignored" in l]
+        if len(warnings) != 1:
+            return [f"{len(warnings)} warnings about ignored keys, expected 1: {r.stdout[-800:]}"]
+        print("  " + warnings[0])
+        keys = ["consolidation.model", "consolidation.start_time", "soil.layer_thickness",
+                "soil.initial_void_ratio", "permeability.C_T", "stiffness.chi",
+                "stiffness.sigma_v_eff_floor", "consolidation_time.time_tolerance",
+                "drainage.pipe", "output.maps"]
+        return [f"the warning lacks {k}" for k in [scene, "consolidation.enabled = false"] + keys
+                if k not in warnings[0]]
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -102,7 +126,7 @@ def main():
     shutil.rmtree(a.work, ignore_errors=True)
     os.makedirs(a.work)
     c = Cases(a)
-    names = ["study_plane_consolidate", "prescribed_no_initial"]
+    names = ["study_plane_consolidate", "prescribed_no_initial", "consolidation_off"]
     if a.only:
         names = [n for n in names if n in a.only.split(",")]
     failed = 0

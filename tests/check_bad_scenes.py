@@ -105,9 +105,8 @@ def main():
          ["drainage.pipe", "plane model", 'consolidation.model = "plane"']),
     ]
     run_cases = lambda: [
-        ("drained_pipe_without_consolidation",
-         mutate(good, "enabled", 'enabled = false') + '\n[drainage]\npipe = "drained"\n',
-         ["drainage.pipe", "consolidation.enabled = false", 'consolidation.model = "plane"']),
+        # ([drainage] without re-consolidation is ignored now, with the other
+        # tables of a re-consolidation switched off: cli.accepted_scenes)
         ("plane_unknown_drainage",
          good.replace("[consolidation]", '[consolidation]\nmodel = "plane"', 1)
          + '\n[drainage]\npipe = "porous"\n',
@@ -196,6 +195,11 @@ def main():
          ["trench.top_width", "plane model", 'consolidation.model = "plane"']),
         ("misspelt_trench_key", mutate(good, "bottom_width", "botom_width = 0.6"),
          ["trench.botom_width", "did you mean 'trench.bottom_width'"]),
+        # (the other re-consolidation tables are ignored when it is off; a
+        # trench is a zone with its own rheology, which the flow would miss)
+        ("trench_without_consolidation",
+         mutate(good, "enabled", "enabled = false"),
+         ["trench.", "consolidation.enabled = false", "rheology", "remove [trench]"]),
     ]
     lists = {"drag": drag_cases, "run": run_cases, "dragging": dragging_cases,
              "consolidate": consolidate_cases, "plane": plane_cases,

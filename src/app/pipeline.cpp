@@ -90,6 +90,9 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
   log->info("{}\n{}", describe_beam(spec), spec.parameters.describe());
   if (!spec.varied.empty())
     log->info("  per section: {}", io::join(spec.varied));
+  if (const auto w = io::ignored_keys_warning(spec.section_scene.string(), spec.sections[0]);
+      !w.empty())
+    log->warn("{}", w);
 
   io::catch_interrupts();
   io::ResultsDirectory results(comm, dir);

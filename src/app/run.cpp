@@ -288,6 +288,8 @@ RunCommand::RunCommand(MPI_Comm comm, const CommonOptions& options)
   _name = io::read_scene_name(_scene);
   _spec = io::read_run(_scene);
   _scene.check_no_unknown_keys();
+  if (const auto w = io::ignored_keys_warning(_scene.file(), _spec); !w.empty())
+    logger()->warn("{}", w);
   if (options.restart_dir and options.out_dir
       and fs::weakly_canonical(*options.out_dir) != fs::weakly_canonical(*options.restart_dir))
     throw std::runtime_error("--restart " + options.restart_dir->string()

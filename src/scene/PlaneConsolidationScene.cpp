@@ -13,18 +13,14 @@ std::string read_consolidation_model(Scene& s)
   return s.choice("consolidation.model", "column", {"column", "plane"});
 }
 
-void refuse_plane_keys(const Scene& s, bool consolidation_enabled)
+void refuse_plane_keys(const Scene& s)
 {
   for (const char* key : {"drainage.base", "drainage.walls", "drainage.pipe", "trench.top_width",
                           "trench.bottom_width", "trench.depth"})
     if (s.has(key))
-      s.fail(key, consolidation_enabled
-                      ? "is a key of the plane model; the column model (consolidation.model = "
-                        "\"column\", the default) drains at the surface only: add "
-                        "consolidation.model = \"plane\", or remove the key"
-                      : "is a key of the plane re-consolidation, which is off here "
-                        "(consolidation.enabled = false): enable it with "
-                        "consolidation.model = \"plane\", or remove the key");
+      s.fail(key, "is a key of the plane model; the column model (consolidation.model = "
+                  "\"column\", the default) drains at the surface only: add "
+                  "consolidation.model = \"plane\", or remove the key");
 }
 
 std::vector<int> read_drainage(Scene& s, std::vector<std::pair<std::string, std::string>>& kinds)

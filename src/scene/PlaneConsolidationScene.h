@@ -19,10 +19,10 @@ namespace liquepipe::io
 /// the default) or "plane".
 std::string read_consolidation_model(Scene& scene);
 
-/// @brief Refuse the plane model's [drainage] keys in a scene of the column
-/// model (which drains at the top only) or without re-consolidation,
-/// naming the key and the fix.
-void refuse_plane_keys(const Scene& scene, bool consolidation_enabled = true);
+/// @brief Refuse the plane model's [drainage] and [trench] keys in a scene
+/// of the column model (which drains at the top only), naming the key and
+/// the fix.
+void refuse_plane_keys(const Scene& scene);
 
 /// @brief [drainage] of a plane scene: base, walls, pipe "impervious" (the
 /// default) or "drained"; the surface always drains. Returns the drained

@@ -237,7 +237,22 @@ void read_consolidation_part(Scene& s, RunSpec& r)
                              "model (p' by depth only) cannot; use motion.frame = \"ale\"");
   }
   else
-    refuse_plane_keys(s, false);
+  {
+    // Switched off in one line: the re-consolidation's tables may stay in
+    // the scene, unused (run.cpp warns once, naming them). A trench is
+    // more than soil (a zone with its own rheology, which only the plane
+    // model places): without it the flow would not see the trench at all.
+    for (const char* key : {"trench.top_width", "trench.bottom_width", "trench.depth"})
+      if (s.has(key))
+        s.fail(key, "[trench] is a soil zone of the plane re-consolidation (its own soil, "
+                    "r_u,0 and rheology), which is off here (consolidation.enabled = false): "
+                    "without it the trench's rheology would not be used. Set "
+                    "consolidation.enabled = true with consolidation.model = \"plane\", or "
+                    "remove [trench]");
+    r.ignored_keys = s.ignore({"consolidation", "soil", "permeability", "stiffness",
+                               "consolidation_mesh", "consolidation_time", "drainage",
+                               "output.maps"});
+  }
 }
 
 void read_initial(Scene& s, RunSpec& r)
@@ -418,7 +433,7 @@ void read_output(Scene& s, RunSpec& r)
   // maps.csv: the plane re-consolidation's nodal u_e, p', tau_y, eta at the
   // output times (the u_e maps; ParaView has them in fields.xdmf too).
   r.output.maps = r.plane and s.flag("output.maps", true);
-  if (!r.plane and s.has("output.maps"))
+  if (!r.plane and s.has("output.maps") and r.consolidation)
     s.fail("output.maps", "is an output of the plane re-consolidation (consolidation.model = "
                           "\"plane\"); remove it");
   r.output.progress_interval = s.number("output.progress_interval",
@@ -426,6 +441,19 @@ void read_output(Scene& s, RunSpec& r)
                                         Range::at_least(0.0, "s"));
 }
 } // namespace
+
+std::string ignored_keys_warning(const std::string& file, const RunSpec& r)
+{
+  if (r.ignored_keys.empty())
+    return "";
+  std::string keys;
+  for (auto& k : r.ignored_keys)
+    keys += (keys.empty() ? "" : ", ") + k;
+  return fmt::format("{}: consolidation.enabled = false: the re-consolidation is off, so the {} "
+                     "key(s) of its tables are ignored: {} (consolidation.enabled = true uses "
+                     "them)",
+                     file, r.ignored_keys.size(), keys);
+}
 
 RunSpec read_run(Scene& s)
 {

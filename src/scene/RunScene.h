@@ -5,6 +5,8 @@
 #include "scene/Scene.h"
 
 #include <optional>
+#include <string>
+#include <vector>
 
 namespace liquepipe::io
 {
@@ -37,7 +39,14 @@ struct RunSpec
   MeshMotionParameters motion;
   InteractionParameters interaction;
   RunOutput output;
+  /// consolidation.enabled = false: the re-consolidation's keys the scene
+  /// gives, accepted and unused (Scene::ignore; one warning names them)
+  std::vector<std::string> ignored_keys;
 };
+
+/// @brief The one warning about RunSpec::ignored_keys of the scene `file`
+/// ("" if none).
+std::string ignored_keys_warning(const std::string& file, const RunSpec& spec);
 
 /// @brief Read [rheology] (Eqs. 4-7; defaults Table 3, pipe flotation), or
 /// a zone's at `prefix` ("trench.") with `defaults` the base soil's.

@@ -355,13 +355,28 @@ bool Scene::flag(const std::string& key, std::optional<bool> fallback)
   return b;
 }
 
+std::vector<std::string> Scene::ignore(const std::vector<std::string>& prefixes)
+{
+  std::vector<std::string> leaves, ignored;
+  collect_leaves(_table, "", leaves);
+  for (auto& key : leaves)
+    for (auto& p : prefixes)
+      if (!_used.count(key) and (key == p or key.rfind(p + ".", 0) == 0))
+      {
+        if (_ignored.insert(key).second)
+          ignored.push_back(key);
+        break;
+      }
+  return ignored;
+}
+
 void Scene::check_no_unknown_keys() const
 {
   std::vector<std::string> leaves;
   collect_leaves(_table, "", leaves);
   for (auto& key : leaves)
   {
-    if (_used.count(key))
+    if (_used.count(key) or _ignored.count(key))
       continue;
     std::string best;
     std::size_t best_d = std::numeric_limits<std::size_t>::max();

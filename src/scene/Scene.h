@@ -96,6 +96,14 @@ public:
   /// @brief True if the key is present in the file.
   bool has(const std::string& key) const;
 
+  /// @brief Accept the keys under `prefixes` (tables, e.g. "soil", or dotted
+  /// keys) that no getter has used as deliberately unused: they are not
+  /// refused by check_no_unknown_keys() and not written to the resolved
+  /// scene (e.g. a model switched off in one line keeps its tables).
+  /// @return the keys accepted so, dotted, sorted (for one warning naming
+  /// them all)
+  std::vector<std::string> ignore(const std::vector<std::string>& prefixes);
+
   /// @brief Throws SceneError naming the first key that no getter used.
   void check_no_unknown_keys() const;
 
@@ -124,6 +132,7 @@ private:
   toml::table _resolved;
   std::string _file;
   std::set<std::string> _used;
+  std::set<std::string> _ignored; ///< accepted unused (ignore())
 };
 
 /// @brief Read the [scene] table every scene has (name required, description
