@@ -25,6 +25,7 @@ kind = "{left}"
 kind = "{right}"
 [time]
 end_time = 0.5
+{extra}
 """
 
 CASES = [
@@ -50,6 +51,9 @@ CASES = [
      ["beam.lenght", "did you mean"]),
     ("zero_stiffness", dict(beam="station_count = 4\nbending_stiffness = 0.0"),
      ["beam.bending_stiffness", "= 0", "N m^2"]),
+    # (before: "'zone.to' is not a key this scene uses; did you mean 'zone.from'?")
+    ("zone_without_from", dict(extra="[zone]\nto = 2.0\nfoundation_stiffness = 1e5"),
+     ["key 'zone.from' = <missing>", "is missing", "0 <= from < 3 m"]),
 ]
 
 
@@ -65,7 +69,7 @@ def main():
     failed = 0
     for name, fields, expected in CASES:
         f = dict(name=name, scene=section, vary="", beam="station_count = 4",
-                 left="clamped", right="free")
+                 left="clamped", right="free", extra="")
         f.update(fields)
         path = os.path.join(a.work, name + ".toml")
         with open(path, "w") as out:

@@ -182,7 +182,9 @@ void Scene::fail(const std::string& key, const std::string& what) const
 
 void Scene::fail_missing(const std::string& key, const std::string& expected) const
 {
-  // A required key is absent: a misspelt sibling is the likely cause.
+  // A required key is absent: a misspelt sibling is the likely cause. A
+  // misspelling keeps most of the name: at most 3 edits, and at most half
+  // of the shorter name ('zone.to' is no misspelt 'zone.from').
   const std::size_t dot = key.rfind('.');
   const std::string table = dot == std::string::npos ? "" : key.substr(0, dot);
   const std::string leaf = key.substr(dot + 1);
@@ -192,8 +194,11 @@ void Scene::fail_missing(const std::string& key, const std::string& expected) co
   {
     const std::size_t od = other.rfind('.');
     const std::string otable = od == std::string::npos ? "" : other.substr(0, od);
-    if (otable == table and !_used.count(other)
-        and edit_distance(other.substr(od + 1), leaf) <= 3)
+    const std::string oleaf = other.substr(od + 1);
+    const std::size_t edits
+        = std::min<std::size_t>(3, std::max<std::size_t>(1, std::min(oleaf.size(), leaf.size()) / 2));
+    if (otable == table and !_used.count(other) and !_ignored.count(other)
+        and edit_distance(oleaf, leaf) <= edits)
       throw SceneError(_file + ": key '" + other + "' = " + value_text(other)
                        + ": is not a key this scene uses; did you mean '" + key
                        + "'? (" + expected + ")");
