@@ -54,6 +54,9 @@ CASES = [
     # (before: "'zone.to' is not a key this scene uses; did you mean 'zone.from'?")
     ("zone_without_from", dict(extra="[zone]\nto = 2.0\nfoundation_stiffness = 1e5"),
      ["key 'zone.from' = <missing>", "is missing", "0 <= from < 3 m"]),
+    # (before: "not valid TOML (line 0): File could not be opened for reading")
+    ("section_scene_missing", dict(scene="no_such_section.toml"),
+     ["key 'sections.scene'", "no_such_section.toml", "does not exist"]),
 ]
 
 

@@ -11,6 +11,12 @@ namespace fs = std::filesystem;
 
 toml::table read_toml(const fs::path& file)
 {
+  // (toml++ reports an unreadable file as a parse error at line 0)
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec))
+    throw std::runtime_error(fmt::format("{}: cannot read the file: {}", file.string(),
+                                         fs::exists(file, ec) ? "not a regular file (a directory?)"
+                                                              : "it does not exist"));
   try
   {
     return toml::parse_file(file.string());

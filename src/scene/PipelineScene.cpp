@@ -41,75 +41,40 @@ beam::Support read_support(Scene& s, const std::string& table, double position)
   }
   return b;
 }
-} // namespace
 
-PipelineSpec read_pipeline(const fs::path& file)
+/// sections.scene: the base scene of the sections (`base`, its TOML), read
+/// as a `run` scene (returned: its pipe gives the beam's defaults).
+RunSpec read_section_base(Scene& s, const fs::path& file, PipelineSpec& p, toml::table& base)
 {
-  toml::table t = read_toml(file);
-  // [sections.vary] holds scene keys of the sections (one value per
-  // station): read apart from the pipeline's own keys.
-  // [sections.set] scene keys set in every section: both apart.
-  toml::table vary, common;
-  if (auto* sections = t["sections"].as_table())
-  {
-    if (auto* v = (*sections)["vary"].as_table())
-    {
-      vary = *v;
-      sections->erase("vary");
-    }
-    if (auto* v = (*sections)["set"].as_table())
-    {
-      common = *v;
-      sections->erase("set");
-    }
-  }
-  Scene s = Scene::from_string(toml_text(t), file.string());
-  PipelineSpec p;
-  p.file = file;
-  p.name = read_scene_name(s);
-
-  // The base scene of the sections: its pipe gives the beam's defaults.
   p.section_scene = relative_to(file, s.text("sections.scene", std::nullopt));
-  toml::table base;
-  RunSpec first;
+  std::error_code ec;
+  if (!fs::is_regular_file(p.section_scene, ec))
+    s.fail("sections.scene",
+           fmt::format("the sections' scene '{}' {}: give a `run` scene file, its path "
+                       "relative to the folder of {} or absolute",
+                       p.section_scene.string(),
+                       fs::exists(p.section_scene, ec) ? "is not a file (a directory?)"
+                                                       : "does not exist",
+                       file.string()));
   try
   {
     base = read_toml(p.section_scene);
     Scene b = Scene::from_string(toml_text(base), p.section_scene.string());
     read_scene_name(b);
-    first = read_run(b);
+    return read_run(b);
   }
   catch (const std::exception& e)
   {
     s.fail("sections.scene", std::string("the sections' scene is refused: ") + e.what());
   }
+}
 
-  // [beam]: Euler-Bernoulli, defaults from the section's [pipe] (Table 1).
+/// [zone] (a liquefied stretch: the sections' loads on it, Winkler
+/// foundations outside) and the stations (beam.stations, or
+/// beam.station_count at the midpoints of equal strips of the zone).
+void read_zone_and_stations(Scene& s, PipelineSpec& p)
+{
   beam::BeamParameters& b = p.beam;
-  b.length = s.number("beam.length", first.pipe.length, Range::positive("m"));
-  b.bending_stiffness
-      = s.number("beam.bending_stiffness", first.pipe.youngs_modulus * first.pipe.second_moment,
-                 Range::positive("N m^2 (default: E I of the sections' [pipe])"));
-  b.mass_per_length
-      = s.number("beam.mass_per_length", first.pipe.inertial_mass(),
-                 Range::at_least(0.0, "kg/m (default: the sections' pipe and contents)"));
-  b.outer_diameter = first.pipe.outer_diameter;
-  b.elements_per_interval
-      = int(s.integer("beam.elements_per_interval", 4, Range::between(1, 64)));
-  b.supports.push_back(read_support(s, "beam.left", 0.0));
-  b.supports.push_back(read_support(s, "beam.right", b.length));
-  if (s.has("beam.intermediate.positions"))
-  {
-    const auto at = s.numbers("beam.intermediate.positions", std::nullopt,
-                              Range{0.0, b.length, false, false, "m (inside (0, beam.length))"});
-    for (std::size_t k = 0; k < at.size(); ++k)
-    {
-      beam::Support sup = read_support(s, "beam.intermediate", at[k]);
-      sup.name = fmt::format("beam.intermediate.positions[{}]", k);
-      b.supports.push_back(sup);
-    }
-  }
-
   // [zone]: a liquefied stretch between soil that did not liquefy. The
   // sections' loads act on it alone; outside it the soil holds the pipe as
   // a Winkler foundation (e.g. the uplift spring of a pipeline code).
@@ -153,61 +118,15 @@ PipelineSpec read_pipeline(const fs::path& file)
     for (std::int64_t i = 0; i < n; ++i)
       p.stations.push_back(zone_a + (double(i) + 0.5) * (zone_b - zone_a) / double(n));
   }
-  try
-  {
-    b.validate();
-  }
-  catch (const std::invalid_argument& e)
-  {
-    std::string supports, what = e.what();
-    for (const auto& sup : b.supports)
-      supports += fmt::format("{}{} = \"{}\" at s = {:g} m", supports.empty() ? "" : ", ",
-                              sup.name, beam::support_kind_name(sup.kind), sup.position);
-    if (what.rfind("beam: ", 0) == 0)
-      what = what.substr(6);
-    throw SceneError(fmt::format("{}: [beam] with supports {}: {}", file.string(), supports, what));
-  }
+}
+
+/// The sections: the base scene with [sections.set] (`common`) and each
+/// station's [sections.vary] values, each read and checked as a `run` scene.
+void build_sections(const fs::path& file, PipelineSpec& p, toml::table& base,
+                    toml::table& vary, const toml::table& common)
+{
   const std::size_t N = p.stations.size();
-
-  // [time], [coupling]: defaults from the sections' scene.
-  pipeline::PipelineParameters& q = p.parameters;
-  const InteractionParameters& ip = first.interaction;
-  q.end_time = s.number("time.end_time", ip.end_time, Range::positive("s"));
-  q.initial_step = s.number("time.initial_step", ip.initial_step, Range::positive("s"));
-  q.min_step = s.number("time.min_step", std::min(ip.min_step, q.initial_step),
-                        Range{0.0, q.initial_step, false, true, "s (<= time.initial_step)"});
-  q.max_step = s.number("time.max_step", std::max(ip.max_step, q.initial_step),
-                        Range::at_least(q.initial_step, "s (>= time.initial_step)"));
-  q.fixed_step = s.number("time.fixed_step", 0.0, Range::at_least(0.0, "s (0: adaptive)"));
-  q.displacement_tolerance = s.number("time.displacement_tolerance", ip.displacement_tolerance,
-                                      Range::positive("m"));
-  q.max_step_growth = s.number("time.max_step_growth", ip.max_step_growth,
-                               Range{1.0, 10.0, false, true, ""});
-  q.max_step_failures
-      = int(s.integer("time.max_step_failures", ip.max_step_failures, Range::between(1, 100)));
-  q.coupling_tolerance = s.number("coupling.tolerance", q.coupling_tolerance,
-                                  Range{0.0, 0.1, false, true, ""});
-  q.coupling_max_iterations = int(
-      s.integer("coupling.max_iterations", q.coupling_max_iterations, Range::between(1, 1000)));
-  q.velocity_floor = s.number("coupling.velocity_floor", ip.arrest_speed,
-                              Range::positive("m/s (default: the sections' arrest speed)"));
-  q.tangent_probe = s.number("coupling.tangent_probe", q.tangent_probe, Range::positive("m/s"));
-
-  // [output]
-  PipelineOutput& o = p.output;
-  o.interval = s.number("output.interval", first.output.interval, Range::positive("s"));
-  o.xdmf = s.flag("output.xdmf", true);
-  o.plot_stations = s.numbers("output.plot_stations", p.stations,
-                              Range::between(0.0, b.length, "m (in [0, beam.length])"));
-  o.plot_times = s.numbers("output.plot_times", std::vector<double>{},
-                           Range::between(0.0, q.end_time, "s (in [0, time.end_time])"));
-  o.strain_limit = s.number("output.strain_limit", 0.0,
-                            Range::between(0.0, 0.1, "(0: none; 0.002-0.005 typical)"));
-  o.strain_limit_source = s.text("output.strain_limit_source", "");
-  s.check_no_unknown_keys();
-
-  // The sections: the base scene with [sections.set] and each station's
-  // [sections.vary] values.
+  const beam::BeamParameters& b = p.beam;
   for (auto&& [k, v] : common)
   {
     const std::string key(k.str());
@@ -275,6 +194,119 @@ PipelineSpec read_pipeline(const fs::path& file)
                                    e.what()));
     }
   }
+}
+
+} // namespace
+
+PipelineSpec read_pipeline(const fs::path& file)
+{
+  toml::table t = read_toml(file);
+  // [sections.vary] holds scene keys of the sections (one value per
+  // station): read apart from the pipeline's own keys.
+  // [sections.set] scene keys set in every section: both apart.
+  toml::table vary, common;
+  if (auto* sections = t["sections"].as_table())
+  {
+    if (auto* v = (*sections)["vary"].as_table())
+    {
+      vary = *v;
+      sections->erase("vary");
+    }
+    if (auto* v = (*sections)["set"].as_table())
+    {
+      common = *v;
+      sections->erase("set");
+    }
+  }
+  Scene s = Scene::from_string(toml_text(t), file.string());
+  PipelineSpec p;
+  p.file = file;
+  p.name = read_scene_name(s);
+
+  // The base scene of the sections: its pipe gives the beam's defaults.
+  toml::table base;
+  const RunSpec first = read_section_base(s, file, p, base);
+
+  // [beam]: Euler-Bernoulli, defaults from the section's [pipe] (Table 1).
+  beam::BeamParameters& b = p.beam;
+  b.length = s.number("beam.length", first.pipe.length, Range::positive("m"));
+  b.bending_stiffness
+      = s.number("beam.bending_stiffness", first.pipe.youngs_modulus * first.pipe.second_moment,
+                 Range::positive("N m^2 (default: E I of the sections' [pipe])"));
+  b.mass_per_length
+      = s.number("beam.mass_per_length", first.pipe.inertial_mass(),
+                 Range::at_least(0.0, "kg/m (default: the sections' pipe and contents)"));
+  b.outer_diameter = first.pipe.outer_diameter;
+  b.elements_per_interval
+      = int(s.integer("beam.elements_per_interval", 4, Range::between(1, 64)));
+  b.supports.push_back(read_support(s, "beam.left", 0.0));
+  b.supports.push_back(read_support(s, "beam.right", b.length));
+  if (s.has("beam.intermediate.positions"))
+  {
+    const auto at = s.numbers("beam.intermediate.positions", std::nullopt,
+                              Range{0.0, b.length, false, false, "m (inside (0, beam.length))"});
+    for (std::size_t k = 0; k < at.size(); ++k)
+    {
+      beam::Support sup = read_support(s, "beam.intermediate", at[k]);
+      sup.name = fmt::format("beam.intermediate.positions[{}]", k);
+      b.supports.push_back(sup);
+    }
+  }
+
+  read_zone_and_stations(s, p);
+  try
+  {
+    b.validate();
+  }
+  catch (const std::invalid_argument& e)
+  {
+    std::string supports, what = e.what();
+    for (const auto& sup : b.supports)
+      supports += fmt::format("{}{} = \"{}\" at s = {:g} m", supports.empty() ? "" : ", ",
+                              sup.name, beam::support_kind_name(sup.kind), sup.position);
+    if (what.rfind("beam: ", 0) == 0)
+      what = what.substr(6);
+    throw SceneError(fmt::format("{}: [beam] with supports {}: {}", file.string(), supports, what));
+  }
+
+  // [time], [coupling]: defaults from the sections' scene.
+  pipeline::PipelineParameters& q = p.parameters;
+  const InteractionParameters& ip = first.interaction;
+  q.end_time = s.number("time.end_time", ip.end_time, Range::positive("s"));
+  q.initial_step = s.number("time.initial_step", ip.initial_step, Range::positive("s"));
+  q.min_step = s.number("time.min_step", std::min(ip.min_step, q.initial_step),
+                        Range{0.0, q.initial_step, false, true, "s (<= time.initial_step)"});
+  q.max_step = s.number("time.max_step", std::max(ip.max_step, q.initial_step),
+                        Range::at_least(q.initial_step, "s (>= time.initial_step)"));
+  q.fixed_step = s.number("time.fixed_step", 0.0, Range::at_least(0.0, "s (0: adaptive)"));
+  q.displacement_tolerance = s.number("time.displacement_tolerance", ip.displacement_tolerance,
+                                      Range::positive("m"));
+  q.max_step_growth = s.number("time.max_step_growth", ip.max_step_growth,
+                               Range{1.0, 10.0, false, true, ""});
+  q.max_step_failures
+      = int(s.integer("time.max_step_failures", ip.max_step_failures, Range::between(1, 100)));
+  q.coupling_tolerance = s.number("coupling.tolerance", q.coupling_tolerance,
+                                  Range{0.0, 0.1, false, true, ""});
+  q.coupling_max_iterations = int(
+      s.integer("coupling.max_iterations", q.coupling_max_iterations, Range::between(1, 1000)));
+  q.velocity_floor = s.number("coupling.velocity_floor", ip.arrest_speed,
+                              Range::positive("m/s (default: the sections' arrest speed)"));
+  q.tangent_probe = s.number("coupling.tangent_probe", q.tangent_probe, Range::positive("m/s"));
+
+  // [output]
+  PipelineOutput& o = p.output;
+  o.interval = s.number("output.interval", first.output.interval, Range::positive("s"));
+  o.xdmf = s.flag("output.xdmf", true);
+  o.plot_stations = s.numbers("output.plot_stations", p.stations,
+                              Range::between(0.0, b.length, "m (in [0, beam.length])"));
+  o.plot_times = s.numbers("output.plot_times", std::vector<double>{},
+                           Range::between(0.0, q.end_time, "s (in [0, time.end_time])"));
+  o.strain_limit = s.number("output.strain_limit", 0.0,
+                            Range::between(0.0, 0.1, "(0: none; 0.002-0.005 typical)"));
+  o.strain_limit_source = s.text("output.strain_limit_source", "");
+  s.check_no_unknown_keys();
+
+  build_sections(file, p, base, vary, common);
   p.resolved = s.resolved_text();
   if (!common.empty())
     p.resolved += "\n[sections.set]\n" + toml_text(common) + "\n";
