@@ -16,6 +16,8 @@ refusals that are not scene files:
   consolidation_off         consolidation.enabled = false with the
                             re-consolidation's tables left in: one warning
                             naming every ignored key, the run goes on
+  restart_other_key         run --restart with another time.max_step: refused
+                            naming the key with its table
 """
 import argparse
 import csv
@@ -113,6 +115,21 @@ class Cases:
         return [f"the warning lacks {k}" for k in [scene, "consolidation.enabled = false"] + keys
                 if k not in warnings[0]]
 
+    def restart_other_key(self):
+        scene = self.path("restart.toml", self.flotation)
+        out = os.path.join(self.work, "restart")
+        r = run([self.lp, "run", scene, "--out", out, "--no-plots", "--quiet",
+                 "--stop-after-steps", "1"])
+        if r.returncode != 143:
+            return [f"first run: exit {r.returncode}: {r.stderr.strip()}"]
+        other = self.path("restart_other.toml",
+                          replace(self.flotation, "end_time = 3.0", "end_time = 3.0\nmax_step = 0.4"))
+        r = run([self.lp, "run", other, "--restart", out, "--no-plots", "--quiet"])
+        err = r.stderr.strip()
+        return [f"the refusal lacks {w!r}: exit {r.returncode}: {err}"
+                for w in ["--restart", other, "'time.max_step'", "0.4", "only time.end_time"]
+                if r.returncode != 1 or w not in err]
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -126,7 +143,8 @@ def main():
     shutil.rmtree(a.work, ignore_errors=True)
     os.makedirs(a.work)
     c = Cases(a)
-    names = ["study_plane_consolidate", "prescribed_no_initial", "consolidation_off"]
+    names = ["study_plane_consolidate", "prescribed_no_initial", "consolidation_off",
+             "restart_other_key"]
     if a.only:
         names = [n for n in names if n in a.only.split(",")]
     failed = 0

@@ -21,6 +21,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <map>
+#include <set>
 #include <limits>
 #include <fstream>
 #include <sstream>
@@ -90,16 +93,55 @@ struct RestartPoint
   std::optional<io::XdmfEarlierSteps> fields;
 };
 
-/// The resolved scene without comments and end times (a restart may run on
-/// to a later end time; everything else must be the run's own).
-std::vector<std::string> comparable_lines(const std::string& text)
+/// A scene value as text: numbers in their shortest exact form (0.4, not
+/// toml++'s 0.40000000000000002), lists entry by entry.
+std::string value_text(const toml::node& node)
 {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty() and line[0] != '#' and line.rfind("end_time", 0) != 0)
-      lines.push_back(line);
-  return lines;
+  if (auto d = node.as_floating_point())
+    return fmt::format("{}", d->get());
+  if (auto a = node.as_array())
+  {
+    std::string text = "[";
+    for (std::size_t i = 0; i < a->size(); ++i)
+      text += (i ? ", " : "") + value_text(*a->get(i));
+    return text + "]";
+  }
+  std::ostringstream v;
+  node.visit([&v](auto&& n) { v << n; });
+  return v.str();
+}
+
+/// The resolved scene's values by dotted key (`name` for parse errors),
+/// time.end_time left out: a restart may run on to a later end time;
+/// everything else must be the run's own.
+std::map<std::string, std::string> comparable_values(const std::string& text,
+                                                     const std::string& name)
+{
+  toml::table t;
+  try
+  {
+    t = toml::parse(text, name);
+  }
+  catch (const toml::parse_error& e)
+  {
+    throw std::runtime_error(name + " is not valid TOML: " + std::string(e.description()));
+  }
+  std::map<std::string, std::string> values;
+  std::function<void(const toml::table&, const std::string&)> walk
+      = [&](const toml::table& table, const std::string& prefix)
+  {
+    for (auto&& [k, node] : table)
+    {
+      const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+      if (auto sub = node.as_table())
+        walk(*sub, key);
+      else
+        values[key] = value_text(node);
+    }
+  };
+  walk(t, "");
+  values.erase("time.end_time");
+  return values;
 }
 
 std::string read_file(const fs::path& file)
@@ -144,18 +186,30 @@ void check_restart_scene(MPI_Comm comm, const fs::path& dir, const io::Scene& sc
         "--restart {}: the checkpoint was written by {} MPI rank(s), this run has {}: "
         "restart with mpirun -np {} (the mesh partition must be the same)",
         dir.string(), written, ranks, written));
-  const auto old_scene = comparable_lines(read_file(dir / "scene.toml"));
-  const auto new_scene = comparable_lines(scene.resolved_text());
-  if (old_scene != new_scene)
+  const fs::path run_scene = dir / "scene.toml";
+  const auto was = comparable_values(read_file(run_scene), run_scene.string());
+  const auto now = comparable_values(scene.resolved_text(), scene.file());
+  if (was != now)
   {
-    std::size_t k = 0;
-    while (k < old_scene.size() and k < new_scene.size() and old_scene[k] == new_scene[k])
-      ++k;
+    // The first differing key (dotted, in sorted order), absent on one side or not.
+    std::set<std::string> keys;
+    for (auto& m : {&was, &now})
+      for (auto& [k, v] : *m)
+        keys.insert(k);
+    auto value = [](const std::map<std::string, std::string>& m, const std::string& k)
+    { return m.count(k) ? m.at(k) : std::string("<absent>"); };
+    std::string key;
+    for (auto& k : keys)
+      if (value(was, k) != value(now, k))
+      {
+        key = k;
+        break;
+      }
     throw std::runtime_error(fmt::format(
-        "--restart {}: {} is not the scene of that run (first difference: '{}' in the "
-        "run, '{}' here); only time.end_time may change. Restart with {}",
-        dir.string(), scene.file(), k < old_scene.size() ? old_scene[k] : "",
-        k < new_scene.size() ? new_scene[k] : "", (dir / "scene.toml").string()));
+        "--restart {}: {} is not the scene of that run: key '{}' = {} here, {} in the run "
+        "({}); only time.end_time may change. Restart with {}",
+        dir.string(), scene.file(), key, value(now, key), value(was, key), run_scene.string(),
+        run_scene.string()));
   }
 }
 
