@@ -18,6 +18,8 @@ refusals that are not scene files:
                             naming every ignored key, the run goes on
   restart_other_key         run --restart with another time.max_step: refused
                             naming the key with its table
+  superlu_dist              solver.lu_package = "superlu_dist" solves (the
+                            drag force of MUMPS to 1e-10)
 """
 import argparse
 import csv
@@ -130,6 +132,29 @@ class Cases:
                 for w in ["--restart", other, "'time.max_step'", "0.4", "only time.end_time"]
                 if r.returncode != 1 or w not in err]
 
+    def drag_scene(self, extra_solver=""):
+        text = open(os.path.join(self.a.scenes, "drag_mpi.toml")).read()
+        text = replace(text, "pipe_segments = 48", "pipe_segments = 24")
+        return replace(text, "[solver]\n", "[solver]\n" + extra_solver)
+
+    def superlu_dist(self):
+        forces = {}
+        for package in ("mumps", "superlu_dist"):
+            scene = self.path(f"lu_{package}.toml",
+                              self.drag_scene(f'lu_package = "{package}"\n'))
+            out = os.path.join(self.work, f"lu_{package}")
+            r = run([self.lp, "drag", scene, "--out", out, "--no-plots", "--quiet"])
+            if r.returncode != 0:
+                return [f"{package}: exit {r.returncode}: {r.stderr.strip()}"]
+            row = rows(os.path.join(out, "drag.csv"))[0]
+            if row["converged"] != "1":
+                return [f"{package}: not converged: {r.stdout[-400:]}"]
+            forces[package] = float(row["F_drag"])
+        rel = abs(forces["superlu_dist"] - forces["mumps"]) / abs(forces["mumps"])
+        print(f"  F_drag: mumps {forces['mumps']!r}, superlu_dist {forces['superlu_dist']!r} "
+              f"(relative difference {rel:.2g}, tolerance 1e-10)")
+        return [f"superlu_dist's force differs by {rel:.3g}"] if rel > 1e-10 else []
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -144,7 +169,7 @@ def main():
     os.makedirs(a.work)
     c = Cases(a)
     names = ["study_plane_consolidate", "prescribed_no_initial", "consolidation_off",
-             "restart_other_key"]
+             "restart_other_key", "superlu_dist"]
     if a.only:
         names = [n for n in names if n in a.only.split(",")]
     failed = 0

@@ -83,6 +83,10 @@ def main():
         ("bingham_sweep_at_rest",
          mutate(good, "speeds", "speeds = [0.0]\nbingham_numbers = [100.0]"),
          ["drag.speeds", "[0]", "> 0 m/s", "bingham_numbers"]),
+        # (before: every solve failed, "linear solve failed (KSP reason -11)")
+        ("lu_package_petsc", mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nlu_package = "petsc"'),
+         ["solver.lu_package", '"petsc"', "does not pivot", '"mumps"', '"superlu_dist"',
+          '"umfpack"', '"klu"']),
     ]
     consolidate_cases = lambda: [
         ("missing_key", mutate(good, "layer_thickness", ""),

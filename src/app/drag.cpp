@@ -51,6 +51,9 @@ public:
       : _comm(comm), _options(options), _scene(io::Scene::from_file(options.scene_file)),
         _s(io::read_drag(_scene))
   {
+    int ranks;
+    MPI_Comm_size(comm, &ranks);
+    io::check_lu_package(_scene.file(), _s.flow, ranks);
     _dir = options.out_dir ? *options.out_dir : fs::path("results") / _s.name;
   }
 

@@ -16,6 +16,7 @@
 #include "pipeline/BeamFile.h"
 #include "pipeline/Pipeline.h"
 #include "scene/CaseFiles.h"
+#include "scene/FlowScene.h"
 #include "scene/PipelineScene.h"
 
 #include <algorithm>
@@ -82,6 +83,8 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
   // Everything, every section's scene included, is checked before any runs.
   const io::PipelineSpec spec = io::read_pipeline(options.scene_file);
   const std::size_t N = spec.stations.size();
+  for (const auto& section : spec.sections)
+    io::check_lu_package(spec.section_scene.string(), section.flow, g.size);
   const fs::path dir = options.out_dir ? *options.out_dir : fs::path("results") / spec.name;
   auto log = logger();
   log->info("liquepipe pipeline '{}': {} section(s) of {} on {} group(s) of {} rank(s); output "

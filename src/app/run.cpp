@@ -16,6 +16,7 @@
 #include "pipe/FieldsFile.h"
 #include "pipe/PipeSoilInteraction.h"
 #include "pipe/PipeTable.h"
+#include "scene/FlowScene.h"
 #include "scene/RunScene.h"
 #include "scene/Scene.h"
 
@@ -342,6 +343,7 @@ RunCommand::RunCommand(MPI_Comm comm, const CommonOptions& options)
   _name = io::read_scene_name(_scene);
   _spec = io::read_run(_scene);
   _scene.check_no_unknown_keys();
+  io::check_lu_package(_scene.file(), _spec.flow, _ranks);
   if (const auto w = io::ignored_keys_warning(_scene.file(), _spec); !w.empty())
     logger()->warn("{}", w);
   if (options.restart_dir and options.out_dir

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <dolfinx/common/IndexMap.h>
 #include <dolfinx/common/MPI.h>
@@ -81,16 +83,29 @@ NewtonSystem::NewtonSystem(
   //   ScaLAPACK, whose reductions vary in order.
   // Both cost little on liquepipe's 2D matrices (small roots, cheap
   // orderings; README, "Reproducibility"). Values given in PETSC_OPTIONS win.
+  //
+  // SuperLU_DIST pivots statically; Debian's has no MC64 row permutation
+  // (HSL licence), so the zero pressure block of a saddle-point system
+  // stops it at a zero pivot. Tiny pivots replaced (a factorisation of a
+  // nearby matrix) and iterative refinement against the true matrix make
+  // it solve them (measured on tests/scenes/drag_mpi*.toml: drag forces
+  // equal to MUMPS's to 4e-14, regularised, ALG2 and interior point, serial
+  // and mpirun -np 2; 2-3.5x MUMPS's time). Values in PETSC_OPTIONS win.
+  using Option = std::pair<const char*, const char*>;
+  std::vector<Option> defaults;
   if (lu_package == "mumps")
-    for (const char* option : {"mat_mumps_icntl_28", "mat_mumps_icntl_13"})
-    {
-      const std::string key = "-" + prefix + option;
-      PetscBool set = PETSC_FALSE;
-      petsc_check(PetscOptionsHasName(nullptr, nullptr, key.c_str(), &set),
-                  "PetscOptionsHasName");
-      if (!set)
-        petsc_check(PetscOptionsSetValue(nullptr, key.c_str(), "1"), "PetscOptionsSetValue");
-    }
+    defaults = {{"mat_mumps_icntl_28", "1"}, {"mat_mumps_icntl_13", "1"}};
+  else if (lu_package == "superlu_dist")
+    defaults = {{"mat_superlu_dist_replacetinypivot", "true"},
+                {"mat_superlu_dist_iterrefine", "true"}};
+  for (auto [option, value] : defaults)
+  {
+    const std::string key = "-" + prefix + option;
+    PetscBool set = PETSC_FALSE;
+    petsc_check(PetscOptionsHasName(nullptr, nullptr, key.c_str(), &set), "PetscOptionsHasName");
+    if (!set)
+      petsc_check(PetscOptionsSetValue(nullptr, key.c_str(), value), "PetscOptionsSetValue");
+  }
 }
 
 NewtonSystem::~NewtonSystem()

@@ -193,9 +193,28 @@ FlowParameters read_flow_parameters(Scene& s)
   p.continuation_max_stages = int(s.integer(
       "solver.continuation_max_stages", p.continuation_max_stages, Range::between(1, 1000)));
   p.reuse_factorization = s.flag("solver.reuse_factorization", p.reuse_factorization);
+  // PETSc's own LU does not pivot: the zero pressure block of these
+  // saddle-point systems stops it at the first factorisation (and it runs
+  // on one rank only).
+  if (s.has("solver.lu_package") and s.text("solver.lu_package", std::nullopt) == "petsc")
+    s.fail("solver.lu_package",
+           "PETSc's own LU does not pivot and fails on the flow's saddle-point systems (zero "
+           "pivot in the pressure block), and runs on one MPI rank only; allowed: \"mumps\" "
+           "(the default), \"superlu_dist\" (serial and MPI), \"umfpack\", \"klu\" (one MPI "
+           "rank)");
   p.lu_package = s.choice("solver.lu_package", p.lu_package,
-                          {"mumps", "superlu_dist", "petsc", "umfpack", "klu"});
+                          {"mumps", "superlu_dist", "umfpack", "klu"});
   return p;
+}
+
+void check_lu_package(const std::string& file, const FlowParameters& p, int ranks)
+{
+  if (ranks > 1 and (p.lu_package == "umfpack" or p.lu_package == "klu"))
+    throw SceneError(file + ": key 'solver.lu_package' = \"" + p.lu_package + "\": "
+                     + "SuiteSparse's " + p.lu_package + " factorises on one MPI rank only, and "
+                     + "this flow is on " + std::to_string(ranks) + " ranks; use \"mumps\" (the "
+                     + "default) or \"superlu_dist\" under mpirun, or run it on one rank "
+                     + "(a study's or pipeline's --group-size 1)");
 }
 
 FluidSpec read_fluid(Scene& s)

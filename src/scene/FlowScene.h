@@ -39,6 +39,12 @@ DomainSpec read_domain(Scene& scene);
 /// @brief Read [fluid] (density, gravity) and [regularization], [solver].
 FlowParameters read_flow_parameters(Scene& scene);
 
+/// @brief Refuse a solver.lu_package that cannot factorise a flow on
+/// `ranks` MPI ranks ("umfpack" and "klu", SuiteSparse's, run on one rank
+/// only), naming the scene `file`, the key, the value and what works.
+/// @throws SceneError
+void check_lu_package(const std::string& file, const FlowParameters& p, int ranks);
+
 /// @brief Read the uniform viscosity and yield stress of [fluid].
 FluidSpec read_fluid(Scene& scene);
 
