@@ -83,6 +83,16 @@ def main():
         ("bingham_sweep_at_rest",
          mutate(good, "speeds", "speeds = [0.0]\nbingham_numbers = [100.0]"),
          ["drag.speeds", "[0]", "> 0 m/s", "bingham_numbers"]),
+        # (before: ignored; the regularised Newton method ran as if absent)
+        ("interior_point_keys_other_method", good + "\n[interior_point]\ntolerance = 1e-4\n",
+         ["interior_point.tolerance", "0.0001", 'solver.method = "interior_point"',
+          '"regularized_newton"']),
+        # (before: ran the interior point once per value, identical cases)
+        ("regularization_sweep_exact",
+         mutate(mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nmethod = "interior_point"'),
+                "speeds", "speeds = [1.0]\nregularization_values = [10.0, 30.0]"),
+         ["drag.regularization_values", "[10, 30]", '"interior_point"', "exact yield",
+          '"regularized_newton"']),
         # (before: every solve failed, "linear solve failed (KSP reason -11)")
         ("lu_package_petsc", mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nlu_package = "petsc"'),
          ["solver.lu_package", '"petsc"', "does not pivot", '"mumps"', '"superlu_dist"',
@@ -176,6 +186,9 @@ def main():
          ["domain.kind", '"annulus"', '"tank"', '"half_tank"']),
         ("pipe_above_surface", mutate(good, "pipe_y", "pipe_y = 1.5"),
          ["domain.pipe_y"]),
+        # (before: ignored; the probes are the pipe's crown, invert, springline)
+        ("depths_with_domain", mutate(good, "interval", "interval = 20\ndepths = [0.3]"),
+         ["output.depths", "[0.3]", "laterally uniform layer", "crown, invert and springline"]),
     ]
     plane_dragging_cases = lambda: [
         ("plane_on_fixed_mesh", mutate(good, "frame", 'frame = "fixed_mesh"'),

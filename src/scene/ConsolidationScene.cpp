@@ -126,7 +126,7 @@ ConsolidationParameters read_consolidation_parameters(Scene& s)
 }
 
 ConsolidationOutput read_consolidation_output(Scene& s,
-                                              const ConsolidationParameters& p)
+                                              const ConsolidationParameters& p, bool depths)
 {
   ConsolidationOutput o;
   o.end_time = s.number("time.end_time", std::nullopt, Range::positive("s"));
@@ -146,9 +146,10 @@ ConsolidationOutput read_consolidation_output(Scene& s,
   o.extra_times = extra;
   std::sort(o.extra_times.begin(), o.extra_times.end());
 
-  o.depths = s.numbers("output.depths", std::vector<double>{},
-                       Range::between(0.0, p.layer_thickness,
-                                      "m (within the layer, 0 <= z <= H)"));
+  if (depths)
+    o.depths = s.numbers("output.depths", std::vector<double>{},
+                         Range::between(0.0, p.layer_thickness,
+                                        "m (within the layer, 0 <= z <= H)"));
   o.xdmf = s.flag("output.xdmf", true);
   o.plots = s.flag("output.plots", true);
   return o;

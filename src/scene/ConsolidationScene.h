@@ -30,19 +30,22 @@ struct ConsolidationOutput
   bool plots = true;                 ///< run `python3 -m liquepipe_tools.plot consolidation`
 };
 
-/// @brief Read tables [soil], [permeability], [stiffness], [consolidation_mesh]
-/// and [consolidation_time] into the solver's parameter struct, with defaults
 /// @brief The soil of a zone at `prefix` (e.g. "trench."): its soil.*,
 /// permeability.* and stiffness.* keys, each defaulting to the base soil's
 /// value (the time stepping and mesh settings are the base's).
 ConsolidationParameters read_zone_soil(Scene& scene, const std::string& prefix,
                                        const ConsolidationParameters& base);
 
+/// @brief Read tables [soil], [permeability], [stiffness], [consolidation_mesh]
+/// and [consolidation_time] into the solver's parameter struct, with defaults
 /// and range checks (SceneError on bad input).
 ConsolidationParameters read_consolidation_parameters(Scene& scene);
 
-/// @brief Read [time] and [output] of a `consolidate` scene.
+/// @brief Read [time] and [output] of a `consolidate` scene; output.depths
+/// only if `depths` (a scene whose probes are elsewhere leaves it unread:
+/// refused as unknown, and absent from the resolved scene).
 ConsolidationOutput read_consolidation_output(Scene& scene,
-                                              const ConsolidationParameters& p);
+                                              const ConsolidationParameters& p,
+                                              bool depths = true);
 
 } // namespace liquepipe::io

@@ -31,6 +31,17 @@ DragSpec read_drag(Scene& scene)
   const std::vector<double> sweep = scene.numbers("drag.regularization_values",
                                                   std::vector<double>{},
                                                   Range{0.0, 1e10, false, true, ""});
+  // (the exact-yield methods have no regularisation: every case of the
+  // sweep would solve the same problem)
+  if (!sweep.empty() and exact_yield(s.flow.method))
+    scene.fail("drag.regularization_values",
+               std::string("sweeps the regularisation parameter of solver.method = "
+                           "\"regularized_newton\"; solver.method = \"")
+                   + (s.flow.method == FlowMethod::interior_point ? "interior_point"
+                                                                  : "augmented_lagrangian")
+                   + "\" solves the exact yield stress, which has none (every case would give "
+                     "the same force): set solver.method = \"regularized_newton\", or remove "
+                     "drag.regularization_values");
   if (!bingham.empty() and !sweep.empty())
     scene.fail("drag.regularization_values",
                "cannot be combined with drag.bingham_numbers (one sweep at a time)");

@@ -118,6 +118,21 @@ FlowParameters read_flow_parameters(Scene& s)
                : method == "interior_point"     ? FlowMethod::interior_point
                                                 : FlowMethod::regularized_newton;
   }
+  if (p.method != FlowMethod::interior_point)
+    for (const char* key : {"interior_point.max_iterations", "interior_point.tolerance",
+                            "interior_point.step_to_boundary", "interior_point.warm_start_gap",
+                            "interior_point.centrality_correctors", "interior_point.warm_start"})
+      if (s.has(key))
+        s.fail(key, "is a parameter of solver.method = \"interior_point\", but this scene "
+                    "solves with solver.method = \""
+                        + std::string(p.method == FlowMethod::augmented_lagrangian
+                                          ? "augmented_lagrangian"
+                                          : "regularized_newton")
+                        + "\" (it would be ignored): set solver.method = \"interior_point\", "
+                          "or remove [interior_point]");
+  // (read for its method only: the resolved scene of another method has no
+  // [interior_point] to refuse when it is run again)
+  if (p.method == FlowMethod::interior_point)
   {
     auto& ip = p.interior_point;
     ip.max_iterations = int(s.integer("interior_point.max_iterations", ip.max_iterations,

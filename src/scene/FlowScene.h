@@ -36,7 +36,9 @@ struct FluidSpec
 /// wall, non-positive sizes) are reported as SceneError before gmsh runs.
 DomainSpec read_domain(Scene& scene);
 
-/// @brief Read [fluid] (density, gravity) and [regularization], [solver].
+/// @brief Read [fluid] (density, gravity) and [regularization], [solver]
+/// (with [interior_point] and [augmented_lagrangian]; the interior point's
+/// keys are refused unless solver.method = "interior_point").
 FlowParameters read_flow_parameters(Scene& scene);
 
 /// @brief Refuse a solver.lu_package that cannot factorise a flow on

@@ -82,7 +82,14 @@ PlaneConsolidationSpec read_plane_consolidation(Scene& s)
              "the same value");
   p.drainage.clear();
   p.drained = read_drainage(s, p.drainage);
-  p.output = read_consolidation_output(s, p.soil);
+  // Around a pipe the probes are the pipe's crown, invert and springline
+  // (as in `run`, which refuses output.depths too): depths would be unused.
+  if (s.has("output.depths"))
+    s.fail("output.depths", "places the probes of a laterally uniform layer (a plane scene "
+                            "without [domain]); around the pipe of [domain] the probes are its "
+                            "crown, invert and springline (probes.csv) and u_e everywhere is in "
+                            "maps.csv and fields.xdmf: remove output.depths");
+  p.output = read_consolidation_output(s, p.soil, false);
   p.maps = s.flag("output.maps", true);
   if (s.has("rheology"))
     p.rheology = read_rheology_parameters(s);

@@ -42,7 +42,7 @@ struct PlaneConsolidationSpec
   /// [drainage]: the kind of each boundary ("drained" or "impervious"),
   /// by the key's name (surface, base, walls, pipe)
   std::vector<std::pair<std::string, std::string>> drainage;
-  ConsolidationOutput output;    ///< [time], [output] (depths unused)
+  ConsolidationOutput output;    ///< [time], [output] (depths: a uniform layer's probes)
   bool maps = true;              ///< output.maps: nodal u_e at every output time (maps.csv)
   /// [rheology] if given: the yield stress and viscosity of Eqs. 4-7 from
   /// the local p'(x, y) as outputs (fields.xdmf, maps.csv)
