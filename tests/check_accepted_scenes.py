@@ -20,6 +20,7 @@ refusals that are not scene files:
                             naming the key with its table
   superlu_dist              solver.lu_package = "superlu_dist" solves (the
                             drag force of MUMPS to 1e-10)
+  verify_tolerance_nan      --verify-tolerance nan refused (as 0 and -1 are)
 """
 import argparse
 import csv
@@ -155,6 +156,20 @@ class Cases:
               f"(relative difference {rel:.2g}, tolerance 1e-10)")
         return [f"superlu_dist's force differs by {rel:.3g}"] if rel > 1e-10 else []
 
+    def verify_tolerance_nan(self):
+        scene = self.path("verify_nan.toml", self.drag_scene())
+        out = os.path.join(self.work, "verify_nan")
+        r = run([self.lp, "drag", scene, "--out", out, "--no-plots", "--verify",
+                 "--verify-tolerance", "nan"])
+        problems = [f"stderr lacks {w!r}: {r.stderr.strip()}"
+                    for w in ["--verify-tolerance", "nan", "not a finite number"]
+                    if w not in r.stderr]
+        if r.returncode == 0:
+            problems.append("exit code 0")
+        if os.path.exists(out):
+            problems.append("a results folder was made: it ran")
+        return problems
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -169,7 +184,7 @@ def main():
     os.makedirs(a.work)
     c = Cases(a)
     names = ["study_plane_consolidate", "prescribed_no_initial", "consolidation_off",
-             "restart_other_key", "superlu_dist"]
+             "restart_other_key", "superlu_dist", "verify_tolerance_nan"]
     if a.only:
         names = [n for n in names if n in a.only.split(",")]
     failed = 0

@@ -8,6 +8,7 @@
 #include "format/Results.h"
 #include "meshing/PipeMeshes.h"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
@@ -86,12 +87,26 @@ void Cli::add_stop_after(CLI::App* sub, const std::string& unit)
       ->type_name("N");
 }
 
+/// A number option must be finite: CLI11's Range lets NaN through (every
+/// comparison with NaN is false).
+const CLI::Validator finite_number(
+    [](std::string& value) -> std::string
+    {
+      char* end = nullptr;
+      const double x = std::strtod(value.c_str(), &end);
+      return end != value.c_str() and !std::isfinite(x)
+                 ? "Value " + value + " is not a finite number"
+                 : std::string();
+    },
+    "FINITE");
+
 void Cli::add_verify(CLI::App* sub, const std::string& help)
 {
   auto* verify = sub->add_flag("--verify", opts.verify, help);
   sub->add_option("--verify-tolerance", opts.verify_tolerance,
                   "with --verify: warn when the estimated relative error exceeds this (default "
                   "0.01)")
+      ->check(finite_number)
       ->check(CLI::Range(1e-6, 1.0))
       ->needs(verify);
 }
