@@ -21,6 +21,8 @@ refusals that are not scene files:
   superlu_dist              solver.lu_package = "superlu_dist" solves (the
                             drag force of MUMPS to 1e-10)
   verify_tolerance_nan      --verify-tolerance nan refused (as 0 and -1 are)
+  strip_rheology            [rheology] in a plane layer without [domain]:
+                            tau_y and eta in maps.csv and fields.xdmf
 """
 import argparse
 import csv
@@ -170,6 +172,34 @@ class Cases:
             problems.append("a results folder was made: it ran")
         return problems
 
+    def strip_rheology(self):
+        text = open(os.path.join(self.a.source, "demos", "consolidation",
+                                 "horsten2016_sample2.toml")).read()
+        text = replace(text, "[soil]\n", '[consolidation]\nmodel = "plane"\n\n[soil]\n')
+        text = re.sub(r"^end_time = .*$", "end_time = 20", text, count=1, flags=re.M)
+        text = replace(text, "[output]\n", "[output]\nmaps = true\n")
+        text += ("\n[rheology]\nyield_stress_liquefied = 0.0\nviscosity_liquefied = 2200.0\n"
+                 "yield_stress_gain = 0.6928\nviscosity_gain = 20.0\n")
+        scene = self.path("strip_rheology.toml", text)
+        out = os.path.join(self.work, "strip_rheology")
+        r = run([self.lp, "consolidate", scene, "--out", out, "--no-plots", "--quiet"])
+        if r.returncode != 0:
+            return [f"exit {r.returncode}: {r.stderr.strip()}"]
+        problems = []
+        m = rows(os.path.join(out, "maps.csv"))
+        # eta = eta0 + A_eta p' (Eqs. 5, 7) at every node of the last output
+        last = [x for x in m if x["t"] == m[-1]["t"]]
+        worst = max(abs(float(x["eta"]) - (2200.0 + 20.0 * float(x["p_eff"]))) for x in last)
+        if not last or worst > 1e-9 * 2200:
+            problems.append(f"maps.csv eta is not eta0 + A_eta p' (worst {worst:.3g} Pa s)")
+        if max(float(x["tau_y"]) for x in last) <= 0:
+            problems.append("maps.csv tau_y is zero everywhere")
+        xdmf = open(os.path.join(out, "fields.xdmf")).read()
+        for f in ("tau_y", "eta"):
+            if f'Name="{f}"' not in xdmf:
+                problems.append(f"fields.xdmf lacks {f}")
+        return problems
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -184,7 +214,7 @@ def main():
     os.makedirs(a.work)
     c = Cases(a)
     names = ["study_plane_consolidate", "prescribed_no_initial", "consolidation_off",
-             "restart_other_key", "superlu_dist", "verify_tolerance_nan"]
+             "restart_other_key", "superlu_dist", "verify_tolerance_nan", "strip_rheology"]
     if a.only:
         names = [n for n in names if n in a.only.split(",")]
     failed = 0

@@ -65,6 +65,8 @@ PlaneConsolidationSpec read_plane_consolidation(Scene& s)
     }
     p.output = read_consolidation_output(s, p.soil);
     p.maps = s.flag("output.maps", false);
+    if (s.has("rheology"))
+      p.rheology = read_rheology_parameters(s);
     return p;
   }
   const DomainSpec d = read_domain(s);
