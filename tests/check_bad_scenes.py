@@ -83,6 +83,20 @@ def main():
         ("bingham_sweep_at_rest",
          mutate(good, "speeds", "speeds = [0.0]\nbingham_numbers = [100.0]"),
          ["drag.speeds", "[0]", "> 0 m/s", "bingham_numbers"]),
+        # (before: ignored; the regularised Newton method ran as if absent)
+        ("interior_point_keys_other_method", good + "\n[interior_point]\ntolerance = 1e-4\n",
+         ["interior_point.tolerance", "0.0001", 'solver.method = "interior_point"',
+          '"regularized_newton"']),
+        # (before: ran the interior point once per value, identical cases)
+        ("regularization_sweep_exact",
+         mutate(mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nmethod = "interior_point"'),
+                "speeds", "speeds = [1.0]\nregularization_values = [10.0, 30.0]"),
+         ["drag.regularization_values", "[10, 30]", '"interior_point"', "exact yield",
+          '"regularized_newton"']),
+        # (before: every solve failed, "linear solve failed (KSP reason -11)")
+        ("lu_package_petsc", mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nlu_package = "petsc"'),
+         ["solver.lu_package", '"petsc"', "does not pivot", '"mumps"', '"superlu_dist"',
+          '"umfpack"', '"klu"']),
     ]
     consolidate_cases = lambda: [
         ("missing_key", mutate(good, "layer_thickness", ""),
@@ -105,9 +119,8 @@ def main():
          ["drainage.pipe", "plane model", 'consolidation.model = "plane"']),
     ]
     run_cases = lambda: [
-        ("drained_pipe_without_consolidation",
-         mutate(good, "enabled", 'enabled = false') + '\n[drainage]\npipe = "drained"\n',
-         ["drainage.pipe", "consolidation.enabled = false", 'consolidation.model = "plane"']),
+        # ([drainage] without re-consolidation is ignored now, with the other
+        # tables of a re-consolidation switched off: cli.accepted_scenes)
         ("plane_unknown_drainage",
          good.replace("[consolidation]", '[consolidation]\nmodel = "plane"', 1)
          + '\n[drainage]\npipe = "porous"\n',
@@ -173,6 +186,9 @@ def main():
          ["domain.kind", '"annulus"', '"tank"', '"half_tank"']),
         ("pipe_above_surface", mutate(good, "pipe_y", "pipe_y = 1.5"),
          ["domain.pipe_y"]),
+        # (before: ignored; the probes are the pipe's crown, invert, springline)
+        ("depths_with_domain", mutate(good, "interval", "interval = 20\ndepths = [0.3]"),
+         ["output.depths", "[0.3]", "laterally uniform layer", "crown, invert and springline"]),
     ]
     plane_dragging_cases = lambda: [
         ("plane_on_fixed_mesh", mutate(good, "frame", 'frame = "fixed_mesh"'),
@@ -196,6 +212,11 @@ def main():
          ["trench.top_width", "plane model", 'consolidation.model = "plane"']),
         ("misspelt_trench_key", mutate(good, "bottom_width", "botom_width = 0.6"),
          ["trench.botom_width", "did you mean 'trench.bottom_width'"]),
+        # (the other re-consolidation tables are ignored when it is off; a
+        # trench is a zone with its own rheology, which the flow would miss)
+        ("trench_without_consolidation",
+         mutate(good, "enabled", "enabled = false"),
+         ["trench.", "consolidation.enabled = false", "rheology", "remove [trench]"]),
     ]
     lists = {"drag": drag_cases, "run": run_cases, "dragging": dragging_cases,
              "consolidate": consolidate_cases, "plane": plane_cases,

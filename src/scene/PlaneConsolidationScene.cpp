@@ -13,18 +13,14 @@ std::string read_consolidation_model(Scene& s)
   return s.choice("consolidation.model", "column", {"column", "plane"});
 }
 
-void refuse_plane_keys(const Scene& s, bool consolidation_enabled)
+void refuse_plane_keys(const Scene& s)
 {
   for (const char* key : {"drainage.base", "drainage.walls", "drainage.pipe", "trench.top_width",
                           "trench.bottom_width", "trench.depth"})
     if (s.has(key))
-      s.fail(key, consolidation_enabled
-                      ? "is a key of the plane model; the column model (consolidation.model = "
-                        "\"column\", the default) drains at the surface only: add "
-                        "consolidation.model = \"plane\", or remove the key"
-                      : "is a key of the plane re-consolidation, which is off here "
-                        "(consolidation.enabled = false): enable it with "
-                        "consolidation.model = \"plane\", or remove the key");
+      s.fail(key, "is a key of the plane model; the column model (consolidation.model = "
+                  "\"column\", the default) drains at the surface only: add "
+                  "consolidation.model = \"plane\", or remove the key");
 }
 
 std::vector<int> read_drainage(Scene& s, std::vector<std::pair<std::string, std::string>>& kinds)
@@ -69,6 +65,8 @@ PlaneConsolidationSpec read_plane_consolidation(Scene& s)
     }
     p.output = read_consolidation_output(s, p.soil);
     p.maps = s.flag("output.maps", false);
+    if (s.has("rheology"))
+      p.rheology = read_rheology_parameters(s);
     return p;
   }
   const DomainSpec d = read_domain(s);
@@ -86,11 +84,34 @@ PlaneConsolidationSpec read_plane_consolidation(Scene& s)
              "the same value");
   p.drainage.clear();
   p.drained = read_drainage(s, p.drainage);
-  p.output = read_consolidation_output(s, p.soil);
+  // Around a pipe the probes are the pipe's crown, invert and springline
+  // (as in `run`, which refuses output.depths too): depths would be unused.
+  if (s.has("output.depths"))
+    s.fail("output.depths", "places the probes of a laterally uniform layer (a plane scene "
+                            "without [domain]); around the pipe of [domain] the probes are its "
+                            "crown, invert and springline (probes.csv) and u_e everywhere is in "
+                            "maps.csv and fields.xdmf: remove output.depths");
+  p.output = read_consolidation_output(s, p.soil, false);
   p.maps = s.flag("output.maps", true);
   if (s.has("rheology"))
     p.rheology = read_rheology_parameters(s);
   return p;
+}
+
+ConsolidateSpec read_consolidate(Scene& s)
+{
+  ConsolidateSpec c;
+  c.name = read_scene_name(s);
+  if (read_consolidation_model(s) == "plane")
+    c.plane = read_plane_consolidation(s);
+  else
+  {
+    refuse_plane_keys(s);
+    c.column = read_consolidation_parameters(s);
+    c.output = read_consolidation_output(s, c.column);
+  }
+  s.check_no_unknown_keys();
+  return c;
 }
 
 } // namespace liquepipe::io

@@ -19,10 +19,10 @@ namespace liquepipe::io
 /// the default) or "plane".
 std::string read_consolidation_model(Scene& scene);
 
-/// @brief Refuse the plane model's [drainage] keys in a scene of the column
-/// model (which drains at the top only) or without re-consolidation,
-/// naming the key and the fix.
-void refuse_plane_keys(const Scene& scene, bool consolidation_enabled = true);
+/// @brief Refuse the plane model's [drainage] and [trench] keys in a scene
+/// of the column model (which drains at the top only), naming the key and
+/// the fix.
+void refuse_plane_keys(const Scene& scene);
 
 /// @brief [drainage] of a plane scene: base, walls, pipe "impervious" (the
 /// default) or "drained"; the surface always drains. Returns the drained
@@ -42,7 +42,7 @@ struct PlaneConsolidationSpec
   /// [drainage]: the kind of each boundary ("drained" or "impervious"),
   /// by the key's name (surface, base, walls, pipe)
   std::vector<std::pair<std::string, std::string>> drainage;
-  ConsolidationOutput output;    ///< [time], [output] (depths unused)
+  ConsolidationOutput output;    ///< [time], [output] (depths: a uniform layer's probes)
   bool maps = true;              ///< output.maps: nodal u_e at every output time (maps.csv)
   /// [rheology] if given: the yield stress and viscosity of Eqs. 4-7 from
   /// the local p'(x, y) as outputs (fields.xdmf, maps.csv)
@@ -56,5 +56,21 @@ struct PlaneConsolidationSpec
 /// the surface is always drained), the soil tables of the column model and
 /// [time]/[output]. SceneError on bad input.
 PlaneConsolidationSpec read_plane_consolidation(Scene& scene);
+
+/// What a `consolidate` scene asks for: the column model or the plane one.
+struct ConsolidateSpec
+{
+  std::string name;                           ///< scene.name
+  std::optional<PlaneConsolidationSpec> plane; ///< consolidation.model = "plane"
+  ConsolidationParameters column;             ///< the column model (no `plane`)
+  ConsolidationOutput output;                 ///< the column model's [time], [output]
+};
+
+/// @brief Read and validate a whole `consolidate` scene as the command runs
+/// it: [scene], consolidation.model, then the column or the plane model's
+/// tables; keys no reader used are refused (check_no_unknown_keys). The one
+/// reader of `consolidate` scenes (the command, and the cases of a study).
+/// SceneError on bad input.
+ConsolidateSpec read_consolidate(Scene& scene);
 
 } // namespace liquepipe::io

@@ -182,7 +182,9 @@ void Scene::fail(const std::string& key, const std::string& what) const
 
 void Scene::fail_missing(const std::string& key, const std::string& expected) const
 {
-  // A required key is absent: a misspelt sibling is the likely cause.
+  // A required key is absent: a misspelt sibling is the likely cause. A
+  // misspelling keeps most of the name: at most 3 edits, and at most half
+  // of the shorter name ('zone.to' is no misspelt 'zone.from').
   const std::size_t dot = key.rfind('.');
   const std::string table = dot == std::string::npos ? "" : key.substr(0, dot);
   const std::string leaf = key.substr(dot + 1);
@@ -192,8 +194,11 @@ void Scene::fail_missing(const std::string& key, const std::string& expected) co
   {
     const std::size_t od = other.rfind('.');
     const std::string otable = od == std::string::npos ? "" : other.substr(0, od);
-    if (otable == table and !_used.count(other)
-        and edit_distance(other.substr(od + 1), leaf) <= 3)
+    const std::string oleaf = other.substr(od + 1);
+    const std::size_t edits
+        = std::min<std::size_t>(3, std::max<std::size_t>(1, std::min(oleaf.size(), leaf.size()) / 2));
+    if (otable == table and !_used.count(other) and !_ignored.count(other)
+        and edit_distance(oleaf, leaf) <= edits)
       throw SceneError(_file + ": key '" + other + "' = " + value_text(other)
                        + ": is not a key this scene uses; did you mean '" + key
                        + "'? (" + expected + ")");
@@ -355,13 +360,28 @@ bool Scene::flag(const std::string& key, std::optional<bool> fallback)
   return b;
 }
 
+std::vector<std::string> Scene::ignore(const std::vector<std::string>& prefixes)
+{
+  std::vector<std::string> leaves, ignored;
+  collect_leaves(_table, "", leaves);
+  for (auto& key : leaves)
+    for (auto& p : prefixes)
+      if (!_used.count(key) and (key == p or key.rfind(p + ".", 0) == 0))
+      {
+        if (_ignored.insert(key).second)
+          ignored.push_back(key);
+        break;
+      }
+  return ignored;
+}
+
 void Scene::check_no_unknown_keys() const
 {
   std::vector<std::string> leaves;
   collect_leaves(_table, "", leaves);
   for (auto& key : leaves)
   {
-    if (_used.count(key))
+    if (_used.count(key) or _ignored.count(key))
       continue;
     std::string best;
     std::size_t best_d = std::numeric_limits<std::size_t>::max();
