@@ -288,8 +288,11 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
     if (section_files[i])
     {
       section_files[i]->close();
-      if (section_files[i]->meshes() > 0) // a run that failed at once wrote none
-        io::merge_xdmf_time_series(g.comm, results.staged(section_folder(i)) / "fields.xdmf");
+      // Also when the section wrote no output time (stopped or failed before
+      // the first): dolfinx then created fields.h5 but no fields.xdmf, and the
+      // merge removes the empty HDF5 file (as for `run`): no fields.h5
+      // without its fields.xdmf.
+      io::merge_xdmf_time_series(g.comm, results.staged(section_folder(i)) / "fields.xdmf");
     }
 
   io::Summary sum;
