@@ -486,7 +486,7 @@ set_tests_properties(drag.interrupt PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS
 # threads, Eqs. 13-14, the size map, least squares, the covariance, the
 # error estimator).
 foreach(case quantiles csv csv_text summary signals petsc threads laws size_map
-        least_squares covariance estimator)
+        least_squares covariance identifiability estimator)
   add_test(NAME unit.${case} COMMAND test_units "[${case}]")
 endforeach()
 add_test(NAME unit.csvcompare
@@ -632,6 +632,7 @@ tier(unit.csv_text 1 unit)
 tier(unit.summary 1 unit)
 tier(unit.least_squares 1 unit)
 tier(unit.covariance 1 unit)
+tier(unit.identifiability 1 unit)
 tier(unit.estimator 1 unit)
 tier(consolidation.eq13 1 unit)
 tier(dragging.table 1 unit)

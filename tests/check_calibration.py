@@ -229,6 +229,16 @@ def case_bad(a, problems):
     bad_set = add("misspelt_set_key")
     open(bad_set, "a").write('[set]\n"consolidation.start_tme" = 20.0\n')
     cases.append((bad_set, ["start_tme", "start_time"]))
+    # A start of 0 needs its typical magnitude (the scale of "10 %"), not one
+    # made from the bounds' width (issue 36, item 18); a non-positive one is refused.
+    cases.append((add("zero_start_without_typical", {ETA0: (450.0, 10.0, 5000.0),
+                                                     "consolidation.start_time": (0.0, 0.0, 1e12)}),
+                  ['parameters."consolidation.start_time".typical', "missing", "start = 0"]))
+    bad_typical = add("negative_typical", {ETA0: (450.0, 10.0, 5000.0)})
+    text = open(bad_typical).read().replace("upper = 5000.0 }", "upper = 5000.0, typical = -1.0 }")
+    open(bad_typical, "w").write(text)
+    cases.append((bad_typical, ['parameters."rheology.viscosity_liquefied".typical', "-1",
+                                "> 0"]))
     empty = os.path.join(d, "empty_parameters.toml")
     open(empty, "w").write(f'[calibration]\nscene = "{scene}"\n[data]\nfile = "{good_csv}"\n'
                            f'value = "F"\nquantity = "F_drag"\n[parameters]\n')

@@ -423,6 +423,55 @@ TEST_CASE("Covariance from the SVD of an ill-conditioned Jacobian",
   CHECK(nk.unbounded[1]);
 }
 
+TEST_CASE("Identifiability: the curve's change for 10 % of a parameter does not depend on "
+          "its bounds, also at a fitted value of 0",
+          "[identifiability]")
+{
+  // Two parameters, J = ∂r/∂p known: (JᵀJ)⁻¹ by the SVD (see [covariance]).
+  // The first fitted at 0 (a start time, say), the second at 2.5.
+  Eigen::MatrixXd J(4, 2);
+  J << 1.0, 0.2, 0.5, -0.1, 0.25, 0.3, 0.1, 0.05;
+  const Eigen::MatrixXd C = (J.transpose() * J).inverse();
+  calibration::FitData f;
+  f.value = {0.0, 2.5};
+  f.cost = 0.5;
+  f.points = 4;
+  f.sigma = 1.0;
+  f.resolution = 1e-3;
+  f.unit = "m";
+  f.typical = {3.0, 0.0}; // the first's typical magnitude: 3 (its units)
+  auto with_bounds = [&](double lower0, double upper0)
+  {
+    calibration::FitData g = f;
+    g.lower = {lower0, 0.0};
+    g.upper = {upper0, 10.0};
+    return calibration::fit_statistics(J, g);
+  };
+  // 0.1 max(|p|, typical) / sqrt(m (JᵀJ)⁻¹_ii): demos/studies/README.md.
+  const double expect0 = 0.1 * 3.0 / std::sqrt(4 * C(0, 0));
+  const double expect1 = 0.1 * 2.5 / std::sqrt(4 * C(1, 1));
+  for (auto [lo, hi] : {std::pair{0.0, 1.0}, std::pair{0.0, 1e12}, std::pair{-5.0, 5.0}})
+  {
+    const calibration::FitStatistics st = with_bounds(lo, hi);
+    INFO("bounds [" << lo << ", " << hi << "]: " << st.change_10_percent[0] << ", "
+                    << st.change_10_percent[1]);
+    CHECK(st.change_10_percent[0] == Approx(expect0).epsilon(1e-10));
+    CHECK(st.change_10_percent[1] == Approx(expect1).epsilon(1e-10));
+    // The ±50 % criterion on the same scale: se_0 = sqrt(C_00) against 0.5 x 3.
+    CHECK(st.poorly_determined[0].empty() == (st.quantile * std::sqrt(C(0, 0)) <= 1.5));
+  }
+  // A typical magnitude below |p| changes nothing: 10 % of |p|.
+  f.typical = {3.0, 1.0};
+  CHECK(with_bounds(0, 1).change_10_percent[1] == Approx(expect1).epsilon(1e-10));
+  // A value of 0 without one cannot be judged: NaN and the reason, not a
+  // number made from the bounds.
+  f.typical = {};
+  const calibration::FitStatistics none = with_bounds(0, 1e12);
+  CHECK(std::isnan(none.change_10_percent[0]));
+  CHECK_THAT(none.poorly_determined[0], Catch::Contains("typical"));
+  CHECK(none.change_10_percent[1] == Approx(expect1).epsilon(1e-10));
+}
+
 TEST_CASE("Error estimate: Richardson in the unknowns and in the regularisation "
           "on synthetic results",
           "[estimator]")

@@ -410,8 +410,14 @@ Calibration::statistics(const calibration::LeastSquaresResult& r) const
 {
   calibration::FitData f;
   f.value = to_p(r.x);
-  for (auto& p : _s.parameters)
+  for (std::size_t i = 0; i < n(); ++i)
+  {
+    const io::CalibrationParameter& p = _s.parameters[i];
     f.lower.push_back(p.lower), f.upper.push_back(p.upper);
+    // Without a typical magnitude, a value at exactly 0 (a bound of 0, say)
+    // is judged on 10 % of the start's (demos/studies/README.md).
+    f.typical.push_back(p.typical > 0 ? p.typical : (f.value[i] == 0 ? std::abs(p.start) : 0.0));
+  }
   f.cost = r.cost;
   f.points = m();
   f.sigma = _s.sigma;
@@ -500,6 +506,8 @@ void Calibration::write(const calibration::LeastSquaresResult& r,
     t.insert("value", p_fit[i]);
     t.insert("lower", p.lower);
     t.insert("upper", p.upper);
+    if (p.typical > 0)
+      t.insert("typical", p.typical);
     t.insert("standard_error", st.standard_error[i]);
     t.insert("ci_lower", st.ci_lower[i]);
     t.insert("ci_upper", st.ci_upper[i]);

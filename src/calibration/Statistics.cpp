@@ -96,14 +96,28 @@ FitStatistics fit_statistics(const Eigen::MatrixXd& J, const FitData& f)
     for (std::size_t j = 0; j < n; ++j)
       st.correlation[i][j]
           = C(i, i) > 0 and C(j, j) > 0 ? C(i, j) / std::sqrt(C(i, i) * C(j, j)) : nan;
-    const double ref = std::max(std::abs(f.value[i]), 1e-3 * (f.upper[i] - f.lower[i]));
-    st.change_10_percent[i] = unbounded ? 0.0 : 0.1 * ref / std::sqrt(m * C(i, i));
+    // The scale of "10 %": the value's magnitude, or the parameter's
+    // typical magnitude where the value is smaller (demos/studies/README.md,
+    // "The method"); never the bounds, whose width is arbitrary (before:
+    // 1e-3 (upper - lower) at p = 0, so a start time in [0, 1e12] s was
+    // judged on a change of 1e8 s).
+    const double typical = i < f.typical.size() ? f.typical[i] : 0.0;
+    const double ref = std::max(std::abs(f.value[i]), typical);
+    st.change_10_percent[i]
+        = unbounded ? 0.0 : (ref > 0 ? 0.1 * ref / std::sqrt(m * C(i, i)) : nan);
     if (unbounded)
       st.poorly_determined[i] = "the curve does not depend on it (singular JtJ)";
+    else if (!(ref > 0))
+      st.poorly_determined[i]
+          = "its value is 0 and it has no typical magnitude: a 10 % change of 0 is no "
+            "change, so how well the curve sets it is not judged (give the parameter's "
+            "`typical` magnitude)";
     else if (!(st.change_10_percent[i] >= f.resolution) and f.resolution > 0)
       st.poorly_determined[i] = fmt::format(
-          "a 10 % change (the others refitted) moves the curve by {:.3g} {} rms, below the "
+          "a {} change (the others refitted) moves the curve by {:.3g} {} rms, below the "
           "data resolution {:.3g} {} (data.resolution x the data's range)",
+          ref > std::abs(f.value[i]) ? fmt::format("{:g} (10 % of its typical magnitude)", 0.1 * ref)
+                                     : std::string("10 %"),
           st.change_10_percent[i], f.unit, f.resolution, f.unit);
     else if (std::isfinite(se) and st.quantile * se > 0.5 * ref)
       st.poorly_determined[i] = fmt::format("its {:g} % confidence interval is +-{:.0f} %",

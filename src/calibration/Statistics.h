@@ -37,7 +37,16 @@ NormalInverse normal_inverse(const Eigen::MatrixXd& J);
 /// What the statistics need besides the Jacobian.
 struct FitData
 {
-  std::vector<double> value, lower, upper; ///< fitted parameters and bounds
+  std::vector<double> value;        ///< fitted parameters
+  /// Their bounds: reported, not used. No statistic depends on them (a
+  /// bound's width says nothing about how well the curve sets a value).
+  std::vector<double> lower, upper;
+  /// Per parameter, its typical magnitude (same units; 0: none): the scale
+  /// r = max(|value|, typical) of "a 10 % change" and of the ±50 % interval
+  /// criterion. Needed where the value is 0 or near it (a start time, a
+  /// gain that may vanish), where 10 % of |value| is no change at all.
+  /// Empty: all 0.
+  std::vector<double> typical;
   double cost = 0;            ///< 1/2 |r|² at the fit
   std::size_t points = 0;     ///< m data points
   double sigma = 0;           ///< measurement standard deviation; 0: from the residual
@@ -53,8 +62,9 @@ struct FitStatistics
   double quantile = 0;        ///< t (or z) of the confidence level
   double condition = 0;
   std::vector<double> standard_error, ci_lower, ci_upper;
-  /// rms change of the curve for a 10 % change of the parameter, the
-  /// others refitted (linearised) [quantity units]
+  /// rms change of the curve for a change of 0.1 r of the parameter, r =
+  /// max(|value|, typical), the others refitted (linearised) [quantity
+  /// units]; NaN where r = 0 (a value of 0 without a typical magnitude)
   std::vector<double> change_10_percent;
   std::vector<std::vector<double>> correlation;
   std::vector<std::string> poorly_determined; ///< why ("" if determined)
@@ -63,10 +73,12 @@ struct FitStatistics
 /// @brief Linearised statistics at a fit: covariance σ² (JᵀJ)⁺ with J =
 /// ∂r/∂p in physical units; Student-t intervals (normal when σ is given);
 /// a parameter is poorly determined when the curve does not depend on it
-/// (singular), when a 10 % change of it moves the curve by less than the
-/// resolution, or when its interval is wider than ±50 %. A J without
-/// columns (no Jacobian at the fit) gives NaN statistics but σ and the
-/// quantile.
+/// (singular), when a 10 % change of it (0.1 r, r = max(|p|,
+/// data.typical)) moves the curve by less than the resolution, or when its
+/// interval is wider than ±50 % (of r). The bounds play no part. A value
+/// of 0 without a typical magnitude cannot be judged so: its 10 % change
+/// is NaN and the reason says to give one. A J without columns (no
+/// Jacobian at the fit) gives NaN statistics but σ and the quantile.
 FitStatistics fit_statistics(const Eigen::MatrixXd& J, const FitData& data);
 
 } // namespace liquepipe::calibration

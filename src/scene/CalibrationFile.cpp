@@ -166,7 +166,7 @@ void read_parameters(CalibrationSpec& s, const toml::table& t)
     const toml::table* r = v.as_table();
     if (!r)
       refuse(file, where, "must be a table { start = ..., lower = ..., upper = ... }");
-    allow_only(*r, file, where, {"start", "lower", "upper"});
+    allow_only(*r, file, where, {"start", "lower", "upper", "typical"});
     for (const char* c : {"start", "lower", "upper"})
       if (!r->get(c))
         refuse(file, where + "." + c, "missing (a number; every parameter needs start, lower "
@@ -179,7 +179,25 @@ void read_parameters(CalibrationSpec& s, const toml::table& t)
     if (p.start < p.lower or p.start > p.upper)
       refuse(file, where + ".start",
              fmt::format("{:g} is outside the bounds [{:g}, {:g}]", p.start, p.lower, p.upper));
-    p.scale = p.start != 0 ? std::abs(p.start) : 0.1 * (p.upper - p.lower);
+    // The typical magnitude: the scale of a 10 % change where the fitted
+    // value is 0 or below it (and the fit's unit at start = 0); a start of 0
+    // says nothing of it, and the bounds' width is arbitrary.
+    if (r->get("typical"))
+    {
+      p.typical = number(*r, "typical", file, where + ".typical", 0, 0, 1e300,
+                         "a finite number > 0: the parameter's typical magnitude, its units");
+      if (!(p.typical > 0))
+        refuse(file, where + ".typical",
+               fmt::format("{:g} is out of range (> 0: the parameter's typical magnitude, in "
+                           "its units)",
+                           p.typical));
+    }
+    else if (p.start == 0)
+      refuse(file, where + ".typical",
+             "missing: with start = 0 the parameter needs `typical` = its typical magnitude "
+             "(> 0, in its units): a 10 % change of 0 is no change, so the fit's scale and "
+             "the identifiability measure (the curve's change for 10 % of it) take this one");
+    p.scale = p.start != 0 ? std::abs(p.start) : p.typical;
     for (auto& o : s.parameters)
       if (o.key == p.key)
         refuse(file, where, "listed twice");

@@ -18,7 +18,11 @@ struct CalibrationParameter
 {
   std::string key;
   double start = 0, lower = 0, upper = 0;
-  double scale = 1; ///< p = scale · x: the fit works on x ~ 1
+  /// The parameter's typical magnitude (0: not given): the scale of "a 10 %
+  /// change" where the fitted value is smaller (FitData::typical); needed
+  /// where start = 0
+  double typical = 0;
+  double scale = 1; ///< p = scale · x: the fit works on x ~ 1 (|start|, or typical)
   std::string short_name() const { return key.substr(key.rfind('.') + 1); }
 };
 
