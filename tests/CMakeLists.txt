@@ -232,6 +232,16 @@ add_test(NAME interior.runs
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_interior_point_runs.py
           --liquepipe $<TARGET_FILE:liquepipe> --demos ${PROJECT_SOURCE_DIR}/demos
           --work ${CMAKE_CURRENT_BINARY_DIR}/interior_runs)
+# fields.xdmf of a run lists the same fields whatever the method (issue 36,
+# item 12: the interior point's lacked effective_viscosity), each finite;
+# read with h5py, as pvpython may not be installed.
+add_test(NAME interior.xdmf_fields
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_xdmf_fields.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
+          --method regularized_newton --method augmented_lagrangian --method interior_point
+          --set time.end_time=0.5 --set output.interval=0.25 --set output.checkpoints=false
+          --work ${CMAKE_CURRENT_BINARY_DIR}/interior_xdmf_fields)
 add_test(NAME interior.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
@@ -673,6 +683,7 @@ tier(pipeline.paraview 25 cli mpi)
 tier(interior.plastic_limit 15 physics)
 tier(interior.iterations 25 physics)
 tier(interior.runs 25 physics)
+tier(interior.xdmf_fields 5 cli)
 tier(exact.yield 12 physics)
 tier(exact.pipe3 12 physics)
 tier(flotation.newtonian 3 physics)

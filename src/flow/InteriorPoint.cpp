@@ -1053,38 +1053,57 @@ std::vector<std::shared_ptr<const Function<T>>> InteriorPoint::output_fields()
 {
   auto out = _problem->velocity_pressure_output(*_w);
   // Cell values, as ALG2's: the mean shear rate gamma_dot = sqrt 2 |d| over
-  // the cell's points, and the fraction of yielded points: |y| within
-  // 1e-3 of s (rigid points have |y| < s strictly, and |d| of the order of
-  // the central path's mu/s only).
+  // the cell's points, the fraction of yielded points: |y| within 1e-3 of s
+  // (rigid points have |y| < s strictly, and |d| of the order of the
+  // central path's mu/s only), and the mean effective viscosity.
+  //
+  // Effective viscosity: the exact Bingham law, stress = (eta + tau_y /
+  // gamma_dot) x strain rate where yielded, defines it as the ratio of the
+  // deviatoric stress to the strain rate there, eta + tau_y/gamma_dot (Eq. 1
+  // without regularisation); in a plug the ratio is unbounded. As ALG2 does,
+  // gamma_dot is floored at its solver resolution, tolerance x
+  // reference_shear_rate (augmented_lagrangian.*, which pipe_rigidly_held
+  // reads too), and a rigid point (|y| < s: its |d| ~ mu/s is the central
+  // path's, not a flow) takes that floor: a large, finite value that says
+  // "rigid" and is the same for both exact methods.
   const std::vector<double> d = _points->at_points(*_strain_expr);
   const std::vector<double> cone = _points->at_points(*_cone_expr);
+  const double floor = _p.augmented.tolerance * _p.augmented.reference_shear_rate;
   auto DG0 = _problem->DG0;
   auto shear = std::make_shared<Function<T>>(DG0);
+  auto viscosity = std::make_shared<Function<T>>(DG0);
   auto yielded = std::make_shared<Function<T>>(DG0);
   shear->name = "shear_rate";
+  viscosity->name = "effective_viscosity";
   yielded->name = "yielded";
   auto dofs0 = DG0->dofmap();
-  std::span<T> sh = shear->x()->mutable_array(), yi = yielded->x()->mutable_array();
+  std::span<T> sh = shear->x()->mutable_array(), vi = viscosity->x()->mutable_array(),
+               yi = yielded->x()->mutable_array();
   for (std::int32_t c = 0; c < _num_owned_cells; ++c)
   {
-    double gd = 0, count = 0;
+    double gd = 0, mu = 0, count = 0;
     for (int q = 0; q < 3; ++q)
     {
       const std::size_t k = 3 * std::size_t(c) + q;
-      gd += std::sqrt(2 * dot3(&d[3 * k], &d[3 * k])) / 3;
+      const double gd_q = std::sqrt(2 * dot3(&d[3 * k], &d[3 * k]));
+      gd += gd_q / 3;
       // (a yield stress the last solve dropped as negligible: viscous,
       // yielded, as where tau_y = 0)
       const double s = cone[3 * k];
       const bool cone_point = s > _s_floor;
-      count += !cone_point or std::sqrt(dot3(&_y[3 * k], &_y[3 * k])) >= (1 - 1e-3) * s
-                   ? 1.0 / 3
-                   : 0.0;
+      const bool yielded_q
+          = !cone_point or std::sqrt(dot3(&_y[3 * k], &_y[3 * k])) >= (1 - 1e-3) * s;
+      count += yielded_q ? 1.0 / 3 : 0.0;
+      // s = sqrt 2 tau_y; cone[3k + 1] = eta
+      mu += (cone[3 * k + 1] + s / std::sqrt(2.0) / (yielded_q ? std::max(gd_q, floor) : floor))
+            / 3;
     }
     const auto k0 = dofs0->cell_dofs(c)[0];
     sh[k0] = gd;
+    vi[k0] = mu;
     yi[k0] = count;
   }
-  for (auto f : {shear, yielded})
+  for (auto f : {shear, viscosity, yielded})
   {
     f->x()->scatter_fwd();
     out.push_back(f);
