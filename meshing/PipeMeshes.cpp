@@ -556,7 +556,121 @@ Domain build_domain(MPI_Comm comm, int order, const std::string& name,
 //-----------------------------------------------------------------------------
 namespace
 {
-void check_cells(double cells, const std::string& keys);
+double max_cells = default_max_cells;
+
+/// Cells per unit area at element size h (equilateral triangles).
+double cells_per_area(double h) { return 4 / (std::sqrt(3.0) * h * h); }
+
+void check_cells(double cells, const std::string& keys)
+{
+  if (cells > max_cells)
+    fail("the mesh would have about " + num(std::round(cells)) + " cells (~"
+         + num(std::round(4.5 * cells)) + " unknowns, P2/P1), more than the "
+         + num(max_cells) + " cells (~" + num(4.5 * max_cells)
+         + " unknowns) a workstation meshes and solves in reasonable time: coarsen "
+         + keys + ", or pass --force to mesh it anyway");
+}
+} // namespace
+
+void set_max_cells(double cells) { max_cells = cells; }
+
+namespace
+{
+/// The cells of a tank's mesh by the size control that sets them: the
+/// rings graded from the pipe, the strips graded from a trench's outline
+/// (0 without one) and the rest at far_size.
+struct CellEstimate
+{
+  double pipe = 0, outline = 0, far = 0;
+  double total() const { return pipe + outline + far; }
+};
+
+/// The trench outline's element size (as build_tank sets it).
+double outline_size(const TankGeometry& g)
+{
+  return g.trench.size > 0 ? g.trench.size : std::max(tank_pipe_size(g), g.far_size / 3);
+}
+
+/// Length of the trench's outline inside the meshed tank (its walls and
+/// floor; on the half tank one wall and half the floor) [m].
+double outline_length(const TankGeometry& g)
+{
+  const Trench& t = g.trench;
+  const double wall = std::hypot(0.5 * (t.top_width - t.bottom_width), t.depth);
+  return g.half ? wall + 0.5 * t.bottom_width : 2 * wall + t.bottom_width;
+}
+
+CellEstimate estimate_tank_cells(const TankGeometry& g)
+{
+  CellEstimate e;
+  const double R = 0.5 * g.pipe_diameter;
+  const double hp = tank_pipe_size(g), hf = std::max(g.far_size, hp);
+  const double grading = g.grading_distance > 0 ? g.grading_distance : 2 * g.pipe_diameter;
+  // (The half tank meshes the half x >= pipe_x of the tank.)
+  const double total = (g.half ? 0.5 : 1.0) * g.width * g.height;
+  const double c = 4 / std::sqrt(3.0); // cells per h^2 of area
+  // Rings around the pipe (half of each on the half tank) where the size
+  // grows as h = hp + s d with the distance d from the pipe, up to the
+  // grading distance or until they fill the tank's area; the rest at
+  // far_size. Integrated exactly (the rings near a fine pipe dominate).
+  const double share = g.half ? std::numbers::pi : 2 * std::numbers::pi;
+  const double d_fill = -R + std::sqrt(R * R + 2 * total / share);
+  const double d = std::min(grading, d_fill);
+  const double s = (hf - hp) / grading;
+  const double ring_area = share * (R * d + 0.5 * d * d);
+  double near;
+  if (s * d < 1e-12 * hp)
+    near = c * ring_area / (hp * hp);
+  else
+  {
+    const double u1 = hp + s * d;
+    near = share * c / s
+           * ((R - hp / s) * (1 / hp - 1 / u1) + std::log(u1 / hp) / s);
+  }
+  e.pipe = near;
+  double graded_area = ring_area;
+  if (g.trench.present())
+  {
+    // Strips on both sides of the outline where the size grows from the
+    // outline's size h0 as h0 + s0 x with the distance x, to far_size at
+    // the grading distance (build_tank: the smaller of this field and the
+    // pipe's). Their cells are counted on top of the pipe's rings (where the
+    // two overlap the mesh has fewer: an upper bound there, which a fine
+    // outline dominates): 2 L int_0^d c/(h0 + s0 x)^2 dx.
+    const double L = outline_length(g);
+    const double h0 = std::min(outline_size(g), hf);
+    const double d0 = std::min(grading, total / (2 * L));
+    const double s0 = (hf - h0) / grading;
+    e.outline = s0 * d0 < 1e-12 * h0 ? 2 * L * c * d0 / (h0 * h0)
+                                      : 2 * L * c / s0 * (1 / h0 - 1 / (h0 + s0 * d0));
+    graded_area += 2 * L * d0;
+  }
+  e.far = std::max(0.0, total - graded_area) * c / (hf * hf);
+  return e;
+}
+} // namespace
+
+double estimate_cells(const TankGeometry& g)
+{
+  if (g.size_map)
+    return 0;
+  return estimate_tank_cells(g).total();
+}
+
+double estimate_cells(const AnnulusGeometry& g)
+{
+  const double h0 = 2 * std::numbers::pi * g.inner_radius / g.inner_segments;
+  const double h1 = std::max(g.outer_size, h0);
+  double cells = 0;
+  const int n = 400;
+  for (int k = 0; k < n; ++k)
+  {
+    const double s = (k + 0.5) / n;
+    const double r = g.inner_radius + s * (g.outer_radius - g.inner_radius);
+    cells += 2 * std::numbers::pi * r * (g.outer_radius - g.inner_radius) / n
+             * cells_per_area(h0 + s * (h1 - h0));
+  }
+  return cells;
 }
 
 std::vector<std::array<double, 2>> Trench::polygon(double surface) const
@@ -692,78 +806,45 @@ void validate(const TankGeometry& g)
          + " m): it must be <= " + num(diagonal) + " m (0 selects 2*pipe_diameter)");
   if (g.trench.present())
     validate_trench(g, r, h);
-  check_cells(estimate_cells(g),
-              "TankGeometry.far_size = " + num(g.far_size)
-                  + ", TankGeometry.pipe_segments = " + num(g.pipe_segments)
-                  + " or TankGeometry.grading_distance = " + num(g.grading_distance));
-}
-
-//-----------------------------------------------------------------------------
-namespace
-{
-double max_cells = default_max_cells;
-
-/// Cells per unit area at element size h (equilateral triangles).
-double cells_per_area(double h) { return 4 / (std::sqrt(3.0) * h * h); }
-
-void check_cells(double cells, const std::string& keys)
-{
-  if (cells > max_cells)
-    fail("the mesh would have about " + num(std::round(cells)) + " cells (~"
-         + num(std::round(4.5 * cells)) + " unknowns, P2/P1), more than the "
-         + num(max_cells) + " cells (~" + num(4.5 * max_cells)
-         + " unknowns) a workstation meshes and solves in reasonable time: coarsen "
-         + keys + ", or pass --force to mesh it anyway");
-}
-} // namespace
-
-void set_max_cells(double cells) { max_cells = cells; }
-
-double estimate_cells(const TankGeometry& g)
-{
   if (g.size_map)
-    return 0;
-  const double R = 0.5 * g.pipe_diameter;
-  const double hp = tank_pipe_size(g), hf = std::max(g.far_size, hp);
-  const double grading = g.grading_distance > 0 ? g.grading_distance : 2 * g.pipe_diameter;
-  // (The half tank meshes the half x >= pipe_x of the tank.)
-  const double total = (g.half ? 0.5 : 1.0) * g.width * g.height;
-  const double c = 4 / std::sqrt(3.0); // cells per h^2 of area
-  // Rings around the pipe (half of each on the half tank) where the size
-  // grows as h = hp + s d with the distance d from the pipe, up to the
-  // grading distance or until they fill the tank's area; the rest at
-  // far_size. Integrated exactly (the rings near a fine pipe dominate).
-  const double share = g.half ? std::numbers::pi : 2 * std::numbers::pi;
-  const double d_fill = -R + std::sqrt(R * R + 2 * total / share);
-  const double d = std::min(grading, d_fill);
-  const double s = (hf - hp) / grading;
-  const double ring_area = share * (R * d + 0.5 * d * d);
-  double near;
-  if (s * d < 1e-12 * hp)
-    near = c * ring_area / (hp * hp);
+    return; // (an adaptive mesh's count is bounded by its sequence)
+  // The bound names the size control that sets most of the cells first: the
+  // trench's outline (trench.size) or the pipe and far field.
+  const CellEstimate e = estimate_tank_cells(g);
+  const std::string tank_keys = "TankGeometry.far_size = " + num(g.far_size)
+                                + ", TankGeometry.pipe_segments = " + num(g.pipe_segments)
+                                + " or TankGeometry.grading_distance = "
+                                + num(g.grading_distance);
+  if (g.trench.present() and e.outline >= e.pipe and e.total() > max_cells)
+  {
+    // The finest outline size within the bound, by bisection (the estimate
+    // falls as the size grows), when far_size itself is within it.
+    TankGeometry coarse = g;
+    coarse.trench.size = g.far_size;
+    std::string within;
+    if (estimate_tank_cells(coarse).total() <= max_cells)
+    {
+      double lo = outline_size(g), hi = g.far_size;
+      for (int k = 0; k < 60 and hi > lo * (1 + 1e-3); ++k)
+      {
+        coarse.trench.size = std::sqrt(lo * hi);
+        (estimate_tank_cells(coarse).total() > max_cells ? lo : hi) = coarse.trench.size;
+      }
+      within = "; trench.size >= " + num(hi) + " m is within the bound";
+    }
+    check_cells(e.total(), "trench.size = " + num(outline_size(g))
+                               + " m (the trench outline's element size, "
+                               + (g.trench.size > 0 ? "given" : "the default max(pipe element, "
+                                                                "far_size/3)")
+                               + ": about " + num(std::round(e.outline))
+                               + " cells graded from the outline" + within + "), or "
+                               + tank_keys);
+  }
   else
-  {
-    const double u1 = hp + s * d;
-    near = share * c / s
-           * ((R - hp / s) * (1 / hp - 1 / u1) + std::log(u1 / hp) / s);
-  }
-  return near + std::max(0.0, total - ring_area) * c / (hf * hf);
-}
-
-double estimate_cells(const AnnulusGeometry& g)
-{
-  const double h0 = 2 * std::numbers::pi * g.inner_radius / g.inner_segments;
-  const double h1 = std::max(g.outer_size, h0);
-  double cells = 0;
-  const int n = 400;
-  for (int k = 0; k < n; ++k)
-  {
-    const double s = (k + 0.5) / n;
-    const double r = g.inner_radius + s * (g.outer_radius - g.inner_radius);
-    cells += 2 * std::numbers::pi * r * (g.outer_radius - g.inner_radius) / n
-             * cells_per_area(h0 + s * (h1 - h0));
-  }
-  return cells;
+    check_cells(e.total(), tank_keys
+                               + (g.trench.present() ? " (or trench.size = "
+                                                           + num(outline_size(g)) + " m)"
+                                                     : std::string()));
 }
 
 //-----------------------------------------------------------------------------

@@ -196,6 +196,10 @@ def main():
          ["trench.top_width", "plane model", 'consolidation.model = "plane"']),
         ("misspelt_trench_key", mutate(good, "bottom_width", "botom_width = 0.6"),
          ["trench.botom_width", "did you mean 'trench.bottom_width'"]),
+        # (before: estimated without the outline's size, then malloc(): invalid
+        # next size, SIGABRT inside gmsh; issue 36, item 7)
+        ("trench_size_tiny", mutate(good, "depth", "depth = 1.0\nsize = 1e-5"),
+         ["trench.size", "1e-05", "250000 cells", "is within the bound", "--force"]),
     ]
     lists = {"drag": drag_cases, "run": run_cases, "dragging": dragging_cases,
              "consolidate": consolidate_cases, "plane": plane_cases,

@@ -277,6 +277,37 @@ TEST_CASE("Mesh-size bound: the cell estimate of a tank and an annulus is "
                   + " pipe edges, grading " + std::to_string(grading));
       }
     }
+  // A backfilled trench (demos/plane_consolidation): its outline is a size
+  // control of its own (trench.size, or max(pipe element, far_size/3)).
+  {
+    meshing::TankGeometry tr = t;
+    tr.pipe_segments = 32;
+    tr.grading_distance = 0.4;
+    tr.far_size = 0.15;
+    tr.trench.top_width = 1.2;
+    tr.trench.bottom_width = 0.6;
+    tr.trench.depth = 1.0;
+    tr.trench.centre_x = tr.pipe_x;
+    for (double size : {0.0, 0.02, 0.005})
+      for (bool half : {false, true})
+      {
+        tr.half = half;
+        tr.trench.size = size;
+        check(meshing::build_tank(MPI_COMM_WORLD, tr), meshing::estimate_cells(tr),
+              (half ? "half tank" : "tank") + std::string(" with a trench, trench.size ")
+                  + std::to_string(size));
+      }
+    // The outline's size counts (issue 36, item 7: trench.size = 1e-5 was
+    // estimated as without it and crashed gmsh, malloc(): invalid next
+    // size): refused before gmsh runs, naming trench.size, its value and
+    // the bound, with the finest size within it.
+    tr.trench.size = 1e-5;
+    CHECK(meshing::estimate_cells(tr) > meshing::default_max_cells);
+    CHECK_THROWS_WITH(meshing::validate(tr), Catch::Contains("trench.size = 1e-05")
+                                                 && Catch::Contains("250000 cells")
+                                                 && Catch::Contains("is within the bound")
+                                                 && Catch::Contains("--force"));
+  }
   meshing::AnnulusGeometry a;
   a.inner_radius = 0.5;
   a.outer_radius = 10.0;

@@ -59,10 +59,15 @@ void read_trench(Scene& s, RunSpec& r)
     const std::string what = e.what();
     std::string key = "trench.top_width";
     std::size_t first = std::string::npos;
-    for (const char* k : {"trench.depth", "trench.bottom_width", "trench.top_width"})
-      if (const auto at = what.find(k); at < first)
+    // (the mesh-size bound names trench.size first where the outline sets
+    // most cells, else the domain's sizes)
+    const std::string message = scene_keys(what);
+    for (const char* k : {"trench.depth", "trench.bottom_width", "trench.top_width",
+                          "trench.size", "domain.far_size"})
+      if (const auto at = message.find(k); at < first)
         first = at, key = k;
-    s.fail(key, "(with the other trench.* keys): " + what);
+    s.fail(key, (key.rfind("trench.", 0) == 0 ? "(with the other trench.* keys): " : "")
+                    + message);
   }
   SoilZone zone;
   zone.name = "trench";
