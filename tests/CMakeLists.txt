@@ -232,6 +232,17 @@ add_test(NAME interior.runs
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_interior_point_runs.py
           --liquepipe $<TARGET_FILE:liquepipe> --demos ${PROJECT_SOURCE_DIR}/demos
           --work ${CMAKE_CURRENT_BINARY_DIR}/interior_runs)
+# The interior point at its limits (issue 36, item 5): a tolerance below
+# its round-off floor stops at the stall with a warning, an iteration limit
+# is reported naming interior_point.max_iterations; never NaN in drag.csv
+# or pipe.csv. A drag and a reduced dragging run (moving from t = 1 s).
+add_test(NAME interior.limits
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_interior_point_limits.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --drag-scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi_interior_point.toml
+          --run-scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/dragging_mpi.toml
+          --run-set time.end_time=2.0
+          --work ${CMAKE_CURRENT_BINARY_DIR}/interior_limits)
 # fields.xdmf of a run lists the same fields whatever the method (issue 36,
 # item 12: the interior point's lacked effective_viscosity), each finite;
 # read with h5py, as pvpython may not be installed.
@@ -684,6 +695,7 @@ tier(interior.plastic_limit 15 physics)
 tier(interior.iterations 25 physics)
 tier(interior.runs 25 physics)
 tier(interior.xdmf_fields 5 cli)
+tier(interior.limits 8 cli)
 tier(exact.yield 12 physics)
 tier(exact.pipe3 12 physics)
 tier(flotation.newtonian 3 physics)

@@ -513,7 +513,8 @@ FlowSolveStats AugmentedLagrangian::iterate(const std::optional<PipeVelocityLaw>
   if (!stats.converged and stats.message.empty())
     stats.message = "augmented Lagrangian: strain-rate mismatch "
                     + std::to_string(stats.mismatch) + " x gamma_ref after "
-                    + std::to_string(a.max_iterations) + " iterations";
+                    + std::to_string(a.max_iterations)
+                    + " iterations (the limit augmented_lagrangian.max_iterations)";
   // The forms read the (d, lam) of the last Stokes step (pipe_force()).
   _points->to_dg1(_d_step, 3, *_strain_hat);
   _points->to_dg1(_lam_step, 3, *_multiplier_hat);

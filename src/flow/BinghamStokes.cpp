@@ -703,7 +703,8 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       return -it;
     }
   }
-  why = "no convergence in " + std::to_string(_p.newton_max_iterations) + " Newton iterations";
+  why = "no convergence in " + std::to_string(_p.newton_max_iterations)
+        + " Newton iterations (the limit solver.newton_max_iterations)";
   return -_p.newton_max_iterations;
 }
 

@@ -44,8 +44,13 @@ struct InteriorPointParameters
   /// is below `tolerance` x the dissipation and the momentum residual has
   /// fallen below `tolerance` of its start (it falls by (1 - alpha) per
   /// iteration). The gap bounds the error of the dissipation (and so of
-  /// F U); below ~1e-8 the round-off of the ill-conditioned tangent
-  /// (W ~ s/t in the plugs) stalls it (measured).
+  /// F U). The round-off of the ill-conditioned tangent (W ~ s/t in the
+  /// plugs) stalls it at a floor of the problem's (measured 1e-12 on a
+  /// reduced dragging run, 1.1e-11 on a 4 k-unknown drag, 1.8e-8 on the
+  /// plastic limit at Bi = 1e4): a tolerance below it stops at the stall
+  /// (the next step of no length or not finite) with the last finite
+  /// iterate, accepted with a warning where the gap is below 1e-6, a
+  /// failure above (never NaN).
   double tolerance = 1e-6;
   /// Fraction of the way to the cones' boundaries that a step may go.
   double step_to_boundary = 0.99;

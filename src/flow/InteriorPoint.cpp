@@ -19,6 +19,7 @@
 #include <stdexcept>
 
 #include <Eigen/Dense>
+#include <fmt/format.h>
 
 #include <dolfinx/common/IndexMap.h>
 #include <dolfinx/fem/Constant.h>
@@ -196,6 +197,31 @@ double ball_step(double s, const double* y, const double* dy, double limit)
   const double q = std::sqrt(std::max(B * B - A * C, 0.0));
   const double root = B > 0 ? -C / (B + q) : (q - B) / A;
   return std::min(limit, root);
+}
+
+/// A step shorter than this fraction of the Newton direction makes no
+/// progress: the next iteration starts from (nearly) the same point and
+/// finds the same direction again. Where the gap has reached its round-off
+/// floor the steps fall to 0 (then the direction turns non-finite): the
+/// stall (measured: alpha 0.017, 0.000, then NaN on the plastic limit at
+/// gap 1.8e-8; 0.022, 0.000, NaN at 1.1e-11 on a 4 k-unknown drag).
+constexpr double stall_step = 1e-6;
+
+/// A stall at or below this gap (x the dissipation; and the momentum
+/// residual below it) is the problem's round-off floor and is accepted
+/// with a warning; above it the solve fails. The default tolerance, the
+/// accuracy the method is documented for (demos/drag/README.md).
+constexpr double stall_acceptance = 1e-6;
+
+/// Whether every value is finite, on every rank of `comm`.
+bool all_finite(MPI_Comm comm, std::initializer_list<std::span<const double>> values)
+{
+  int ok = 1;
+  for (auto v : values)
+    for (double x : v)
+      ok = ok and std::isfinite(x);
+  MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, comm);
+  return ok != 0;
 }
 } // namespace
 
@@ -628,6 +654,9 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   };
 
   double infeasibility = 1; // the momentum residual / its start
+  bool stalled = false;
+  double stall_alpha = 0;
+  stats.mismatch = std::numeric_limits<double>::infinity(); // (no gap measured yet)
   for (int it = 1; it <= _m.max_iterations; ++it)
   {
     tangent();
@@ -729,6 +758,18 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
     if (!stats.message.empty())
       break;
     std::span<const T> dx = _dw->x()->array();
+    // A step that cannot be taken (non-finite: the tangent's round-off at
+    // the gap's floor) or that goes nowhere: the iterate stays the last
+    // finite one (judged after the loop).
+    const bool finite
+        = all_finite(_problem->comm, {dx.subspan(0, n_owned), dt, dy, dU_step, {&alpha, 1}});
+    if (!finite or !(alpha > stall_step))
+    {
+      stalled = true;
+      stall_alpha = finite ? alpha : std::numeric_limits<double>::quiet_NaN();
+      stats.newton_iterations = start_solves + it; // (its factorisation done)
+      break;
+    }
     for (std::int32_t j = 0; j < n_owned; ++j)
       x[j] -= alpha * dx[j];
     _w->x()->scatter_fwd();
@@ -774,16 +815,52 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
       break;
     }
   }
-  if (!stats.converged and stats.message.empty())
-    stats.message = "interior point: gap " + std::to_string(stats.mismatch)
-                    + " x the dissipation after " + std::to_string(_m.max_iterations)
-                    + " iterations";
+  if (stalled)
+    judge_stall(stats, infeasibility, stall_alpha);
+  else if (!stats.converged and stats.message.empty())
+    stats.message = fmt::format(
+        "interior point: gap {:.3g} x the dissipation, above interior_point.tolerance = {:g}, "
+        "when the limit interior_point.max_iterations = {} was reached (the last iterate "
+        "kept)",
+        stats.mismatch, _m.tolerance, _m.max_iterations);
   _points->to_dg1(_y, 3, *_yield_part);
   _has_solution = _has_solution or stats.converged;
   _velocity_guess = true;
   stats.stages = 1;
   stats.seconds = std::chrono::duration<double>(clock::now() - t0).count();
   return stats;
+}
+
+void InteriorPoint::judge_stall(FlowSolveStats& stats, double infeasibility, double alpha)
+{
+  // Stopped at the last finite iterate, its gap stats.mismatch. At or below
+  // stall_acceptance this is the round-off floor of the problem's tangent
+  // (W ~ s/t in the plugs; measured 1.1e-11 on drag_mpi_interior_point,
+  // 1.8e-8 on plastic_limit_exact): the result is as good as the method
+  // gets, accepted with a warning (once per solver) that names the
+  // tolerance asked for. Above it, a failure: a step of no use so far from
+  // the solution is not the round-off floor.
+  const std::string where
+      = fmt::format("the interior point stalled at gap {:.3g} x the dissipation after {} "
+                    "iteration(s) (the next step {}: the tangent's round-off)",
+                    stats.mismatch, stats.newton_iterations,
+                    std::isfinite(alpha) ? fmt::format("of length {:.2g}", alpha)
+                                         : std::string("not finite"));
+  if (stats.mismatch <= stall_acceptance and infeasibility <= stall_acceptance)
+  {
+    stats.converged = true;
+    if (!_stall_reported)
+      logger()->warn("{}, above interior_point.tolerance = {:g}: the solve stops there with "
+                     "its last finite iterate (this problem's floor; measured 1e-12 to 2e-8, "
+                     "demos/drag/README.md; later stalls of this mesh are not reported)",
+                     where, _m.tolerance);
+    _stall_reported = true;
+  }
+  else
+    stats.message = fmt::format("{}, above interior_point.tolerance = {:g} and above {:g}, "
+                                "where a stall is not the round-off floor: not converged (the "
+                                "last finite iterate kept)",
+                                where, _m.tolerance, stall_acceptance);
 }
 
 void InteriorPoint::unit_responses()

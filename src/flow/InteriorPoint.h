@@ -82,6 +82,10 @@ private:
   void stokes_start();
   /// Columns J g_i, unit responses z_i and their reactions K (free pipe).
   void unit_responses();
+  /// After a stall (a step of no length or not finite; the iterate the last
+  /// finite one): converged with a warning at the round-off floor, else the
+  /// failure's message. Both name interior_point.tolerance.
+  void judge_stall(FlowSolveStats& stats, double infeasibility, double alpha);
   /// Weighted sums over this rank's owned cells' points, summed over ranks.
   double owned_sum(const std::vector<double>& per_point) const;
 
@@ -111,6 +115,7 @@ private:
   /// Yield stresses (as sqrt 2 tau_y) at or below this were dropped by the
   /// last solve (viscous points, no cone): output_fields marks them yielded.
   double _s_floor = 0;
+  bool _stall_reported = false; ///< a stall's warning was logged (once per solver)
   /// The iterate of the last solve at which its gap first fell below
   /// warm_start_gap x the dissipation (w, t, y): the next warm start's point.
   std::vector<double> _kept_w, _kept_t, _kept_y;
