@@ -179,6 +179,9 @@ add_test(NAME beam.statics COMMAND test_beam "[statics]")
 add_test(NAME beam.oracle COMMAND test_beam "[oracle]")
 add_test(NAME beam.input COMMAND test_beam "[input]")
 add_test(NAME beam.foundation COMMAND test_beam "[foundation]")
+# Thousands of nodes on a stiff foundation: sparse matrices (the dense
+# ones took 6.7 GB at k = 1e14), the node count bounded (issue 36, item 8).
+add_test(NAME beam.large COMMAND test_beam "[large]")
 # The pipeline (issue 23): Newtonian 2D sections on simple supports against
 # the dashpot sine series (CI: 4 and 8 sections; full: 8, 16, 32), and
 # identical sections on a rigid beam against one `run` section.
@@ -684,6 +687,7 @@ tier(beam.statics 1 unit)
 tier(beam.oracle 1 unit)
 tier(beam.input 1 unit)
 tier(beam.foundation 1 unit)
+tier(beam.large 1 unit)
 tier(pipeline.oracle 30 physics)
 tier(pipeline.consistency 30 physics)
 tier(pipeline.mpi 30 mpi cli)

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""CTest: bad pipeline files are refused before anything runs (issue 23).
+"""CTest: bad pipeline files are refused before anything runs (issue 23;
+a beam of too many nodes, issue 36).
 
 Each case writes a pipeline file with one mistake, runs `liquepipe pipeline`
 on it and requires: exit code 1, no results folder, and an error message that
@@ -50,6 +51,19 @@ CASES = [
      ["beam.lenght", "did you mean"]),
     ("zero_stiffness", dict(beam="station_count = 4\nbending_stiffness = 0.0"),
      ["beam.bending_stiffness", "= 0", "N m^2"]),
+    # The beam's node count bounded before the beam is made (issue 36, item
+    # 8: std::bad_alloc). field_zone.toml's beam with a foundation of 1e19
+    # N/m^2: elements of 0.25/lambda = 0.66 mm, 1.8e5 nodes.
+    ("foundation_too_stiff",
+     dict(beam="length = 160.0\nbending_stiffness = 1.213e8\nstation_count = 8",
+          vary="[zone]\nfrom = 60.0\nto = 100.0\nfoundation_stiffness = 1e19",
+          left="free"),
+     ["zone.foundation_stiffness", "1e+19", "181907 FE nodes", "more than the 100000",
+      "0.25/lambda"]),
+    # 4096 stations (allowed) x 64 elements per interval (allowed): 2.6e5 nodes.
+    ("too_many_beam_nodes", dict(beam="station_count = 4096\nelements_per_interval = 64"),
+     ["beam.elements_per_interval", "64", "262209 FE nodes", "more than the 100000",
+      "beam.station_count"]),
 ]
 
 

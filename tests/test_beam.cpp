@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
+
 using namespace liquepipe::beam;
 
 namespace {
@@ -215,5 +217,64 @@ TEST_CASE("A beam on an elastic foundation under a load on part of it "
     CHECK(std::abs(w / exact - 1) < 1e-5);
     // Far from the load the beam is straight and at rest.
     CHECK(std::abs(b.profile({5.0}).displacement[0]) < 1e-9 * exact);
+  }
+}
+
+TEST_CASE("A stiff foundation refines the beam into thousands of nodes: sparse "
+          "matrices, and a node count bounded before it is allocated",
+          "[beam][large]") {
+  // field_zone.toml's beam (issue 36, item 8): 160 m of a 0.5 m steel pipe,
+  // free ends, a 40 m zone loaded by 8 stations, the rest on a Winkler
+  // foundation. At k = 1e14 N/m^2 the rule h <= 0.25/lambda makes ~10^4
+  // nodes; the dense assembly held two (2n)^2 matrices: 6.7 GB.
+  BeamParameters p;
+  p.length = 160;
+  p.bending_stiffness = 1.213e8;
+  p.outer_diameter = 0.5;
+  p.supports = {{SupportKind::free, 0, 0, 0, "left"}, {SupportKind::free, 160, 0, 0, "right"}};
+  p.load_start = 60;
+  p.load_end = 100;
+  const std::vector<double> stations = {62.5, 67.5, 72.5, 77.5, 82.5, 87.5, 92.5, 97.5};
+  auto peak_rss = []() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_maxrss) * 1024; // [bytes] (Linux: kB)
+  };
+  const double k = 1e14, q = 1000;
+  p.foundations = {{0, 60, k, "zone.foundation_stiffness on [0, zone.from]"},
+                   {100, 160, k, "zone.foundation_stiffness on [zone.to, beam.length]"}};
+  const BeamNodeCount count = count_beam_nodes(p, stations);
+  const double before = peak_rss();
+  Beam b(p, stations);
+  b.solve_static(std::vector<double>(stations.size(), q));
+  const double grown = peak_rss() - before;
+  const double dense = 2.0 * 8 * std::pow(2.0 * double(b.nodes().size()), 2);
+  std::printf("k = %g N/m^2: %zu nodes (counted %.0f, %.0f on the foundations, elements of "
+              "%.3g m); peak memory +%.1f MB (dense matrices: %.0f MB)\n",
+              k, b.nodes().size(), count.nodes, count.foundation_nodes,
+              count.foundation_element, grown / 1e6, dense / 1e6);
+  CHECK(double(b.nodes().size()) == count.nodes);
+  CHECK(b.nodes().size() > 10000);
+  CHECK(grown < 200e6);
+  // Nearly rigid outside the zone: the zone is about a clamped-clamped beam
+  // of 40 m, w(80 m) = q L^4 / (384 EI), lengthened by ~1/lambda at each
+  // end (lambda = 21/m here: +1 %).
+  const double clamped = q * std::pow(40.0, 4) / (384 * p.bending_stiffness);
+  const double w = b.profile({80.0}).displacement[0];
+  std::printf("  w(80 m) = %.6g m, clamped-clamped %.6g m: %+.2e\n", w, clamped,
+              w / clamped - 1);
+  CHECK(w / clamped - 1 > 0);
+  CHECK(w / clamped - 1 < 0.03);
+  // 1e19 asks for ~1.8e5 nodes, 1e300 for more than an int counts:
+  // refused before any is made, naming the counts and the bound.
+  for (double stiff : {1e19, 1e300}) {
+    for (auto &f : p.foundations)
+      f.stiffness = stiff;
+    const double before_refusal = peak_rss();
+    CHECK(count_beam_nodes(p, stations).nodes > max_beam_nodes);
+    CHECK_THROWS_WITH(Beam(p, stations), Catch::Contains("nodes") &&
+                                             Catch::Contains("more than the 100000") &&
+                                             Catch::Contains("0.25/lambda"));
+    CHECK(peak_rss() - before_refusal < 50e6);
   }
 }

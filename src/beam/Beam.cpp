@@ -1,8 +1,10 @@
 #include "beam/Beam.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <stdexcept>
 
 #include <Eigen/SparseCore>
@@ -121,6 +123,74 @@ void BeamParameters::validate() const {
         held.front()));
 }
 
+namespace {
+/// The loaded interval [a, b] of p (the whole beam by default) [m].
+std::pair<double, double> loaded_interval(const BeamParameters &p) {
+  return {std::isnan(p.load_start) ? 0.0 : p.load_start,
+          std::isnan(p.load_end) ? p.length : p.load_end};
+}
+
+/// The largest element on [a, b]: 0.25/lambda on a foundation, lambda =
+/// (k/4EI)^(1/4) its decay rate (cubic Hermite: the Hetenyi test's error
+/// ~1e-6 at lambda h = 0.16); infinite elsewhere.
+double max_element_size(const BeamParameters &p, double a, double b) {
+  double h = std::numeric_limits<double>::infinity();
+  for (const Foundation &f : p.foundations)
+    if (f.stiffness > 0 and a < f.to and b > f.from)
+      h = std::min(h, 0.25 / std::pow(f.stiffness / (4 * p.bending_stiffness), 0.25));
+  return h;
+}
+
+/// Intervals between the points of interest (the ends, the stations, the
+/// supports, the foundations' and the loaded interval's ends) and the
+/// elements of each, counted in double: a count is bounded before it is
+/// made (a stiff foundation asks for (b - a) / (0.25/lambda) elements,
+/// beyond any int for k ~ 1e300).
+struct Interval {
+  double a, b, elements;
+};
+std::vector<Interval> intervals(const BeamParameters &p,
+                                const std::vector<double> &stations) {
+  const double L = p.length;
+  const auto [load_a, load_b] = loaded_interval(p);
+  std::vector<double> points = {0.0, L, load_a, load_b};
+  points.insert(points.end(), stations.begin(), stations.end());
+  for (const Support &s : p.supports)
+    points.push_back(s.position);
+  for (const Foundation &f : p.foundations)
+    points.push_back(f.from), points.push_back(f.to);
+  std::sort(points.begin(), points.end());
+  const double tol = 1e-12 * L;
+  points.erase(
+      std::unique(points.begin(), points.end(),
+                  [tol](double a, double b) { return std::abs(a - b) <= tol; }),
+      points.end());
+  std::vector<Interval> out;
+  for (std::size_t k = 0; k + 1 < points.size(); ++k) {
+    const double a = points[k], b = points[k + 1];
+    out.push_back({a, b,
+                   std::max(double(p.elements_per_interval),
+                            std::ceil((b - a) / max_element_size(p, a, b) - 1e-9))});
+  }
+  return out;
+}
+} // namespace
+
+BeamNodeCount count_beam_nodes(const BeamParameters &p,
+                               const std::vector<double> &stations) {
+  BeamNodeCount c;
+  const std::vector<Interval> parts = intervals(p, stations);
+  c.intervals = int(parts.size());
+  c.nodes = 1;
+  for (const Interval &i : parts) {
+    c.nodes += i.elements;
+    if (i.elements > p.elements_per_interval)
+      c.foundation_nodes += i.elements, c.foundation_element = std::min(
+                                            c.foundation_element, (i.b - i.a) / i.elements);
+  }
+  return c;
+}
+
 Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
     : _p(parameters), _stations(std::move(stations)) {
   _p.validate();
@@ -139,57 +209,57 @@ Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
                       "follows {:g} m",
                       i + 1, _stations[i], _stations[i - 1]));
   }
-  const double load_a = std::isnan(_p.load_start) ? 0.0 : _p.load_start,
-               load_b = std::isnan(_p.load_end) ? L : _p.load_end;
+  const auto [load_a, load_b] = loaded_interval(_p);
   if (_stations.front() < load_a or _stations.back() > load_b)
     throw std::invalid_argument(fmt::format(
         "beam: the stations must lie in the loaded interval [{:g}, {:g}] m",
         load_a, load_b));
-  // Points of interest: the ends, the stations, the supports, the
-  // foundations' and the loaded interval's ends.
-  std::vector<double> points = {0.0, L, load_a, load_b};
-  points.insert(points.end(), _stations.begin(), _stations.end());
-  for (const Support &s : _p.supports)
-    points.push_back(s.position);
-  for (const Foundation &f : _p.foundations)
-    points.push_back(f.from), points.push_back(f.to);
-  std::sort(points.begin(), points.end());
-  const double tol = 1e-12 * L;
-  points.erase(
-      std::unique(points.begin(), points.end(),
-                  [tol](double a, double b) { return std::abs(a - b) <= tol; }),
-      points.end());
-  // On a foundation the deflection decays over 1/lambda, lambda =
-  // (k/4EI)^(1/4): elements of at most 0.25/lambda there (cubic Hermite:
-  // the Hetenyi test's error ~1e-6 at lambda h = 0.16).
-  auto max_size = [&](double a, double b) {
-    double h = std::numeric_limits<double>::infinity();
-    for (const Foundation &f : _p.foundations)
-      if (f.stiffness > 0 and a < f.to and b > f.from)
-        h = std::min(h, 0.25 / std::pow(f.stiffness / (4 * _p.bending_stiffness), 0.25));
-    return h;
-  };
-  for (std::size_t k = 0; k + 1 < points.size(); ++k) {
-    const double a = points[k], b = points[k + 1];
-    const int ne = std::max(_p.elements_per_interval,
-                            int(std::ceil((b - a) / max_size(a, b) - 1e-9)));
+  // Bounded before anything of that size is allocated.
+  const BeamNodeCount count = count_beam_nodes(_p, _stations);
+  if (!(count.nodes <= max_beam_nodes))
+    throw std::invalid_argument(fmt::format(
+        "beam: {:.0f} nodes ({} interval(s) between the points of interest at "
+        "elements_per_interval = {}, {:.0f} nodes on foundations at elements of "
+        "{:.3g} m = 0.25/lambda), more than the {:.0f} a beam may have",
+        count.nodes, count.intervals, _p.elements_per_interval,
+        count.foundation_nodes, count.foundation_element, max_beam_nodes));
+  for (const Interval &i : intervals(_p, _stations)) {
+    const int ne = int(i.elements);
     for (int e = 0; e < ne; ++e)
-      _nodes.push_back(a + (b - a) * e / ne);
+      _nodes.push_back(i.a + (i.b - i.a) * e / ne);
   }
   _nodes.push_back(L);
-  auto node_of = [&](double s) {
-    auto it =
-        std::min_element(_nodes.begin(), _nodes.end(), [s](double a, double b) {
-          return std::abs(a - s) < std::abs(b - s);
-        });
-    return int(it - _nodes.begin());
-  };
+  assemble_operators();
+  const int n = num_dofs();
+  _x = _x1 = Eigen::VectorXd::Zero(n);
+  _v = _v1 = Eigen::VectorXd::Zero(n);
+  _force.assign(_stations.size(), 0.0);
+}
 
+int Beam::node_of(double s) const {
+  auto it = std::min_element(_nodes.begin(), _nodes.end(), [s](double a, double b) {
+    return std::abs(a - s) < std::abs(b - s);
+  });
+  return int(it - _nodes.begin());
+}
+
+void Beam::assemble_operators() {
+  // Banded (the elements), and sparse: the station values and the load
+  // operator reach two station intervals. Assembled from triplets, which
+  // sum duplicates in insertion order: the element order of a dense
+  // assembly, so the same values (exact zeros pruned, as sparseView did).
+  using Triplet = Eigen::Triplet<double>;
   const int n = num_dofs();
   const int ne = int(_nodes.size()) - 1;
   const double EI = _p.bending_stiffness, m = _p.mass_per_length;
-  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n),
-                  M = Eigen::MatrixXd::Zero(n, n);
+  std::vector<Triplet> k, mass;
+  k.reserve(16 * std::size_t(ne) * (1 + _p.foundations.size()) + 2 * _p.supports.size());
+  mass.reserve(16 * std::size_t(ne));
+  auto add = [](std::vector<Triplet> &t, int e, double c, const Eigen::Matrix4d &A) {
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j)
+        t.emplace_back(2 * e + i, 2 * e + j, c * A(i, j));
+  };
   for (int e = 0; e < ne; ++e) {
     const double h = _nodes[e + 1] - _nodes[e];
     Eigen::Matrix4d Ke, Me;
@@ -197,13 +267,13 @@ Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
         -6 * h, 12, -6 * h, 6 * h, 2 * h * h, -6 * h, 4 * h * h;
     Me << 156, 22 * h, 54, -13 * h, 22 * h, 4 * h * h, 13 * h, -3 * h * h, 54,
         13 * h, 156, -22 * h, -13 * h, -3 * h * h, -22 * h, 4 * h * h;
-    K.block<4, 4>(2 * e, 2 * e) += EI / (h * h * h) * Ke;
-    M.block<4, 4>(2 * e, 2 * e) += m * h / 420 * Me;
+    add(k, e, EI / (h * h * h), Ke);
+    add(mass, e, m * h / 420, Me);
     // A Winkler foundation: k int N^T N ds, the consistent mass's pattern.
     const double mid = 0.5 * (_nodes[e] + _nodes[e + 1]);
     for (const Foundation &f : _p.foundations)
       if (mid > f.from and mid < f.to)
-        K.block<4, 4>(2 * e, 2 * e) += f.stiffness * h / 420 * Me;
+        add(k, e, f.stiffness * h / 420, Me);
   }
   for (const Support &s : _p.supports) {
     const int a = node_of(s.position);
@@ -215,8 +285,8 @@ Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
       _fixed.push_back(2 * a);
       break;
     case SupportKind::spring:
-      K(2 * a, 2 * a) += s.stiffness;
-      K(2 * a + 1, 2 * a + 1) += s.rotational_stiffness;
+      k.emplace_back(2 * a, 2 * a, s.stiffness);
+      k.emplace_back(2 * a + 1, 2 * a + 1, s.rotational_stiffness);
       break;
     case SupportKind::free:
       break;
@@ -224,35 +294,50 @@ Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
   }
   std::sort(_fixed.begin(), _fixed.end());
   _fixed.erase(std::unique(_fixed.begin(), _fixed.end()), _fixed.end());
+  const auto nonzero = [](Eigen::Index, Eigen::Index, const double &v) { return v != 0; };
+  _K.resize(n, n);
+  _K.setFromTriplets(k.begin(), k.end());
+  _K.prune(nonzero);
+  _M.resize(n, n);
+  _M.setFromTriplets(mass.begin(), mass.end());
+  _M.prune(nonzero);
+  assemble_loads();
+}
 
+void Beam::assemble_loads() {
   // Station values and the load operator: q(s) = sum_i q_i phi_i(s), phi_i
   // the linear hats over the stations, constant beyond the end stations;
   // f_j = int N_j q ds by 3-point Gauss (exact: cubic x linear).
+  using Triplet = Eigen::Triplet<double>;
+  const int n = num_dofs();
+  const int ne = int(_nodes.size()) - 1;
   const int N = int(_stations.size());
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(N, n);
+  const auto [load_a, load_b] = loaded_interval(_p);
+  std::vector<Triplet> st, load;
   for (int i = 0; i < N; ++i)
-    S(i, 2 * node_of(_stations[i])) = 1.0;
-  auto hats = [&](double s, std::vector<double> &phi) {
-    std::fill(phi.begin(), phi.end(), 0.0);
+    st.emplace_back(i, 2 * node_of(_stations[i]), 1.0);
+  // The (at most two) hats that are not zero at s, (index, value) pairs.
+  auto hats = [&](double s, std::array<std::pair<int, double>, 2> &phi) {
+    phi = {{{-1, 0.0}, {-1, 0.0}}};
     if (s < load_a or s > load_b)
       return;
     if (s <= _stations.front())
-      phi[0] = 1;
+      phi[0] = {0, 1.0};
     else if (s >= _stations.back())
-      phi[N - 1] = 1;
+      phi[0] = {N - 1, 1.0};
     else {
       const int i =
           int(std::upper_bound(_stations.begin(), _stations.end(), s) -
               _stations.begin()) -
           1;
       const double r = (s - _stations[i]) / (_stations[i + 1] - _stations[i]);
-      phi[i] = 1 - r, phi[i + 1] = r;
+      phi[0] = {i, 1 - r}, phi[1] = {i + 1, r};
     }
   };
-  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n, N);
   const double gx[3] = {0.5 - std::sqrt(0.15), 0.5, 0.5 + std::sqrt(0.15)};
   const double gw[3] = {5.0 / 18, 8.0 / 18, 5.0 / 18};
-  std::vector<double> phi(N);
+  std::array<std::pair<int, double>, 2> phi;
+  load.reserve(24 * std::size_t(ne));
   for (int e = 0; e < ne; ++e) {
     const double h = _nodes[e + 1] - _nodes[e];
     for (int g = 0; g < 3; ++g) {
@@ -260,16 +345,17 @@ Beam::Beam(const BeamParameters &parameters, std::vector<double> stations)
       hermite(gx[g], h, Nv, N2);
       hats(_nodes[e] + gx[g] * h, phi);
       for (int a = 0; a < 4; ++a)
-        for (int i = 0; i < N; ++i)
-          P(2 * e + a, i) += gw[g] * h * Nv[a] * phi[i];
+        for (const auto &[i, value] : phi)
+          if (i >= 0 and value != 0)
+            load.emplace_back(2 * e + a, i, gw[g] * h * Nv[a] * value);
     }
   }
-  // (all banded: the elements, and the station loads reach two intervals)
-  _K = K.sparseView(), _M = M.sparseView(), _S = S.sparseView(),
-  _P = P.sparseView();
-  _x = _x1 = Eigen::VectorXd::Zero(n);
-  _v = _v1 = Eigen::VectorXd::Zero(n);
-  _force.assign(N, 0.0);
+  const auto nonzero = [](Eigen::Index, Eigen::Index, const double &v) { return v != 0; };
+  _S.resize(N, n);
+  _S.setFromTriplets(st.begin(), st.end());
+  _P.resize(n, N);
+  _P.setFromTriplets(load.begin(), load.end());
+  _P.prune(nonzero);
 }
 
 Eigen::VectorXd Beam::solve_constrained(const Eigen::SparseMatrix<double> &A,
@@ -289,12 +375,26 @@ Eigen::VectorXd Beam::solve_constrained(const Eigen::SparseMatrix<double> &A,
   for (int j : _fixed)
     bc[j] = 0;
   Ac.makeCompressed();
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu(Ac);
-  if (lu.info() != Eigen::Success)
+  // The step's matrix has the same pattern at every iteration and step (K,
+  // M and the structural product P T S): its column ordering and
+  // elimination tree (analyzePattern) are kept and only the numbers are
+  // factorised again (compute() is analyzePattern() then factorize(): the
+  // same factors).
+  const auto outer = std::span<const int>(Ac.outerIndexPtr(), Ac.outerSize() + 1);
+  const auto inner = std::span<const int>(Ac.innerIndexPtr(), Ac.nonZeros());
+  if (!_lu or !std::equal(outer.begin(), outer.end(), _lu_outer.begin(), _lu_outer.end())
+      or !std::equal(inner.begin(), inner.end(), _lu_inner.begin(), _lu_inner.end())) {
+    _lu = std::make_unique<Eigen::SparseLU<Eigen::SparseMatrix<double>>>();
+    _lu->analyzePattern(Ac);
+    _lu_outer.assign(outer.begin(), outer.end());
+    _lu_inner.assign(inner.begin(), inner.end());
+  }
+  _lu->factorize(Ac);
+  if (_lu->info() != Eigen::Success)
     throw std::runtime_error(
         "beam: the step's matrix is singular (a support missing, or the "
         "sections' tangent cancels the stiffness)");
-  return lu.solve(bc);
+  return _lu->solve(bc);
 }
 
 void Beam::solve_static(const std::vector<double> &load) {

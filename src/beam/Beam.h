@@ -5,11 +5,13 @@
 
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
 
 namespace liquepipe::beam {
 
@@ -67,6 +69,26 @@ struct BeamParameters {
   void validate() const;
 };
 
+/// The most nodes a beam may have (2 unknowns each): its banded matrices
+/// and their solve at 1e5 nodes take milliseconds, but every output time
+/// writes every node (profile.csv, beam.xdmf), and a finer beam resolves
+/// nothing a pipeline needs (decay lengths of L/25 000; the Hermite
+/// elements reach 1e-6 at lambda h = 0.16).
+constexpr double max_beam_nodes = 1e5;
+
+/// @brief How many FE nodes a beam of these parameters and stations has,
+/// counted before any is made (Beam refuses more than max_beam_nodes).
+struct BeamNodeCount {
+  double nodes = 0;            ///< all of them
+  int intervals = 0;           ///< between the points of interest
+  double foundation_nodes = 0; ///< in intervals refined for a foundation
+  /// the smallest element there [m] (0.25/lambda; infinite if none)
+  double foundation_element = std::numeric_limits<double>::infinity();
+};
+/// @pre p valid (BeamParameters::validate), stations increasing in [0, L]
+BeamNodeCount count_beam_nodes(const BeamParameters &p,
+                               const std::vector<double> &stations);
+
 /// @brief What the soil sections return for the station velocities v_i:
 /// the force per unit length F_i [N/m] on the pipe (along w) and its
 /// tangent dF_i/dv_i [N s/m^2].
@@ -95,7 +117,9 @@ struct BeamStepStats {
 /// placed at the stations, the supports, the foundations' and the loaded
 /// interval's ends and the beam's ends, with `elements_per_interval`
 /// elements between consecutive ones (more on a foundation: at most
-/// 0.25/lambda long, lambda = (k/4EI)^(1/4) its decay rate).
+/// 0.25/lambda long, lambda = (k/4EI)^(1/4) its decay rate), at most
+/// max_beam_nodes in all. The matrices are sparse (banded: Hermite
+/// elements couple neighbouring nodes only).
 ///
 /// The step solves, with BDF2 in time (BDF1 for the first step),
 ///   M w_tt + K w = P (F(S w_t) + q),
@@ -108,7 +132,8 @@ class Beam {
 public:
   /// @pre stations strictly increasing, inside [0, L] and inside the
   /// loaded interval
-  /// @throws std::invalid_argument naming what is wrong
+  /// @throws std::invalid_argument naming what is wrong (also more than
+  /// max_beam_nodes nodes, before they are allocated)
   Beam(const BeamParameters &parameters, std::vector<double> stations);
 
   /// Number of unknowns (2 per node).
@@ -186,9 +211,20 @@ private:
 
   /// The element containing s and the local coordinate xi in [0, 1].
   std::pair<int, double> locate(double s) const;
+  /// The node nearest to s.
+  int node_of(double s) const;
+  /// K (with the foundations and support springs), M and the constrained
+  /// unknowns; then assemble_loads.
+  void assemble_operators();
+  /// S (values at the stations) and P (the load operator).
+  void assemble_loads();
   /// Solve A x = b with the constrained rows and columns removed.
   Eigen::VectorXd solve_constrained(const Eigen::SparseMatrix<double> &A,
                                     const Eigen::VectorXd &b) const;
+  /// The LU of the last pattern solved (its ordering kept while the
+  /// pattern, compared index by index, stays the same).
+  mutable std::unique_ptr<Eigen::SparseLU<Eigen::SparseMatrix<double>>> _lu;
+  mutable std::vector<int> _lu_outer, _lu_inner;
 };
 
 /// @brief The exact mid-span deflection of a simply supported beam with a

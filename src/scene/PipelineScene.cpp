@@ -41,6 +41,42 @@ beam::Support read_support(Scene& s, const std::string& table, double position)
   }
   return b;
 }
+/// The beam's node count bounded before the beam is made (beam::Beam
+/// refuses it too, but cannot name the scene's keys): it follows from
+/// beam.elements_per_interval, the stations (beam.station_count or
+/// beam.stations) and, on the zone's foundations, from
+/// zone.foundation_stiffness through the refinement rule (elements of at
+/// most 0.25/lambda, lambda = (k/4EI)^(1/4)). The key named is the one that
+/// sets most of the nodes.
+void bound_beam_nodes(Scene& s, const beam::BeamParameters& b,
+                      const std::vector<double>& stations)
+{
+  const beam::BeamNodeCount c = beam::count_beam_nodes(b, stations);
+  if (c.nodes <= beam::max_beam_nodes)
+    return;
+  const std::string station_key = s.has("beam.stations") ? "beam.stations" : "beam.station_count";
+  std::string what = fmt::format(
+      "the beam would have {:.0f} FE nodes, more than the {:.0f} a beam may have (every output "
+      "time writes every node; a finer beam resolves nothing a pipeline needs): {} interval(s) "
+      "between its points of interest (its ends, the {} stations of {}, the supports, the "
+      "zone's ends) of beam.elements_per_interval = {} elements or more",
+      c.nodes, beam::max_beam_nodes, c.intervals, stations.size(), station_key,
+      b.elements_per_interval);
+  const bool foundation = c.foundation_nodes > 0.5 * c.nodes;
+  if (c.foundation_nodes > 0)
+    what += fmt::format(
+        "; {:.0f} of them on the zone's foundations, whose elements are at most 0.25/lambda = "
+        "{:.3g} m (lambda = (k/4EI)^(1/4), k = zone.foundation_stiffness = {:g} N/m^2, EI = "
+        "beam.bending_stiffness = {:g} N m^2)",
+        c.foundation_nodes, c.foundation_element, b.foundations.front().stiffness,
+        b.bending_stiffness);
+  what += foundation ? ": lower zone.foundation_stiffness (soil springs are ~1e5-1e8 N/m^2)"
+                     : fmt::format(": lower beam.elements_per_interval or {}", station_key);
+  const std::string key = foundation                             ? "zone.foundation_stiffness"
+                          : s.has("beam.elements_per_interval") ? "beam.elements_per_interval"
+                                                                 : station_key;
+  s.fail(key, what);
+}
 } // namespace
 
 PipelineSpec read_pipeline(const fs::path& file)
@@ -167,6 +203,7 @@ PipelineSpec read_pipeline(const fs::path& file)
       what = what.substr(6);
     throw SceneError(fmt::format("{}: [beam] with supports {}: {}", file.string(), supports, what));
   }
+  bound_beam_nodes(s, b, p.stations);
   const std::size_t N = p.stations.size();
 
   // [time], [coupling]: defaults from the sections' scene.
