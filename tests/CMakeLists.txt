@@ -201,6 +201,9 @@ add_test(NAME beam.statics COMMAND test_beam "[statics]")
 add_test(NAME beam.oracle COMMAND test_beam "[oracle]")
 add_test(NAME beam.input COMMAND test_beam "[input]")
 add_test(NAME beam.foundation COMMAND test_beam "[foundation]")
+# Thousands of nodes on a stiff foundation: sparse matrices (the dense
+# ones took 6.7 GB at k = 1e14), the node count bounded (issue 36, item 8).
+add_test(NAME beam.large COMMAND test_beam "[large]")
 # The pipeline (issue 23): Newtonian 2D sections on simple supports against
 # the dashpot sine series (CI: 4 and 8 sections; full: 8, 16, 32), and
 # identical sections on a rigid beam against one `run` section.
@@ -254,6 +257,27 @@ add_test(NAME interior.runs
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_interior_point_runs.py
           --liquepipe $<TARGET_FILE:liquepipe> --demos ${PROJECT_SOURCE_DIR}/demos
           --work ${CMAKE_CURRENT_BINARY_DIR}/interior_runs)
+# The interior point at its limits (issue 36, item 5): a tolerance below
+# its round-off floor stops at the stall with a warning, an iteration limit
+# is reported naming interior_point.max_iterations; never NaN in drag.csv
+# or pipe.csv. A drag and a reduced dragging run (moving from t = 1 s).
+add_test(NAME interior.limits
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_interior_point_limits.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --drag-scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/drag_mpi_interior_point.toml
+          --run-scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/dragging_mpi.toml
+          --run-set time.end_time=2.0
+          --work ${CMAKE_CURRENT_BINARY_DIR}/interior_limits)
+# fields.xdmf of a run lists the same fields whatever the method (issue 36,
+# item 12: the interior point's lacked effective_viscosity), each finite;
+# read with h5py, as pvpython may not be installed.
+add_test(NAME interior.xdmf_fields
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_xdmf_fields.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flotation_mpi.toml
+          --method regularized_newton --method augmented_lagrangian --method interior_point
+          --set time.end_time=0.5 --set output.interval=0.25 --set output.checkpoints=false
+          --work ${CMAKE_CURRENT_BINARY_DIR}/interior_xdmf_fields)
 add_test(NAME interior.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
@@ -516,7 +540,7 @@ set_tests_properties(drag.interrupt PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS
 # threads, Eqs. 13-14, the size map, least squares, the covariance, the
 # error estimator).
 foreach(case quantiles csv csv_text summary signals petsc threads laws size_map
-        least_squares covariance estimator)
+        least_squares covariance identifiability estimator)
   add_test(NAME unit.${case} COMMAND test_units "[${case}]")
 endforeach()
 add_test(NAME unit.csvcompare
@@ -662,6 +686,7 @@ tier(unit.csv_text 1 unit)
 tier(unit.summary 1 unit)
 tier(unit.least_squares 1 unit)
 tier(unit.covariance 1 unit)
+tier(unit.identifiability 1 unit)
 tier(unit.estimator 1 unit)
 tier(consolidation.eq13 1 unit)
 tier(dragging.table 1 unit)
@@ -694,6 +719,7 @@ tier(beam.statics 1 unit)
 tier(beam.oracle 1 unit)
 tier(beam.input 1 unit)
 tier(beam.foundation 1 unit)
+tier(beam.large 1 unit)
 tier(pipeline.oracle 30 physics)
 tier(pipeline.consistency 30 physics)
 tier(pipeline.mpi 30 mpi cli)
@@ -704,6 +730,8 @@ tier(pipeline.paraview 25 cli mpi)
 tier(interior.plastic_limit 15 physics)
 tier(interior.iterations 25 physics)
 tier(interior.runs 25 physics)
+tier(interior.xdmf_fields 5 cli)
+tier(interior.limits 8 cli)
 tier(exact.yield 12 physics)
 tier(exact.pipe3 12 physics)
 tier(flotation.newtonian 3 physics)
