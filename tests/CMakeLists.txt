@@ -107,6 +107,22 @@ add_test(NAME plane.regeneration_trench
           --travel 0.0005 --min-meshes 8 --rtol 0.015
           --work ${CMAKE_CURRENT_BINARY_DIR}/regeneration_trench)
 set_tests_properties(plane.regeneration_drained plane.regeneration_trench PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+# Signals as timeout or a scheduler sends them: twice at once (one clean
+# stop), and during a long set-up (heard there; issue 36, items 6 and 9).
+add_test(NAME cli.signals
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_signals.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/plane_flotation_mpi.toml
+          --work ${CMAKE_CURRENT_BINARY_DIR}/signals)
+# time.rheology_change limits a prescribed motion's steps with the plane
+# model too (issue 36, item 3).
+add_test(NAME dragging.rheology_change_plane
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_rheology_change.py
+          --liquepipe $<TARGET_FILE:liquepipe>
+          --scene ${PROJECT_SOURCE_DIR}/demos/plane_consolidation/towhata_8mms.toml
+          --speed 0.008 --diameter 0.03 --end-time 6.0
+          --work ${CMAKE_CURRENT_BINARY_DIR}/rheology_change_plane)
+set_tests_properties(cli.signals dragging.rheology_change_plane PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME plane.mpi
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mpi.py
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
@@ -701,6 +717,8 @@ tier(consolidation.terzaghi 1 physics)
 tier(plane.transport 10 physics)
 tier(plane.trench 5 physics)
 tier(plane.regeneration_drained 7 physics)
+tier(cli.signals 5 cli)
+tier(dragging.rheology_change_plane 20 physics)
 tier(plane.regeneration_trench 12 physics)
 tier(consolidation.terzaghi_order 3 physics)
 tier(consolidation.scenes 2 physics)

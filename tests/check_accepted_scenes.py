@@ -23,6 +23,24 @@ refusals that are not scene files:
   verify_tolerance_nan      --verify-tolerance nan refused (as 0 and -1 are)
   strip_rheology            [rheology] in a plane layer without [domain]:
                             tau_y and eta in maps.csv and fields.xdmf
+  plane_failure_consistent  a plane consolidate whose time stepping fails
+                            (min_step 0.5 s, max_failures 1): exit 2, the
+                            failure names the model that failed, and
+                            summary.toml's end time and steps are those of
+                            dissipation.csv (before: steps = 1, end_time = 1
+                            over a table holding only t = 0, and a message of
+                            the companion column model's, unnamed)
+  plane_far_times           the plane model stops at full re-consolidation as
+                            the column model does: consolidate to time.end_time
+                            = 1e9 s stops there (summary fully_reconsolidated,
+                            end_time < 1e9), and a run from
+                            consolidation.start_time = 1e12 s holds the final
+                            state instead of stepping to it (before: 114 049
+                            steps in 120 s, ETA 29 h; and a run deaf to
+                            SIGTERM); each within 60 s
+  plane_never_liquefied     a plane run with soil.initial_pore_pressure_ratio
+                            = 0: nothing to dissipate, U = 1 (as `consolidate`
+                            and the column model; before: -0.09)
 """
 import argparse
 import csv
@@ -201,6 +219,83 @@ class Cases:
         return problems
 
 
+    def plane_failure_consistent(self):
+        text = open(os.path.join(self.a.scenes, "plane_reduced.toml")).read()
+        text += "\n[consolidation_time]\nmin_step = 0.5\ninitial_step = 1.0\nmax_failures = 1\n"
+        out = os.path.join(self.work, "plane_failure")
+        r = run([self.lp, "consolidate", self.path("plane_failure.toml", text), "--out", out,
+                 "--no-plots", "--quiet"])
+        problems = [] if r.returncode == 2 else [f"exit {r.returncode} (2: failed)"]
+        summary = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
+        table = rows(os.path.join(out, "dissipation.csv"))
+        if summary.get("status") != "failed":
+            problems.append(f"status {summary.get('status')!r} ('failed')")
+        if summary.get("steps") != len(table) - 1:
+            problems.append(f"summary steps = {summary.get('steps')}, dissipation.csv holds "
+                            f"{len(table) - 1} step(s)")
+        if summary.get("end_time") != float(table[-1]["t"]):
+            problems.append(f"summary end_time = {summary.get('end_time')}, the table's last "
+                            f"t = {table[-1]['t']}")
+        if "column model" not in summary.get("failure", "") and "plane model" not in summary.get(
+                "failure", ""):
+            problems.append(f"the failure names no model: {summary.get('failure')!r}")
+        return problems
+
+    def plane_far_times(self):
+        problems = []
+        text = open(os.path.join(self.a.scenes, "plane_reduced.toml")).read()
+        text = re.sub(r"^end_time = .*$", "end_time = 1e9", text, count=1, flags=re.M)
+        text = re.sub(r"^interval = .*$", "interval = 1e5", text, count=1, flags=re.M)
+        out = os.path.join(self.work, "plane_far_end")
+        try:
+            r = run([self.lp, "consolidate", self.path("plane_far_end.toml", text), "--out", out,
+                     "--no-plots", "--quiet"], timeout=60)
+        except subprocess.TimeoutExpired:
+            return ["consolidate to 1e9 s: still running after 60 s"]
+        if r.returncode != 0:
+            return [f"consolidate to 1e9 s: exit {r.returncode}: {r.stderr.strip()}"]
+        summary = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
+        if not summary.get("fully_reconsolidated") or not summary["end_time"] < 1e9:
+            problems.append(f"consolidate to 1e9 s: fully_reconsolidated = "
+                            f"{summary.get('fully_reconsolidated')}, end_time = {summary['end_time']}")
+        text = open(os.path.join(self.a.scenes, "plane_flotation_mpi.toml")).read()
+        text = re.sub(r"^start_time = .*$", "start_time = 1e12", text, count=1, flags=re.M)
+        text = replace(text, "end_time = 3.0", "end_time = 0.5")
+        out = os.path.join(self.work, "plane_far_start")
+        try:
+            r = run([self.lp, "run", self.path("plane_far_start.toml", text), "--out", out,
+                     "--no-plots", "--quiet"], timeout=60)
+        except subprocess.TimeoutExpired:
+            return problems + ["run from start_time 1e12 s: still running after 60 s"]
+        if r.returncode != 0:
+            return problems + [f"run from 1e12 s: exit {r.returncode}: {r.stderr.strip()}"]
+        summary = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
+        if not summary["degree_of_dissipation"] > 1 - 1e-5:
+            problems.append(f"run from 1e12 s: U = {summary['degree_of_dissipation']}")
+        return problems
+
+    def plane_never_liquefied(self):
+        text = open(os.path.join(self.a.scenes, "plane_flotation_mpi.toml")).read()
+        text = replace(text, "end_time = 3.0", "end_time = 0.5")
+        text = replace(text, "initial_void_ratio = 0.88",
+                       "initial_void_ratio = 0.88\ninitial_pore_pressure_ratio = 0.0")
+        out = os.path.join(self.work, "never_liquefied")
+        r = run([self.lp, "run", self.path("never_liquefied.toml", text), "--out", out,
+                 "--no-plots", "--quiet"])
+        if r.returncode != 0:
+            return [f"exit {r.returncode}: {r.stderr.strip()}"]
+        summary = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
+        problems = []
+        if summary["degree_of_dissipation"] != 1.0:
+            problems.append(f"summary.toml degree_of_dissipation = {summary['degree_of_dissipation']} (1)")
+        for x in rows(os.path.join(out, "drainage.csv")):
+            if float(x["degree_of_dissipation"]) != 1.0:
+                problems.append(f"drainage.csv t = {x['t']}: degree_of_dissipation = "
+                                f"{x['degree_of_dissipation']} (1)")
+                break
+        return problems
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--liquepipe", required=True)
@@ -214,7 +309,8 @@ def main():
     os.makedirs(a.work)
     c = Cases(a)
     names = ["study_plane_consolidate", "prescribed_no_initial", "consolidation_off",
-             "restart_other_key", "superlu_dist", "verify_tolerance_nan", "strip_rheology"]
+             "restart_other_key", "superlu_dist", "verify_tolerance_nan", "strip_rheology",
+             "plane_failure_consistent", "plane_far_times", "plane_never_liquefied"]
     if a.only:
         names = [n for n in names if n in a.only.split(",")]
     failed = 0

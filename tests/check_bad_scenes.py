@@ -186,6 +186,12 @@ def main():
          ["domain.kind", '"annulus"', '"tank"', '"half_tank"']),
         ("pipe_above_surface", mutate(good, "pipe_y", "pipe_y = 1.5"),
          ["domain.pipe_y"]),
+        # (before: u_e = 0 everywhere from t = 0, U = 100 %: the uniform
+        # layer's strip is one cell wide, both wall nodes of every row drained)
+        ("walls_drained_uniform_layer",
+         mutate(mutate(re.sub(r"^\[domain\]\n(?:(?!\[).*\n)*", "", good, flags=re.M), "walls", 'walls = "drained"'),
+                "pipe", ""),
+         ["drainage.walls", '"drained"', "laterally uniform layer", "[domain]"]),
         # (before: ignored; the probes are the pipe's crown, invert, springline)
         ("depths_with_domain", mutate(good, "interval", "interval = 20\ndepths = [0.3]"),
          ["output.depths", "[0.3]", "laterally uniform layer", "crown, invert and springline"]),

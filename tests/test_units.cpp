@@ -17,6 +17,8 @@
 #include <charconv>
 #include <cmath>
 #include <csignal>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -104,13 +106,40 @@ TEST_CASE("Signals: SIGINT is caught and reported; --stop-after raises SIGTERM "
   std::raise(SIGINT);
   CHECK(io::stop_requested(MPI_COMM_SELF) == SIGINT);
   CHECK(io::signal_name(SIGINT) == "SIGINT");
+  // Repeated at once (within the 2 s window): the same request, the process
+  // lives on (issue 36: timeout's SIGTERM to the process and its group).
+  std::raise(SIGTERM);
+  std::raise(SIGINT);
+  CHECK(io::stop_requested(MPI_COMM_SELF) == SIGINT);
+  io::forget_interrupt();
   io::stop_after(3);
   io::work_unit_done();
   io::work_unit_done();
-  CHECK(io::stop_requested(MPI_COMM_SELF) == SIGINT); // not yet
+  CHECK(io::stop_requested(MPI_COMM_SELF) == 0); // not yet
   io::work_unit_done();                                // the third: SIGTERM
   CHECK(io::stop_requested(MPI_COMM_SELF) == SIGTERM);
   CHECK(io::signal_name(SIGTERM) == "SIGTERM");
+}
+
+TEST_CASE("Signals: one after the repeat window ends the process with the signal's "
+          "default action",
+          "[signals]")
+{
+  // In a child process, with a window of 0 s: the second SIGTERM is past it.
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0)
+  {
+    io::catch_interrupts(0.0);
+    std::raise(SIGTERM); // caught: a clean stop would follow
+    std::raise(SIGTERM); // after the window: the default action
+    _exit(0);            // (not reached)
+  }
+  int status = 0;
+  REQUIRE(waitpid(child, &status, 0) == child);
+  CHECK(WIFSIGNALED(status));
+  CHECK(WTERMSIG(status) == SIGTERM);
+  io::catch_interrupts(); // (this process: the default window again)
 }
 
 TEST_CASE("A failing PETSc call throws, naming the call and PETSc's reason",

@@ -23,6 +23,7 @@
 #include <array>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <functional>
 
 #include <dolfinx/common/IndexMap.h>
@@ -74,13 +75,17 @@ private:
   std::unique_ptr<io::CsvTable> _probe_table, _balance, _maps;
   std::unique_ptr<dolfinx::io::XDMFFile> _xdmf;
   int _steps = 0, _newton = 0, _rejected = 0, _interrupted = 0;
+  bool _reconsolidated = false; ///< the state is final (stopped before time.end_time)
   std::string _failure;
   Clock::time_point _start = Clock::now();
 
   void locate_probes();
   double probe_value(const Probe& p, const dolfinx::fem::Function<double>& f) const;
   void write_output(double t);
-  void write_balance(double dt, int newton);
+  void write_balance(double dt, int newton, bool column_failed = false);
+  /// One accepted step of the plane model towards `t_out` and the column
+  /// model to the same time (dissipation.csv's row).
+  void step_to(double t_out, int& steps, int& newton, double& last_dt);
 };
 
 PlaneConsolidateCommand::PlaneConsolidateCommand(MPI_Comm comm, const CommonOptions& options,
@@ -275,12 +280,14 @@ void PlaneConsolidateCommand::write_output(double t)
       _xdmf->write_function(*f, t);
 }
 
-void PlaneConsolidateCommand::write_balance(double dt, int newton)
+void PlaneConsolidateCommand::write_balance(double dt, int newton, bool column_failed)
 {
   auto row = _balance->row().set("t", _plane->time()).set("dt", dt)
                  .set("newton_iterations", newton)
                  .set("degree_of_dissipation", _plane->degree_of_dissipation())
-                 .set("degree_of_dissipation_column", _column->degree_of_dissipation())
+                 .set("degree_of_dissipation_column",
+                      column_failed ? std::numeric_limits<double>::quiet_NaN()
+                                    : _column->degree_of_dissipation())
                  .set("max_u_e", _plane->max_excess_pore_pressure())
                  .set("volume_change", _plane->volume_change());
   if (!_spec.strip)
@@ -295,6 +302,50 @@ void PlaneConsolidateCommand::write_balance(double dt, int newton)
   _balance->write(row);
 }
 
+void PlaneConsolidateCommand::step_to(double t_out, int& steps, int& newton, double& last_dt)
+{
+  if (_steps >= io::ConsolidationOutput::max_steps)
+    throw ConsolidationError(fmt::format("{} steps: stopping (the limit of a run); lower "
+                                         "time.end_time",
+                                         _steps));
+  AdvanceStats s;
+  try
+  {
+    s = _plane->advance_one_step(t_out);
+  }
+  catch (const ConsolidationError& e)
+  {
+    throw ConsolidationError(std::string("the plane model: ") + e.what());
+  }
+  steps += s.steps;
+  newton += s.newton_iterations;
+  _steps += s.steps; // (counted at once: a failure later keeps them)
+  _newton += s.newton_iterations;
+  _rejected += s.rejected;
+  last_dt = s.last_step;
+  // The companion column model (degree_of_dissipation_column): a failure of
+  // its own still leaves the plane model's step in the tables.
+  try
+  {
+    _column->advance_or_hold(_plane->time(), "the column model's time");
+  }
+  catch (const ConsolidationError& e)
+  {
+    write_balance(s.last_step, s.newton_iterations, true);
+    throw ConsolidationError(
+        std::string("the column model beside it (degree_of_dissipation_column; the plane "
+                    "model's steps up to t = ")
+        + fmt::format("{:.6g}", _plane->time()) + " s are in the tables): " + e.what());
+  }
+  write_balance(s.last_step, s.newton_iterations);
+  _reconsolidated = _plane->fully_reconsolidated();
+  io::work_unit_done(); // --stop-after-steps
+  _interrupted = io::stop_requested(_comm);
+}
+
+/// To each output time in turn, until the end time, full re-consolidation
+/// (the state is final, as the column model stops) or SIGINT/SIGTERM
+/// (after the step in progress).
 void PlaneConsolidateCommand::loop()
 {
   const auto t_loop = Clock::now();
@@ -302,36 +353,26 @@ void PlaneConsolidateCommand::loop()
   const double end = _spec.output.end_time;
   try
   {
-    while (_plane->time() < end and !_interrupted)
+    while (_plane->time() < end and !_interrupted and !_reconsolidated)
     {
       const double t_out = _spec.output.next_time(t_prev);
       int steps = 0, newton = 0;
       double last_dt = 0;
-      while (_plane->time() < t_out and !_interrupted)
-      {
-        if (_steps >= io::ConsolidationOutput::max_steps)
-          throw ConsolidationError(fmt::format("{} steps: stopping (the limit of a run); lower "
-                                               "time.end_time", _steps));
-        const AdvanceStats s = _plane->advance_one_step(t_out);
-        steps += s.steps;
-        newton += s.newton_iterations;
-        _steps += s.steps; // (counted at once: a failure later keeps them)
-        _newton += s.newton_iterations;
-        _rejected += s.rejected;
-        last_dt = s.last_step;
-        _column->advance_to(_plane->time());
-        write_balance(s.last_step, s.newton_iterations);
-        io::work_unit_done(); // --stop-after-steps
-        _interrupted = io::stop_requested(_comm);
-      }
+      while (_plane->time() < t_out and !_interrupted and !_reconsolidated)
+        step_to(t_out, steps, newton, last_dt);
       t_prev = _plane->time();
       write_output(t_prev);
-      const double elapsed = seconds_since(t_loop), done = t_prev / end;
+      const double elapsed = seconds_since(t_loop);
+      // Done: by time, or by the dissipation when that is further.
+      const double done = std::max(t_prev / end, _plane->degree_of_dissipation());
       logger()->info("t = {:9.3f} s  dt = {:8.3g} s  steps {:4d}  Newton {:4d}  max u_e = {:9.2f} "
-                     "Pa  U = {:6.2f} % (column {:6.2f} %)  ETA {:.0f} s",
+                     "Pa  U = {:6.2f} % (column {:6.2f} %)  ETA {}",
                      t_prev, last_dt, steps, newton, _plane->max_excess_pore_pressure(),
                      100 * _plane->degree_of_dissipation(),
-                     100 * _column->degree_of_dissipation(), elapsed / done * (1 - done));
+                     100 * _column->degree_of_dissipation(),
+                     done >= 1 or _reconsolidated
+                         ? std::string("0 s")
+                         : fmt::format("{:.0f} s", elapsed / std::max(done, 1e-9) * (1 - done)));
     }
   }
   catch (const ConsolidationError& e)
@@ -343,6 +384,11 @@ void PlaneConsolidateCommand::loop()
 int PlaneConsolidateCommand::finish()
 {
   auto log = logger();
+  if (_reconsolidated and _plane->time() < _spec.output.end_time)
+    log->info("fully re-consolidated at t = {:.6g} s (U = {:.6f} %, max |u_e| <= {:g} of the "
+              "initial maximum): the state is final, stopping before time.end_time = {:g} s",
+              _plane->time(), 100 * _plane->degree_of_dissipation(),
+              ConsolidationSolver::reconsolidated_tolerance, _spec.output.end_time);
   if (_xdmf)
   {
     _xdmf->close();
@@ -370,6 +416,7 @@ int PlaneConsolidateCommand::finish()
       .set("degree_of_dissipation_column", _column->degree_of_dissipation())
       .set("expelled_water", expelled).set("volume_change", change)
       .set("water_balance_error", balance).set("steps", _steps)
+      .set("fully_reconsolidated", _reconsolidated)
       .set("newton_iterations", _newton).set("wall_time", total)
       .set("assembly_time", tm.assembly).set("linear_solve_time", tm.linear_solve);
   sum.write(_comm, _results->staged("summary.toml"),
@@ -380,7 +427,8 @@ int PlaneConsolidateCommand::finish()
   _results->commit();
   if (!_failure.empty())
   {
-    log->error("consolidation stopped at t = {:.6g} s: {}", _plane->time(), _failure);
+    log->error("consolidation stopped at t = {:.6g} s (the last step in dissipation.csv): {}",
+               _plane->time(), _failure);
     return 2;
   }
   if (_interrupted)

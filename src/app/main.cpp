@@ -193,6 +193,12 @@ int run_command(const Cli& cli)
   {
     return cli.command(comm);
   }
+  catch (const liquepipe::io::Interrupted& e)
+  {
+    if (rank == 0)
+      std::fprintf(stderr, "liquepipe: %s\n", e.what());
+    return 128 + e.signal();
+  }
   catch (const std::exception& e)
   {
     if (rank == 0)

@@ -18,30 +18,10 @@ ConsolidationHistory::ConsolidationHistory(MPI_Comm comm,
   if (!(start_time >= 0))
     throw std::invalid_argument("consolidation start time must be >= 0 s");
   // Up to the start: stepped while the sand re-consolidates, then held (p'
-  // is final: a start time far beyond the re-consolidation costs nothing).
-  // A re-consolidation still under way after start_steps_limit steps is
-  // refused rather than stepped for minutes before the run's first step,
-  // where no signal is yet looked at.
-  constexpr int start_steps_limit = 50000;
-  for (int steps = 0; _solver->time() < start_time; ++steps)
-  {
-    if (_solver->fully_reconsolidated())
-    {
-      _solver->hold_until(start_time);
-      break;
-    }
-    if (steps == start_steps_limit)
-    {
-      std::ostringstream m;
-      m << "consolidation.start_time = " << start_time
-        << " s: the re-consolidation is still under way after " << start_steps_limit
-        << " steps (t = " << _solver->time() << " s, max u_e = "
-        << _solver->max_excess_pore_pressure()
-        << " Pa); choose an earlier start time or a larger consolidation_time.max_step";
-      throw ConsolidationError(m.str());
-    }
-    _solver->advance_one_step(start_time);
-  }
+  // is final: a start time far beyond the re-consolidation costs nothing);
+  // still under way after 50 000 steps, refused rather than stepped for
+  // minutes before the run's first step.
+  _solver->advance_or_hold(start_time, "consolidation.start_time");
   _z = _solver->node_depths();
   record();
 }

@@ -334,6 +334,44 @@ AdvanceStats ConsolidationSolver::advance_to(double t_end)
   return stats;
 }
 
+void ConsolidationSolver::hold_until(double t)
+{
+  assert(t >= _time);
+  _time = std::max(_time, t);
+}
+
+AdvanceStats ConsolidationSolver::advance_or_hold(double t, const std::string& what,
+                                                  int max_steps,
+                                                  const std::function<void()>& after_step)
+{
+  AdvanceStats stats;
+  for (int steps = 0; _time < t; ++steps)
+  {
+    if (fully_reconsolidated())
+    {
+      hold_until(t);
+      break;
+    }
+    if (steps == max_steps)
+    {
+      std::ostringstream m;
+      m << what << " = " << t << " s: the re-consolidation is still under way after "
+        << max_steps << " steps (t = " << _time << " s, max u_e = "
+        << max_excess_pore_pressure()
+        << " Pa); choose an earlier time or a larger consolidation_time.max_step";
+      throw ConsolidationError(m.str());
+    }
+    const AdvanceStats s = advance_one_step(t);
+    stats.steps += s.steps;
+    stats.rejected += s.rejected;
+    stats.newton_iterations += s.newton_iterations;
+    stats.last_step = s.last_step;
+    if (after_step)
+      after_step();
+  }
+  return stats;
+}
+
 AdvanceStats ConsolidationSolver::advance_one_step(double t_end)
 {
   assert(t_end >= _time);

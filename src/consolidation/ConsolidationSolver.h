@@ -7,6 +7,7 @@
 
 #include "common/dolfinx_fwd.h"
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -75,6 +76,26 @@ public:
 
   /// Current time [s].
   double time() const { return _time; }
+
+  /// Relative tolerance of fully_reconsolidated().
+  static constexpr double reconsolidated_tolerance = 1e-6;
+  /// @brief True once the soil has fully re-consolidated: U >= 1 - 1e-6 and
+  /// max |u_e| <= 1e-6 max u_e(t = 0) (of gamma' H without an initial excess
+  /// pore pressure). From then on u_e, and with it p', the void ratio and
+  /// the settlement, change by less than that: the state is final.
+  /// Collective.
+  virtual bool fully_reconsolidated() const = 0;
+  /// @brief Move the clock to t without stepping: the state is final.
+  /// @pre fully_reconsolidated() and t >= time()
+  void hold_until(double t);
+  /// @brief Advance to `t` while the soil re-consolidates, then hold it
+  /// there (a time far beyond the re-consolidation costs nothing); a soil
+  /// still re-consolidating after `max_steps` steps is refused (a
+  /// ConsolidationError naming `what`, the key that asked for t), rather
+  /// than stepped for minutes. `after_step` is called after every step (a
+  /// signal check: it may throw). Collective.
+  AdvanceStats advance_or_hold(double t, const std::string& what, int max_steps = 50000,
+                               const std::function<void()>& after_step = {});
 
   /// @brief The state was moved to other nodes (carried with the sand, or
   /// interpolated onto a regenerated mesh). Its interpolation noise (a few

@@ -203,7 +203,27 @@ PlaneConsolidation::PlaneConsolidation(std::shared_ptr<dolfinx::mesh::Mesh> mesh
   _fields.back()->name = "p_eff";
 
   _u_integral_initial = sum_all(_comm, dolfinx::fem::assemble_scalar(*_u_integral_form));
-  _degree = 0;
+  // The scale of "no initial excess pore pressure": int gamma' d dA, the
+  // integral of a fully liquefied start (u = u_initial now).
+  {
+    const std::vector<double> S = overburden_at(_V->tabulate_dof_coordinates(false));
+    std::copy(S.begin(), S.end(), _u->x()->mutable_array().begin());
+    _liquefied_integral = sum_all(_comm, dolfinx::fem::assemble_scalar(*_u_integral_form));
+    std::copy(_u_initial->x()->array().begin(), _u_initial->x()->array().end(),
+              _u->x()->mutable_array().begin());
+  }
+  _degree = degree_from(0.0);
+}
+
+double PlaneConsolidation::degree_from(double dissipated) const
+{
+  // Without an initial excess pore pressure (r_u,0 = 0) nothing is left to
+  // dissipate: U = 1, as the column model and `consolidate` report; the
+  // ratio of round-off (or of the u_e the moving sand made) would be
+  // meaningless (issue 36: -0.09 in a plane run).
+  if (!(_u_integral_initial > 1e-9 * _liquefied_integral))
+    return 1.0;
+  return dissipated / _u_integral_initial;
 }
 
 /// The dofs of every tagged boundary (owned, one boundary per node, the
@@ -297,6 +317,19 @@ double PlaneConsolidation::min_excess_pore_pressure() const
   return m;
 }
 
+bool PlaneConsolidation::fully_reconsolidated() const
+{
+  const std::int32_t n = _V->dofmap()->index_map->size_local();
+  std::span<const T> u0 = _u_initial->x()->array();
+  double initial = n > 0 ? *std::max_element(u0.begin(), u0.begin() + n) : 0.0;
+  MPI_Allreduce(MPI_IN_PLACE, &initial, 1, MPI_DOUBLE, MPI_MAX, _comm);
+  const double now = std::max(std::abs(max_excess_pore_pressure()),
+                              std::abs(min_excess_pore_pressure()));
+  if (!(initial > 0))
+    return now <= reconsolidated_tolerance * _p.buoyant_unit_weight() * _p.layer_thickness;
+  return _degree >= 1 - reconsolidated_tolerance and now <= reconsolidated_tolerance * initial;
+}
+
 double PlaneConsolidation::boundary_flux(int tag) const
 {
   const auto it = _last_flux.find(tag);
@@ -335,7 +368,7 @@ void PlaneConsolidation::step_accepted(double dt)
     }
   }
   const double dissipated = sum_all(_comm, dolfinx::fem::assemble_scalar(*_dissipated_form));
-  _degree = _u_integral_initial > 0 ? dissipated / _u_integral_initial : 1.0;
+  _degree = degree_from(dissipated);
 }
 
 double PlaneConsolidation::expelled_water(int tag, int zone) const

@@ -65,6 +65,10 @@ public:
   double max_excess_pore_pressure() const override;
   /// Smallest u_e [Pa] (collective).
   double min_excess_pore_pressure() const;
+  /// @brief True once the soil has fully re-consolidated: the column
+  /// model's criterion (ConsolidationSolver), max u_e(t = 0) over the nodes.
+  /// Collective.
+  bool fully_reconsolidated() const override;
 
   /// @brief Net flux of pore water out of the domain through the facets
   /// tagged `tag` over the last step [m^2/s per metre], from the residual at
@@ -194,6 +198,9 @@ private:
   std::map<int, std::vector<double>> _expelled_by_zone; ///< per drained tag and zone [m^2/m]
   std::map<int, double> _last_flux; ///< per tag, over the last step [m^2/s per m]
   double _u_integral_initial = 0, _degree = 0;
+  double _liquefied_integral = 0; ///< int gamma' d dA [Pa m^2]: the scale of u_integral_initial
+  /// The degree of dissipation for int (u_e(0) - u_e) dA = `dissipated`.
+  double degree_from(double dissipated) const;
   double _surface_elevation = 0;
   std::vector<std::int32_t> _drained_dofs; ///< owned and ghosts
   /// r_u,0 at every dof (owned and ghosts; averaged over the zones around

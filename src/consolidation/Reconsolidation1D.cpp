@@ -271,14 +271,11 @@ bool Reconsolidation1D::fully_reconsolidated() const
       = *std::max_element(_u_initial_nodes.begin(), _u_initial_nodes.end());
   const double now = std::max(std::abs(max_excess_pore_pressure()),
                               std::abs(min_excess_pore_pressure()));
-  return initial > 0 and _degree >= 1 - reconsolidated_tolerance
-         and now <= reconsolidated_tolerance * initial;
-}
-
-void Reconsolidation1D::hold_until(double t)
-{
-  assert(fully_reconsolidated() and t >= _time);
-  _time = std::max(_time, t);
+  // (without an initial excess pore pressure, r_u,0 = 0: nothing to
+  // dissipate once u_e is ~0 on the scale gamma' H)
+  if (!(initial > 0))
+    return now <= reconsolidated_tolerance * _p.buoyant_unit_weight() * _p.layer_thickness;
+  return _degree >= 1 - reconsolidated_tolerance and now <= reconsolidated_tolerance * initial;
 }
 
 double Reconsolidation1D::max_excess_pore_pressure() const

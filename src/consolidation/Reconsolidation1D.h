@@ -45,16 +45,9 @@ public:
   Reconsolidation1D(const Reconsolidation1D&) = delete;
   Reconsolidation1D& operator=(const Reconsolidation1D&) = delete;
 
-  /// Relative tolerance of fully_reconsolidated().
-  static constexpr double reconsolidated_tolerance = 1e-6;
-  /// @brief True once the layer has fully re-consolidated: U >= 1 - 1e-6 and
-  /// max |u_e| <= 1e-6 max u_e(z, 0). From then on u_e, and with it p'
-  /// (Eq. 10), the void ratio and the settlement, change by less than that:
-  /// the state is final.
-  bool fully_reconsolidated() const;
-  /// @brief Move the clock to t without stepping: the state is final.
-  /// @pre fully_reconsolidated() and t >= time()
-  void hold_until(double t);
+  /// @brief True once the layer has fully re-consolidated (the base class's
+  /// criterion, max u_e(z, 0) at the nodes).
+  bool fully_reconsolidated() const override;
 
   /// @brief Store the state (u_e and its history, the step controller, the
   /// accumulated diagnostics), this rank's part, under `prefix`.

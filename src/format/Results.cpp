@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <csignal>
+#include <ctime>
 #include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
@@ -144,31 +145,57 @@ void ResultsDirectory::commit()
 namespace
 {
 volatile std::sig_atomic_t caught_signal = 0;
+// When the first signal came (CLOCK_MONOTONIC, read in the handler:
+// clock_gettime is async-signal-safe), and the window after it.
+volatile std::sig_atomic_t first_sec = 0;
+volatile std::sig_atomic_t first_nsec = 0;
+double repeat_window = 2.0;
 
 extern "C" void on_interrupt(int sig)
 {
-  // A second signal: the user insists; die with the default action.
-  if (caught_signal == sig)
+  timespec now;
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  if (caught_signal == 0)
   {
-    std::signal(sig, SIG_DFL);
-    std::raise(sig);
+    caught_signal = sig;
+    first_sec = static_cast<std::sig_atomic_t>(now.tv_sec);
+    first_nsec = static_cast<std::sig_atomic_t>(now.tv_nsec);
     return;
   }
-  caught_signal = sig;
+  // Within the window: the same request again (coreutils' timeout signals
+  // the process and its group, mpirun forwards to every rank, a scheduler
+  // may repeat itself): the clean stop already under way stands.
+  const double since = double(now.tv_sec - first_sec) + 1e-9 * double(now.tv_nsec - first_nsec);
+  if (since < repeat_window)
+    return;
+  // Later: the user insists; die with the default action.
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
 }
 } // namespace
 
-void catch_interrupts()
+void catch_interrupts(double window)
 {
+  repeat_window = window;
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
 }
+
+void forget_interrupt() { caught_signal = 0; }
 
 int stop_requested(MPI_Comm comm)
 {
   int sig = caught_signal;
   MPI_Allreduce(MPI_IN_PLACE, &sig, 1, MPI_INT, MPI_MAX, comm);
   return sig;
+}
+
+void throw_if_interrupted(MPI_Comm comm, const std::string& during)
+{
+  if (const int sig = stop_requested(comm))
+    throw Interrupted(sig, "interrupted by " + signal_name(sig) + " while " + during
+                               + ", before any result: nothing written (the results folder "
+                                 "keeps what it had)");
 }
 
 namespace

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -54,8 +55,34 @@ private:
 /// @brief Catch SIGINT and SIGTERM from now on: instead of dying, the process
 /// records the signal, and the command's loop stops at its next check
 /// (stop_requested), writes and commits what it has done, and exits
-/// non-zero. A second signal of the same kind ends the process at once.
-void catch_interrupts();
+/// non-zero. Further signals within `window` seconds of the first count as
+/// the same request (coreutils' timeout signals the process and its group,
+/// mpirun forwards one to every rank, a scheduler may send two); one after
+/// the window means the user insists and ends the process at once, with the
+/// signal's default action.
+void catch_interrupts(double window = 2.0);
+
+/// @brief Forget a caught signal (for tests of the handler).
+void forget_interrupt();
+
+/// @brief A command interrupted before it has anything to write (in its
+/// set-up): run_command reports it and exits with 128 + the signal.
+class Interrupted : public std::runtime_error
+{
+public:
+  Interrupted(int signal, const std::string& what)
+      : std::runtime_error(what), _signal(signal)
+  {
+  }
+  int signal() const { return _signal; }
+
+private:
+  int _signal;
+};
+
+/// @brief In a long loop of a command's set-up: throw Interrupted (naming
+/// `during`) if SIGINT/SIGTERM was caught on any rank. Collective.
+void throw_if_interrupted(MPI_Comm comm, const std::string& during);
 
 /// @brief The signal caught on any rank (SIGINT, SIGTERM), or 0. Collective
 /// (one reduction), so that all ranks stop at the same step.

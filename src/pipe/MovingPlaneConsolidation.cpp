@@ -3,6 +3,7 @@
 #include "ale/StateTransfer.h"
 #include "common/Log.h"
 #include "common/fem_names.h"
+#include "format/Results.h"
 #include "format/StateArchive.h"
 
 #include <basix/quadrature.h>
@@ -62,8 +63,19 @@ MovingPlaneConsolidation::MovingPlaneConsolidation(const meshing::Domain& domain
                                                  &_layout);
   if (start_time > 0)
   {
+    // As the column model: stepped while the soil re-consolidates, then
+    // held; listening to SIGINT/SIGTERM (before the run's first step).
     const auto t0 = clock::now();
-    _steps = _solver->advance_to(start_time).steps;
+    MPI_Comm comm = domain.mesh->comm();
+    _steps = _solver
+                 ->advance_or_hold(start_time, "consolidation.start_time", 50000,
+                                   [comm]
+                                   {
+                                     io::throw_if_interrupted(
+                                         comm, "stepping the plane re-consolidation to "
+                                               "consolidation.start_time");
+                                   })
+                 .steps;
     _timings.diffusion += seconds_since(t0);
   }
   _committed_time = _solver->time();

@@ -1,5 +1,7 @@
 #include "pipe/PipeSoilInteraction.h"
 
+#include "common/Log.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -562,7 +564,10 @@ double PipeSoilInteraction::limit_prescribed_step(double dt)
   // stress scale tau_y + eta U/D; sample it finely enough (also while the
   // pipe rests: the steps are cheap then, and the u_e history is recorded).
   const double speed = m.max_prescribed_speed(_t, _t + dt);
-  if (_consolidation)
+  // (either soil model: stress_scale reads the plane model's p' at the pipe,
+  // extrapolated from its last steps; issue 36: the plane model's steps
+  // were not limited, time.rheology_change had no effect)
+  if (_consolidation or _plane)
   {
     const double U = std::max(speed, m.max_prescribed_speed(0, _p.end_time));
     const double s0 = stress_scale(_t, U);
@@ -576,6 +581,31 @@ double PipeSoilInteraction::limit_prescribed_step(double dt)
     }
   }
   return dt;
+}
+
+bool PipeSoilInteraction::plane_rheology_too_fast(double dt)
+{
+  // The plane model's p' at the pipe, now that it has been advanced to t +
+  // dt: its change may exceed what the extrapolation of limit_prescribed_step
+  // foresaw (p' leaving 0 when the drainage reaches the pipe). Retried
+  // before the flow is solved: a step of the plane model costs little.
+  if (!_plane or !(_p.rheology_change > 0) or dt <= _p.min_step * 1.0001)
+    return false;
+  const PipeProbes probes = _plane->probes(pipe_centre(), 0.5 * _tank.pipe_diameter);
+  const auto& p = probes.effective_stress;
+  const double p_new = _tank.half ? p[3] : 0.5 * (p[2] + p[3]);
+  const PipeMotionParameters& m = _p.pipe_motion;
+  const double U = std::max(m.max_prescribed_speed(_t, _t + dt), m.max_prescribed_speed(0, _p.end_time));
+  auto scale = [&](double pe)
+  { return _rheology.yield_stress(pe) + _rheology.viscosity(pe) * U / _tank.pipe_diameter; };
+  const double s0 = scale(_plane_p_eff), change = std::abs(scale(p_new) - s0);
+  // (1.5: the limit is aimed at with 0.9 of it; a step is not retried for
+  // the error of that aim)
+  if (change <= 1.5 * _p.rheology_change * s0)
+    return false;
+  _plane_p_eff_rate = (p_new - _plane_p_eff) / dt; // (the next aim reads it)
+  _dt = std::max(_p.min_step, dt * std::clamp(0.9 * _p.rheology_change * s0 / change, 0.1, 0.9));
+  return true;
 }
 
 /// The step size: dt (or the fixed step), limited for a prescribed motion
@@ -736,6 +766,11 @@ StepRecord PipeSoilInteraction::step()
     if (ale)
       q = move_mesh_to(_pipe->predicted_displacement(dt), remesh, rec);
     fill_rheology(_t + dt);
+    if (!fixed and !any_free and plane_rheology_too_fast(dt))
+    {
+      ++rec.rejected;
+      continue;
+    }
     const PipeVelocityLaw law = _pipe->velocity_law(dt);
     _flow->checkpoint();
     guess_flow(law, dt);

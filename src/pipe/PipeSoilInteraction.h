@@ -302,6 +302,10 @@ private:
   FlowSolveStats solve_staggered(const PipeVelocityLaw& law, int& iterations);
   double p_eff_at(double z, double t) const;
   /// Step limits of prescribed motion (travel, rheology change) from dt.
+  /// The plane model advanced to t + dt changed the stress scale at the
+  /// pipe by more than time.rheology_change allows: retry with a smaller
+  /// step (set here). Prescribed motion only.
+  bool plane_rheology_too_fast(double dt);
   double limit_prescribed_step(double dt);
   /// tau_y + eta U/D at the pipe centre's depth at time t [Pa].
   double stress_scale(double t, double speed);

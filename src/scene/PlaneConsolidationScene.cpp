@@ -58,6 +58,15 @@ PlaneConsolidationSpec read_plane_consolidation(Scene& s)
     {
       const std::string kind
           = s.choice(std::string("drainage.") + key, "impervious", {"impervious", "drained"});
+      // (The strip's walls stand for the layer's lateral extent, which has
+      // none: one cell wide, both of its wall nodes would hold u_e = 0, so
+      // every node, and u_e = 0, U = 100 % from t = 0; issue 36.)
+      if (kind == "drained" and std::string(key) == "walls")
+        s.fail("drainage.walls",
+               "= \"drained\" in a laterally uniform layer (a plane scene without "
+               "[domain]): such a layer extends without end sideways and its walls are "
+               "symmetry lines that no water crosses; to drain through side walls give the "
+               "tank as a [domain] (kind = \"tank\", width, height, ...), or remove the key");
       p.drainage.emplace_back(key, kind);
       if (kind == "drained")
         p.drained.push_back(std::string(key) == "base" ? BoundaryTag::bottom
