@@ -78,6 +78,7 @@ add_test(NAME plane.trench_mpi
           --liquepipe $<TARGET_FILE:liquepipe> --mpirun "${MPIRUN}"
           --scene ${CMAKE_CURRENT_SOURCE_DIR}/scenes/trench_mpi.toml
           --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_trench --rtol 1e-8
+          --ignore water_balance_error # (volume change - water expelled, 1e-4 of them: its round-off 1e-8 of itself; both compared)
           run pipe.csv drainage.csv)
 add_test(NAME plane.restart
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py
@@ -514,9 +515,20 @@ add_test(NAME cli.fuzz_scenes
           --liquepipe $<TARGET_FILE:liquepipe> --sample 20 --timeout 120
           --work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes
           --report ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes.md)
+# The newer paths (issue 36): the plane model in consolidate and run, a
+# trench, the interior point in drag and run, the pipeline; CI: about 10
+# cases each.
+add_test(NAME cli.fuzz_scenes_newer
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_scenes.py
+          --liquepipe $<TARGET_FILE:liquepipe> --sample 10 --timeout 120
+          --commands plane_consolidate,plane_run,trench_run,interior_drag,interior_run,pipeline
+          --work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes_newer
+          --report ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes_newer.md)
+set_tests_properties(cli.fuzz_scenes_newer PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 add_test(NAME cli.fuzz_scenes_full
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_scenes.py
           --liquepipe $<TARGET_FILE:liquepipe> --timeout 120
+          --commands consolidate,drag,run,plane_consolidate,plane_run,trench_run,interior_drag,interior_run,pipeline
           --work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes_full
           --report ${CMAKE_CURRENT_BINARY_DIR}/fuzz_scenes_full.md)
 set_tests_properties(cli.fuzz_scenes PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
@@ -777,6 +789,7 @@ tier(cli.bad_plane_dragging_scenes 2 cli)
 tier(cli.bad_dragging_scenes 8 cli)
 tier(cli.run_lock 14 cli)
 tier(cli.fuzz_scenes 60 cli)
+tier(cli.fuzz_scenes_newer 60 cli)
 tier(flotation.staggered_cli 1 cli)
 tier(flotation.failed_solve 2 cli)
 tier(run.restart 5 cli)
@@ -828,7 +841,7 @@ tier(exact.refinement_full 240 full)
 tier(flotation.refinement_full 300 full)
 tier(dragging.remeshing_full 60 full)
 tier(plane.trench_refinement_full 100 full)
-tier(cli.fuzz_scenes_full 900 full)
+tier(cli.fuzz_scenes_full 3600 full)
 
 # Layering enforced by the build (issue 20): the consolidation module's
 # include tree holds its own floor and those below, so an upward include does

@@ -61,24 +61,46 @@ from liquepipe_tools.scene import apply_overrides  # noqa: E402
 
 SOURCE = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-# command -> (shipped scene, overrides that make one run take 1-2 s here).
-# The overrides' keys become part of the fuzzed scene (output.xdmf and
-# output.plots also give each command a boolean key).
+# scene set -> (command, shipped scene, overrides that make one run take 1-2 s
+# here). The overrides' keys become part of the fuzzed scene (output.xdmf
+# and output.plots also give each set a boolean key). The first three since
+# issue 11; the newer paths since issue 36: the plane re-consolidation in
+# `consolidate` and `run`, a trench, the interior point in `drag` and `run`,
+# the pipeline.
+_SECTION = os.path.join(SOURCE, "tests", "scenes", "flotation_mpi.toml")
 BASES = {
-    "consolidate": ("demos/consolidation/horsten2016_sample2.toml", [
+    "consolidate": ("consolidate", "demos/consolidation/horsten2016_sample2.toml", [
         "time.end_time=40.0", "output.interval=10.0", "consolidation_mesh.cells=40",
         "output.xdmf=false", "output.plots=false"]),
-    "drag": ("demos/drag/plastic_limit.toml", [
+    "drag": ("drag", "demos/drag/plastic_limit.toml", [
         "domain.pipe_segments=12", "adaptivity.cycles=1", "adaptivity.target_unknowns=3000",
         "regularization.m=10.0", "drag.bingham_numbers=[100.0]",
         "output.xdmf=false", "output.plots=false"]),
-    "run": ("demos/flotation/pipe3.toml", [
+    "run": ("run", "demos/flotation/pipe3.toml", [
         "time.end_time=1.0", "domain.pipe_segments=16", "domain.far_size=0.4",
         "output.interval=0.5", "output.xdmf=false", "output.plots=false"]),
+    "plane_consolidate": ("consolidate", "tests/scenes/plane_reduced.toml", [
+        "time.end_time=20.0", "output.interval=10.0", "output.xdmf=false", "output.plots=false"]),
+    "plane_run": ("run", "tests/scenes/plane_flotation_mpi.toml", [
+        "time.end_time=0.5", "domain.pipe_segments=16", "domain.far_size=0.3",
+        "output.interval=0.25", "output.xdmf=false", "output.plots=false"]),
+    "trench_run": ("run", "tests/scenes/trench_mpi.toml", [
+        "time.end_time=0.5", "domain.far_size=0.3", "output.interval=0.25",
+        "output.xdmf=false", "output.plots=false"]),
+    "interior_drag": ("drag", "tests/scenes/drag_mpi_interior_point.toml", [
+        "domain.pipe_segments=24", "output.xdmf=false", "output.plots=false"]),
+    "interior_run": ("run", "demos/dragging/towhata_8mms.toml", [
+        'solver.method="interior_point"', "time.end_time=4.6", "domain.pipe_segments=16",
+        "domain.far_size=0.1", "output.interval=2.0", "output.xdmf=false",
+        "output.plots=false"]),
+    "pipeline": ("pipeline", "tests/scenes/pipeline_mpi.toml", [
+        f'sections.scene="{_SECTION}"', "time.end_time=0.1",
+        "output.interval=0.05"]),
 }
 
 # The table each command writes on success (checked to exist).
-MAIN_OUTPUT = {"consolidate": "isochrones.csv", "drag": "drag.csv", "run": "pipe.csv"}
+MAIN_OUTPUT = {"consolidate": "dissipation.csv", "drag": "drag.csv", "run": "pipe.csv",
+               "pipeline": "pipeline.csv"}
 
 # Outputs that are non-finite by design (documented in the code), as
 # (file, field) -> test(value, row). Anything else non-finite is a FAIL.
@@ -439,7 +461,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--liquepipe", required=True)
     ap.add_argument("--work", required=True, help="folder for the cases (emptied first)")
-    ap.add_argument("--commands", default="consolidate,drag,run")
+    ap.add_argument("--commands", default="consolidate,drag,run",
+                    help="the scene sets (BASES: " + ", ".join(BASES) + ")")
     ap.add_argument("--sample", type=int, default=0,
                     help="about N cases per command (deterministic; 0: all)")
     ap.add_argument("--seed", type=int, default=20240601)
@@ -454,14 +477,14 @@ def main():
     ap.add_argument("--list", action="store_true", help="list the cases, run nothing")
     a = ap.parse_args()
     a.liquepipe = os.path.abspath(a.liquepipe)
-    commands = [c for c in a.commands.split(",") if c]
-    for c in commands:
+    sets_wanted = [c for c in a.commands.split(",") if c]
+    for c in sets_wanted:
         if c not in BASES:
-            raise SystemExit(f"unknown command {c!r} (known: {', '.join(BASES)})")
+            raise SystemExit(f"unknown scene set {c!r} (known: {', '.join(BASES)})")
 
     plan = []
-    for command in commands:
-        scene, sets = BASES[command]
+    for set_name in sets_wanted:
+        command, scene, sets = BASES[set_name]
         base = apply_overrides(open(os.path.join(SOURCE, scene)).read(), sets)
         cases = build_cases(command, base)
         if a.keys:
@@ -470,21 +493,21 @@ def main():
             wanted = set(a.mutations.split(","))
             cases = [c for c in cases if c["mutation"] in wanted]
         cases = sample(cases, a.sample, a.seed)
-        plan.append((command, base, cases))
+        plan.append((set_name, command, base, cases))
     if a.list:
-        for command, _, cases in plan:
+        for set_name, _, _, cases in plan:
             for c in cases:
-                print(command, c["key"], c["mutation"], c["value"])
-            print(f"{command}: {len(cases)} cases")
+                print(set_name, c["key"], c["mutation"], c["value"])
+            print(f"{set_name}: {len(cases)} cases")
         return
 
     shutil.rmtree(a.work, ignore_errors=True)
     os.makedirs(a.work)
     results, summary_lines, used_allowed, failed = [], [], {}, 0
     t_all = time.perf_counter()
-    for command, base, cases in plan:
+    for set_name, command, base, cases in plan:
         t_cmd = time.perf_counter()
-        cdir = os.path.join(a.work, command)
+        cdir = os.path.join(a.work, set_name)
         os.makedirs(cdir)
         # The short base scene must itself succeed, with finite outputs.
         bdir = os.path.join(cdir, "base")
@@ -496,11 +519,11 @@ def main():
         code, secs, out, err = run_liquepipe(a, command, path, os.path.join(bdir, "out"), bdir)
         outcome, msg, detail, _ = classify(dict(command=command, key="", alias=None), code,
                                            out, err, os.path.join(bdir, "out"), base_keys, {})
-        print(f"{command}: base scene {BASES[command][0]} (short): {outcome} "
+        print(f"{set_name}: base scene {BASES[set_name][1]} (short): {outcome} "
               f"exit {code} in {secs:.1f} s {detail}", flush=True)
         if outcome != "OK-ran":
             print(err[-2000:])
-            summary_lines.append(f"{command}: the short base scene fails ({outcome}): not fuzzed")
+            summary_lines.append(f"{set_name}: the short base scene fails ({outcome}): not fuzzed")
             failed += 1
             continue
         counts = dict.fromkeys(CLASSES, 0)
@@ -517,17 +540,17 @@ def main():
                                                   used_allowed)
             counts[outcome] += 1
             failed += outcome.startswith("FAIL")
-            row = dict(command=command, key=c["key"], mutation=c["mutation"], value=c["value"],
+            row = dict(command=set_name, key=c["key"], mutation=c["mutation"], value=c["value"],
                        outcome=outcome, exit="timeout" if code is None else code,
                        seconds=f"{secs:.1f}", message=msg[:300], detail=detail, note=note)
             results.append(row)
-            print(f"[{command} {i + 1}/{len(cases)}] {outcome:14s} {c['key']} {c['mutation']}"
+            print(f"[{set_name} {i + 1}/{len(cases)}] {outcome:14s} {c['key']} {c['mutation']}"
                   f" -> exit {row['exit']}, {secs:.1f} s: {msg[:160]}"
                   + (f" [{detail}]" if outcome.startswith("FAIL") and detail else "")
                   + (f" (note: {note})" if note else ""), flush=True)
             if outcome.startswith("OK") and not a.keep:
                 shutil.rmtree(out_dir, ignore_errors=True)
-        line = (f"{command}: {len(cases)} cases in {time.perf_counter() - t_cmd:.0f} s: "
+        line = (f"{set_name}: {len(cases)} cases in {time.perf_counter() - t_cmd:.0f} s: "
                 + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
         summary_lines.append(line)
     wall = time.perf_counter() - t_all

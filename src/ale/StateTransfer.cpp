@@ -381,23 +381,23 @@ void PointEvaluator::compute_vertex_weights(const dolfinx::fem::FunctionSpace& V
 
 namespace
 {
-/// The P1 value with vertex weights w and vertex values v; where a weight is
-/// negative (a point outside its cell: no cell holds it) the linear
-/// extrapolation bounded by the vertex values: a curved boundary's sliver
+/// The P1 value with vertex weights w and vertex values v; `bounded`, where a
+/// weight is negative (a point outside its cell: no cell holds it), the
+/// linear extrapolation bounded by the vertex values: a curved boundary's sliver
 /// (O(h^3) wide) changes nothing, and sand coming in through an open
 /// boundary takes the boundary's values instead of making new extrema (a
 /// strain of the wrong sign, growing step by step at an inflow).
-double weighted(const double* w, std::array<double, 3> v)
+double weighted(const double* w, std::array<double, 3> v, bool bounded)
 {
   const double value = w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
-  if (w[0] >= 0 and w[1] >= 0 and w[2] >= 0)
+  if (!bounded or (w[0] >= 0 and w[1] >= 0 and w[2] >= 0))
     return value;
   return std::clamp(value, std::min({v[0], v[1], v[2]}), std::max({v[0], v[1], v[2]}));
 }
 } // namespace
 
 std::vector<std::vector<double>> PointEvaluator::evaluate_vertex_fields(
-    const std::vector<const dolfinx::fem::Function<double>*>& fields) const
+    const std::vector<const dolfinx::fem::Function<double>*>& fields, bool bounded) const
 {
   if (fields.empty())
     return {};
@@ -419,7 +419,8 @@ std::vector<std::vector<double>> PointEvaluator::evaluate_vertex_fields(
       for (std::size_t p = 0; p < m; ++p)
         values[k * p + j] = weighted(&_vertex_weights[3 * p],
                                      {a[_vertex_dofs[3 * p]], a[_vertex_dofs[3 * p + 1]],
-                                      a[_vertex_dofs[3 * p + 2]]});
+                                      a[_vertex_dofs[3 * p + 2]]},
+                                     bounded);
       continue;
     }
     // Another space of degree 1 (a DG1 field: one value per cell and
@@ -433,7 +434,8 @@ std::vector<std::vector<double>> PointEvaluator::evaluate_vertex_fields(
       if (_cells[p] < 0)
         continue;
       auto dofs = W.dofmap()->cell_dofs(_cells[p]);
-      values[k * p + j] = weighted(&_vertex_weights[3 * p], {a[dofs[0]], a[dofs[1]], a[dofs[2]]});
+      values[k * p + j]
+          = weighted(&_vertex_weights[3 * p], {a[dofs[0]], a[dofs[1]], a[dofs[2]]}, bounded);
     }
   }
   const std::vector<double> out = return_values(values, int(k));

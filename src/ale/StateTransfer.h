@@ -42,13 +42,15 @@ public:
   /// costs a weighted sum and one exchange for all the functions (evaluate()
   /// pulls back at every call: 1.5 ms per field on the Towhata mesh, the
   /// bulk of the semi-Lagrangian transport). At a point outside every cell
-  /// the closest cell's linear extrapolation is bounded by its vertex values
-  /// (unlike evaluate()). Collective.
+  /// the closest cell's linear extrapolation, as evaluate(); `bounded`: that
+  /// extrapolation bounded by the cell's vertex values (no new extrema: sand
+  /// coming in through an open boundary). Collective.
   /// @pre every function is scalar P1 (its dofs at the cell's vertices) on
   /// the source mesh; the first's space fixes the vertex weights, the others
   /// may be of another space of degree 1 (DG1: a value per cell and vertex)
   std::vector<std::vector<double>>
-  evaluate_vertex_fields(const std::vector<const dolfinx::fem::Function<double>*>& fields) const;
+  evaluate_vertex_fields(const std::vector<const dolfinx::fem::Function<double>*>& fields,
+                         bool bounded = false) const;
 
   /// Number of this rank's points.
   std::size_t size() const { return _n; }

@@ -148,7 +148,7 @@ void conserve_locally(const PlaneConsolidation& target,
     }
   }
   const PointEvaluator at(old_mesh, points);
-  std::vector<std::vector<double>> old_values = at.evaluate_vertex_fields(old_fields);
+  std::vector<std::vector<double>> old_values = at.evaluate_vertex_fields(old_fields, true);
   old_values.erase(old_values.begin());
   old_fields.erase(old_fields.begin());
   std::vector<char> drained(V->dofmap()->index_map->size_local()
@@ -203,7 +203,7 @@ void MovingPlaneConsolidation::carry(PlaneConsolidation& target, std::span<const
   const auto fields = _solver->material_state(_x_committed);
   PointEvaluator at(*_solver->mesh(), points);
   std::vector<std::vector<double>> values
-      = at.evaluate_vertex_fields({fields[0].get(), fields[1].get()});
+      = at.evaluate_vertex_fields({fields[0].get(), fields[1].get()}, true);
   // The water as the storage term holds it (on a zone outline one value per
   // side: the strains jump there), and the step before, node by node.
   const auto water = _solver->water_content();
@@ -291,7 +291,7 @@ void MovingPlaneConsolidation::transport(const std::vector<double>& departure)
   for (auto& r : ranges)
     sampled.push_back(&r);
   // E(phi), and the range of phi around the departure points (lo, hi).
-  const std::vector<std::vector<double>> first = back.evaluate_vertex_fields(sampled);
+  const std::vector<std::vector<double>> first = back.evaluate_vertex_fields(sampled, true);
   std::vector<dolfinx::fem::Function<double>> moved;
   for (std::size_t j = 0; j < k; ++j)
     moved.push_back(as_function(first[j]));
@@ -299,7 +299,7 @@ void MovingPlaneConsolidation::transport(const std::vector<double>& departure)
   for (auto& f : moved)
     moved_ptr.push_back(&f);
   // E*(E(phi)), then E(phi + (phi - E*(E(phi)))/2).
-  const std::vector<std::vector<double>> there_and_back = forth.evaluate_vertex_fields(moved_ptr);
+  const std::vector<std::vector<double>> there_and_back = forth.evaluate_vertex_fields(moved_ptr, true);
   std::vector<dolfinx::fem::Function<double>> corrected;
   for (std::size_t j = 0; j < k; ++j)
   {
@@ -312,7 +312,7 @@ void MovingPlaneConsolidation::transport(const std::vector<double>& departure)
   std::vector<const dolfinx::fem::Function<double>*> corrected_ptr;
   for (auto& f : corrected)
     corrected_ptr.push_back(&f);
-  std::vector<std::vector<double>> values = back.evaluate_vertex_fields(corrected_ptr);
+  std::vector<std::vector<double>> values = back.evaluate_vertex_fields(corrected_ptr, true);
   for (std::size_t j = 0; j < k; ++j)
   {
     const std::vector<double>& lo = first[k + 2 * j];

@@ -1,5 +1,7 @@
 #include "scene/PipelineScene.h"
 
+#include "scene/ConsolidationScene.h"
+
 #include "scene/CaseFiles.h"
 
 #include <cmath>
@@ -330,9 +332,27 @@ PipelineSpec read_pipeline(const fs::path& file)
                               Range::positive("m/s (default: the sections' arrest speed)"));
   q.tangent_probe = s.number("coupling.tangent_probe", q.tangent_probe, Range::positive("m/s"));
 
+  // Bounded work (as `run`): at least end_time / max_step steps.
+  {
+    const bool fixed = q.fixed_step > 0;
+    const double steps = q.end_time / (fixed ? q.fixed_step : q.max_step);
+    if (steps > 1e6)
+      s.fail("time.end_time",
+             fmt::format("needs at least time.end_time / time.{} = {:.3g} steps; at most 1e6 in "
+                         "one run (raise time.{} = {:g} s or lower time.end_time)",
+                         fixed ? "fixed_step" : "max_step", steps,
+                         fixed ? "fixed_step" : "max_step", fixed ? q.fixed_step : q.max_step));
+  }
+
   // [output]
   PipelineOutput& o = p.output;
   o.interval = s.number("output.interval", first.output.interval, Range::positive("s"));
+  if (q.end_time / o.interval > io::ConsolidationOutput::max_outputs)
+    s.fail("output.interval",
+           fmt::format("time.end_time / output.interval = {:.3g} output times; at most {} "
+                       "(output.interval >= {:.3g} s for time.end_time = {:g} s)",
+                       q.end_time / o.interval, io::ConsolidationOutput::max_outputs,
+                       q.end_time / io::ConsolidationOutput::max_outputs, q.end_time));
   o.xdmf = s.flag("output.xdmf", true);
   o.plot_stations = s.numbers("output.plot_stations", p.stations,
                               Range::between(0.0, b.length, "m (in [0, beam.length])"));

@@ -433,6 +433,15 @@ void read_output(Scene& s, RunSpec& r)
   r.output.xdmf = s.flag("output.xdmf", true);
   r.output.interval = s.number("output.interval", r.output.interval,
                                Range::positive("s"));
+  // (every output time is landed on by a step: bounded as the steps are)
+  if (r.interaction.end_time / r.output.interval > io::ConsolidationOutput::max_outputs)
+    s.fail("output.interval",
+           fmt::format("time.end_time / output.interval = {:.3g} output times; at most {} "
+                       "(output.interval >= {:.3g} s for time.end_time = {:g} s)",
+                       r.interaction.end_time / r.output.interval,
+                       io::ConsolidationOutput::max_outputs,
+                       r.interaction.end_time / io::ConsolidationOutput::max_outputs,
+                       r.interaction.end_time));
   r.output.plots = s.flag("output.plots", true);
   r.output.checkpoints = s.flag("output.checkpoints", true);
   // maps.csv: the plane re-consolidation's nodal u_e, p', tau_y, eta at the
