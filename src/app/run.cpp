@@ -834,6 +834,7 @@ void RunCommand::write_summary()
     s.set("volume_change", plane->solver().volume_change());
     s.set("water_balance_error", water_balance_error(plane->solver()));
     s.set("max_water_correction", plane->max_water_correction());
+    s.set("water_corrected", plane->water_corrected());
   }
   s.set("frame", _spec.interaction.mesh_policy.frame == MeshFrame::ale ? "ale" : "fixed_mesh");
   s.set("max_remesh_jump", _c.max_jump).set("final_displacement_x", sim.pipe().displacement()[0]);

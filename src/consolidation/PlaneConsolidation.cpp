@@ -590,13 +590,22 @@ PlaneConsolidation::material_state(const std::vector<double>& positions) const
   return f;
 }
 
-std::shared_ptr<Function<T>> PlaneConsolidation::water_content() const
+std::vector<std::shared_ptr<Function<T>>> PlaneConsolidation::sided_strains()
 {
-  auto f = std::make_shared<Function<T>>(_psi_previous->function_space());
-  std::span<const T> psi = _psi_previous->x()->array(), psi0 = _psi_initial->x()->array();
-  std::span<T> a = f->x()->mutable_array();
-  for (std::size_t i = 0; i < a.size(); ++i)
-    a[i] = psi[i] - psi0[i];
+  auto V = _psi_previous->function_space();
+  std::vector<std::shared_ptr<Function<T>>> f;
+  std::span<const T> psi0 = _psi_initial->x()->array();
+  // The last step: its Psi is stored; the step before: computed (the
+  // overburden is that of the nodes where the state was set).
+  Function<T> psi_older(V);
+  compliance_integral_of(*_u_older, psi_older);
+  for (std::span<const T> psi : {_psi_previous->x()->array(), psi_older.x()->array()})
+  {
+    f.push_back(std::make_shared<Function<T>>(V));
+    std::span<T> a = f.back()->x()->mutable_array();
+    for (std::size_t i = 0; i < a.size(); ++i)
+      a[i] = psi[i] - psi0[i];
+  }
   return f;
 }
 

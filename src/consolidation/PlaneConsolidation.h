@@ -126,11 +126,16 @@ public:
   /// every transport and regeneration. Collective.
   std::vector<std::shared_ptr<dolfinx::fem::Function<double>>>
   material_state(const std::vector<double>& positions = {}) const;
-  /// @brief The strain of the last accepted step, Psi(sigma'_v) -
-  /// Psi(sigma'_v0), as the storage term holds it: per cell at its vertices
-  /// where soil zones meet at nodes (the space of Psi), so that its
-  /// integral by the nodal rule is volume_change() [-].
-  std::shared_ptr<dolfinx::fem::Function<double>> water_content() const;
+  /// @brief The strains of material_state() as the storage term holds
+  /// them, Psi(sigma'_v) - Psi(sigma'_v0) per cell at its vertices (the
+  /// space of Psi: a node on a zone outline has one value per side, the
+  /// strain jumps there; the integral of the first by the nodal rule is
+  /// volume_change()) [-]. Collective.
+  std::vector<std::shared_ptr<dolfinx::fem::Function<double>>> sided_strains();
+  /// True if soil zones meet somewhere (the strains may jump at nodes).
+  bool has_outlines() const { return _layout and _layout->size() > 1; }
+  /// True if the zones of several cells meet at dof `i` (owned or ghost).
+  bool on_outline(std::size_t i) const { return _node_zones[i].size() > 1; }
   /// @brief Set the state from values of material_state() at the owned
   /// dofs (one array per field, in its order), for the nodes where they are
   /// now; u_e = 0 stays on the drained boundaries. With `volume_change`

@@ -196,18 +196,60 @@ void conserve_locally(const PlaneConsolidation& target,
 }
 } // namespace
 
+namespace
+{
+/// From values of k nodal fields followed by their k sided versions at the
+/// owned nodes of `target`: a node inside a zone takes the sided value (the
+/// side of the cell the point lies in, which is the node's zone: the
+/// outlines are mesh curves on every mesh), a node on an outline the nodal
+/// one (its strain is the mean over its sides).
+std::vector<std::vector<double>> pick_sides(const PlaneConsolidation& target,
+                                            std::vector<std::vector<double>> both)
+{
+  const std::size_t k = both.size() / 2;
+  std::vector<std::vector<double>> values(both.begin(), both.begin() + k);
+  for (std::size_t j = 0; j < k; ++j)
+    for (std::size_t i = 0; i < values[j].size(); ++i)
+      if (!target.on_outline(i))
+        values[j][i] = both[k + j][i];
+  return values;
+}
+
+/// `nodal` per cell at its vertices in the space of `offset`, plus
+/// `offset`: a nodal field with the sides of its outline nodes.
+std::shared_ptr<dolfinx::fem::Function<double>>
+with_sides(const dolfinx::fem::Function<double>& nodal, const dolfinx::fem::Function<double>& offset)
+{
+  auto W = offset.function_space();
+  auto f = std::make_shared<dolfinx::fem::Function<double>>(W);
+  std::span<double> a = f->x()->mutable_array();
+  std::span<const double> n = nodal.x()->array(), o = offset.x()->array();
+  const auto& mesh = *W->mesh();
+  const std::int32_t cells = mesh.topology().index_map(mesh.topology().dim())->size_local();
+  for (std::int32_t c = 0; c < cells; ++c)
+  {
+    auto dv = nodal.function_space()->dofmap()->cell_dofs(c), dw = W->dofmap()->cell_dofs(c);
+    for (std::size_t k = 0; k < dw.size(); ++k)
+      a[dw[k]] = n[dv[k]] + o[dw[k]];
+  }
+  return f;
+}
+} // namespace
+
 void MovingPlaneConsolidation::carry(PlaneConsolidation& target, std::span<const double> points)
 {
   // The committed state of the current solver, as the nodes hold it now
   // (its values computed with the nodes at _x_committed).
   const auto fields = _solver->material_state(_x_committed);
+  // The strains as the storage term holds them: on a zone outline one value
+  // per side (they jump there).
+  const auto sided = _solver->sided_strains();
   PointEvaluator at(*_solver->mesh(), points);
-  std::vector<std::vector<double>> values
-      = at.evaluate_vertex_fields({fields[0].get(), fields[1].get()}, true);
-  // The water as the storage term holds it (on a zone outline one value per
-  // side: the strains jump there), and the step before, node by node.
-  const auto water = _solver->water_content();
-  conserve_locally(target, {fields[0].get(), water.get(), fields[1].get()}, *_solver->mesh(),
+  std::vector<std::vector<double>> values = pick_sides(
+      target, at.evaluate_vertex_fields({fields[0].get(), fields[1].get(), sided[0].get(),
+                                         sided[1].get()},
+                                        true));
+  conserve_locally(target, {fields[0].get(), sided[0].get(), sided[1].get()}, *_solver->mesh(),
                    values);
   record_correction(target.set_material_state(values, _committed_volume_change),
                     "transfer onto the new mesh");
@@ -215,6 +257,7 @@ void MovingPlaneConsolidation::carry(PlaneConsolidation& target, std::span<const
 
 void MovingPlaneConsolidation::record_correction(double factor, const char* what)
 {
+  _water_corrected += std::abs(factor - 1) * std::abs(_committed_volume_change);
   if (factor != 1)
     logger()->debug("plane re-consolidation: the {} kept the water by scaling the strains by "
                     "{:.6f}",
@@ -279,19 +322,60 @@ void MovingPlaneConsolidation::transport(const std::vector<double>& departure)
     return f;
   };
   // All fields at once (one pull-back per point for every field and pass).
+  // Each pass samples a nodal field and its sided version (the strains jump
+  // at zone outlines: a node inside a zone takes its zone's side, one on an
+  // outline the nodal value; the sides' offsets of the committed state are
+  // kept through the passes).
   const auto phi = _solver->material_state(_x_committed);
   const std::size_t k = phi.size();
+  const auto sided = _solver->sided_strains();
+  std::vector<std::shared_ptr<dolfinx::fem::Function<double>>> offsets;
+  for (std::size_t j = 0; j < k and _solver->has_outlines(); ++j)
+  {
+    auto o = std::make_shared<dolfinx::fem::Function<double>>(sided[j]->function_space());
+    const auto zero = std::make_shared<dolfinx::fem::Function<double>>(sided[j]->function_space());
+    // (offset = sided - nodal, per cell at its vertices)
+    const auto nodal_here = with_sides(*phi[j], *zero);
+    std::span<double> a = o->x()->mutable_array();
+    for (std::size_t i = 0; i < a.size(); ++i)
+      a[i] = sided[j]->x()->array()[i] - nodal_here->x()->array()[i];
+    offsets.push_back(o);
+  }
+  auto sample = [&](const PointEvaluator& at,
+                    const std::vector<const dolfinx::fem::Function<double>*>& nodal,
+                    const std::vector<const dolfinx::fem::Function<double>*>& extra = {})
+  {
+    if (!_solver->has_outlines())
+    {
+      std::vector<const dolfinx::fem::Function<double>*> all = nodal;
+      all.insert(all.end(), extra.begin(), extra.end());
+      return at.evaluate_vertex_fields(all, true);
+    }
+    std::vector<std::shared_ptr<dolfinx::fem::Function<double>>> sides;
+    std::vector<const dolfinx::fem::Function<double>*> all = nodal;
+    for (std::size_t j = 0; j < k; ++j)
+      sides.push_back(with_sides(*nodal[j], *offsets[j]));
+    for (auto& f : sides)
+      all.push_back(f.get());
+    all.insert(all.end(), extra.begin(), extra.end());
+    std::vector<std::vector<double>> v = at.evaluate_vertex_fields(all, true);
+    std::vector<std::vector<double>> rest(v.begin() + 2 * k, v.end());
+    v.resize(2 * k);
+    std::vector<std::vector<double>> picked = pick_sides(*_solver, std::move(v));
+    picked.insert(picked.end(), rest.begin(), rest.end());
+    return picked;
+  };
   std::vector<dolfinx::fem::Function<double>> ranges;
-  std::vector<const dolfinx::fem::Function<double>*> sampled;
+  std::vector<const dolfinx::fem::Function<double>*> phi_ptr, range_ptr;
   for (auto& f : phi)
-    sampled.push_back(f.get());
+    phi_ptr.push_back(f.get());
   for (auto& f : phi)
     for (auto& r : patch_range(*f))
       ranges.push_back(std::move(r));
   for (auto& r : ranges)
-    sampled.push_back(&r);
+    range_ptr.push_back(&r);
   // E(phi), and the range of phi around the departure points (lo, hi).
-  const std::vector<std::vector<double>> first = back.evaluate_vertex_fields(sampled, true);
+  const std::vector<std::vector<double>> first = sample(back, phi_ptr, range_ptr);
   std::vector<dolfinx::fem::Function<double>> moved;
   for (std::size_t j = 0; j < k; ++j)
     moved.push_back(as_function(first[j]));
@@ -299,7 +383,7 @@ void MovingPlaneConsolidation::transport(const std::vector<double>& departure)
   for (auto& f : moved)
     moved_ptr.push_back(&f);
   // E*(E(phi)), then E(phi + (phi - E*(E(phi)))/2).
-  const std::vector<std::vector<double>> there_and_back = forth.evaluate_vertex_fields(moved_ptr, true);
+  const std::vector<std::vector<double>> there_and_back = sample(forth, moved_ptr);
   std::vector<dolfinx::fem::Function<double>> corrected;
   for (std::size_t j = 0; j < k; ++j)
   {
@@ -312,7 +396,7 @@ void MovingPlaneConsolidation::transport(const std::vector<double>& departure)
   std::vector<const dolfinx::fem::Function<double>*> corrected_ptr;
   for (auto& f : corrected)
     corrected_ptr.push_back(&f);
-  std::vector<std::vector<double>> values = back.evaluate_vertex_fields(corrected_ptr, true);
+  std::vector<std::vector<double>> values = sample(back, corrected_ptr);
   for (std::size_t j = 0; j < k; ++j)
   {
     const std::vector<double>& lo = first[k + 2 * j];
@@ -445,7 +529,8 @@ void MovingPlaneConsolidation::save_state(io::StateArchive& a, const std::string
   _solver->save_state(a, prefix);
   a.put(prefix + "positions", _x_committed);
   a.put(prefix + "slip", std::vector<double>{_max_slip, double(_committed_steps)});
-  a.put(prefix + "water", std::vector<double>{_max_correction, _committed_volume_change});
+  a.put(prefix + "water",
+        std::vector<double>{_max_correction, _committed_volume_change, _water_corrected});
   a.put(prefix + "timings",
         std::vector<double>{_timings.diffusion, _timings.transport, _timings.transfer});
 }
@@ -459,8 +544,9 @@ void MovingPlaneConsolidation::load_state(const io::StateArchive& a, const std::
   _steps = _committed_steps = int(slip[1]);
   const auto& tm = a.array(prefix + "timings", 3);
   _timings = {tm[0], tm[1], tm[2]};
-  const auto& water = a.array(prefix + "water", 2);
+  const auto& water = a.array(prefix + "water", 3);
   _max_correction = water[0];
+  _water_corrected = water[2];
   _committed_volume_change = water[1]; // (of the state on its nodes: the mesh may not be there yet)
   _solver->checkpoint();
   _committed_time = _solver->time();

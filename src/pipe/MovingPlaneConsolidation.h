@@ -140,6 +140,9 @@ public:
   /// transport or a transfer from creating or destroying water (|factor -
   /// 1| of PlaneConsolidation::set_material_state) [-].
   double max_water_correction() const { return _max_correction; }
+  /// The water those corrections scaled in or out, summed [m^2/m] (against
+  /// the water expelled: how much of it they moved).
+  double water_corrected() const { return _water_corrected; }
 
 private:
   /// Set the solver's state to the committed one evaluated at `points`
@@ -161,7 +164,7 @@ private:
   Timings _timings;
   double _max_slip = 0;
   double _committed_volume_change = 0; ///< of the committed state, on its nodes [m^2/m]
-  double _max_correction = 0;
+  double _max_correction = 0, _water_corrected = 0;
   int _steps = 0, _committed_steps = 0;
 };
 
