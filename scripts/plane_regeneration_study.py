@@ -11,6 +11,7 @@ Usage: plane_regeneration_study.py [--liquepipe build/liquepipe] [--only NAME,..
 (about 5 minutes on this 2-core machine; give another binary to compare)."""
 import argparse
 import os
+import subprocess
 import sys
 import tomllib
 
@@ -50,7 +51,7 @@ def main():
             path = os.path.join(a.work, f"{name}_{travel}.toml")
             open(path, "w").write(apply_overrides(text, sets + OFF + [f"mesh_motion.max_travel={travel}"]))
             out = os.path.join(a.work, f"{name}_{travel}")
-            run_command(a.liquepipe, path, out)
+            subprocess.run(run_command(a.liquepipe, path, out) + ["--force"], check=True)
             s = tomllib.load(open(os.path.join(out, "summary.toml"), "rb"))
             dragged = "drag_force_final" in s
             value = s["drag_force_final"] if dragged else s["final_displacement"]
