@@ -220,7 +220,7 @@ double PlaneConsolidation::degree_from(double dissipated) const
   // Without an initial excess pore pressure (r_u,0 = 0) nothing is left to
   // dissipate: U = 1, as the column model and `consolidate` report; the
   // ratio of round-off (or of the u_e the moving sand made) would be
-  // meaningless (issue 36: -0.09 in a plane run).
+  // meaningless.
   if (!(_u_integral_initial > 1e-9 * _liquefied_integral))
     return 1.0;
   return dissipated / _u_integral_initial;

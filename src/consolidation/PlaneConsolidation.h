@@ -115,8 +115,9 @@ public:
   /// t = 0 on, so there sigma'_v = sigma'_v0 = gamma' d with no strain:
   /// carrying sigma'_v would spread that consolidated boundary into the
   /// nodes of a new mesh next to it at every regeneration (sand consolidated
-  /// with no water expelled: a drained pipe's w fell 18 % with 10
-  /// regenerations, issue 36), while its strain, 0, spreads nothing.
+  /// with no water expelled, a result that moved with the number of
+  /// regenerations: demos/plane_consolidation/README.md), while its strain,
+  /// 0, spreads nothing.
   ///
   /// The initial state sigma'_v0 = (1 - r_u,0) gamma' d is not carried: it
   /// belongs to the soil zones, which stay where the mesh puts them (a zone
