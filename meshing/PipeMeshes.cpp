@@ -521,9 +521,9 @@ Domain build_domain(MPI_Comm comm, int order, const std::string& name,
                                              order);
   // The same partition for the same mesh in every process. dolfinx's
   // default, PT-Scotch, partitions the same graph differently from run to
-  // run (measured: 3 runs, 3 partitions, whatever its seed), and with the
-  // partition the order of every parallel sum: results of a 2-rank run
-  // differed by 5e-15. All cells are on rank 0 here, so rank 0 cuts them by
+  // run, whatever its seed, and with the partition the order of every
+  // parallel sum: results of a 2-rank run differed in the last bits. All
+  // cells are on rank 0 here, so rank 0 cuts them by
   // recursive coordinate bisection (rcb_partitioner), a function of the
   // mesh alone.
   auto mesh = std::make_shared<dolfinx::mesh::Mesh>(dolfinx::mesh::create_mesh(

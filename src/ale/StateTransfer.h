@@ -40,8 +40,8 @@ public:
   /// one vector per function. The first call pulls each point back to its
   /// cell once and keeps the weights of the cell's vertices; a call then
   /// costs a weighted sum and one exchange for all the functions (evaluate()
-  /// pulls back at every call: 1.5 ms per field on the Towhata mesh, the
-  /// bulk of the semi-Lagrangian transport). At a point outside every cell
+  /// pulls back at every call, which was the bulk of the semi-Lagrangian
+  /// transport: demos/plane_consolidation/README.md). At a point outside every cell
   /// the closest cell's linear extrapolation, as evaluate(); `bounded`: that
   /// extrapolation bounded by the cell's vertex values (no new extrema: sand
   /// coming in through an open boundary). Collective.

@@ -163,8 +163,8 @@ Cli::Cli()
 }
 
 /// Open MPI 4.1's singleton start (a process not launched by mpirun) costs
-/// about 0.36 s; isolated, with the shared-memory transports only, it takes
-/// 0.05 s (measured here). Only for singletons: processes started by mpirun,
+/// more than many a short scene's solve; isolated, with the shared-memory
+/// transports only, it costs little. Only for singletons: processes started by mpirun,
 /// srun or another PMI launcher (multi-node runs need other transports) keep
 /// their settings, and so does anything the user sets.
 void fast_singleton_start()

@@ -74,8 +74,9 @@ NewtonSystem::NewtonSystem(
   PC pc;
   petsc_check(KSPGetPC(_ksp, &pc), "KSPGetPC");
   set_factorization(pc, PCLU, lu_package.c_str());
-  // MUMPS under mpirun, bit for bit the same from run to run (measured
-  // without these: a 2-rank run's forces differed by 5e-15 between runs):
+  // MUMPS under mpirun, bit for bit the same from run to run (without
+  // these a 2-rank run's forces differed between runs: README,
+  // "Reproducibility"):
   // - ICNTL(28) = 1: the analysis (fill-reducing ordering) on one rank,
   //   instead of PT-Scotch's parallel ordering, which orders the same matrix
   //   differently each time;
@@ -88,9 +89,9 @@ NewtonSystem::NewtonSystem(
   // (HSL licence), so the zero pressure block of a saddle-point system
   // stops it at a zero pivot. Tiny pivots replaced (a factorisation of a
   // nearby matrix) and iterative refinement against the true matrix make
-  // it solve them (measured on tests/scenes/drag_mpi*.toml: drag forces
-  // equal to MUMPS's to 4e-14, regularised, ALG2 and interior point, serial
-  // and mpirun -np 2; 2-3.5x MUMPS's time). Values in PETSC_OPTIONS win.
+  // it solve them (forces equal to MUMPS's to round-off, at a few times its
+  // cost: demos/drag/README.md, solver.lu_package). Values in PETSC_OPTIONS
+  // win.
   using Option = std::pair<const char*, const char*>;
   std::vector<Option> defaults;
   if (lu_package == "mumps")
@@ -183,8 +184,9 @@ void NewtonSystem::assemble_jacobian()
   {
     // One rank: the element matrices added straight into the AIJ value
     // array at recorded positions, instead of MatSetValuesLocal's index
-    // maps and per-row searches (measured: 15 % of a pipe-3 run). The sums
-    // are the same, in the same order.
+    // maps and per-row searches, a large share of a run's assembly
+    // (demos/drag/README.md, the profiles of issue 22). The sums are the
+    // same, in the same order.
     const std::vector<std::int32_t>& positions = _positions.at(_J.get());
     PetscScalar* a;
     petsc_check(MatSeqAIJGetArray(A, &a), "MatSeqAIJGetArray");
@@ -273,13 +275,13 @@ void NewtonSystem::configure_factorization()
   // - LU: one pass of row and column max-norm scaling (ICNTL(8) = 4)
   //   instead of the automatic choice, which on these matrices recomputed
   //   an iterative simultaneous scaling at every numeric factorisation
-  //   (measured: 9 % of a pipe-3 run, w(30 s) the same to 3e-15; no
-  //   scaling at all cost pivoting on the 10 k plastic limit);
+  //   (the same iterates to round-off; no scaling at all cost pivoting on
+  //   the plastic limit: demos/drag/README.md, issue 22's item 2);
   // - L D L^T: MUMPS's automatic choice, or where asked the symmetric
   //   iterative scaling (ICNTL(8) = 7; row and column scaling does not
   //   apply): the automatic choice left the interior point's rigid-plastic
-  //   limit (tangents ~ s/t in the plugs) stalled; 7 costs 9 % more
-  //   factorisation time (measured on pipe 3 and Towhata).
+  //   limit (tangents ~ s/t in the plugs) stalled; 7 costs factorisation
+  //   time (demos/drag/README.md, issue 22's item 5).
   PC pc;
   petsc_check(KSPGetPC(_ksp, &pc), "KSPGetPC");
   PCType pc_type;

@@ -80,8 +80,9 @@ public:
   /// two give the same matrix; the switch is for tests and measurements.
   void set_direct_insertion(bool on) { _direct = on and _direct_possible; }
   /// @brief Factorise J as L D L^T (MUMPS's symmetric indefinite
-  /// factorisation) instead of LU: measured 20-25 % less factorisation time
-  /// on the flow Jacobians, the same iterates to round-off. Other LU
+  /// factorisation) instead of LU: less factorisation time on the flow
+  /// Jacobians, the same iterates to round-off (demos/drag/README.md,
+  /// issue 22's item 5). Other LU
   /// packages keep LU. Call before the first solve; PETSC_OPTIONS win.
   /// @param[in] iterative_scaling MUMPS's symmetric iterative scaling at
   /// every factorisation (ICNTL(8) = 7), for badly scaled matrices (Newton
@@ -89,7 +90,7 @@ public:
   /// regularised viscosity up to tau_y m; with MUMPS's automatic choice the
   /// interior point's rigid-plastic limit stalled and a regularised coupled
   /// solve at m = 1e6 s failed); else the automatic choice (ALG2's fixed
-  /// operator; 7 costs 9 % more factorisation time).
+  /// operator, where 7 would only cost time).
   /// @pre J is symmetric. Checked at the first solve (relative to the
   /// largest row sum, 1e-10): an unsymmetric J switches back to LU with a
   /// warning, so a wrong flag costs time, never results.

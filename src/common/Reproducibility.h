@@ -16,9 +16,9 @@ namespace liquepipe
 /// Why: MUMPS's factors, and with them every solution, change in the last
 /// bits with the number of BLAS threads (OpenBLAS splits its blocks
 /// differently), and an adaptive mesh sequence or a step controller turns
-/// such a difference into a different mesh or step (measured on the
-/// plastic-limit adaptive drag: 8 428 unknowns at +0.921 % with one thread,
-/// 9 108 at +0.850 % with two, demos/drag/README.md). With one thread a run
+/// such a difference into a different mesh or step (the plastic-limit
+/// adaptive drag ended on another mesh: demos/drag/README.md). With one
+/// thread a run
 /// is bit-identical from run to run whatever the user's environment; on the
 /// 2D problems of liquepipe a second BLAS thread gains little (README,
 /// "Reproducibility") and under mpirun the ranks already use the cores.

@@ -101,8 +101,9 @@ public:
   /// interpolated onto a regenerated mesh). Its interpolation noise (a few
   /// Pa at element scale) decays within the next step, as the exact solution
   /// would; a predictor-based local-error estimate would read that decay as
-  /// an error and cut the step to ~1e-4 s (measured: ~60 steps per flow step
-  /// in the Towhata scene). So the next two steps (the one that damps the
+  /// an error and cut the steps to a small fraction of the flow step (tens
+  /// of them per flow step: demos/plane_consolidation/README.md, "Time steps
+  /// after a transport"). So the next two steps (the one that damps the
   /// noise, and the one whose predictor would extrapolate it) are not
   /// measured: they keep the last measured step size (no growth; the change
   /// per step is still capped), and the estimate resumes after them.
