@@ -72,7 +72,12 @@ def main():
 
     # 1. Two SIGTERMs at once, after the first step's progress line.
     text = override(base, "time.end_time", "30.0")
-    text = override(text, "output.interval", "0.01")  # (a progress line per step)
+    text = override(text, "output.interval", "0.01")
+    # A progress line per step, and steps short enough that the run cannot
+    # end before the signals (a fast machine ran the default 43 steps in
+    # 1.6 s, all before its first timed progress line).
+    text = override(text, "output.progress_interval", "0.0")
+    text = override(text, "time.max_step", "0.01")
     path = os.path.join(a.work, "twice.toml")
     open(path, "w").write(text)
     out = os.path.join(a.work, "twice")
