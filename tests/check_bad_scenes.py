@@ -87,6 +87,14 @@ def main():
         ("interior_point_keys_other_method", good + "\n[interior_point]\ntolerance = 1e-4\n",
          ["interior_point.tolerance", "0.0001", 'solver.method = "interior_point"',
           '"regularized_newton"']),
+        # (issue 37: the interior point's own resolution, ALG2's read before)
+        ("interior_point_rigid_tolerance_other_method",
+         good + "\n[interior_point]\nrigid_tolerance = 1e-2\n",
+         ["interior_point.rigid_tolerance", "0.01", 'solver.method = "interior_point"']),
+        ("interior_point_rigid_tolerance_out_of_range",
+         mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nmethod = "interior_point"')
+         + "\n[interior_point]\nrigid_tolerance = 0.9\n",
+         ["interior_point.rigid_tolerance", "0.9", "0.5"]),
         # (before: ran the interior point once per value, identical cases)
         ("regularization_sweep_exact",
          mutate(mutate(good, "newton_rtol", 'newton_rtol = 1e-11\nmethod = "interior_point"'),

@@ -32,7 +32,7 @@ struct Case
     tank.far_size = 0.15;
     tank.grading_distance = 0.4;
     flow.density = 1875.6;
-    flow.regularization_parameter = 1e5;
+    flow.newton.regularization_parameter = 1e5;
     rheology.yield_stress_liquefied = 0;
     rheology.viscosity_liquefied = 2200;
     rheology.yield_stress_gain = 0;

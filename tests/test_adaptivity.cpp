@@ -41,8 +41,8 @@ Box plastic_limit_box()
   b.domain.tank.pipe_segments = 128;
   b.domain.tank.far_size = 2.0;
   b.flow = io::read_flow_parameters(s);
-  b.flow.regularization_parameter = 100;
-  b.flow.newton_rtol = 1e-9;
+  b.flow.newton.regularization_parameter = 100;
+  b.flow.newton.rtol = 1e-9;
   b.D = b.domain.pipe_diameter();
   b.U = 1;
   b.eta = 1;
@@ -77,7 +77,7 @@ Adaptive adaptive_plastic_limit(const Box& b, int segments, double perturbation 
   {
     f.set_uniform_rheology(b.eta, b.tau_y);
     f.set_pipe_velocity({b.U, 0});
-    f.set_regularization_parameter(b.flow.regularization_parameter);
+    f.set_regularization_parameter(b.flow.newton.regularization_parameter);
   };
   Box start = b;
   start.domain.tank.pipe_segments = segments;
@@ -95,7 +95,7 @@ Adaptive adaptive_plastic_limit(const Box& b, int segments, double perturbation 
   adapt.sizes.indicator_perturbation = perturbation;
   adapt.sizes.perturbation_seed = seed;
   FlowParameters automatic = b.flow;
-  automatic.linearization = Linearization::automatic;
+  automatic.newton.linearization = Linearization::automatic;
   SequencedSolve s = solve_sequence(build, io::build_domain(MPI_COMM_SELF, start.domain),
                                     automatic, adapt, setup);
   REQUIRE(s.converged);
@@ -116,7 +116,7 @@ TEST_CASE("Mesh sequencing and adaptive meshes on the plastic-limit drag",
   {
     f.set_uniform_rheology(b.eta, b.tau_y);
     f.set_pipe_velocity({b.U, 0});
-    f.set_regularization_parameter(b.flow.regularization_parameter);
+    f.set_regularization_parameter(b.flow.newton.regularization_parameter);
   };
   const MeshBuilder build = [&](double factor, const SizeMap* map)
   { return io::build_domain(MPI_COMM_SELF, b.domain, factor, map); };
@@ -125,12 +125,12 @@ TEST_CASE("Mesh sequencing and adaptive meshes on the plastic-limit drag",
   // 1. Cold start on the uniform mesh with the default solver (exact Newton
   //    with line search; continuation as fallback).
   FlowParameters cold_parameters = b.flow;
-  cold_parameters.linearization = Linearization::newton;
+  cold_parameters.newton.linearization = Linearization::newton;
   // Newton's path alone in 1. and 2.: no chord iterations, which reuse the
   // last factors at ~0.15 of an iteration's cost, so that a count mixes two
   // kinds. (With the shipped chord settings: 44 factorisations cold, 17 on
   // the fine level; with the earlier 1e-3 / 0.1 ones, 47 and 14.)
-  cold_parameters.chord_switch = 0;
+  cold_parameters.newton.chord_switch = 0;
   BinghamStokes cold(uniform, cold_parameters);
   setup(cold);
   const FlowSolveStats cold_stats = cold.solve();
@@ -140,8 +140,8 @@ TEST_CASE("Mesh sequencing and adaptive meshes on the plastic-limit drag",
   // 2. Mesh sequencing: one level 2x coarser first, then the primal-dual
   //    linearisation from the transferred state.
   FlowParameters pd = b.flow;
-  pd.linearization = Linearization::primal_dual;
-  pd.chord_switch = 0;
+  pd.newton.linearization = Linearization::primal_dual;
+  pd.newton.chord_switch = 0;
   MeshSequenceParameters seq;
   seq.coarse_levels = 1;
   SequencedSolve sequenced = solve_sequence(build, uniform, pd, seq, setup);

@@ -180,7 +180,7 @@ TEST_CASE("Rigid lid: hydrostatics give Archimedes' buoyancy, the exact rest "
   FlowParameters p;
   p.density = 1804.3;
   p.surface = SurfaceCondition::rigid_lid;
-  p.regularization_parameter = 3000;
+  p.newton.regularization_parameter = 3000;
   BinghamStokes flow(domain, p);
   flow.set_uniform_rheology(300, 100);
   const double archimedes = p.density * 9.81 * M_PI * 0.03 * 0.03 / 4;

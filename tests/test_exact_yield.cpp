@@ -73,7 +73,7 @@ TEST_CASE("Exact yield: the rigid-plastic limit of a rough pipe dragged through 
     {
       f.set_uniform_rheology(eta, tau_y);
       f.set_pipe_velocity({U, 0});
-      f.set_regularization_parameter(regularized.regularization_parameter);
+      f.set_regularization_parameter(regularized.newton.regularization_parameter);
     };
     const MeshBuilder build = [&](double factor, const SizeMap* map)
     { return io::build_domain(MPI_COMM_SELF, spec, factor, map); };
@@ -98,7 +98,7 @@ TEST_CASE("Exact yield: the rigid-plastic limit of a rough pipe dragged through 
                 full ? "refined" : "shipped", (long long)alg.num_dofs(), Bi, N,
                 100 * (N / randolph_houlsby - 1), randolph_houlsby,
                 100 * (N / converged - 1), converged, full ? " (tolerance 0.3 %)" : "",
-                regularized.regularization_parameter * U / D, N_reg,
+                regularized.newton.regularization_parameter * U / D, N_reg,
                 100 * (N / N_reg - 1), full ? ", tolerance 0.1 %" : "",
                 work / (F * U) - 1, st.newton_iterations, st.augmentation, st.seconds,
                 extent);
@@ -167,7 +167,7 @@ TEST_CASE("Exact yield: a pipe below its yield resistance does not move, above "
     const double v_exact = sim->step().v[1]; // quasi-static: the first step is steady
     Case g = c;
     g.flow.method = FlowMethod::regularized_newton;
-    g.flow.regularization_parameter = 1e6;
+    g.flow.newton.regularization_parameter = 1e6;
     auto reg = g.make();
     const double v_reg = reg->step().v[1];
     std::printf("exact yield, 1.2 F_y: rise speed %.6e m/s, regularised (m = 1e6 s) "

@@ -91,7 +91,7 @@ TEST_CASE("Bingham fluid, no spring: below the yield resistance the pipe only "
   Case c;
   c.pipe.stiffness = 0;
   c.rheology.viscosity_liquefied = 20;   // Bi = tau_y D/(eta U) >> 1
-  const double m = c.flow.regularization_parameter;
+  const double m = c.flow.newton.regularization_parameter;
   // The yield resistance F_y = lim drag(U -> 0+) of the Bingham fluid, read
   // from the steady drag at a speed slow enough for viscous drag to be
   // negligible yet with m U/D = 50 (plastic regime, see demos/drag/README).
@@ -129,7 +129,7 @@ TEST_CASE("Bingham fluid, no spring: below the yield resistance the pipe only "
     std::vector<double> creep;
     for (double m_run : {m, 10 * m})
     {
-      c.flow.regularization_parameter = m_run;
+      c.flow.newton.regularization_parameter = m_run;
       auto sim = c.make();
       Trajectory tr = run(*sim);
       const double v_max = *std::max_element(tr.v.begin(), tr.v.end());

@@ -136,7 +136,7 @@ TEST_CASE("Plastic limit: rough pipe at high Bingham number approaches "
   {
     f.set_uniform_rheology(eta, tau_y);
     f.set_pipe_velocity({U, 0});
-    f.set_regularization_parameter(s.flow.regularization_parameter);
+    f.set_regularization_parameter(s.flow.newton.regularization_parameter);
   };
   const MeshBuilder build = [&](double factor, const SizeMap* map)
   { return io::build_domain(MPI_COMM_SELF, s.domain, factor, map); };
@@ -154,7 +154,7 @@ TEST_CASE("Plastic limit: rough pipe at high Bingham number approaches "
               "Houlsby %.4f, difference %+.2f %% (tol 1 %%); vs the converged "
               "%.2f %+.2f %%%s; %d Newton iterations, %d on the final mesh\n",
               full ? "refined" : "shipped", result.levels.size(),
-              (long long)flow.num_dofs(), Bi, s.flow.regularization_parameter, N,
+              (long long)flow.num_dofs(), Bi, s.flow.newton.regularization_parameter, N,
               -F.traction[0] / (tau_y * D), limit, 100 * (N / limit - 1), converged,
               100 * (N / converged - 1), full ? " (tol 0.3 %)" : "",
               result.total_iterations(), result.levels.back().stats.newton_iterations);
@@ -181,13 +181,13 @@ TEST_CASE("Continuation in the regularisation converges from a cold start",
   for (int direct = 0; direct < 2; ++direct)
   {
     FlowParameters p = s.flow;
-    p.direct_first = direct == 1;
+    p.newton.direct_first = direct == 1;
     BinghamStokes flow(d, p);
     flow.set_uniform_rheology(eta, tau_y);
     flow.set_pipe_velocity({U, 0});
     const FlowSolveStats st = flow.solve();
     REQUIRE(st.converged);
-    CHECK(st.final_parameter == Approx(s.flow.regularization_parameter));
+    CHECK(st.final_parameter == Approx(s.flow.newton.regularization_parameter));
     N[direct] = -flow.pipe_force().reaction[0] / (tau_y * D);
     std::printf("%s: F/(tau_y D) = %.6f, %d Newton iterations, %d stages (%d "
                 "rejected), %.2f s\n",

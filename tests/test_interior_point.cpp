@@ -43,7 +43,7 @@ TEST_CASE("Interior point: the rigid-plastic limit of a rough pipe, against "
   {
     f.set_uniform_rheology(eta, tau_y);
     f.set_pipe_velocity({U, 0});
-    f.set_regularization_parameter(regularized.regularization_parameter);
+    f.set_regularization_parameter(regularized.newton.regularization_parameter);
   };
   const MeshBuilder build = [&](double factor, const SizeMap* map)
   { return io::build_domain(MPI_COMM_SELF, spec, factor, map); };
@@ -106,7 +106,7 @@ TEST_CASE("Interior point: iterations from rest flat in the Bingham number and t
     {
       f.set_uniform_rheology(eta, 1e4 * eta * U / D);
       f.set_pipe_velocity({U, 0});
-      f.set_regularization_parameter(regularized.regularization_parameter);
+      f.set_regularization_parameter(regularized.newton.regularization_parameter);
     };
     const MeshBuilder build = [&](double factor, const SizeMap* map)
     { return io::build_domain(MPI_COMM_SELF, spec, factor, map); };

@@ -80,14 +80,7 @@ private:
 
   bool sequenced() const { return _s.sequence.active() or _options.verify; }
   bool adapted() const { return _s.sequence.adapt_cycles > 0; }
-  bool exact_yield() const { return liquepipe::exact_yield(_s.flow.method); }
-  /// The final solve's iterations: ALG2, interior-point or Newton.
-  const char* method_name() const
-  {
-    return _s.flow.method == FlowMethod::augmented_lagrangian ? "ALG2"
-           : _s.flow.method == FlowMethod::interior_point     ? "interior-point"
-                                                              : "Newton";
-  }
+  bool exact_yield() const { return flow_method_traits(_s.flow.method).exact_yield; }
   double diameter() const { return _s.domain.pipe_diameter(); }
   /// -(F - F_hydrostatic) . e: the drag along the motion [N/m].
   double drag_of(const std::array<double, 2>& F) const
@@ -224,11 +217,11 @@ Solved DragCommand::solve(std::size_t k)
   // The sequence's time counts; its iterations are Newton's, the final ones the exact method's.
   s.exact = make_flow_solver(s.sequence.domain, _s.flow);
   setup(*s.exact);
-  // The interior point starts from the sequence's last regularised flow:
-  // its velocity on the final mesh, the cones cold (plastic_limit_exact.toml:
-  // 24 -> 21 iterations, 0.977 of the process wall, the same force to 6
-  // digits). ALG2 keeps its start from rest.
-  if (_s.flow.method == FlowMethod::interior_point)
+  // A method that takes another's flow (the interior point) starts from the
+  // sequence's last regularised flow: its velocity on the final mesh, the
+  // cones cold (plastic_limit_exact.toml: 24 -> 21 iterations, 0.977 of the
+  // process wall, the same force to 6 digits). ALG2 starts from rest.
+  if (s.exact->guesses_from_other_methods())
     try
     {
       s.exact->initial_guess_from(*s.flow);
@@ -247,7 +240,7 @@ Solved DragCommand::solve(std::size_t k)
   logger()->info("  case {}, exact yield on the final mesh: {} unknowns, F_drag = {:.6g} N/m, "
                  "{} {} iterations{}, {:.2f} s (mesh sequence {:.2f} s)",
                  k + 1, s.exact->num_dofs(), drag_of(s.exact->pipe_force().reaction),
-                 s.stats.newton_iterations, method_name(),
+                 s.stats.newton_iterations, s.exact->iteration_name(),
                  s.stats.converged ? "" : " (not converged)",
                  s.stats.seconds, sequence_seconds);
   s.final_iterations = s.stats.newton_iterations;
@@ -308,7 +301,7 @@ void DragCommand::write(std::size_t k, Solved& s)
                  "mesh) in {} stage(s), {:.2f} s",
                  k + 1, _s.cases.size(), c.speed, Bi, f.reaction[0], f.reaction[1], F_drag,
                  c.yield_stress > 0 ? F_drag / (c.yield_stress * D) : 0.0, s.flow->num_dofs(),
-                 s.stats.newton_iterations, method_name(),
+                 s.stats.newton_iterations, s.flow->iteration_name(),
                  s.final_iterations, s.stats.stages, s.stats.seconds);
   write_fields(k, *s.flow);
 }

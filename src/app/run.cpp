@@ -324,12 +324,7 @@ private:
   Clock::time_point _start = Clock::now();
 
   bool dragging() const { return _sim->pipe().motion().prescribed_motion(); }
-  std::string iteration_kind() const
-  {
-    return _spec.flow.method == FlowMethod::augmented_lagrangian ? "ALG2"
-           : _spec.flow.method == FlowMethod::interior_point     ? "interior-point"
-                                                                 : "Newton";
-  }
+  std::string_view iteration_kind() const { return _sim->flow().iteration_name(); }
   void record(const StepRecord& rec);
   void write_fields(double t);
   void write_checkpoint();
@@ -745,19 +740,20 @@ void RunCommand::verify()
     finer.tank.pipe_segments
         = std::max(8, 4 * int(std::lround(_spec.tank.pipe_segments * std::sqrt(2.0) / 4)));
     finer.tank.far_size /= std::sqrt(2.0);
-    const bool pap = _spec.flow.regularization == Regularization::papanastasiou;
-    sharper.flow.regularization_parameter = pap ? verify_sharpening * _spec.flow.regularization_parameter
-                                                : _spec.flow.regularization_parameter / verify_sharpening;
+    const RegularizedNewtonParameters& newton = _spec.flow.newton;
+    const bool pap = newton.regularization == Regularization::papanastasiou;
+    sharper.flow.newton.regularization_parameter = pap ? verify_sharpening * newton.regularization_parameter
+                                                       : newton.regularization_parameter / verify_sharpening;
     std::int64_t n_finer = 0, n_sharper = 0;
     const double Q_finer
         = rerun(finer, fmt::format("mesh with {} pipe edges", finer.tank.pipe_segments), n_finer);
     // The exact-yield methods have no regularisation to sharpen: their
     // error is the mesh's alone (the rerun would repeat this run).
-    const bool exact = exact_yield(_spec.flow.method);
+    const bool exact = _sim->flow().exact_yield();
     const double Q_sharper
         = exact ? Q
                 : rerun(sharper,
-                        fmt::format("regularisation {:.4g}", sharper.flow.regularization_parameter),
+                        fmt::format("regularisation {:.4g}", sharper.flow.newton.regularization_parameter),
                         n_sharper);
     const ErrorEstimate e = estimate_error({Q, double(_unknowns)}, {Q_finer, double(n_finer)},
                                            std::nullopt, 1.0, Q_sharper, verify_sharpening);
@@ -772,7 +768,7 @@ void RunCommand::verify()
                 .set("unknowns_finer", double(n_finer)).set("value_sharper", Q_sharper)
                 .set("regularization_sharper",
                      exact ? std::numeric_limits<double>::quiet_NaN()
-                           : sharper.flow.regularization_parameter)
+                           : sharper.flow.newton.regularization_parameter)
                 .set("mesh_error", e.mesh_error).set("regularization_error", e.regularization_error)
                 .set("error_estimate", e.error).set("relative_error_estimate", rel)
                 .set("tolerance", _options.verify_tolerance).set("within_tolerance", ok)
@@ -811,7 +807,7 @@ void RunCommand::write_summary()
   s.set("final_velocity", sim.pipe().velocity()[1]).set("max_speed", _c.max_speed);
   s.set("no_soil_equilibrium", sim.no_soil_equilibrium()[1]);
   s.set("arrest_time", sim.arrest_time()).set("arrest_speed", _spec.interaction.arrest_speed);
-  s.set("arrest_criterion", exact_yield(_spec.flow.method)
+  s.set("arrest_criterion", _sim->flow().exact_yield()
                                 ? "held rigidly: no yielded strain point in the cells touching "
                                   "the pipe, |v| within the solver tolerance"
                                 : "|v| < arrest_speed (regularised: the pipe creeps)");
@@ -893,7 +889,7 @@ int RunCommand::report()
   }
   else
   {
-    if (_sim->arrest_time() >= 0 and exact_yield(_spec.flow.method))
+    if (_sim->arrest_time() >= 0 and _sim->flow().exact_yield())
       log->info("pipe held rigidly by unyielded soil from t = {:.3f} s (it stopped after t = "
                 "{:.3f} s; exact yield)",
                 _sim->arrest_time(), _sim->arrest_time_lower());

@@ -7,9 +7,9 @@
 namespace liquepipe
 {
 
-/// @brief Throw std::runtime_error (through dolfinx's la::petsc::error,
-/// which adds PETSc's own description of the code) when a PETSc call
-/// returned an error code.
+/// @brief Throw std::runtime_error when a PETSc call returned an error
+/// code, naming the call, the code, PETSc's own description of it (as
+/// dolfinx's la::petsc::error does) and the calling file and line.
 /// @param[in] ierr the call's return value
 /// @param[in] call the PETSc function's name, e.g. "KSPSolve"
 void petsc_check(PetscErrorCode ierr, const char* call,

@@ -678,7 +678,7 @@ void AugmentedLagrangian::initial_guess_from(const FlowSolver& other_solver)
   _lam_step.clear();
   auto* same = dynamic_cast<const AugmentedLagrangian*>(&other_solver);
   if (!same)
-    throw std::invalid_argument("initial_guess_from: the other solver uses another method");
+    throw guess_from_other_method(other_solver);
   const AugmentedLagrangian& other = *same;
   std::span<T> x = _w->x()->mutable_array();
   const Function<T> u_old = other._w->sub(0).collapse();

@@ -36,6 +36,8 @@ public:
                       const FlowParameters& parameters);
   ~AugmentedLagrangian() override;
 
+  FlowMethod method() const override { return FlowMethod::augmented_lagrangian; }
+
   void set_uniform_rheology(double viscosity, double yield_stress) override;
   dolfinx::fem::Function<double>& viscosity() override
   {

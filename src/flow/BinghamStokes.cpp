@@ -17,7 +17,6 @@
 #include <cstdlib>
 #include <cmath>
 #include <functional>
-#include <sstream>
 #include <stdexcept>
 
 #include <basix/finite-element.h>
@@ -43,161 +42,19 @@
 namespace liquepipe
 {
 
-namespace
-{
-void require(bool ok, const std::string& what)
-{
-  if (!ok)
-    throw std::invalid_argument("flow parameters: " + what);
-}
-const char* name_of(Regularization r)
-{
-  switch (r)
-  {
-  case Regularization::papanastasiou:
-    return "Papanastasiou";
-  case Regularization::simple:
-    return "simple";
-  default:
-    return "sqrt";
-  }
-}
-} // namespace
-
-void FlowParameters::validate() const
-{
-  require(density >= 0, "density must be >= 0 kg/m^3");
-  require(regularization_parameter > 0,
-          "regularization parameter (m or epsilon) must be > 0");
-  require(strain_rate_floor > 0, "strain_rate_floor must be > 0");
-  require(newton_max_iterations >= 1, "newton_max_iterations must be >= 1");
-  require(newton_rtol > 0 and newton_rtol < 1 and stage_rtol > 0
-              and stage_rtol < 1,
-          "Newton tolerances must be in (0, 1)");
-  require(continuation_start > 0, "continuation_start must be > 0");
-  require(continuation_factor > 1 and continuation_max_factor >= continuation_factor,
-          "need 1 < continuation_factor <= continuation_max_factor");
-  require(continuation_max_stages >= 1, "continuation_max_stages must be >= 1");
-  const auto& a = augmented;
-  require(a.augmentation >= 0 and std::isfinite(a.augmentation),
-          "augmentation must be >= 0 Pa s (0: automatic)");
-  require(a.augmentation_factor > 0 and std::isfinite(a.augmentation_factor),
-          "augmentation_factor must be > 0");
-  require(a.reference_shear_rate > 0 and std::isfinite(a.reference_shear_rate),
-          "reference_shear_rate must be > 0 1/s");
-  require(a.max_iterations >= 1, "max_iterations must be >= 1");
-  require(a.tolerance > 0 and a.tolerance < 1 and a.force_tolerance > 0
-              and a.force_tolerance < 1,
-          "augmented-Lagrangian tolerances must be in (0, 1)");
-  require(a.window >= 1, "the convergence window must be >= 1 iteration");
-  // (the ranges the scene parser enforces, for callers of the C++ API)
-  const auto& ip = interior_point;
-  require(ip.max_iterations >= 1, "interior_point.max_iterations must be >= 1");
-  require(ip.tolerance >= 1e-14 and ip.tolerance <= 0.1,
-          "interior_point.tolerance must be in [1e-14, 0.1]");
-  require(ip.step_to_boundary >= 0.5 and ip.step_to_boundary <= 0.9999,
-          "interior_point.step_to_boundary must be in [0.5, 0.9999]");
-  require(ip.warm_start_gap >= 0 and ip.warm_start_gap <= 0.5,
-          "interior_point.warm_start_gap must be in [0, 0.5]");
-  require(ip.centrality_correctors >= 0 and ip.centrality_correctors <= 10,
-          "interior_point.centrality_correctors must be in [0, 10]");
-}
-
-bool FlowParameters::symmetric_jacobian() const
-{
-  if (lu_package != "mumps")
-    return false;
-  if (method != FlowMethod::regularized_newton)
-    return true;
-  return formulation == Formulation::primal and linearization == Linearization::newton;
-}
-
-std::string FlowParameters::describe() const
-{
-  std::ostringstream s;
-  s << "Bingham flow parameters (SI):\n"
-    << "  method: "
-    << (method == FlowMethod::augmented_lagrangian ? "augmented Lagrangian (ALG2, exact yield)"
-        : method == FlowMethod::interior_point
-            ? "interior point (primal-dual cone program, exact yield)"
-            : "regularised Newton")
-    << "\n"
-    << "  rho = " << density << " kg/m3, g = (" << gravity[0] << ", "
-    << gravity[1] << ") m/s2\n"
-    << "  surface: "
-    << (surface == SurfaceCondition::rigid_lid ? "rigid lid (u_y = 0, shear-free)"
-                                                : "traction-free")
-    << "\n  formulation: "
-    << (formulation == Formulation::mixed ? "mixed (u, p, plastic stress)"
-                                          : "primal (u, p)")
-    << ", linearisation "
-    << (linearization == Linearization::primal_dual
-            ? "primal-dual (carried plastic-stress direction)"
-        : linearization == Linearization::automatic
-            ? "auto (primal-dual after a mesh change, else exact Newton)"
-            : "exact Newton")
-    << "\n  regularisation: " << name_of(regularization) << ", "
-    << (regularization == Regularization::papanastasiou ? "m = " : "epsilon = ")
-    << regularization_parameter
-    << (regularization == Regularization::papanastasiou ? " s" : " 1/s") << "\n"
-    << "  Newton: rtol " << newton_rtol << " (stages " << stage_rtol << "), max "
-    << newton_max_iterations << " iterations, line search "
-    << (line_search ? "on" : "off") << ", chord iterations "
-    << (chord_switch > 0 ? "on" : "off");
-  if (chord_switch > 0)
-    s << " (below |du|/|u| = " << chord_switch << ", while each increment is <= "
-      << chord_contraction << " x the last)";
-  s << "\n"
-    << "  continuation: " << (continuation ? "on" : "off") << ", start "
-    << continuation_start << " x nominal rate, factor " << continuation_factor
-    << " (max " << continuation_max_factor << ")\n"
-    << "  linear solver: " << (symmetric_jacobian() ? "LDL^T" : "LU") << " (" << lu_package << ")"
-    << (reuse_factorization ? ", lagged as GMRES preconditioner" : "")
-    << ", PETSc prefix flow_";
-  if (method == FlowMethod::augmented_lagrangian)
-  {
-    const auto& a = augmented;
-    s << "\n  augmented Lagrangian: r = ";
-    if (a.augmentation > 0)
-      s << a.augmentation << " Pa s";
-    else
-      s << a.augmentation_factor << " (eta + tau_y/gamma_ref)";
-    s << ", tolerance " << a.tolerance << " gamma_ref (gamma_ref = |U|/D or "
-      << a.reference_shear_rate << " 1/s), force " << a.force_tolerance
-      << " over " << a.window << " iterations, max " << a.max_iterations
-      << ", acceleration " << (a.accelerate ? "fast ADMM with restart" : "off");
-  }
-  if (method == FlowMethod::interior_point)
-  {
-    s << "\n  interior point: Mehrotra predictor-corrector + "
-      << interior_point.centrality_correctors << " centrality corrector(s), gap tolerance "
-      << interior_point.tolerance << " x the dissipation, max " << interior_point.max_iterations
-      << " iterations, step to the boundary " << interior_point.step_to_boundary
-      << ", warm starts "
-      << (interior_point.warm_start == InteriorPointParameters::WarmStart::on    ? "on"
-          : interior_point.warm_start == InteriorPointParameters::WarmStart::off ? "off"
-                                                                                  : "auto");
-    if (interior_point.warm_start != InteriorPointParameters::WarmStart::off
-        and interior_point.warm_start_gap > 0)
-      s << ", resumed from the iterate at gap " << interior_point.warm_start_gap
-        << " x the dissipation";
-  }
-  return s.str();
-}
-
 BinghamStokes::BinghamStokes(const meshing::Domain& domain,
                              const FlowParameters& parameters)
     : _p(parameters), _comm(domain.mesh->comm()), _mesh(domain.mesh),
       _facet_tags(domain.facet_tags), _pipe_diameter(2 * domain.pipe_radius),
-      _target(parameters.regularization_parameter),
-      _current(parameters.regularization_parameter)
+      _target(parameters.newton.regularization_parameter),
+      _current(parameters.newton.regularization_parameter)
 {
   _p.validate();
   if (_mesh->geometry().cmap().degree() != 2)
     throw std::invalid_argument(
         "BinghamStokes needs a mesh with curved (order 2) geometry");
 
-  const bool mixed = _p.formulation == Formulation::mixed;
+  const bool mixed = _p.newton.formulation == Formulation::mixed;
   const char* state = mixed ? "z" : "w";
   _W = std::make_shared<FunctionSpace>(dolfinx::fem::create_functionspace(
       mixed ? functionspace_form_bingham_stokes_F_mixed
@@ -252,10 +109,10 @@ void BinghamStokes::create_forms(bool mixed, const char* state)
   _m = c(1.0);
   _epsilon = c(1.0);
   auto constants = body_force_constants(_p);
-  constants.insert({{"law", c(double(int(_p.regularization)))},
+  constants.insert({{"law", c(double(int(_p.newton.regularization)))},
                     {"papanastasiou_m", _m},
                     {"epsilon", _epsilon},
-                    {"strain_rate_floor", c(_p.strain_rate_floor)}});
+                    {"strain_rate_floor", c(_p.newton.strain_rate_floor)}});
   const std::map<std::string, std::shared_ptr<const Function<T>>> coefficients
       = {{state, _w},
          {"viscosity", _viscosity},
@@ -376,12 +233,13 @@ void BinghamStokes::create_solver(bool mixed)
   if (_p.symmetric_jacobian())
     _system->use_symmetric_factorization(true);
   _ksp = _system->ksp();
-  if (_p.reuse_factorization)
+  if (_p.newton.reuse_factorization)
   {
     petsc_check(KSPSetType(_ksp, KSPGMRES), "KSPSetType");
-    petsc_check(KSPGMRESSetRestart(_ksp, _p.krylov_max_iterations), "KSPGMRESSetRestart");
-    petsc_check(KSPSetTolerances(_ksp, _p.krylov_rtol, 1e-300, 1e300,
-                                 _p.krylov_max_iterations),
+    petsc_check(KSPGMRESSetRestart(_ksp, _p.newton.krylov_max_iterations),
+                "KSPGMRESSetRestart");
+    petsc_check(KSPSetTolerances(_ksp, _p.newton.krylov_rtol, 1e-300, 1e300,
+                                 _p.newton.krylov_max_iterations),
                 "KSPSetTolerances");
   }
   // MUMPS: the mixed form's plastic-stress block needs delayed pivots, more
@@ -425,13 +283,13 @@ void BinghamStokes::set_regularization_parameter(double value)
 
 double BinghamStokes::sharpness_of(double parameter) const
 {
-  return _p.regularization == Regularization::papanastasiou ? parameter
+  return _p.newton.regularization == Regularization::papanastasiou ? parameter
                                                             : 1.0 / parameter;
 }
 
 double BinghamStokes::parameter_of(double sharpness) const
 {
-  return _p.regularization == Regularization::papanastasiou ? sharpness
+  return _p.newton.regularization == Regularization::papanastasiou ? sharpness
                                                             : 1.0 / sharpness;
 }
 
@@ -478,8 +336,9 @@ double BinghamStokes::residual_norm(std::array<double, 2>& R)
 bool BinghamStokes::start_dual()
 {
   const bool active = _J_primal_dual
-                      and (_p.linearization == Linearization::primal_dual
-                           or (_p.linearization == Linearization::automatic and _transferred));
+                      and (_p.newton.linearization == Linearization::primal_dual
+                           or (_p.newton.linearization == Linearization::automatic
+                               and _transferred));
   if (active)
   {
     if (_transferred)
@@ -502,8 +361,9 @@ bool BinghamStokes::start_dual()
 KSPConvergedReason BinghamStokes::solve_linearised(bool chord)
 {
   const bool reuse = _factorized
-                     and (chord or (_p.reuse_factorization
-                                    and _last_krylov_iterations <= _p.krylov_refactor_after));
+                     and (chord
+                          or (_p.newton.reuse_factorization
+                              and _last_krylov_iterations <= _p.newton.krylov_refactor_after));
   petsc_check(KSPSetReusePreconditioner(_ksp, reuse ? PETSC_TRUE : PETSC_FALSE),
               "KSPSetReusePreconditioner");
   KSPConvergedReason reason = _system->solve();
@@ -579,7 +439,7 @@ double BinghamStokes::line_search(bool converged, double r, double& r_new,
   const std::array<double, 2> U0 = _U;
   double a = 1.0;
   r_new = r;
-  const int max_ls = (_p.line_search and !converged) ? 8 : 1;
+  const int max_ls = (_p.newton.line_search and !converged) ? 8 : 1;
   for (int ls = 0; ls < max_ls; ++ls)
   {
     for (std::int32_t i = 0; i < n_owned; ++i)
@@ -590,7 +450,7 @@ double BinghamStokes::line_search(bool converged, double r, double& r_new,
     if (converged)
       return a;
     r_new = residual_norm(R);
-    if (!_p.line_search or (std::isfinite(r_new) and r_new <= (1 - 1e-4 * a) * r))
+    if (!_p.newton.line_search or (std::isfinite(r_new) and r_new <= (1 - 1e-4 * a) * r))
       break;
     a *= 0.5;
   }
@@ -626,7 +486,7 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
   primal_dual = dual_active;
   bool chord = false;       // this iteration reuses the last factors
   double last_increment = 0; // max|delta u| of the last iteration
-  for (int it = 1; it <= _p.newton_max_iterations; ++it)
+  for (int it = 1; it <= _p.newton.max_iterations; ++it)
   {
     if (!std::isfinite(r))
     {
@@ -660,7 +520,7 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
     const std::array<double, 6> g = increment_norms();
     const bool converged = g[0] <= rtol * std::max(g[1], 1e-14)
                            and g[2] <= rtol * std::max(g[3], 1e-10) and g[4] <= rtol;
-    const bool contracted = !chord or g[0] <= _p.chord_contraction * last_increment;
+    const bool contracted = !chord or g[0] <= _p.newton.chord_contraction * last_increment;
     last_increment = g[0];
     // The dual after a full step, linearised at the current iterate.
     if (dual_active)
@@ -681,7 +541,8 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       // while the DG1 dual (an interpolant of a function that varies
       // sharply within cells) only gives a linear rate. (Going back to the
       // primal-dual Jacobian after a damped exact step measured worse.)
-      if (primal_dual and a == 1.0 and g[0] <= _p.primal_dual_switch * std::max(g[1], 1e-14))
+      if (primal_dual and a == 1.0
+          and g[0] <= _p.newton.primal_dual_switch * std::max(g[1], 1e-14))
       {
         primal_dual = false;
         _system->set_jacobian(_J);
@@ -692,8 +553,8 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
                     r_new, a, g[0] / std::max(g[1], 1e-300), chord ? " (chord)" : "");
     // Close to the solution the factors of the last Jacobian still give
     // increments that contract fast: skip assembly and factorisation.
-    chord = _p.chord_switch > 0 and !primal_dual and a == 1.0 and contracted
-            and g[0] <= _p.chord_switch * std::max(g[1], 1e-14);
+    chord = _p.newton.chord_switch > 0 and !primal_dual and a == 1.0 and contracted
+            and g[0] <= _p.newton.chord_switch * std::max(g[1], 1e-14);
     r = r_new;
     // A stage that has not reached quadratic convergence after many damped
     // steps is abandoned early: a smaller continuation step is cheaper.
@@ -703,9 +564,9 @@ int BinghamStokes::newton(double rtol, std::string& why, int patience)
       return -it;
     }
   }
-  why = "no convergence in " + std::to_string(_p.newton_max_iterations)
+  why = "no convergence in " + std::to_string(_p.newton.max_iterations)
         + " Newton iterations (the limit solver.newton_max_iterations)";
-  return -_p.newton_max_iterations;
+  return -_p.newton.max_iterations;
 }
 
 FlowSolveStats BinghamStokes::solve()
@@ -752,9 +613,9 @@ FlowSolveStats BinghamStokes::solve()
   // then continuation from that state (measured: 192 iterations with a
   // failed direct attempt for 10x on the plastic limit).
   const double s_now = sharpness_of(_current);
-  const bool sharpen = _has_solution and _p.continuation and tau_max > 0
+  const bool sharpen = _has_solution and _p.newton.continuation and tau_max > 0
                        and s_target > 3 * s_now;
-  if ((_p.direct_first or !_p.continuation or tau_max == 0) and !sharpen)
+  if ((_p.newton.direct_first or !_p.newton.continuation or tau_max == 0) and !sharpen)
   {
     set_sharpness(s_target);
     initialize_plastic_stress();
@@ -762,7 +623,7 @@ FlowSolveStats BinghamStokes::solve()
     // Damped Newton straight at the target converges from a cold start in a
     // few dozen iterations for the scenes measured (demos/drag/README.md),
     // fewer than any continuation path tried; continuation is the fallback.
-    const int its = newton(_p.newton_rtol, why, _p.newton_max_iterations);
+    const int its = newton(_p.newton.rtol, why, _p.newton.max_iterations);
     stats.stages = 1;
     stats.newton_iterations += std::abs(its);
     if (its > 0)
@@ -772,7 +633,7 @@ FlowSolveStats BinghamStokes::solve()
     }
     stats.message = "direct solve at the target: " + why;
     restore();
-    if (!_p.continuation or tau_max == 0)
+    if (!_p.newton.continuation or tau_max == 0)
       return finish(false);
   }
   const bool warm = _has_solution;
@@ -787,16 +648,16 @@ FlowSolveStats BinghamStokes::solve()
   const double gamma_ref = speed > 0 ? speed / D : 1.0;
   // A warm state that failed at the target restarts two decades below it
   // (it is close to the new solution); a cold one from the soft start.
-  double s = std::min(s_target, _p.continuation_start / gamma_ref);
+  double s = std::min(s_target, _p.newton.continuation_start / gamma_ref);
   if (warm)
     s = std::max(s, s_target / 100);
   if (sharpen)
-    s = std::min(s_target, s_now * _p.continuation_factor);
-  double factor = _p.continuation_factor;
+    s = std::min(s_target, s_now * _p.newton.continuation_factor);
+  double factor = _p.newton.continuation_factor;
   // sharpness of the last two converged stages (a sharpened state counts)
   double s_done = sharpen ? s_now : 0, s_before = 0;
   auto older = std::make_shared<Function<T>>(_W); // solution at s_before
-  while (stats.stages < _p.continuation_max_stages)
+  while (stats.stages < _p.newton.continuation_max_stages)
   {
     ++stats.stages;
     // Secant predictor in log(s) from the last two converged stages: the
@@ -813,8 +674,8 @@ FlowSolveStats BinghamStokes::solve()
     initialize_plastic_stress();
     const bool last = s >= s_target;
     std::string why;
-    const int its = newton(last ? _p.newton_rtol : _p.stage_rtol, why,
-                           _p.newton_patience);
+    const int its = newton(last ? _p.newton.rtol : _p.newton.stage_rtol, why,
+                           _p.newton.patience);
     stats.newton_iterations += std::abs(its);
     if (its > 0)
     {
@@ -829,7 +690,7 @@ FlowSolveStats BinghamStokes::solve()
         return finish(true);
       // Aim at three to five Newton iterations per stage.
       if (its <= 2)
-        factor = std::min(factor * factor, _p.continuation_max_factor);
+        factor = std::min(factor * factor, _p.newton.continuation_max_factor);
       else if (its >= 6)
         factor = std::sqrt(factor);
       s = std::min(s * factor, s_target);
@@ -852,7 +713,7 @@ FlowSolveStats BinghamStokes::solve()
     }
   }
   stats.message = "continuation did not reach the target in "
-                  + std::to_string(_p.continuation_max_stages) + " stages";
+                  + std::to_string(_p.newton.continuation_max_stages) + " stages";
   return finish(false);
 }
 
@@ -906,9 +767,9 @@ void BinghamStokes::initial_guess_from(const FlowSolver& other_solver)
 {
   auto* same = dynamic_cast<const BinghamStokes*>(&other_solver);
   if (!same)
-    throw std::invalid_argument("initial_guess_from: the other solver uses another method");
+    throw guess_from_other_method(other_solver);
   const BinghamStokes& other = *same;
-  if (other._p.formulation != _p.formulation)
+  if (other._p.newton.formulation != _p.newton.formulation)
     throw std::invalid_argument("initial_guess_from: formulations differ");
   // Per scalar block of W (u_x, u_y, p; and the plastic stress components
   // of the mixed form): the old block's values at this block's dof
@@ -921,7 +782,7 @@ void BinghamStokes::initial_guess_from(const FlowSolver& other_solver)
   set_block(x, _W->sub({0})->sub({0}), u_old, 0);
   set_block(x, _W->sub({0})->sub({1}), u_old, 1);
   set_block(x, _W->sub({1}), p_old, 0);
-  if (_p.formulation == Formulation::mixed)
+  if (_p.newton.formulation == Formulation::mixed)
   {
     const Function<T> l_old = other._w->sub(2).collapse();
     for (int c = 0; c < 3; ++c)
@@ -1076,7 +937,7 @@ std::optional<double> BinghamStokes::pipe_force_tangent(int i)
   // As bordered_increment's pipe block with G = 0: dR_i/dU_i = mirror (g_i^T
   // J^T g_i - c_i . z_i), z_i = J_bc^{-1} (J g_i), and F_i = -R_i, with the
   // factors of the last Newton iteration (converged: its Jacobian).
-  if (!_has_solution or _p.formulation != Formulation::primal or i < 0 or i > 1
+  if (!_has_solution or _p.newton.formulation != Formulation::primal or i < 0 or i > 1
       or (_half and i == 0))
     return std::nullopt;
   const std::int32_t n_owned = _W->dofmap()->index_map->size_local();
@@ -1097,7 +958,7 @@ std::optional<double> BinghamStokes::pipe_force_tangent(int i)
 
 FlowSolveStats BinghamStokes::solve_coupled(const PipeVelocityLaw& law)
 {
-  if (_p.formulation != Formulation::primal)
+  if (_p.newton.formulation != Formulation::primal)
     throw std::invalid_argument(
         "coupled pipe solves need the primal formulation");
   check_velocity_law(law, _half);

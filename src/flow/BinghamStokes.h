@@ -40,6 +40,13 @@ public:
   BinghamStokes(const BinghamStokes&) = delete;
   BinghamStokes& operator=(const BinghamStokes&) = delete;
 
+  FlowMethod method() const override { return FlowMethod::regularized_newton; }
+  /// The primal formulation's (the mixed one has no bordered solve).
+  bool has_force_tangent() const override
+  {
+    return _p.newton.formulation == Formulation::primal;
+  }
+
   /// @brief Uniform viscosity eta [Pa s] and yield stress tau_y [Pa].
   void set_uniform_rheology(double viscosity, double yield_stress) override;
 

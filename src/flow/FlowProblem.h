@@ -1,8 +1,9 @@
 // liquepipe — the Bingham flow problem on one mesh, independent of the
 // nonlinear method: Taylor–Hood spaces, the rheology fields, the boundary
 // conditions by facet tag, the pipe's rigid modes, the reaction force and
-// the output spaces. BinghamStokes (regularised Newton) and
-// AugmentedLagrangian (exact yield) both solve on a FlowProblem.
+// the output spaces. BinghamStokes (regularised Newton), AugmentedLagrangian
+// (ALG2) and InteriorPoint (the exact-yield methods) all solve on a
+// FlowProblem.
 #pragma once
 
 #include "flow/FlowSolver.h"

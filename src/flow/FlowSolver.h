@@ -1,9 +1,11 @@
 // liquepipe — the flow-solver interface: Stokes flow of a Bingham fluid
 // (paper Eqs. 1–3, 8 without inertia) around a rigid pipe, solved by one of
-// several nonlinear methods on the same flow problem (FlowProblem):
+// three nonlinear methods on the same flow problem (FlowProblem):
 //   - BinghamStokes: regularised viscosity, Newton with continuation;
-//   - AugmentedLagrangian: exact yield stress (ALG2, no regularisation).
-// The drivers (drag, run, the pipe coupling) see only this interface.
+//   - AugmentedLagrangian: exact yield stress (ALG2, no regularisation);
+//   - InteriorPoint: exact yield stress (primal-dual cone program).
+// The drivers (drag, run, the pipe coupling) see only this interface, and
+// ask a method's properties of its solver or of the method table.
 #pragma once
 
 #include "common/dolfinx_fwd.h"
@@ -15,7 +17,9 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
 #include <stdexcept>
 #include <vector>
 
@@ -30,13 +34,28 @@ enum class FlowMethod
   interior_point        ///< InteriorPoint: exact yield (primal-dual cone program)
 };
 
-/// True for the methods without regularisation (true plugs and arrest).
-inline bool exact_yield(FlowMethod m)
+/// @brief What is known of a method before any solver is made: its names
+/// and its kind of yield. One row per FlowMethod (flow_methods()): the scene
+/// reader, the start-up listing and the logs take the names from there.
+struct FlowMethodTraits
 {
-  return m == FlowMethod::augmented_lagrangian or m == FlowMethod::interior_point;
-}
+  FlowMethod method;
+  std::string_view key;        ///< the scene's solver.method value
+  std::string_view name;       ///< in the start-up listing
+  std::string_view iterations; ///< what its iterations are called in logs
+  /// No regularisation: true plugs, and a free pipe is arrested when the
+  /// soil holds it rigidly (a regularised pipe creeps: arrested below a speed).
+  bool exact_yield;
+};
 
-/// @brief Parameters of the interior-point method (dimensionless).
+/// The method table, in FlowMethod's order.
+std::span<const FlowMethodTraits> flow_methods();
+
+/// The table's row of `method`.
+const FlowMethodTraits& flow_method_traits(FlowMethod method);
+
+/// @brief Parameters of the interior-point method (InteriorPoint;
+/// dimensionless unless stated).
 struct InteriorPointParameters
 {
   int max_iterations = 100;
@@ -79,9 +98,25 @@ struct InteriorPointParameters
   /// Measured on Towhata: 230 iterations with none, 205, 191, 183 with 1-3
   /// (reach 0.1); with reach 0.5, one: 174 (and the plastic limit 34 -> 24).
   int centrality_correctors = 1;
+  /// gamma_ref [1/s] where the pipe speed does not set it (a free pipe, a
+  /// pipe at rest): the cold start's t = |d| + gamma_ref and the stress
+  /// scale. (The defaults of this and rigid_tolerance are ALG2's, so that
+  /// both exact methods call the same pipe held and the same point rigid.)
+  double reference_shear_rate = 1e-2;
+  /// The solver's resolution of a rigid motion: the pipe is held when |U|
+  /// <= rigid_tolerance x reference_shear_rate x D (and every point of the
+  /// cells touching it is rigid), and a rigid point's effective viscosity
+  /// is taken at the strain rate rigid_tolerance x reference_shear_rate.
+  double rigid_tolerance = 1e-3;
+
+  /// @brief Throws std::invalid_argument naming the field.
+  void validate() const;
+  /// @brief The listing's line of this method.
+  std::string describe() const;
 };
 
-/// @brief Parameters of the augmented-Lagrangian (ALG2) method, SI units.
+/// @brief Parameters of the augmented-Lagrangian (ALG2) method
+/// (AugmentedLagrangian), SI units.
 struct AugmentedLagrangianParameters
 {
   /// Augmentation r [Pa s]; 0: r = augmentation_factor (eta + tau_y/gamma_ref)
@@ -97,13 +132,19 @@ struct AugmentedLagrangianParameters
   /// `window` iterations, and the work balance closes: |dissipation -
   /// (power of the pipe + power of gravity)| <= force_tolerance x the
   /// dissipation (measured: this gap follows the force error, the force
-  /// change does not).
+  /// change does not). tolerance x reference_shear_rate x D is also the
+  /// velocity resolution of a pipe held rigidly.
   double tolerance = 1e-3;
   double force_tolerance = 1e-4;
   int window = 10;
   /// Nesterov extrapolation of (d, multiplier) with restart (Goldstein,
   /// O'Donoghue, Setzer & Baraniuk 2014, fast ADMM).
   bool accelerate = true;
+
+  /// @brief Throws std::invalid_argument naming the field.
+  void validate() const;
+  /// @brief The listing's line of this method.
+  std::string describe() const;
 };
 
 /// Regularisations of the singular tau_y/gamma_dot term of Eq. (3).
@@ -144,14 +185,11 @@ enum class Linearization
   automatic
 };
 
-/// @brief Parameters of the Bingham flow solver, SI units.
-struct FlowParameters
+/// @brief Parameters of the regularised Newton method (BinghamStokes), SI
+/// units. The exact-yield methods' drivers use them too where they solve
+/// regularised: the meshes of a drag's mesh sequence and its --verify.
+struct RegularizedNewtonParameters
 {
-  /// The nonlinear method (scene key solver.method).
-  FlowMethod method = FlowMethod::regularized_newton;
-  double density = 1876;                      ///< rho [kg/m^3] (18.4 kN/m^3 / g)
-  std::array<double, 2> gravity = {0, -9.81}; ///< [m/s^2]
-  SurfaceCondition surface = SurfaceCondition::traction_free;
   Regularization regularization = Regularization::papanastasiou;
   /// Target sharpness: m [s] (Papanastasiou) or epsilon [1/s] (simple, sqrt).
   double regularization_parameter = 1e3;
@@ -165,12 +203,12 @@ struct FlowParameters
   double strain_rate_floor = 1e-12;
 
   // Newton (per solve)
-  int newton_max_iterations = 60;   ///< per solve attempt / continuation stage
+  int max_iterations = 60;   ///< per solve attempt / continuation stage
   /// A continuation stage still taking damped steps after this many
   /// iterations is abandoned for a smaller step.
-  int newton_patience = 10;
+  int patience = 10;
   /// Converged when max|delta u| <= rtol max|u| and max|delta p| <= rtol max|p|.
-  double newton_rtol = 1e-9;
+  double rtol = 1e-9;
   /// Chord iterations at the end: after a full step with max|delta u| <=
   /// this max|u|, the next increments reuse the last factorisation (no
   /// Jacobian assembly or factorisation) while each is at most
@@ -194,9 +232,6 @@ struct FlowParameters
   double continuation_max_factor = 10;
   int continuation_max_stages = 60;
 
-  /// Linear solver: PETSc options prefix "flow_" (e.g. -flow_pc_type);
-  /// direct LU with this package by default.
-  std::string lu_package = "mumps";
   /// Reuse the LU factors of an earlier Jacobian as the preconditioner of
   /// GMRES on the current one, refactoring when that needs many iterations.
   bool reuse_factorization = false;
@@ -204,8 +239,32 @@ struct FlowParameters
   int krylov_refactor_after = 8;   ///< refactor next time after this many
   double krylov_rtol = 1e-10;      ///< relative tolerance of GMRES
 
+  /// @brief Throws std::invalid_argument naming the field.
+  void validate() const;
+  /// @brief The listing's lines of this method (formulation to continuation).
+  std::string describe() const;
+};
+
+/// @brief Parameters of the Bingham flow solver, SI units: the method, the
+/// common part (the fluid, the surface, the linear solver) and each
+/// method's own.
+struct FlowParameters
+{
+  /// The nonlinear method (scene key solver.method).
+  FlowMethod method = FlowMethod::regularized_newton;
+  double density = 1876;                      ///< rho [kg/m^3] (18.4 kN/m^3 / g)
+  std::array<double, 2> gravity = {0, -9.81}; ///< [m/s^2]
+  SurfaceCondition surface = SurfaceCondition::traction_free;
+  /// Linear solver: PETSc options prefix "flow_" (e.g. -flow_pc_type);
+  /// direct LU with this package by default.
+  std::string lu_package = "mumps";
+
+  /// Regularised Newton (method = regularized_newton, and the regularised
+  /// solves of the exact methods' drivers).
+  RegularizedNewtonParameters newton;
   /// Augmented Lagrangian (method = augmented_lagrangian): exact yield.
   AugmentedLagrangianParameters augmented;
+  /// Interior point (method = interior_point): exact yield.
   InteriorPointParameters interior_point;
 
   /// @brief Throws std::invalid_argument naming the field.
@@ -245,14 +304,17 @@ struct PipeVelocityLaw
   std::array<double, 2> load = {0, 0};      ///< [N/m]
 };
 
-/// Statistics of one BinghamStokes::solve().
+/// Statistics of one FlowSolver::solve() or solve_coupled().
 struct FlowSolveStats
 {
   bool converged = false;
-  /// Nonlinear iterations: Newton iterations over all stages (regularised
-  /// Newton) or augmented-Lagrangian iterations (one back-substitution each).
+  /// Nonlinear iterations (named by FlowSolver::iteration_name()): Newton
+  /// iterations over all stages (regularised Newton; a drag's mesh sequence
+  /// adds its levels'), augmented-Lagrangian iterations (one
+  /// back-substitution each) or interior-point iterations (one
+  /// factorisation each, its Stokes start counted).
   int newton_iterations = 0;
-  int stages = 0;              ///< continuation stages (1 = direct)
+  int stages = 0;              ///< continuation stages (1 = direct; exact yield: 1)
   int rejected_stages = 0;     ///< stages retried with a smaller step
   double final_parameter = 0;  ///< m or epsilon of the returned solution
   double seconds = 0;          ///< wall time
@@ -260,8 +322,10 @@ struct FlowSolveStats
   int krylov_iterations = 0;   ///< GMRES iterations (lagged factorisation)
   std::string message;         ///< why it failed, if it did
   /// Augmented Lagrangian: final strain-rate mismatch max|gamma_dot(e(u) - d)|
-  /// relative to the reference shear rate, and the augmentation r [Pa s].
+  /// relative to the reference shear rate. Interior point: the last
+  /// iterate's complementarity gap / dissipation (infinite before the first).
   double mismatch = 0;
+  /// Augmented Lagrangian: the augmentation r [Pa s].
   double augmentation = 0;
   /// Augmented Lagrangian: |dissipation - power input| / dissipation at the end.
   double work_gap = 0;
@@ -279,6 +343,22 @@ class FlowSolver
 {
 public:
   virtual ~FlowSolver() = default;
+
+  /// The nonlinear method this solver is.
+  virtual FlowMethod method() const = 0;
+  /// Its row of the method table (names, kind of yield).
+  const FlowMethodTraits& traits() const { return flow_method_traits(method()); }
+  /// True for the methods without regularisation (true plugs; a free pipe
+  /// is arrested when pipe_rigidly_held(), not below a creeping speed).
+  bool exact_yield() const { return traits().exact_yield; }
+  /// What its iterations (FlowSolveStats::newton_iterations) are called in
+  /// logs: "Newton", "ALG2", "interior-point".
+  std::string_view iteration_name() const { return traits().iterations; }
+  /// Its name in listings.
+  std::string_view name() const { return traits().name; }
+  /// @brief Whether pipe_force_tangent() gives tangents (after a converged
+  /// solve); without them a caller differentiates the force itself.
+  virtual bool has_force_tangent() const { return false; }
 
   /// @brief Uniform viscosity eta [Pa s] and yield stress tau_y [Pa].
   virtual void set_uniform_rheology(double viscosity, double yield_stress) = 0;
@@ -326,8 +406,8 @@ public:
   /// the prescribed pipe velocity, dF_i/dU_i [N s/m^2] (full pipe), at the
   /// last converged solve (the response to a unit pipe velocity through
   /// the factorised Jacobian: one back-substitution). Collective.
-  /// @return nothing for a method without one (the exact-yield methods,
-  /// whose force is not differentiable at a plug)
+  /// @return nothing for a method without one (has_force_tangent(): the
+  /// exact-yield methods, whose force is not differentiable at a plug)
   virtual std::optional<double> pipe_force_tangent(int /*component*/) { return std::nullopt; }
   /// @brief Viscous + plastic dissipation rate [W/m], full pipe domain.
   virtual double dissipation() = 0;
@@ -344,10 +424,12 @@ public:
   /// resolution. Only exact-yield methods can say so (regularised: false).
   virtual bool pipe_rigidly_held() const { return false; }
   /// @brief Initial guess from a solver of the same method on another mesh
-  /// of the same domain (collective). The interior point also takes
-  /// another method's flow (its velocity; the cones start cold); the other
-  /// methods throw std::invalid_argument for it.
+  /// of the same domain (collective); one that guesses_from_other_methods()
+  /// also takes another method's flow, the others throw
+  /// std::invalid_argument for it.
   virtual void initial_guess_from(const FlowSolver& other) = 0;
+  /// Whether initial_guess_from() takes another method's flow.
+  virtual bool guesses_from_other_methods() const { return false; }
 
   /// @brief A posteriori error indicator per owned cell, eta_K^2 [W/m]: each
   /// cell's share of the error in the dissipation rate (the adaptive meshes'
@@ -376,6 +458,11 @@ public:
   virtual const FlowParameters& parameters() const = 0;
   /// True if the domain is the half tank (forces are doubled to the full pipe).
   virtual bool half_domain() const = 0;
+
+protected:
+  /// @brief The error of initial_guess_from() given the solver of another
+  /// method by one that takes none (naming both).
+  std::invalid_argument guess_from_other_method(const FlowSolver& other) const;
 };
 
 /// @brief Check a pipe velocity law before a coupled solve: on the half tank

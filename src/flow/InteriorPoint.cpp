@@ -387,7 +387,7 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   const double D = _problem->pipe_diameter;
   const double speed = std::hypot(_U[0], _U[1]);
   const double gamma_ref
-      = speed > 0 and !law ? speed / D : _p.augmented.reference_shear_rate;
+      = speed > 0 and !law ? speed / D : _m.reference_shear_rate;
   const double stress_scale = std::sqrt(2.0) * _problem->max_of(*_problem->yield_stress)
                               + _problem->max_of(*_problem->viscosity) * gamma_ref;
   const double dissipation_floor = std::max(stress_scale * gamma_ref * D * D, 1e-300);
@@ -1104,12 +1104,11 @@ double InteriorPoint::yielded_extent(std::array<double, 2> centre, double rigid)
 
 bool InteriorPoint::pipe_rigidly_held() const
 {
-  // As ALG2's: |U| within the tolerance of a creeping pipe, and every cone
+  // As ALG2's: |U| within the resolution of a creeping pipe, and every cone
   // point of the cells touching the pipe rigid (|d| below 1e-3 gamma_ref:
   // the plug's strain rate is of the order of the central path's mu/s).
-  const auto& a = _p.augmented;
-  const double gamma_ref = a.reference_shear_rate;
-  if (std::hypot(_U[0], _U[1]) > a.tolerance * gamma_ref * _problem->pipe_diameter)
+  const double gamma_ref = _m.reference_shear_rate;
+  if (std::hypot(_U[0], _U[1]) > _m.rigid_tolerance * gamma_ref * _problem->pipe_diameter)
     return false;
   const std::vector<double> d = _points->at_points(*_strain_expr);
   int yielded = 0;
@@ -1138,14 +1137,15 @@ std::vector<std::shared_ptr<const Function<T>>> InteriorPoint::output_fields()
   // gamma_dot) x strain rate where yielded, defines it as the ratio of the
   // deviatoric stress to the strain rate there, eta + tau_y/gamma_dot (Eq. 1
   // without regularisation); in a plug the ratio is unbounded. As ALG2 does,
-  // gamma_dot is floored at its solver resolution, tolerance x
-  // reference_shear_rate (augmented_lagrangian.*, which pipe_rigidly_held
-  // reads too), and a rigid point (|y| < s: its |d| ~ mu/s is the central
-  // path's, not a flow) takes that floor: a large, finite value that says
-  // "rigid" and is the same for both exact methods.
+  // gamma_dot is floored at its solver resolution, rigid_tolerance x
+  // reference_shear_rate (which pipe_rigidly_held reads too; by default
+  // ALG2's tolerance x reference_shear_rate), and a rigid point (|y| < s:
+  // its |d| ~ mu/s is the central path's, not a flow) takes that floor: a
+  // large, finite value that says "rigid" and is the same for both exact
+  // methods.
   const std::vector<double> d = _points->at_points(*_strain_expr);
   const std::vector<double> cone = _points->at_points(*_cone_expr);
-  const double floor = _p.augmented.tolerance * _p.augmented.reference_shear_rate;
+  const double floor = _m.rigid_tolerance * _m.reference_shear_rate;
   auto DG0 = _problem->DG0;
   auto shear = std::make_shared<Function<T>>(DG0);
   auto viscosity = std::make_shared<Function<T>>(DG0);

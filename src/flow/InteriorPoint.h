@@ -39,6 +39,8 @@ public:
   InteriorPoint(const meshing::Domain& domain, const FlowParameters& parameters);
   ~InteriorPoint() override;
 
+  FlowMethod method() const override { return FlowMethod::interior_point; }
+
   void set_uniform_rheology(double viscosity, double yield_stress) override;
   dolfinx::fem::Function<double>& viscosity() override { return *_problem->viscosity; }
   dolfinx::fem::Function<double>& yield_stress() override { return *_problem->yield_stress; }
@@ -59,10 +61,12 @@ public:
   void reset() override;
   void set_rest_state(double surface_elevation) override;
   bool has_solution() const override { return _has_solution; }
-  /// |U| <= tolerance x reference_shear_rate x D (ALG2's parameters) and the
-  /// cells touching the pipe rigid: held by an unyielded shell.
+  /// |U| <= rigid_tolerance x reference_shear_rate x D (interior_point.*)
+  /// and the cells touching the pipe rigid: held by an unyielded shell.
   bool pipe_rigidly_held() const override;
   void initial_guess_from(const FlowSolver& other) override;
+  /// Another method's velocity (the cones start cold).
+  bool guesses_from_other_methods() const override { return true; }
   std::shared_ptr<const dolfinx::fem::Function<double>> velocity_field() const override;
   std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>
   output_fields() override;

@@ -442,7 +442,7 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
   seq.validate();
   SequencedSolve result;
   FlowParameters loose = flow;
-  loose.newton_rtol = std::max(flow.newton_rtol, seq.intermediate_rtol);
+  loose.newton.rtol = std::max(flow.newton.rtol, seq.intermediate_rtol);
   // 3 V + 2 E: the P2/P1 Taylor-Hood unknowns of a mesh (collective).
   auto entities_of = [](const meshing::Domain& d)
   {

@@ -96,7 +96,7 @@ struct MeshSequenceParameters
   /// request corrected by the count gmsh made.
   double count_tolerance = 0.05;
   /// Newton tolerance of every solve but the last (the last uses the
-  /// flow's newton_rtol).
+  /// flow's newton.rtol).
   double intermediate_rtol = 1e-4;
   SizeMapParameters sizes;
 
@@ -139,7 +139,7 @@ struct SequencedSolve
 
 /// @brief Solve one drag case on a mesh sequence (collective). A level
 /// that fails to converge still hands its state on (the final level
-/// decides); the final level is solved to the flow's newton_rtol.
+/// decides); the final level is solved to the flow's newton.rtol.
 /// @param[in] start The first mesh of an adaptive sequence / the
 /// scene's mesh (built by the caller; reused)
 /// @param[in] on_level Called after each level's solve (progress lines)
@@ -155,7 +155,7 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
                               bool solve_final = true);
 
 /// @brief One more solve started from `from` on a new mesh (collective),
-/// to newton_rtol: the refined or coarsened mesh of a verification.
+/// to newton.rtol: the refined or coarsened mesh of a verification.
 MeshLevel solve_on(const meshing::Domain& domain, const FlowSolver& from,
                    const FlowParameters& flow, const CaseSetup& setup,
                    std::unique_ptr<FlowSolver>& solver);

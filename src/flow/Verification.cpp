@@ -58,7 +58,7 @@ std::array<MeshValue, 2> other_meshes(FlowSolver& flow, const meshing::Domain& d
                                       const std::function<void(const std::string&)>& log)
 {
   const bool adaptive = sequence.adapt_cycles > 0;
-  const bool exact = exact_yield(parameters.method);
+  const bool exact = flow.exact_yield();
   std::array<MeshValue, 2> out;
   for (int i = 0; i < 2; ++i)
   {
@@ -95,10 +95,10 @@ std::array<MeshValue, 2> other_meshes(FlowSolver& flow, const meshing::Domain& d
       throw std::runtime_error("drag --verify: the solve on the "
                                + std::string(i == 0 ? "coarser" : "finer")
                                + " mesh did not converge: " + level.stats.message);
-    log(fmt::format("verify: {} mesh, {} unknowns: F_drag = {:.6g} N/m ({} Newton "
+    log(fmt::format("verify: {} mesh, {} unknowns: F_drag = {:.6g} N/m ({} {} "
                     "iterations, {:.2f} s)",
                     i == 0 ? "coarser" : "finer", level.unknowns, out[i].value,
-                    level.stats.newton_iterations, level.stats.seconds));
+                    level.stats.newton_iterations, flow.iteration_name(), level.stats.seconds));
   }
   return out;
 }
@@ -120,7 +120,7 @@ ForceVerification verify_force(FlowSolver& flow, const meshing::Domain& domain,
   const double assumed = sequence.adapt_cycles > 0 ? 1.7 : 0.65;
   const std::optional<MeshValue> coarser
       = v.coarser.unknowns > 0 ? std::optional<MeshValue>(v.coarser) : std::nullopt;
-  if (exact_yield(parameters.method))
+  if (flow.exact_yield())
   {
     // No regularisation to sharpen: the estimate is the mesh's alone.
     v.sharper_regularization = std::numeric_limits<double>::quiet_NaN();
@@ -129,7 +129,7 @@ ForceVerification verify_force(FlowSolver& flow, const meshing::Domain& domain,
     return v;
   }
   // Sharper regularisation on this mesh, warm, then back.
-  v.sharper_regularization = parameters.regularization == Regularization::papanastasiou
+  v.sharper_regularization = parameters.newton.regularization == Regularization::papanastasiou
                                  ? verify_sharpening * regularization
                                  : regularization / verify_sharpening;
   flow.checkpoint();

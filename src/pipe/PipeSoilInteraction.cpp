@@ -730,7 +730,7 @@ void PipeSoilInteraction::record_step(StepRecord& rec, double dt, const PipeForc
   // Exact yield: arrested when the soil holds the pipe rigidly (no yielded
   // point next to it); regularised: when it creeps slower than arrest_speed.
   rec.arrested = _pipe->motion().any_free()
-                 and (exact_yield(_flow_parameters.method)
+                 and (_flow->exact_yield()
                           ? (rest or _flow->pipe_rigidly_held())
                           : speed < _p.arrest_speed);
   if (rec.arrested and _arrest_time < 0)

@@ -201,12 +201,8 @@ public:
   /// method's FlowSolver::pipe_force_tangent), or nothing: the method has
   /// none, or the pipe was at rest (no solve). Collective.
   std::optional<double> driven_tangent();
-  /// True if the flow method gives tangents (the regularised Newton).
-  bool has_driven_tangent() const
-  {
-    return _flow_parameters.method == FlowMethod::regularized_newton
-           and _flow_parameters.formulation == Formulation::primal;
-  }
+  /// True if the flow method gives tangents (FlowSolver::has_force_tangent).
+  bool has_driven_tangent() const { return _flow->has_force_tangent(); }
   /// @brief Accept the step with the pipe at `w` [m], `v` [m/s] at its end
   /// (the force of the last solve_driven()); the mesh follows. Collective.
   StepRecord accept_driven_step(const std::array<double, 2>& w, const std::array<double, 2>& v);

@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <optional>
+#include <string_view>
+
+#include <fmt/format.h>
 
 namespace liquepipe::io
 {
@@ -33,15 +36,15 @@ DragSpec read_drag(Scene& scene)
                                                   Range{0.0, 1e10, false, true, ""});
   // (the exact-yield methods have no regularisation: every case of the
   // sweep would solve the same problem)
-  if (!sweep.empty() and exact_yield(s.flow.method))
+  const FlowMethodTraits& method = flow_method_traits(s.flow.method);
+  const std::string_view regularized = flow_method_traits(FlowMethod::regularized_newton).key;
+  if (!sweep.empty() and method.exact_yield)
     scene.fail("drag.regularization_values",
-               std::string("sweeps the regularisation parameter of solver.method = "
-                           "\"regularized_newton\"; solver.method = \"")
-                   + (s.flow.method == FlowMethod::interior_point ? "interior_point"
-                                                                  : "augmented_lagrangian")
-                   + "\" solves the exact yield stress, which has none (every case would give "
-                     "the same force): set solver.method = \"regularized_newton\", or remove "
-                     "drag.regularization_values");
+               fmt::format("sweeps the regularisation parameter of solver.method = \"{}\"; "
+                           "solver.method = \"{}\" solves the exact yield stress, which has "
+                           "none (every case would give the same force): set solver.method = "
+                           "\"{}\", or remove drag.regularization_values",
+                           regularized, method.key, regularized));
   if (!bingham.empty() and !sweep.empty())
     scene.fail("drag.regularization_values",
                "cannot be combined with drag.bingham_numbers (one sweep at a time)");
@@ -58,7 +61,7 @@ DragSpec read_drag(Scene& scene)
   s.plots = scene.flag("output.plots", true);
   scene.check_no_unknown_keys();
   // The cases: (U, tau_y, m-or-epsilon); Bi = tau_y D / (eta U).
-  const double reg = s.flow.regularization_parameter;
+  const double reg = s.flow.newton.regularization_parameter;
   if (!bingham.empty())
     for (double Bi : bingham)
       s.cases.push_back({speeds[0], Bi * s.fluid.viscosity * speeds[0] / D, reg});

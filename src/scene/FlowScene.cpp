@@ -1,6 +1,7 @@
 #include "scene/FlowScene.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -77,21 +78,13 @@ DomainSpec read_domain(Scene& s)
   return d;
 }
 
-FlowParameters read_flow_parameters(Scene& s)
+namespace
 {
-  FlowParameters p;
-  p.density = s.number("fluid.density", p.density,
-                       Range::between(0.0, 1e5, "kg/m^3 (soils: ~2000)"));
-  auto g = s.numbers("fluid.gravity", std::vector<double>{0.0, -9.81},
-                     Range{-100, 100, true, true, "m/s^2"});
-  if (g.size() != 2)
-    s.fail("fluid.gravity", "must have 2 components [g_x, g_y]");
-  p.gravity = {g[0], g[1]};
-  p.surface = s.choice("fluid.surface", "traction_free", {"traction_free", "rigid_lid"})
-                      == "rigid_lid"
-                  ? SurfaceCondition::rigid_lid
-                  : SurfaceCondition::traction_free;
-
+/// [regularization] and the regularised Newton's [solver] keys (read for
+/// every method: the exact methods' drivers solve regularised too).
+RegularizedNewtonParameters read_regularized_newton(Scene& s)
+{
+  RegularizedNewtonParameters p;
   const std::string law = s.choice("regularization.law", "papanastasiou",
                                    {"papanastasiou", "simple", "sqrt"});
   if (law == "papanastasiou")
@@ -109,66 +102,6 @@ FlowParameters read_flow_parameters(Scene& s)
   }
   p.strain_rate_floor = s.number("regularization.strain_rate_floor",
                                  p.strain_rate_floor, Range::positive("1/s"));
-
-  {
-    const std::string method = s.choice("solver.method", "regularized_newton",
-                                        {"regularized_newton", "augmented_lagrangian",
-                                         "interior_point"});
-    p.method = method == "augmented_lagrangian" ? FlowMethod::augmented_lagrangian
-               : method == "interior_point"     ? FlowMethod::interior_point
-                                                : FlowMethod::regularized_newton;
-  }
-  if (p.method != FlowMethod::interior_point)
-    for (const char* key : {"interior_point.max_iterations", "interior_point.tolerance",
-                            "interior_point.step_to_boundary", "interior_point.warm_start_gap",
-                            "interior_point.centrality_correctors", "interior_point.warm_start"})
-      if (s.has(key))
-        s.fail(key, "is a parameter of solver.method = \"interior_point\", but this scene "
-                    "solves with solver.method = \""
-                        + std::string(p.method == FlowMethod::augmented_lagrangian
-                                          ? "augmented_lagrangian"
-                                          : "regularized_newton")
-                        + "\" (it would be ignored): set solver.method = \"interior_point\", "
-                          "or remove [interior_point]");
-  // (read for its method only: the resolved scene of another method has no
-  // [interior_point] to refuse when it is run again)
-  if (p.method == FlowMethod::interior_point)
-  {
-    auto& ip = p.interior_point;
-    ip.max_iterations = int(s.integer("interior_point.max_iterations", ip.max_iterations,
-                                      Range::between(1, 100000)));
-    ip.tolerance = s.number("interior_point.tolerance", ip.tolerance,
-                            Range::between(1e-14, 0.1));
-    ip.step_to_boundary = s.number("interior_point.step_to_boundary", ip.step_to_boundary,
-                                   Range::between(0.5, 0.9999));
-    ip.warm_start_gap = s.number("interior_point.warm_start_gap", ip.warm_start_gap,
-                                 Range{0.0, 0.5, true, true, ""});
-    ip.centrality_correctors = int(s.integer("interior_point.centrality_correctors",
-                                             ip.centrality_correctors, Range::between(0, 10)));
-    const std::string warm
-        = s.choice("interior_point.warm_start", "auto", {"auto", "on", "off"});
-    ip.warm_start = warm == "on"    ? InteriorPointParameters::WarmStart::on
-                    : warm == "off" ? InteriorPointParameters::WarmStart::off
-                                    : InteriorPointParameters::WarmStart::automatic;
-  }
-  {
-    auto& a = p.augmented;
-    a.augmentation = s.number("augmented_lagrangian.augmentation", a.augmentation,
-                              Range{0.0, 1e15, true, true, "Pa s"});
-    a.augmentation_factor = s.number("augmented_lagrangian.augmentation_factor",
-                                     a.augmentation_factor, Range::between(1e-4, 1e4));
-    a.reference_shear_rate = s.number("augmented_lagrangian.reference_shear_rate",
-                                      a.reference_shear_rate, Range::between(1e-9, 1e6, "1/s"));
-    a.max_iterations = int(s.integer("augmented_lagrangian.max_iterations",
-                                     a.max_iterations, Range::between(1, 1000000)));
-    a.tolerance = s.number("augmented_lagrangian.tolerance", a.tolerance,
-                           Range::between(1e-12, 0.5));
-    a.force_tolerance = s.number("augmented_lagrangian.force_tolerance",
-                                 a.force_tolerance, Range::between(1e-14, 0.5));
-    a.window = int(s.integer("augmented_lagrangian.window", a.window,
-                             Range::between(1, 10000)));
-    a.accelerate = s.flag("augmented_lagrangian.accelerate", a.accelerate);
-  }
   p.formulation = s.choice("solver.formulation", "primal", {"primal", "mixed"})
                           == "mixed"
                       ? Formulation::mixed
@@ -186,12 +119,10 @@ FlowParameters read_flow_parameters(Scene& s)
                             Range{0.0, 1.0, true, false, "(0: every iteration refactorises)"});
   p.chord_contraction = s.number("solver.chord_contraction", p.chord_contraction,
                                  Range{0.0, 1.0, false, false, ""});
-  p.newton_max_iterations = int(s.integer(
-      "solver.newton_max_iterations", p.newton_max_iterations, Range::between(1, 1000)));
-  p.newton_patience = int(s.integer("solver.newton_patience", p.newton_patience,
-                                    Range::between(1, 1000)));
-  p.newton_rtol = s.number("solver.newton_rtol", p.newton_rtol,
-                           Range{0.0, 0.1, false, true, ""});
+  p.max_iterations = int(s.integer("solver.newton_max_iterations", p.max_iterations,
+                                   Range::between(1, 1000)));
+  p.patience = int(s.integer("solver.newton_patience", p.patience, Range::between(1, 1000)));
+  p.rtol = s.number("solver.newton_rtol", p.rtol, Range{0.0, 0.1, false, true, ""});
   p.stage_rtol = s.number("solver.stage_rtol", p.stage_rtol,
                           Range{0.0, 0.5, false, true, ""});
   p.line_search = s.flag("solver.line_search", p.line_search);
@@ -208,6 +139,106 @@ FlowParameters read_flow_parameters(Scene& s)
   p.continuation_max_stages = int(s.integer(
       "solver.continuation_max_stages", p.continuation_max_stages, Range::between(1, 1000)));
   p.reuse_factorization = s.flag("solver.reuse_factorization", p.reuse_factorization);
+  return p;
+}
+
+/// [augmented_lagrangian] (read for every method, as before the interior
+/// point had keys of its own: resolved scenes of any method list them).
+AugmentedLagrangianParameters read_augmented_lagrangian(Scene& s)
+{
+  AugmentedLagrangianParameters a;
+  a.augmentation = s.number("augmented_lagrangian.augmentation", a.augmentation,
+                            Range{0.0, 1e15, true, true, "Pa s"});
+  a.augmentation_factor = s.number("augmented_lagrangian.augmentation_factor",
+                                   a.augmentation_factor, Range::between(1e-4, 1e4));
+  a.reference_shear_rate = s.number("augmented_lagrangian.reference_shear_rate",
+                                    a.reference_shear_rate, Range::between(1e-9, 1e6, "1/s"));
+  a.max_iterations = int(s.integer("augmented_lagrangian.max_iterations",
+                                   a.max_iterations, Range::between(1, 1000000)));
+  a.tolerance = s.number("augmented_lagrangian.tolerance", a.tolerance,
+                         Range::between(1e-12, 0.5));
+  a.force_tolerance = s.number("augmented_lagrangian.force_tolerance",
+                               a.force_tolerance, Range::between(1e-14, 0.5));
+  a.window = int(s.integer("augmented_lagrangian.window", a.window,
+                           Range::between(1, 10000)));
+  a.accelerate = s.flag("augmented_lagrangian.accelerate", a.accelerate);
+  return a;
+}
+
+/// The [interior_point] keys, refused for another method (it would ignore
+/// them).
+constexpr std::array interior_point_keys
+    = {"interior_point.max_iterations",       "interior_point.tolerance",
+       "interior_point.step_to_boundary",     "interior_point.warm_start_gap",
+       "interior_point.centrality_correctors", "interior_point.warm_start",
+       "interior_point.reference_shear_rate", "interior_point.rigid_tolerance"};
+
+/// [interior_point] (read for its method only: the resolved scene of
+/// another method has no [interior_point] to refuse when it is run again).
+InteriorPointParameters read_interior_point(Scene& s)
+{
+  InteriorPointParameters ip;
+  ip.max_iterations = int(s.integer("interior_point.max_iterations", ip.max_iterations,
+                                    Range::between(1, 100000)));
+  ip.tolerance = s.number("interior_point.tolerance", ip.tolerance,
+                          Range::between(1e-14, 0.1));
+  ip.step_to_boundary = s.number("interior_point.step_to_boundary", ip.step_to_boundary,
+                                 Range::between(0.5, 0.9999));
+  ip.warm_start_gap = s.number("interior_point.warm_start_gap", ip.warm_start_gap,
+                               Range{0.0, 0.5, true, true, ""});
+  ip.centrality_correctors = int(s.integer("interior_point.centrality_correctors",
+                                           ip.centrality_correctors, Range::between(0, 10)));
+  const std::string warm
+      = s.choice("interior_point.warm_start", "auto", {"auto", "on", "off"});
+  ip.warm_start = warm == "on"    ? InteriorPointParameters::WarmStart::on
+                  : warm == "off" ? InteriorPointParameters::WarmStart::off
+                                  : InteriorPointParameters::WarmStart::automatic;
+  ip.reference_shear_rate = s.number("interior_point.reference_shear_rate",
+                                     ip.reference_shear_rate, Range::between(1e-9, 1e6, "1/s"));
+  ip.rigid_tolerance = s.number("interior_point.rigid_tolerance", ip.rigid_tolerance,
+                                Range::between(1e-12, 0.5));
+  return ip;
+}
+
+/// solver.method, from the method table.
+FlowMethod read_method(Scene& s)
+{
+  std::vector<std::string> keys;
+  for (const FlowMethodTraits& m : flow_methods())
+    keys.emplace_back(m.key);
+  const std::string key = s.choice("solver.method", keys.front(), keys);
+  // (choice() admits the table's keys only)
+  return std::ranges::find(flow_methods(), key, &FlowMethodTraits::key)->method;
+}
+} // namespace
+
+FlowParameters read_flow_parameters(Scene& s)
+{
+  FlowParameters p;
+  p.density = s.number("fluid.density", p.density,
+                       Range::between(0.0, 1e5, "kg/m^3 (soils: ~2000)"));
+  auto g = s.numbers("fluid.gravity", std::vector<double>{0.0, -9.81},
+                     Range{-100, 100, true, true, "m/s^2"});
+  if (g.size() != 2)
+    s.fail("fluid.gravity", "must have 2 components [g_x, g_y]");
+  p.gravity = {g[0], g[1]};
+  p.surface = s.choice("fluid.surface", "traction_free", {"traction_free", "rigid_lid"})
+                      == "rigid_lid"
+                  ? SurfaceCondition::rigid_lid
+                  : SurfaceCondition::traction_free;
+  p.newton = read_regularized_newton(s);
+  p.method = read_method(s);
+  if (p.method == FlowMethod::interior_point)
+    p.interior_point = read_interior_point(s);
+  else
+    for (const char* key : interior_point_keys)
+      if (s.has(key))
+        s.fail(key, "is a parameter of solver.method = \"interior_point\", but this scene "
+                    "solves with solver.method = \""
+                        + std::string(flow_method_traits(p.method).key)
+                        + "\" (it would be ignored): set solver.method = \"interior_point\", "
+                          "or remove [interior_point]");
+  p.augmented = read_augmented_lagrangian(s);
   // PETSc's own LU does not pivot: the zero pressure block of these
   // saddle-point systems stops it at the first factorisation (and it runs
   // on one rank only).

@@ -477,7 +477,7 @@ RunSpec read_run(Scene& s)
     s.fail("domain.kind", "a coupled run needs a tank or half_tank");
   r.tank = d.tank;
   r.flow = read_flow_parameters(s);
-  if (r.flow.formulation != Formulation::primal)
+  if (r.flow.newton.formulation != Formulation::primal)
     s.fail("solver.formulation", "coupled runs need \"primal\"");
 
   read_rheology(s, r);
