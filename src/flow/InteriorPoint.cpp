@@ -341,14 +341,124 @@ void InteriorPoint::stokes_start()
   _w->x()->scatter_fwd();
 }
 
-FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
+/// @brief One solve of the cone program (InteriorPoint::iterate) as named
+/// steps: the start inside the cones, the Nesterov–Todd scaled tangent,
+/// Mehrotra's predictor and corrector, Gondzio's centrality correctors, the
+/// step to the cones' boundaries (with the bordered pipe law of a free
+/// pipe), the update and the convergence test. It holds what the solve's
+/// iterations share, per cone point: x = (t, d), z = (s, -y).
+struct InteriorPoint::Solve
 {
-  using clock = std::chrono::steady_clock;
-  const auto t0 = clock::now();
-  FlowSolveStats stats;
-  const bool trace = logger()->should_log(spdlog::level::debug);
-  const std::size_t m = 3 * std::size_t(_num_cells); // cone points
-  std::span<T> x = _w->x()->mutable_array();
+  /// An increment of the cone variables: d and y (3 per point), t.
+  struct Direction
+  {
+    explicit Direction(std::size_t points) : dd(3 * points), dt(points), dy(3 * points) {}
+    std::vector<double> dd, dt, dy;
+  };
+
+  Solve(InteriorPoint& solver, const PipeVelocityLaw* pipe_law, FlowSolveStats& solve_stats);
+  /// The iterations, and the judgement of how they ended, into `stats`.
+  void run();
+
+private:
+  bool start_from_previous(bool& resume);
+  void read_cones();
+  void start_inside(bool warm, bool resume);
+  std::vector<double> complementarity(const std::vector<double>& t_, const std::vector<double>& d_,
+                                      const std::vector<double>& y_) const;
+  double mean_complementarity(const std::vector<double>& t_, const std::vector<double>& d_,
+                              const std::vector<double>& y_) const;
+  bool iteration(int it);
+  void tangent();
+  std::vector<double> predictor_rhs() const;
+  double centring(double alpha_a) const;
+  void add_corrector_terms(std::vector<double>& b, double target) const;
+  bool correct_centrality(std::vector<double>& b, double target, double& alpha);
+  void eliminate(const std::vector<double>& b);
+  bool solve_with(bool new_tangent);
+  void border(const std::array<double, 2>& R_fixed, bool new_tangent);
+  void recover(Direction& out);
+  double max_step(const Direction& dir) const;
+  bool stalls(double alpha, int it);
+  void take_step(double alpha);
+  bool finished(int it, double alpha, double alpha_a, double sigma);
+  void keep_iterate();
+
+  InteriorPoint& ip;
+  const PipeVelocityLaw* law; ///< a free pipe's, or nullptr
+  FlowSolveStats& stats;
+  const bool trace;
+  const std::size_t m;       ///< cone points (3 per cell)
+  const std::size_t m_owned; ///< those of the owned cells
+  const std::int32_t n_owned; ///< owned entries of (u, p)
+  std::span<T> x;            ///< the state (u, p)
+  std::vector<double>& t;    ///< the solver's cone variables t (1 per point), y (3)
+  std::vector<double>& y;
+  /// Per point: (s, eta, w) as the forms give them; s_q = sqrt 2 tau_y, w_q
+  std::vector<double> cone, s, wq;
+  double gamma_ref = 0, dissipation_floor = 0;
+  /// The quadrature weights of the points with a cone, summed (mu's area).
+  double cone_area = 0;
+  double mu = 0;          ///< the weighted mean complementarity
+  std::vector<double> d;  ///< the strain rate at the points (3 per point)
+  // The iteration's tangent: per point the scaling, the Schur complement
+  // Wt (3 x 3) and gg (dt = cc + gg.dd), and of a right-hand side rho, cc
+  // (dy = Wt dd + rho).
+  std::vector<Scaling> scaling;
+  std::vector<double> Wt, gg, rho, cc, y_rhs;
+  Direction affine, direction; ///< the predictor's and the step's
+  std::array<double, 2> dU_step = {0, 0}; ///< a free pipe's velocity increment
+  int start_solves = 0;                    ///< the Stokes start's solve (counted)
+  bool kept = false;                       ///< this solve's iterate kept for the next
+  double infeasibility = 1;                ///< the momentum residual / its start
+  bool stalled = false;
+  double stall_alpha = 0;
+};
+
+InteriorPoint::Solve::Solve(InteriorPoint& solver, const PipeVelocityLaw* pipe_law,
+                            FlowSolveStats& solve_stats)
+    : ip(solver), law(pipe_law), stats(solve_stats),
+      trace(logger()->should_log(spdlog::level::debug)), m(3 * std::size_t(solver._num_cells)),
+      m_owned(3 * std::size_t(solver._num_owned_cells)), n_owned(solver._system->num_owned()),
+      x(solver._w->x()->mutable_array()), t(solver._t), y(solver._y), scaling(m), Wt(9 * m),
+      gg(3 * m), rho(3 * m), cc(m), y_rhs(3 * m), affine(m), direction(m)
+{
+  bool resume = false;
+  const bool warm = start_from_previous(resume);
+  // The Dirichlet values (the pipe's velocity, walls) into the state: the
+  // steps below are damped, and a damped increment would impose them only
+  // partly.
+  for (auto& bc : ip._problem->bcs)
+    bc->set(x);
+  ip._w->x()->scatter_fwd();
+  read_cones();
+  // (from rest, 4 k / 20 k / 88 k unknowns, Bi = 1 ... 1e4: at most 23 /
+  // 34 / 53 iterations without this start, 26 / 32 / 36 with it, its solve
+  // counted)
+  if (!law and !ip._velocity_guess and std::hypot(ip._U[0], ip._U[1]) > 0)
+  {
+    ip.stokes_start();
+    start_solves = 1;
+    ++stats.factorizations;
+  }
+  d = ip._points->at_points(*ip._strain_expr);
+  start_inside(warm, resume);
+  // mu: the complementarity x.z averaged over the cone points with their
+  // quadrature weights (the central path has lambda o lambda = mu e at
+  // every point; the weights make mu the duality gap per unit area, which
+  // the mesh's grading does not change: an unweighted mean is dominated by
+  // the many small cells on the pipe, and from rest on the 88 k mesh at
+  // Bi = 1e4 it took 48 iterations instead of 35).
+  for (std::size_t k = 0; k < m_owned; ++k)
+    cone_area += s[k] > 0 ? wq[k] : 0.0;
+  MPI_Allreduce(MPI_IN_PLACE, &cone_area, 1, MPI_DOUBLE, MPI_SUM, ip._problem->comm);
+  mu = mean_complementarity(t, d, y);
+}
+
+/// @return whether the solve starts warm; `resume` whether from the iterate
+/// the last solve kept (then in place)
+bool InteriorPoint::Solve::start_from_previous(bool& resume)
+{
   // Warm starts (measured on Towhata's dragging and pipe 3's flotation,
   // demos/drag/README.md): from the iterate that the last solve kept when
   // its gap first fell below warm_start_gap x the dissipation, a point still
@@ -356,41 +466,40 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   // solution with t re-centred, which pays for a prescribed pipe velocity
   // only.
   using WarmStart = InteriorPointParameters::WarmStart;
-  const bool can_resume = _m.warm_start_gap > 0 and _has_kept;
-  const bool warm = _has_solution
-                    and (_m.warm_start == WarmStart::on
-                         or (_m.warm_start == WarmStart::automatic and (!law or can_resume)));
-  const bool resume = warm and can_resume;
+  const InteriorPointParameters& p = ip._m;
+  const bool can_resume = p.warm_start_gap > 0 and ip._has_kept;
+  const bool warm = ip._has_solution
+                    and (p.warm_start == WarmStart::on
+                         or (p.warm_start == WarmStart::automatic and (!law or can_resume)));
+  resume = warm and can_resume;
   if (resume)
   {
     // (consumed: a solve that keeps none, e.g. with tolerance above
     // warm_start_gap, leaves the next one to re-centre its solution rather
     // than resume from an ever older iterate)
-    std::copy(_kept_w.begin(), _kept_w.end(), x.begin());
-    _t.swap(_kept_t);
-    _y.swap(_kept_y);
-    forget_kept_iterate();
+    std::copy(ip._kept_w.begin(), ip._kept_w.end(), x.begin());
+    t.swap(ip._kept_t);
+    y.swap(ip._kept_y);
+    ip.forget_kept_iterate();
   }
-  bool kept = false; // (this solve's iterate for the next warm start)
-  // The Dirichlet values (the pipe's velocity, walls) into the state: the
-  // steps below are damped, and a damped increment would impose them only
-  // partly.
-  for (auto& bc : _problem->bcs)
-    bc->set(x);
-  _w->x()->scatter_fwd();
+  return warm;
+}
 
-  // s_q = sqrt 2 tau_y, eta_q, w_q at the points.
-  const std::vector<double> cone = _points->at_points(*_cone_expr);
-  std::vector<double> s(m), wq(m);
+/// s_q = sqrt 2 tau_y, eta_q, w_q at the points, the reference shear rate
+/// and the scales; negligible yield stresses dropped.
+void InteriorPoint::Solve::read_cones()
+{
+  cone = ip._points->at_points(*ip._cone_expr);
+  s.resize(m);
+  wq.resize(m);
   for (std::size_t k = 0; k < m; ++k)
     s[k] = cone[3 * k], wq[k] = cone[3 * k + 2];
-  const double D = _problem->pipe_diameter;
-  const double speed = std::hypot(_U[0], _U[1]);
-  const double gamma_ref
-      = speed > 0 and !law ? speed / D : _m.reference_shear_rate;
-  const double stress_scale = std::sqrt(2.0) * _problem->max_of(*_problem->yield_stress)
-                              + _problem->max_of(*_problem->viscosity) * gamma_ref;
-  const double dissipation_floor = std::max(stress_scale * gamma_ref * D * D, 1e-300);
+  const double D = ip._problem->pipe_diameter;
+  const double speed = std::hypot(ip._U[0], ip._U[1]);
+  gamma_ref = speed > 0 and !law ? speed / D : ip._m.reference_shear_rate;
+  const double stress_scale = std::sqrt(2.0) * ip._problem->max_of(*ip._problem->yield_stress)
+                              + ip._problem->max_of(*ip._problem->viscosity) * gamma_ref;
+  dissipation_floor = std::max(stress_scale * gamma_ref * D * D, 1e-300);
   // Points whose yield stress is negligible against the flow's stresses are
   // viscous only (no cone). Early in re-consolidation tau_y ~ 1e-8 Pa where
   // p' has barely grown: with so thin a ball |y| <= s the centring asks for
@@ -400,25 +509,17 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
   // dissipation by less than the gap tolerance admits. (Towhata: 271 -> 230
   // iterations, F within 2.0e-6 of a 1e-8 solve, 1.6e-6 before; 1e-5 and
   // 1e-4 of the scale: 222 iterations, 4.2e-6 and 4.7e-5.)
-  const double s_floor = _m.tolerance * stress_scale;
-  _s_floor = s_floor;
+  const double s_floor = ip._m.tolerance * stress_scale;
+  ip._s_floor = s_floor;
   for (std::size_t k = 0; k < m; ++k)
     if (s[k] <= s_floor)
       s[k] = 0;
+}
 
-  // (from rest, 4 k / 20 k / 88 k unknowns, Bi = 1 ... 1e4: at most 23 /
-  // 34 / 53 iterations without this start, 26 / 32 / 36 with it, its solve
-  // counted)
-  int start_solves = 0;
-  if (!law and !_velocity_guess and speed > 0)
-  {
-    stokes_start();
-    start_solves = 1;
-    ++stats.factorizations;
-  }
-  std::vector<double> d = _points->at_points(*_strain_expr);
-  // A start strictly inside both cones: t = |d| + gamma_ref, y = 0 (cold),
-  // or the previous solution pushed inside (warm).
+/// A start strictly inside both cones: t = |d| + gamma_ref, y = 0 (cold),
+/// or the previous solution pushed inside (warm).
+void InteriorPoint::Solve::start_inside(bool warm, bool resume)
+{
   for (std::size_t k = 0; k < m; ++k)
   {
     const double nd = std::sqrt(dot3(&d[3 * k], &d[3 * k]));
@@ -427,402 +528,459 @@ FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
       // (the pipe velocity may have changed |d| on the pipe: t lifted
       // inside the cone where it must be, by 1e-3 gamma_ref; 1e-2 and 1e-4
       // took 10 % and 1 % more iterations on Towhata)
-      _t[k] = std::max(_t[k], nd + 1e-3 * gamma_ref);
-      const double ny = std::sqrt(dot3(&_y[3 * k], &_y[3 * k]));
+      t[k] = std::max(t[k], nd + 1e-3 * gamma_ref);
+      const double ny = std::sqrt(dot3(&y[3 * k], &y[3 * k]));
       if (ny >= 0.99 * s[k])
         for (int i = 0; i < 3; ++i)
-          _y[3 * k + i] *= s[k] > 0 ? 0.99 * s[k] / ny : 0.0;
+          y[3 * k + i] *= s[k] > 0 ? 0.99 * s[k] / ny : 0.0;
       continue;
     }
     // (t re-centred in both: keeping the previous t, barely above the new
     // |d|, cost 27-46 % more iterations; t = |d| + 0.1 or 0.01 gamma_ref and
     // |y| <= 0.5 or 0.9 s were worse too: measured on pipe 3 and Towhata.)
-    _t[k] = nd + gamma_ref;
+    t[k] = nd + gamma_ref;
     if (!warm)
-      std::fill_n(&_y[3 * k], 3, 0.0);
-    const double ny = std::sqrt(dot3(&_y[3 * k], &_y[3 * k]));
+      std::fill_n(&y[3 * k], 3, 0.0);
+    const double ny = std::sqrt(dot3(&y[3 * k], &y[3 * k]));
     if (ny >= 0.99 * s[k])
       for (int i = 0; i < 3; ++i)
-        _y[3 * k + i] *= s[k] > 0 ? 0.99 * s[k] / ny : 0.0;
+        y[3 * k + i] *= s[k] > 0 ? 0.99 * s[k] / ny : 0.0;
   }
-  auto complementarity = [&](const std::vector<double>& t, const std::vector<double>& dd,
-                             const std::vector<double>& y)
-  {
-    std::vector<double> g(m, 0.0);
-    for (std::size_t k = 0; k < m; ++k)
-      if (s[k] > 0)
-        g[k] = wq[k] * (t[k] * s[k] - dot3(&dd[3 * k], &y[3 * k]));
-    return g;
-  };
-  double mu = 0;
+}
 
-  std::vector<double> Wt(9 * m), rho(3 * m), cc(m), gg(3 * m);
-  std::vector<double> y_rhs(3 * m), dd_a(3 * m), dt_a(m), dy_a(3 * m);
-  std::vector<double> dd(3 * m), dt(m), dy(3 * m);
-  std::vector<Scaling> scaling(m);
-  // Per point, x = (t, d), z = (s, -y); NT-scaled linearised
-  // complementarity W^-1 dz + W dx = lambda^-1 o b, so dz = W r - W^2 dx
-  // with r = lambda^-1 o b. dz_0 = 0 (z_0 = s is fixed by the t-equation)
-  // gives dt = cc + gg.dd; the rest dy = Wt dd + rho, Wt the Schur
-  // complement of W^2 (symmetric positive definite).
-  auto tangent = [&]()
-  {
-    for (std::size_t k = 0; k < m; ++k)
-    {
-      double* Wk = &Wt[9 * k];
-      std::fill_n(Wk, 9, 0.0);
-      if (!(s[k] > 0))
-        continue;
-      const double x4[4] = {_t[k], d[3 * k], d[3 * k + 1], d[3 * k + 2]};
-      const double z4[4] = {s[k], -_y[3 * k], -_y[3 * k + 1], -_y[3 * k + 2]};
-      scaling[k] = nt_scaling(x4, z4);
-      double M[4][4];
-      for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j)
-        {
-          M[i][j] = 0;
-          for (int l = 0; l < 4; ++l)
-            M[i][j] += scaling[k].W[i][l] * scaling[k].W[l][j];
-        }
-      for (int i = 0; i < 3; ++i)
-      {
-        gg[3 * k + i] = -M[0][i + 1] / M[0][0];
-        for (int j = 0; j < 3; ++j)
-          Wk[3 * i + j] = M[i + 1][j + 1] - M[i + 1][0] * M[0][j + 1] / M[0][0];
-      }
-    }
-  };
-  // rho and cc for the complementarity right-hand sides b (4 per point).
-  auto eliminate = [&](const std::vector<double>& b)
-  {
-    for (std::size_t k = 0; k < m; ++k)
-    {
-      double* r = &rho[3 * k];
-      if (!(s[k] > 0))
-      {
-        std::fill_n(r, 3, 0.0);
-        cc[k] = 0;
-        continue;
-      }
-      const Scaling& sc = scaling[k];
-      double rt[4], v[4];
-      jordan_solve(sc.lambda, &b[4 * k], rt);
-      for (int i = 0; i < 4; ++i)
-      {
-        v[i] = 0;
-        for (int j = 0; j < 4; ++j)
-          v[i] += sc.W[i][j] * rt[j];
-      }
-      // M = W^2: M_i0 = sum_l W_il W_l0.
-      double M0[4];
-      for (int i = 0; i < 4; ++i)
-      {
-        M0[i] = 0;
-        for (int l = 0; l < 4; ++l)
-          M0[i] += sc.W[i][l] * sc.W[l][0];
-      }
-      cc[k] = v[0] / M0[0];
-      for (int i = 0; i < 3; ++i)
-        r[i] = M0[i + 1] * v[0] / M0[0] - v[i + 1];
-    }
-  };
-  auto recover = [&](std::vector<double>& ddo, std::vector<double>& dto,
-                     std::vector<double>& dyo)
-  {
-    // d of the increment: NewtonSystem solved J dx = F, x_new = x - dx
-    // (its ghosts updated first: owned cells at a partition boundary read
-    // them).
-    _dw->x()->scatter_fwd();
-    ddo = _points->at_points(*_increment_strain_expr);
-    for (auto& v : ddo)
-      v = -v;
-    for (std::size_t k = 0; k < m; ++k)
-    {
-      if (!(s[k] > 0))
-      {
-        dto[k] = 0;
-        std::fill_n(&dyo[3 * k], 3, 0.0);
-        continue;
-      }
-      dto[k] = cc[k] + dot3(&gg[3 * k], &ddo[3 * k]);
-      for (int i = 0; i < 3; ++i)
-        dyo[3 * k + i] = dot3(&Wt[9 * k + 3 * i], &ddo[3 * k]) + rho[3 * k + i];
-    }
-  };
-  // mu: the complementarity x.z averaged over the cone points with their
-  // quadrature weights (the central path has lambda o lambda = mu e at
-  // every point; the weights make mu the duality gap per unit area, which
-  // the mesh's grading does not change: an unweighted mean is dominated by
-  // the many small cells on the pipe, and from rest on the 88 k mesh at
-  // Bi = 1e4 it took 48 iterations instead of 35).
-  double cone_area = 0;
-  for (std::size_t k = 0; k < 3 * std::size_t(_num_owned_cells); ++k)
-    cone_area += s[k] > 0 ? wq[k] : 0.0;
-  MPI_Allreduce(MPI_IN_PLACE, &cone_area, 1, MPI_DOUBLE, MPI_SUM, _problem->comm);
-  auto mean_complementarity = [&](const std::vector<double>& t, const std::vector<double>& dd_,
-                                  const std::vector<double>& y)
-  {
-    double sum = 0;
-    for (std::size_t k = 0; k < 3 * std::size_t(_num_owned_cells); ++k)
-      if (s[k] > 0)
-        sum += wq[k] * (t[k] * s[k] - dot3(&dd_[3 * k], &y[3 * k]));
-    MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_DOUBLE, MPI_SUM, _problem->comm);
-    return sum / std::max(cone_area, 1e-300);
-  };
-  mu = mean_complementarity(_t, d, _y);
-  auto max_step = [&](const std::vector<double>& ddo, const std::vector<double>& dto,
-                      const std::vector<double>& dyo)
-  {
-    double alpha = 1.0 / _m.step_to_boundary; // (then scaled: at most 1)
-    for (std::size_t k = 0; k < 3 * std::size_t(_num_owned_cells); ++k)
-      if (s[k] > 0)
-      {
-        alpha = cone_step(_t[k], &d[3 * k], dto[k], &ddo[3 * k], alpha);
-        alpha = ball_step(s[k], &_y[3 * k], &dyo[3 * k], alpha);
-      }
-    MPI_Allreduce(MPI_IN_PLACE, &alpha, 1, MPI_DOUBLE, MPI_MIN, _problem->comm);
-    return std::min(1.0, _m.step_to_boundary * alpha);
-  };
-  const int n_owned = _system->num_owned();
-  // A free pipe: the velocity increment dU of the free components from the
-  // linearised pipe law, stiffness (U + dU) - (R0 + K dU) = load, with R0 the
-  // reaction after the step at fixed U and K the reaction of the unit
-  // responses z_j (J z_j = 0 inside, z_j = e_j on the pipe); the increment
-  // then becomes dx - sum dU_j z_j (x_new = x - dx).
-  std::array<double, 2> dU_step = {0, 0};
-  auto bordered = [&](const std::array<double, 2>& R_fixed, bool new_tangent)
-  {
-    dU_step = {0, 0};
-    if (!law)
-      return;
-    if (new_tangent)
-      unit_responses();
-    std::span<T> dxv = _dw->x()->mutable_array();
-    std::array<double, 2> cdx = {0, 0};
-    for (std::int32_t j = 0; j < n_owned; ++j)
-      cdx[0] += _column[0][j] * dxv[j], cdx[1] += _column[1][j] * dxv[j];
-    const auto dR = _problem->full_pipe(cdx);
-    const std::array<double, 2> R0 = {R_fixed[0] + dR[0], R_fixed[1] + dR[1]};
-    std::vector<int> comps;
-    for (int i = 0; i < 2; ++i)
-      if (law->free[i])
-        comps.push_back(i);
-    const int nc = int(comps.size());
-    Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
-    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
-    for (int ii = 0; ii < nc; ++ii)
-    {
-      const int i = comps[ii];
-      rhs[ii] = law->load[i] + R0[i] - law->stiffness[i] * _U[i];
-      for (int jj = 0; jj < nc; ++jj)
-      {
-        const int j = comps[jj];
-        M(ii, jj) = (i == j ? law->stiffness[i] : 0.0) - _K[i][j];
-      }
-    }
-    const auto lu = M.topLeftCorner(nc, nc).fullPivLu();
-    if (!lu.isInvertible())
-      throw std::runtime_error("interior point: the pipe law is singular (the pipe's "
-                               "stiffness equals the fluid's response)");
-    const Eigen::VectorXd dU = lu.solve(rhs.head(nc));
-    for (int ii = 0; ii < nc; ++ii)
-      dU_step[comps[ii]] = dU[ii];
-    for (int j = 0; j < 2; ++j)
-      if (dU_step[j] != 0)
-        for (std::int32_t q = 0; q < n_owned; ++q)
-          dxv[q] -= dU_step[j] * _unit[j][q];
-  };
-  auto solve_with = [&](bool new_tangent)
-  {
-    for (std::size_t k = 0; k < 3 * m; ++k)
-      y_rhs[k] = _y[k] + rho[k];
-    _points->to_dg1(y_rhs, 3, *_yield_part);
-    _system->assemble_residual();
-    const std::array<double, 2> R_fixed
-        = law ? _problem->reaction(_system->residual()) : std::array<double, 2>{0, 0};
-    _system->apply_boundary_conditions(std::span<const T>(x.data(), x.size()));
-    if (new_tangent)
-    {
-      _points->to_dg1(Wt, 9, *_tangent);
-      _system->assemble_jacobian();
-      ++stats.factorizations;
-    }
-    const KSPConvergedReason reason = _system->solve();
-    if (reason >= 0)
-      bordered(R_fixed, new_tangent);
-    return reason;
-  };
+/// Per point w_q (t_q s_q - d_q.y_q), 0 without a cone.
+std::vector<double> InteriorPoint::Solve::complementarity(const std::vector<double>& t_,
+                                                          const std::vector<double>& d_,
+                                                          const std::vector<double>& y_) const
+{
+  std::vector<double> g(m, 0.0);
+  for (std::size_t k = 0; k < m; ++k)
+    if (s[k] > 0)
+      g[k] = wq[k] * (t_[k] * s[k] - dot3(&d_[3 * k], &y_[3 * k]));
+  return g;
+}
 
-  double infeasibility = 1; // the momentum residual / its start
-  bool stalled = false;
-  double stall_alpha = 0;
+/// mu of (t, d, y): the complementarity per unit cone area (collective).
+double InteriorPoint::Solve::mean_complementarity(const std::vector<double>& t_,
+                                                  const std::vector<double>& d_,
+                                                  const std::vector<double>& y_) const
+{
+  double sum = 0;
+  for (std::size_t k = 0; k < m_owned; ++k)
+    if (s[k] > 0)
+      sum += wq[k] * (t_[k] * s[k] - dot3(&d_[3 * k], &y_[3 * k]));
+  MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_DOUBLE, MPI_SUM, ip._problem->comm);
+  return sum / std::max(cone_area, 1e-300);
+}
+
+void InteriorPoint::Solve::run()
+{
   stats.mismatch = std::numeric_limits<double>::infinity(); // (no gap measured yet)
-  for (int it = 1; it <= _m.max_iterations; ++it)
-  {
-    tangent();
-    // Predictor (affine scaling, mu -> 0): b = -lambda o lambda.
-    std::vector<double> bvec(4 * m, 0.0);
-    for (std::size_t k = 0; k < m; ++k)
-      if (s[k] > 0)
-      {
-        jordan(scaling[k].lambda, scaling[k].lambda, &bvec[4 * k]);
-        for (int i = 0; i < 4; ++i)
-          bvec[4 * k + i] = -bvec[4 * k + i];
-      }
-    eliminate(bvec);
-    if (solve_with(true) < 0)
-    {
-      stats.message = "interior point: the linear solve failed";
+  for (int it = 1; it <= ip._m.max_iterations; ++it)
+    if (!iteration(it))
       break;
-    }
-    recover(dd_a, dt_a, dy_a);
-    const double alpha_a = max_step(dd_a, dt_a, dy_a);
-    std::vector<double> t_a(m), d_a(3 * m), y_a(3 * m);
-    for (std::size_t k = 0; k < m; ++k)
-      t_a[k] = _t[k] + alpha_a * dt_a[k];
-    for (std::size_t k = 0; k < 3 * m; ++k)
-      d_a[k] = d[k] + alpha_a * dd_a[k], y_a[k] = _y[k] + alpha_a * dy_a[k];
-    const double mu_a = mean_complementarity(t_a, d_a, y_a);
-    const double sigma = std::pow(std::clamp(mu_a / mu, 0.0, 1.0), 3);
-    // Corrector: b = sigma mu e - lambda o lambda - (W^-1 dz_a) o (W dx_a).
-    for (std::size_t k = 0; k < m; ++k)
-      if (s[k] > 0)
-      {
-        const Scaling& sc = scaling[k];
-        const double dx4[4] = {dt_a[k], dd_a[3 * k], dd_a[3 * k + 1], dd_a[3 * k + 2]};
-        const double dz4[4] = {0.0, -dy_a[3 * k], -dy_a[3 * k + 1], -dy_a[3 * k + 2]};
-        double a4[4], b4[4], c4[4];
-        for (int i = 0; i < 4; ++i)
-        {
-          a4[i] = b4[i] = 0;
-          for (int j = 0; j < 4; ++j)
-            a4[i] += sc.Winv[i][j] * dz4[j], b4[i] += sc.W[i][j] * dx4[j];
-        }
-        jordan(a4, b4, c4);
-        for (int i = 0; i < 4; ++i)
-          bvec[4 * k + i] -= c4[i];
-        bvec[4 * k] += sigma * mu;
-      }
-    eliminate(bvec);
-    if (solve_with(false) < 0)
-    {
-      stats.message = "interior point: the linear solve failed";
-      break;
-    }
-    recover(dd, dt, dy);
-    double alpha = max_step(dd, dt, dy);
-    // Centrality correctors (Gondzio): re-solves with the same factors that
-    // lengthen a step cut short by a few badly centred points (in the tail
-    // of a solve, often a single yielded point near the pipe limited alpha
-    // to 0.2-0.4; measured). A corrector is kept when it lengthens the step
-    // by at least a tenth of the reach it aimed for, so none is tried where
-    // that would pass alpha = 1 (the same iterates, without the solves that
-    // could only be rejected: 0.95 < alpha < 1 in about half the iterations).
-    const double min_gain = 0.1 * corrector_reach;
-    for (int corrector = 0; corrector < _m.centrality_correctors and alpha + min_gain <= 1;
-         ++corrector)
-    {
-      const double alpha_try = std::min(1.0, alpha + corrector_reach);
-      std::vector<double> b_corrected = bvec;
-      for (std::size_t k = 0; k < m; ++k)
-        if (s[k] > 0)
-        {
-          const double dx4[4] = {dt[k], dd[3 * k], dd[3 * k + 1], dd[3 * k + 2]};
-          const double dz4[4] = {0.0, -dy[3 * k], -dy[3 * k + 1], -dy[3 * k + 2]};
-          add_centrality_correction(scaling[k], dx4, dz4, alpha_try, sigma * mu,
-                                    &b_corrected[4 * k]);
-        }
-      const std::vector<T> dx_kept(_dw->x()->array().begin(), _dw->x()->array().end());
-      const auto dU_kept = dU_step;
-      eliminate(b_corrected);
-      if (solve_with(false) < 0)
-      {
-        stats.message = "interior point: the linear solve failed";
-        break;
-      }
-      std::vector<double> dd_c(3 * m), dt_c(m), dy_c(3 * m);
-      recover(dd_c, dt_c, dy_c);
-      const double alpha_c = max_step(dd_c, dt_c, dy_c);
-      if (trace)
-        logger()->debug("    corrector {}: alpha {:.3f} -> {:.3f}", corrector + 1, alpha, alpha_c);
-      if (alpha_c < alpha + min_gain)
-      {
-        std::copy(dx_kept.begin(), dx_kept.end(), _dw->x()->mutable_array().begin());
-        dU_step = dU_kept;
-        break;
-      }
-      dd.swap(dd_c), dt.swap(dt_c), dy.swap(dy_c);
-      alpha = alpha_c;
-      bvec.swap(b_corrected);
-    }
-    if (!stats.message.empty())
-      break;
-    std::span<const T> dx = _dw->x()->array();
-    // A step that cannot be taken (non-finite: the tangent's round-off at
-    // the gap's floor) or that goes nowhere: the iterate stays the last
-    // finite one (judged after the loop).
-    const bool finite
-        = all_finite(_problem->comm, {dx.subspan(0, n_owned), dt, dy, dU_step, {&alpha, 1}});
-    if (!finite or !(alpha > stall_step))
-    {
-      stalled = true;
-      stall_alpha = finite ? alpha : std::numeric_limits<double>::quiet_NaN();
-      stats.newton_iterations = start_solves + it; // (its factorisation done)
-      break;
-    }
-    for (std::int32_t j = 0; j < n_owned; ++j)
-      x[j] -= alpha * dx[j];
-    _w->x()->scatter_fwd();
-    if (law)
-      set_pipe_velocity({_U[0] + alpha * dU_step[0], _U[1] + alpha * dU_step[1]});
-    for (std::size_t k = 0; k < m; ++k)
-      _t[k] += alpha * dt[k];
-    for (std::size_t k = 0; k < 3 * m; ++k)
-      _y[k] += alpha * dy[k];
-    d = _points->at_points(*_strain_expr);
-    infeasibility *= (1 - alpha);
-    const double gap = owned_sum(complementarity(_t, d, _y));
-    mu = mean_complementarity(_t, d, _y);
-    // The dissipation scale sum w (2 eta |d|^2 + s t).
-    std::vector<double> work(m);
-    for (std::size_t k = 0; k < m; ++k)
-      work[k] = wq[k] * (2 * cone[3 * k + 1] * dot3(&d[3 * k], &d[3 * k]) + s[k] * _t[k]);
-    // (floored: a pipe held rigidly dissipates nothing; the floor is the
-    // yield dissipation of a pipe-sized region sheared at gamma_ref)
-    const double scale = std::max(owned_sum(work), dissipation_floor);
-    stats.newton_iterations = start_solves + it; // (the Stokes start counted)
-    stats.mismatch = gap / scale;
-    if (trace)
-      logger()->debug("  IP {:3d}  alpha {:.3f} (predictor {:.3f})  sigma {:.2e}  gap/dissipation "
-                      "{:.3e}  residual {:.2e}",
-                      it, alpha, alpha_a, sigma, gap / scale, infeasibility);
-    if (_m.warm_start_gap > 0 and !kept and gap <= _m.warm_start_gap * scale)
-    {
-      kept = true;
-      _kept_w.assign(x.begin(), x.end());
-      _has_kept = true;
-      _kept_t = _t;
-      _kept_y = _y;
-    }
-    if (!std::isfinite(gap))
-    {
-      stats.message = "interior point: non-finite iterate";
-      break;
-    }
-    if (gap <= _m.tolerance * scale and infeasibility <= _m.tolerance)
-    {
-      stats.converged = true;
-      break;
-    }
-  }
   if (stalled)
-    judge_stall(stats, infeasibility, stall_alpha);
+    ip.judge_stall(stats, infeasibility, stall_alpha);
   else if (!stats.converged and stats.message.empty())
     stats.message = fmt::format(
         "interior point: gap {:.3g} x the dissipation, above interior_point.tolerance = {:g}, "
         "when the limit interior_point.max_iterations = {} was reached (the last iterate "
         "kept)",
-        stats.mismatch, _m.tolerance, _m.max_iterations);
+        stats.mismatch, ip._m.tolerance, ip._m.max_iterations);
+}
+
+/// One predictor-corrector iteration; false when the solve ends (converged,
+/// failed, stalled: `stats` says which).
+bool InteriorPoint::Solve::iteration(int it)
+{
+  tangent();
+  // Predictor (affine scaling, mu -> 0).
+  std::vector<double> b = predictor_rhs();
+  eliminate(b);
+  if (!solve_with(true))
+    return false;
+  recover(affine);
+  const double alpha_a = max_step(affine);
+  const double sigma = centring(alpha_a);
+  add_corrector_terms(b, sigma * mu);
+  eliminate(b);
+  if (!solve_with(false))
+    return false;
+  recover(direction);
+  double alpha = max_step(direction);
+  if (!correct_centrality(b, sigma * mu, alpha) or stalls(alpha, it))
+    return false;
+  take_step(alpha);
+  return !finished(it, alpha, alpha_a, sigma);
+}
+
+/// Per point the Nesterov-Todd scaling of (x, z) and the tangent of the
+/// NT-scaled linearised complementarity W^-1 dz + W dx = lambda^-1 o b, so
+/// dz = W r - W^2 dx with r = lambda^-1 o b. dz_0 = 0 (z_0 = s is fixed by
+/// the t-equation) gives dt = cc + gg.dd; the rest dy = Wt dd + rho, Wt
+/// the Schur complement of W^2 (symmetric positive definite).
+void InteriorPoint::Solve::tangent()
+{
+  for (std::size_t k = 0; k < m; ++k)
+  {
+    double* Wk = &Wt[9 * k];
+    std::fill_n(Wk, 9, 0.0);
+    if (!(s[k] > 0))
+      continue;
+    const double x4[4] = {t[k], d[3 * k], d[3 * k + 1], d[3 * k + 2]};
+    const double z4[4] = {s[k], -y[3 * k], -y[3 * k + 1], -y[3 * k + 2]};
+    scaling[k] = nt_scaling(x4, z4);
+    double M[4][4];
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j)
+      {
+        M[i][j] = 0;
+        for (int l = 0; l < 4; ++l)
+          M[i][j] += scaling[k].W[i][l] * scaling[k].W[l][j];
+      }
+    for (int i = 0; i < 3; ++i)
+    {
+      gg[3 * k + i] = -M[0][i + 1] / M[0][0];
+      for (int j = 0; j < 3; ++j)
+        Wk[3 * i + j] = M[i + 1][j + 1] - M[i + 1][0] * M[0][j + 1] / M[0][0];
+    }
+  }
+}
+
+/// The predictor's complementarity right-hand side, b = -lambda o lambda.
+std::vector<double> InteriorPoint::Solve::predictor_rhs() const
+{
+  std::vector<double> b(4 * m, 0.0);
+  for (std::size_t k = 0; k < m; ++k)
+    if (s[k] > 0)
+    {
+      jordan(scaling[k].lambda, scaling[k].lambda, &b[4 * k]);
+      for (int i = 0; i < 4; ++i)
+        b[4 * k + i] = -b[4 * k + i];
+    }
+  return b;
+}
+
+/// Mehrotra's centring sigma = (mu_a / mu)^3, mu_a after the predictor's
+/// step alpha_a (collective).
+double InteriorPoint::Solve::centring(double alpha_a) const
+{
+  std::vector<double> t_a(m), d_a(3 * m), y_a(3 * m);
+  for (std::size_t k = 0; k < m; ++k)
+    t_a[k] = t[k] + alpha_a * affine.dt[k];
+  for (std::size_t k = 0; k < 3 * m; ++k)
+    d_a[k] = d[k] + alpha_a * affine.dd[k], y_a[k] = y[k] + alpha_a * affine.dy[k];
+  const double mu_a = mean_complementarity(t_a, d_a, y_a);
+  return std::pow(std::clamp(mu_a / mu, 0.0, 1.0), 3);
+}
+
+/// The corrector's right-hand side from the predictor's: b = target e -
+/// lambda o lambda - (W^-1 dz_a) o (W dx_a), target = sigma mu.
+void InteriorPoint::Solve::add_corrector_terms(std::vector<double>& b, double target) const
+{
+  for (std::size_t k = 0; k < m; ++k)
+    if (s[k] > 0)
+    {
+      const Scaling& sc = scaling[k];
+      const double dx4[4] = {affine.dt[k], affine.dd[3 * k], affine.dd[3 * k + 1],
+                             affine.dd[3 * k + 2]};
+      const double dz4[4] = {0.0, -affine.dy[3 * k], -affine.dy[3 * k + 1], -affine.dy[3 * k + 2]};
+      double a4[4], b4[4], c4[4];
+      for (int i = 0; i < 4; ++i)
+      {
+        a4[i] = b4[i] = 0;
+        for (int j = 0; j < 4; ++j)
+          a4[i] += sc.Winv[i][j] * dz4[j], b4[i] += sc.W[i][j] * dx4[j];
+      }
+      jordan(a4, b4, c4);
+      for (int i = 0; i < 4; ++i)
+        b[4 * k + i] -= c4[i];
+      b[4 * k] += target;
+    }
+}
+
+/// Centrality correctors (Gondzio): re-solves with the same factors that
+/// lengthen a step cut short by a few badly centred points (in the tail
+/// of a solve, often a single yielded point near the pipe limited alpha
+/// to 0.2-0.4; measured). A corrector is kept when it lengthens the step
+/// by at least a tenth of the reach it aimed for, so none is tried where
+/// that would pass alpha = 1 (the same iterates, without the solves that
+/// could only be rejected: 0.95 < alpha < 1 in about half the iterations).
+/// @return false if a linear solve failed
+bool InteriorPoint::Solve::correct_centrality(std::vector<double>& b, double target,
+                                              double& alpha)
+{
+  const double min_gain = 0.1 * corrector_reach;
+  for (int corrector = 0; corrector < ip._m.centrality_correctors and alpha + min_gain <= 1;
+       ++corrector)
+  {
+    const double alpha_try = std::min(1.0, alpha + corrector_reach);
+    std::vector<double> b_corrected = b;
+    for (std::size_t k = 0; k < m; ++k)
+      if (s[k] > 0)
+      {
+        const Direction& dir = direction;
+        const double dx4[4] = {dir.dt[k], dir.dd[3 * k], dir.dd[3 * k + 1], dir.dd[3 * k + 2]};
+        const double dz4[4] = {0.0, -dir.dy[3 * k], -dir.dy[3 * k + 1], -dir.dy[3 * k + 2]};
+        add_centrality_correction(scaling[k], dx4, dz4, alpha_try, target, &b_corrected[4 * k]);
+      }
+    const std::vector<T> dx_kept(ip._dw->x()->array().begin(), ip._dw->x()->array().end());
+    const auto dU_kept = dU_step;
+    eliminate(b_corrected);
+    if (!solve_with(false))
+      return false;
+    Direction trial(m);
+    recover(trial);
+    const double alpha_c = max_step(trial);
+    if (trace)
+      logger()->debug("    corrector {}: alpha {:.3f} -> {:.3f}", corrector + 1, alpha, alpha_c);
+    if (alpha_c < alpha + min_gain)
+    {
+      std::copy(dx_kept.begin(), dx_kept.end(), ip._dw->x()->mutable_array().begin());
+      dU_step = dU_kept;
+      break;
+    }
+    std::swap(direction, trial);
+    alpha = alpha_c;
+    b.swap(b_corrected);
+  }
+  return true;
+}
+
+/// rho and cc for the complementarity right-hand sides b (4 per point).
+void InteriorPoint::Solve::eliminate(const std::vector<double>& b)
+{
+  for (std::size_t k = 0; k < m; ++k)
+  {
+    double* r = &rho[3 * k];
+    if (!(s[k] > 0))
+    {
+      std::fill_n(r, 3, 0.0);
+      cc[k] = 0;
+      continue;
+    }
+    const Scaling& sc = scaling[k];
+    double rt[4], v[4];
+    jordan_solve(sc.lambda, &b[4 * k], rt);
+    for (int i = 0; i < 4; ++i)
+    {
+      v[i] = 0;
+      for (int j = 0; j < 4; ++j)
+        v[i] += sc.W[i][j] * rt[j];
+    }
+    // M = W^2: M_i0 = sum_l W_il W_l0.
+    double M0[4];
+    for (int i = 0; i < 4; ++i)
+    {
+      M0[i] = 0;
+      for (int l = 0; l < 4; ++l)
+        M0[i] += sc.W[i][l] * sc.W[l][0];
+    }
+    cc[k] = v[0] / M0[0];
+    for (int i = 0; i < 3; ++i)
+      r[i] = M0[i + 1] * v[0] / M0[0] - v[i + 1];
+  }
+}
+
+/// The Newton increment of (u, p) for the eliminated right-hand side (a new
+/// factorisation with a new tangent), and a free pipe's dU.
+/// @return false (the failure in `stats`) if the linear solve failed
+bool InteriorPoint::Solve::solve_with(bool new_tangent)
+{
+  for (std::size_t k = 0; k < 3 * m; ++k)
+    y_rhs[k] = y[k] + rho[k];
+  ip._points->to_dg1(y_rhs, 3, *ip._yield_part);
+  ip._system->assemble_residual();
+  const std::array<double, 2> R_fixed
+      = law ? ip._problem->reaction(ip._system->residual()) : std::array<double, 2>{0, 0};
+  ip._system->apply_boundary_conditions(std::span<const T>(x.data(), x.size()));
+  if (new_tangent)
+  {
+    ip._points->to_dg1(Wt, 9, *ip._tangent);
+    ip._system->assemble_jacobian();
+    ++stats.factorizations;
+  }
+  if (ip._system->solve() < 0)
+  {
+    stats.message = "interior point: the linear solve failed";
+    return false;
+  }
+  border(R_fixed, new_tangent);
+  return true;
+}
+
+/// A free pipe: the velocity increment dU of the free components from the
+/// linearised pipe law, stiffness (U + dU) - (R0 + K dU) = load, with R0 the
+/// reaction after the step at fixed U and K the reaction of the unit
+/// responses z_j (J z_j = 0 inside, z_j = e_j on the pipe); the increment
+/// then becomes dx - sum dU_j z_j (x_new = x - dx).
+void InteriorPoint::Solve::border(const std::array<double, 2>& R_fixed, bool new_tangent)
+{
+  dU_step = {0, 0};
+  if (!law)
+    return;
+  if (new_tangent)
+    ip.unit_responses();
+  std::span<T> dxv = ip._dw->x()->mutable_array();
+  std::array<double, 2> cdx = {0, 0};
+  for (std::int32_t j = 0; j < n_owned; ++j)
+    cdx[0] += ip._column[0][j] * dxv[j], cdx[1] += ip._column[1][j] * dxv[j];
+  const auto dR = ip._problem->full_pipe(cdx);
+  const std::array<double, 2> R0 = {R_fixed[0] + dR[0], R_fixed[1] + dR[1]};
+  std::vector<int> comps;
+  for (int i = 0; i < 2; ++i)
+    if (law->free[i])
+      comps.push_back(i);
+  const int nc = int(comps.size());
+  Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+  for (int ii = 0; ii < nc; ++ii)
+  {
+    const int i = comps[ii];
+    rhs[ii] = law->load[i] + R0[i] - law->stiffness[i] * ip._U[i];
+    for (int jj = 0; jj < nc; ++jj)
+    {
+      const int j = comps[jj];
+      M(ii, jj) = (i == j ? law->stiffness[i] : 0.0) - ip._K[i][j];
+    }
+  }
+  const auto lu = M.topLeftCorner(nc, nc).fullPivLu();
+  if (!lu.isInvertible())
+    throw std::runtime_error("interior point: the pipe law is singular (the pipe's "
+                             "stiffness equals the fluid's response)");
+  const Eigen::VectorXd dU = lu.solve(rhs.head(nc));
+  for (int ii = 0; ii < nc; ++ii)
+    dU_step[comps[ii]] = dU[ii];
+  for (int j = 0; j < 2; ++j)
+    if (dU_step[j] != 0)
+      for (std::int32_t q = 0; q < n_owned; ++q)
+        dxv[q] -= dU_step[j] * ip._unit[j][q];
+}
+
+/// The cone variables' increment from the solved (u, p) increment.
+void InteriorPoint::Solve::recover(Direction& out)
+{
+  // d of the increment: NewtonSystem solved J dx = F, x_new = x - dx (its
+  // ghosts updated first: owned cells at a partition boundary read them).
+  ip._dw->x()->scatter_fwd();
+  out.dd = ip._points->at_points(*ip._increment_strain_expr);
+  for (auto& v : out.dd)
+    v = -v;
+  for (std::size_t k = 0; k < m; ++k)
+  {
+    if (!(s[k] > 0))
+    {
+      out.dt[k] = 0;
+      std::fill_n(&out.dy[3 * k], 3, 0.0);
+      continue;
+    }
+    out.dt[k] = cc[k] + dot3(&gg[3 * k], &out.dd[3 * k]);
+    for (int i = 0; i < 3; ++i)
+      out.dy[3 * k + i] = dot3(&Wt[9 * k + 3 * i], &out.dd[3 * k]) + rho[3 * k + i];
+  }
+}
+
+/// The step length along `dir`: step_to_boundary of the way to the nearest
+/// cone's boundary, at most 1 (collective).
+double InteriorPoint::Solve::max_step(const Direction& dir) const
+{
+  double alpha = 1.0 / ip._m.step_to_boundary; // (then scaled: at most 1)
+  for (std::size_t k = 0; k < m_owned; ++k)
+    if (s[k] > 0)
+    {
+      alpha = cone_step(t[k], &d[3 * k], dir.dt[k], &dir.dd[3 * k], alpha);
+      alpha = ball_step(s[k], &y[3 * k], &dir.dy[3 * k], alpha);
+    }
+  MPI_Allreduce(MPI_IN_PLACE, &alpha, 1, MPI_DOUBLE, MPI_MIN, ip._problem->comm);
+  return std::min(1.0, ip._m.step_to_boundary * alpha);
+}
+
+/// A step that cannot be taken (non-finite: the tangent's round-off at the
+/// gap's floor) or that goes nowhere: the iterate stays the last finite one
+/// (judged after the iterations). @return whether it stalled (collective)
+bool InteriorPoint::Solve::stalls(double alpha, int it)
+{
+  std::span<const T> dx = ip._dw->x()->array();
+  const bool finite = all_finite(ip._problem->comm, {dx.subspan(0, n_owned), direction.dt,
+                                                     direction.dy, dU_step, {&alpha, 1}});
+  if (finite and alpha > stall_step)
+    return false;
+  stalled = true;
+  stall_alpha = finite ? alpha : std::numeric_limits<double>::quiet_NaN();
+  stats.newton_iterations = start_solves + it; // (its factorisation done)
+  return true;
+}
+
+/// The step of length alpha along the direction: (u, p), a free pipe's
+/// velocity, t and y; then the new strain rate.
+void InteriorPoint::Solve::take_step(double alpha)
+{
+  std::span<const T> dx = ip._dw->x()->array();
+  for (std::int32_t j = 0; j < n_owned; ++j)
+    x[j] -= alpha * dx[j];
+  ip._w->x()->scatter_fwd();
+  if (law)
+    ip.set_pipe_velocity({ip._U[0] + alpha * dU_step[0], ip._U[1] + alpha * dU_step[1]});
+  for (std::size_t k = 0; k < m; ++k)
+    t[k] += alpha * direction.dt[k];
+  for (std::size_t k = 0; k < 3 * m; ++k)
+    y[k] += alpha * direction.dy[k];
+  d = ip._points->at_points(*ip._strain_expr);
+  infeasibility *= (1 - alpha);
+}
+
+/// The gap and mu after a step, the iterate kept for the next warm start,
+/// and the convergence test. @return whether the solve ends (converged, or
+/// the message in `stats`)
+bool InteriorPoint::Solve::finished(int it, double alpha, double alpha_a, double sigma)
+{
+  const double gap = ip.owned_sum(complementarity(t, d, y));
+  mu = mean_complementarity(t, d, y);
+  // The dissipation scale sum w (2 eta |d|^2 + s t).
+  std::vector<double> work(m);
+  for (std::size_t k = 0; k < m; ++k)
+    work[k] = wq[k] * (2 * cone[3 * k + 1] * dot3(&d[3 * k], &d[3 * k]) + s[k] * t[k]);
+  // (floored: a pipe held rigidly dissipates nothing; the floor is the
+  // yield dissipation of a pipe-sized region sheared at gamma_ref)
+  const double scale = std::max(ip.owned_sum(work), dissipation_floor);
+  stats.newton_iterations = start_solves + it; // (the Stokes start counted)
+  stats.mismatch = gap / scale;
+  if (trace)
+    logger()->debug("  IP {:3d}  alpha {:.3f} (predictor {:.3f})  sigma {:.2e}  gap/dissipation "
+                    "{:.3e}  residual {:.2e}",
+                    it, alpha, alpha_a, sigma, gap / scale, infeasibility);
+  if (ip._m.warm_start_gap > 0 and !kept and gap <= ip._m.warm_start_gap * scale)
+    keep_iterate();
+  if (!std::isfinite(gap))
+  {
+    stats.message = "interior point: non-finite iterate";
+    return true;
+  }
+  if (gap <= ip._m.tolerance * scale and infeasibility <= ip._m.tolerance)
+  {
+    stats.converged = true;
+    return true;
+  }
+  return false;
+}
+
+/// This iterate as the next warm start's point (the first below
+/// warm_start_gap: still near the central path).
+void InteriorPoint::Solve::keep_iterate()
+{
+  kept = true;
+  ip._kept_w.assign(x.begin(), x.end());
+  ip._has_kept = true;
+  ip._kept_t = t;
+  ip._kept_y = y;
+}
+
+FlowSolveStats InteriorPoint::iterate(const PipeVelocityLaw* law)
+{
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  FlowSolveStats stats;
+  Solve(*this, law, stats).run();
   _points->to_dg1(_y, 3, *_yield_part);
   _has_solution = _has_solution or stats.converged;
   _velocity_guess = true;

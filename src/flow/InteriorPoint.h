@@ -83,6 +83,8 @@ public:
 private:
   /// The interior-point iteration; `law` (a free pipe) or nullptr.
   FlowSolveStats iterate(const PipeVelocityLaw* law);
+  /// One solve's steps and the state they share (InteriorPoint.cpp).
+  struct Solve;
   void stokes_start();
   /// Columns J g_i, unit responses z_i and their reactions K (free pipe).
   void unit_responses();
