@@ -859,6 +859,13 @@ add_test(NAME layering.control
   COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target layering_control)
 tier(layering.upward_include 5 unit)
 tier(layering.control 10 unit)
+# No function over 150 lines in src/ or meshing/ (issue 37): the checker
+# checks itself on generated sources first, so it cannot pass by finding none.
+add_test(NAME layering.function_length
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.py
+          --source ${CMAKE_SOURCE_DIR} --max-lines 150
+          --work ${CMAKE_CURRENT_BINARY_DIR}/function_length)
+tier(layering.function_length 5 unit)
 
 # `cmake --install` into a fresh prefix, used as a user would (no source
 # path): the installed program runs pipe 3 with its plots, and a program of

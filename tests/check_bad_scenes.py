@@ -207,6 +207,16 @@ def main():
     plane_dragging_cases = lambda: [
         ("plane_on_fixed_mesh", mutate(good, "frame", 'frame = "fixed_mesh"'),
          ["motion.frame", '"fixed_mesh"', 'motion.frame = "ale"']),
+        # (before: "'pipe.wall_area' is missing", without saying that x
+        # had become free, and "time.rheology_change is not a key this scene
+        # uses"; found by the fuzz sweep of issue 36)
+        ("motion_x_missing", mutate(good, "x", ""),
+         ["pipe.wall_area", "free in x", "motion.x is not given", '"free" is the default']),
+        ("motion_x_misspelt", mutate(good, "x", 'xx = "prescribed"'),
+         ["pipe.wall_area", "free in x", "motion.x is not given"]),
+        ("velocity_x_missing", mutate(good, "velocity_x", ""),
+         ["time.rheology_change", "0.1", "no component moves at a prescribed velocity",
+          "motion.velocity_x is not given"]),
     ]
     trench_cases = lambda: [
         ("trench_too_wide", mutate(good, "top_width", "top_width = 5.0"),

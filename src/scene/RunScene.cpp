@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 namespace liquepipe::io
 {
@@ -142,6 +143,38 @@ void read_motion(Scene& s, RunSpec& r)
   }
 }
 
+/// The free components and why, for messages: "x (motion.x is not given:
+/// \"free\" is the default)".
+std::string free_components(const Scene& s, const PipeMotionParameters& m)
+{
+  std::vector<std::string> parts;
+  for (int i = 0; i < 2; ++i)
+  {
+    if (m.prescribed(i))
+      continue;
+    const std::string key = std::string("motion.") + "xy"[i];
+    parts.push_back(std::string(1, "xy"[i])
+                    + (s.has(key) ? " (" + key + " = \"free\")"
+                                  : " (" + key + " is not given: \"free\" is the default)"));
+  }
+  return fmt::format("{}", fmt::join(parts, " and "));
+}
+
+/// The prescribed components and their velocity tables, for messages.
+std::string prescribed_components(const Scene& s, const PipeMotionParameters& m)
+{
+  std::vector<std::string> parts;
+  for (int i = 0; i < 2; ++i)
+  {
+    if (!m.prescribed(i))
+      continue;
+    const std::string key = std::string("motion.velocity_") + "xy"[i];
+    parts.push_back(std::string(1, "xy"[i]) + " is prescribed"
+                    + (s.has(key) ? " with zero velocity" : " and " + key + " is not given"));
+  }
+  return parts.empty() ? "every component is free" : fmt::format("{}", fmt::join(parts, ", "));
+}
+
 void read_pipe(Scene& s, RunSpec& r)
 {
   auto& m = r.interaction.pipe_motion;
@@ -149,6 +182,14 @@ void read_pipe(Scene& s, RunSpec& r)
   auto& p = r.pipe;
   p.outer_diameter = r.tank.pipe_diameter;
   const double full_section = M_PI * p.outer_diameter * p.outer_diameter / 4;
+  // The weight enters Eq. (9) of a free component: name the motion keys
+  // that made it free, as a missing or misspelt motion.x leaves x free.
+  if (m.any_free() and !s.has("pipe.wall_area"))
+    s.fail("pipe.wall_area",
+           fmt::format("needed, as the pipe is free in {} and its weight enters Eq. (9): "
+                       "give 0 < wall_area <= {:.6g} m^2 (pi D^2/4), or prescribe that "
+                       "motion (motion.x, motion.y = \"prescribed\")",
+                       free_components(s, m), full_section));
   if (m.any_free() or s.has("pipe.wall_area"))
     p.wall_area = s.number("pipe.wall_area", std::nullopt,
                            Range{0.0, full_section, false, true, "m^2 (<= pi D^2/4)"});
@@ -348,6 +389,15 @@ void read_time(Scene& s, RunSpec& r)
                              Range::positive("m/s"));
   it.max_step_failures = int(s.integer("time.max_step_failures",
                                        it.max_step_failures, Range::between(1, 100)));
+  if (!m.prescribed_motion())
+    for (const char* key : {"time.rheology_change", "time.travel_per_step"})
+      if (s.has(key))
+        s.fail(key, fmt::format(
+                        "limits the steps of a prescribed motion, but no component moves "
+                        "at a prescribed velocity ({}): give the velocity table "
+                        "(motion.velocity_x or motion.velocity_y, one entry per motion.time) "
+                        "or remove this key",
+                        prescribed_components(s, m)));
   if (m.prescribed_motion())
   {
     it.rheology_change = s.number("time.rheology_change", it.rheology_change,
