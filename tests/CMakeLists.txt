@@ -694,6 +694,14 @@ function(tier name seconds)
   endif()
   if(TEST ${name})
     set_tests_properties(${name} PROPERTIES LABELS "${ARGN}" TIMEOUT ${limit})
+    # Open MPI's singletons share one session-directory tree under /tmp, and
+    # one that ends removes it while another creates its own: orte_init
+    # fails ("A call to mkdir was unable to create the desired directory",
+    # seen once in cli.fuzz_scenes under ctest -j2; open-mpi/ompi#8510).
+    # A tree per test; the processes of one test run one after another.
+    set(session ${CMAKE_BINARY_DIR}/ompi/${name})
+    file(MAKE_DIRECTORY ${session})
+    set_property(TEST ${name} APPEND PROPERTY ENVIRONMENT "OMPI_MCA_orte_tmpdir_base=${session}")
     # A flow Jacobian declared symmetric (L D L^T) that is not falls back to
     # LU with this warning: a slower run, so a failed test (NewtonSystem);
     # unit.newton_system provokes it on purpose.

@@ -200,8 +200,7 @@ Solved DragCommand::solve(std::size_t k)
   FlowParameters regularised = _s.flow;
   regularised.method = FlowMethod::regularized_newton;
   // With exact yield the final mesh is solved by the exact method from
-  // rest: a regularised solve there would only be thrown away (measured:
-  // 1.4 of 4.6 s of plastic_limit_exact with the interior point). Kept for
+  // rest: a regularised solve there would only be thrown away. Kept for
   // --verify, whose finer mesh comes from that solve's indicator.
   const bool regularised_final = !exact_yield() or _options.verify;
   s.sequence = solve_sequence(_build, _domain, regularised, _s.sequence, setup, progress,

@@ -111,9 +111,9 @@ void AugmentedLagrangian::make_system()
 {
   _system = std::make_unique<NewtonSystem>(_F, _J, _problem->bcs, _dw, "flow_",
                                            _p.lu_package);
-  // The Stokes operator of (a) is symmetric (indefinite): LDL^T with MUMPS
-  // (measured 1.85 s instead of 2.5 s of back-substitutions for 596
-  // iterations at 4.5 k unknowns).
+  // The Stokes operator of (a) is symmetric (indefinite): LDL^T with MUMPS,
+  // half the factors of LU to write and to back-substitute at every iteration
+  // (demos/drag/README.md, "Solver choices").
   if (_p.symmetric_jacobian())
     _system->use_symmetric_factorization();
   petsc_check(KSPSetFromOptions(_system->ksp()), "KSPSetFromOptions");
@@ -187,7 +187,7 @@ void AugmentedLagrangian::prepare(const std::optional<PipeVelocityLaw>& law)
   _restored_geometry.clear();
   // A new r on a factorised operator: a new linear system, so MUMPS analyses
   // the new matrix afresh (its LDL^T pivoting differs with r; reusing the
-  // first analysis ran out of workspace: measured at Bi = 3000 -> 1e4).
+  // first analysis can run out of workspace when Bi grows).
   if (_factorized)
     make_system();
   _r = r;
@@ -628,7 +628,7 @@ PipeForce AugmentedLagrangian::pipe_force()
 {
   // The reaction of the last Stokes step, with the (d, lam) it used: the
   // force consistent with the velocity and pressure of the state (with the
-  // updated pair it would count the last mismatch twice: measured +0.03 %).
+  // updated pair it would count the last mismatch twice).
   const bool stepped = _d_step.size() == _d.size();
   _points->to_dg1(stepped ? _d_step : _d, 3, *_strain_hat);
   _points->to_dg1(stepped ? _lam_step : _lam, 3, *_multiplier_hat);

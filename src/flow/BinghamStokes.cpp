@@ -229,7 +229,7 @@ void BinghamStokes::create_solver(bool mixed)
                                            _p.lu_package);
   // Scaled at every factorisation: the regularised viscosity spans
   // eta ... eta + tau_y m (with MUMPS's automatic choice the coupled solves
-  // of a pipe 20 % above its yield resistance at m = 1e5-1e6 s failed).
+  // of a pipe just above its yield resistance at sharp m failed).
   if (_p.symmetric_jacobian())
     _system->use_symmetric_factorization(true);
   _ksp = _system->ksp();
@@ -274,8 +274,8 @@ void BinghamStokes::set_regularization_parameter(double value)
   if (!(value > 0))
     throw std::invalid_argument("regularization parameter must be > 0");
   // A converged state re-solved at another regularisation is, like a state
-  // from another mesh, a start the exact linearisation handles badly
-  // (measured: 245 iterations for 3x sharper on the plastic limit).
+  // from another mesh, a start the exact linearisation handles badly (its
+  // slip layers sit where the old regularisation put them).
   if (_has_solution and value != _current)
     _transferred = true;
   _target = value;
@@ -331,8 +331,7 @@ double BinghamStokes::residual_norm(std::array<double, 2>& R)
 /// or not. From rest the consistent dual; on a state carried over from
 /// another mesh zero, which makes the first step a Picard (secant viscosity)
 /// step: the exact linearisation at an interpolated state with coarse-mesh
-/// slip layers takes steps as large as the solution (measured: 17 instead
-/// of 23 fine-level iterations on the plastic limit).
+/// slip layers takes steps as large as the solution.
 bool BinghamStokes::start_dual()
 {
   const bool active = _J_primal_dual
@@ -610,8 +609,8 @@ FlowSolveStats BinghamStokes::solve()
   MPI_Allreduce(MPI_IN_PLACE, &tau_max, 1, MPI_DOUBLE, MPI_MAX, _comm);
   // Straight to the target first (cold or warm start), unless a converged
   // state is to be sharpened by more than 3x (drag --verify, sweeps in m):
-  // then continuation from that state (measured: 192 iterations with a
-  // failed direct attempt for 10x on the plastic limit).
+  // then continuation from that state, as a direct attempt from a state
+  // with wider slip layers fails first.
   const double s_now = sharpness_of(_current);
   const bool sharpen = _has_solution and _p.newton.continuation and tau_max > 0
                        and s_target > 3 * s_now;
@@ -830,8 +829,8 @@ bool BinghamStokes::unit_response(int i)
   const auto& column = _jacobian_primal_dual ? _rigid_column_pd : _rigid_column;
   const auto& row = _jacobian_primal_dual ? _rigid_row_pd : _rigid_row;
   // A symmetric Jacobian (checked by the factorisation, NewtonSystem) has
-  // row = column: one assembly instead of two (the column and row forms
-  // were 10 % of a pipe-3 run, perf).
+  // row = column: one assembly instead of two (both forms are assembled at
+  // every Newton iteration).
   const bool symmetric = !_jacobian_primal_dual and _system->symmetric_factorization();
   for (auto [form, f] : {std::pair{column, _column[i]}, std::pair{row, _row[i]}})
   {

@@ -239,8 +239,8 @@ void FlowProblem::set_uniform_rheology(double eta, double tau_y)
 void FlowProblem::set_pipe_velocity(std::array<double, 2> U)
 {
   // A uniform field: its Lagrange interpolant is U at every node (the same
-  // values as interpolate(), without evaluating it at the dof coordinates,
-  // which was 2.5 % of a pipe-3 run: every line-search trial sets U).
+  // values as interpolate(), without evaluating it at the dof coordinates:
+  // every line-search trial sets U).
   assert(V->dofmap()->index_map_bs() == 2);
   std::span<T> v = pipe_velocity->x()->mutable_array();
   for (std::size_t i = 0; i + 1 < v.size(); i += 2)

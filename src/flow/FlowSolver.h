@@ -64,9 +64,8 @@ struct InteriorPointParameters
   /// fallen below `tolerance` of its start (it falls by (1 - alpha) per
   /// iteration). The gap bounds the error of the dissipation (and so of
   /// F U). The round-off of the ill-conditioned tangent (W ~ s/t in the
-  /// plugs) stalls it at a floor of the problem's (measured 1e-12 on a
-  /// reduced dragging run, 1.1e-11 on a 4 k-unknown drag, 1.8e-8 on the
-  /// plastic limit at Bi = 1e4): a tolerance below it stops at the stall
+  /// plugs) stalls it at a floor of the problem's (higher at high Bingham
+  /// numbers; the floors measured are in demos/drag/README.md): a tolerance below it stops at the stall
   /// (the next step of no length or not finite) with the last finite
   /// iterate, accepted with a warning where the gap is below 1e-6, a
   /// failure above (never NaN).
@@ -80,8 +79,8 @@ struct InteriorPointParameters
   enum class WarmStart
   {
     /// from a kept iterate always; from a solution for a prescribed pipe
-    /// velocity only (re-centred, measured: 271 against 348 iterations on
-    /// Towhata's dragging, but 470 against 335 on pipe 3's flotation)
+    /// velocity only (re-centred: it pays for a prescribed velocity and costs
+    /// for a free pipe, demos/drag/README.md)
     automatic,
     on,
     off
@@ -131,8 +130,8 @@ struct AugmentedLagrangianParameters
   /// pipe force changed by <= force_tolerance (relative) over the last
   /// `window` iterations, and the work balance closes: |dissipation -
   /// (power of the pipe + power of gravity)| <= force_tolerance x the
-  /// dissipation (measured: this gap follows the force error, the force
-  /// change does not). tolerance x reference_shear_rate x D is also the
+  /// dissipation (this gap follows the force error, the force change
+  /// alone does not). tolerance x reference_shear_rate x D is also the
   /// velocity resolution of a pipe held rigidly.
   double tolerance = 1e-3;
   double force_tolerance = 1e-4;

@@ -180,8 +180,8 @@ void add_centrality_correction(const Scaling& sc, const double dx[4], const doub
 }
 
 /// How far beyond the step so far a centrality corrector aims (Gondzio's
-/// delta; measured on Towhata and the plastic limit: 0.1, 0.2, 0.3, 0.5,
-/// 0.7, 1.0 with one corrector, 0.5 best).
+/// delta; chosen by the fewest iterations on Towhata and the plastic limit,
+/// demos/drag/README.md, "Solver choices").
 constexpr double corrector_reach = 0.5;
 
 /// Largest alpha in (0, limit] with |y + alpha dy| <= s.
@@ -203,8 +203,7 @@ double ball_step(double s, const double* y, const double* dy, double limit)
 /// progress: the next iteration starts from (nearly) the same point and
 /// finds the same direction again. Where the gap has reached its round-off
 /// floor the steps fall to 0 (then the direction turns non-finite): the
-/// stall (measured: alpha 0.017, 0.000, then NaN on the plastic limit at
-/// gap 1.8e-8; 0.022, 0.000, NaN at 1.1e-11 on a 4 k-unknown drag).
+/// stall. A step below this length is that stall, not progress.
 constexpr double stall_step = 1e-6;
 
 /// A stall at or below this gap (x the dissipation; and the momentum
@@ -281,9 +280,8 @@ InteriorPoint::InteriorPoint(const meshing::Domain& domain, const FlowParameters
   coefficients["w"] = _dw;
   _increment_strain_expr = expr(expression_interior_point_strain_at_points);
   _system = std::make_unique<NewtonSystem>(_F, _J, _problem->bcs, _dw, "flow_", _p.lu_package);
-  // Symmetric: W_q is (Nesterov-Todd scaling), so L D L^T, scaled at every
-  // factorisation (measured on Towhata: 1.99 instead of 2.31 s of
-  // factorisations, the same iterates to round-off).
+  // Symmetric: W_q is (Nesterov-Todd scaling), so L D L^T (half the factors
+  // of LU, the same iterates to round-off), scaled at every factorisation.
   if (_p.symmetric_jacobian())
     _system->use_symmetric_factorization(true);
   petsc_check(KSPSetFromOptions(_system->ksp()), "KSPSetFromOptions");
@@ -459,7 +457,7 @@ InteriorPoint::Solve::Solve(InteriorPoint& solver, const PipeVelocityLaw* pipe_l
 /// the last solve kept (then in place)
 bool InteriorPoint::Solve::start_from_previous(bool& resume)
 {
-  // Warm starts (measured on Towhata's dragging and pipe 3's flotation,
+  // Warm starts (compared on Towhata's dragging and pipe 3's flotation,
   // demos/drag/README.md): from the iterate that the last solve kept when
   // its gap first fell below warm_start_gap x the dissipation, a point still
   // near the central path; without one (warm_start_gap = 0) from the last
@@ -504,11 +502,10 @@ void InteriorPoint::Solve::read_cones()
   // viscous only (no cone). Early in re-consolidation tau_y ~ 1e-8 Pa where
   // p' has barely grown: with so thin a ball |y| <= s the centring asks for
   // t ~ mu/s, the steps there hit the ball at alpha ~ 1e-4, and each warm
-  // start stalled for 4-10 iterations (measured on Towhata). A yield stress
+  // start stalled for several iterations. A yield stress
   // below `tolerance` x the stress scale is dropped: it changes the
-  // dissipation by less than the gap tolerance admits. (Towhata: 271 -> 230
-  // iterations, F within 2.0e-6 of a 1e-8 solve, 1.6e-6 before; 1e-5 and
-  // 1e-4 of the scale: 222 iterations, 4.2e-6 and 4.7e-5.)
+  // dissipation by less than the gap tolerance admits (the threshold's
+  // effect on iterations and force is in demos/drag/README.md).
   const double s_floor = ip._m.tolerance * stress_scale;
   ip._s_floor = s_floor;
   for (std::size_t k = 0; k < m; ++k)
@@ -526,8 +523,8 @@ void InteriorPoint::Solve::start_inside(bool warm, bool resume)
     if (resume)
     {
       // (the pipe velocity may have changed |d| on the pipe: t lifted
-      // inside the cone where it must be, by 1e-3 gamma_ref; 1e-2 and 1e-4
-      // took 10 % and 1 % more iterations on Towhata)
+      // inside the cone where it must be, by 1e-3 gamma_ref, the lift of
+      // the fewest iterations among those tried)
       t[k] = std::max(t[k], nd + 1e-3 * gamma_ref);
       const double ny = std::sqrt(dot3(&y[3 * k], &y[3 * k]));
       if (ny >= 0.99 * s[k])
@@ -535,9 +532,9 @@ void InteriorPoint::Solve::start_inside(bool warm, bool resume)
           y[3 * k + i] *= s[k] > 0 ? 0.99 * s[k] / ny : 0.0;
       continue;
     }
-    // (t re-centred in both: keeping the previous t, barely above the new
-    // |d|, cost 27-46 % more iterations; t = |d| + 0.1 or 0.01 gamma_ref and
-    // |y| <= 0.5 or 0.9 s were worse too: measured on pipe 3 and Towhata.)
+    // (t re-centred in both: the previous t, barely above the new |d|,
+    // starts next to the cone's boundary and takes short steps; the other
+    // re-centrings tried were worse too, demos/drag/README.md.)
     t[k] = nd + gamma_ref;
     if (!warm)
       std::fill_n(&y[3 * k], 3, 0.0);
@@ -701,8 +698,8 @@ void InteriorPoint::Solve::add_corrector_terms(std::vector<double>& b, double ta
 
 /// Centrality correctors (Gondzio): re-solves with the same factors that
 /// lengthen a step cut short by a few badly centred points (in the tail
-/// of a solve, often a single yielded point near the pipe limited alpha
-/// to 0.2-0.4; measured). A corrector is kept when it lengthens the step
+/// of a solve, often a single yielded point near the pipe limits alpha).
+/// A corrector is kept when it lengthens the step
 /// by at least a tenth of the reach it aimed for, so none is tried where
 /// that would pass alpha = 1 (the same iterates, without the solves that
 /// could only be rejected: 0.95 < alpha < 1 in about half the iterations).
@@ -993,8 +990,8 @@ void InteriorPoint::judge_stall(FlowSolveStats& stats, double infeasibility, dou
 {
   // Stopped at the last finite iterate, its gap stats.mismatch. At or below
   // stall_acceptance this is the round-off floor of the problem's tangent
-  // (W ~ s/t in the plugs; measured 1.1e-11 on drag_mpi_interior_point,
-  // 1.8e-8 on plastic_limit_exact): the result is as good as the method
+  // (W ~ s/t in the plugs; the floors measured are in demos/drag/README.md):
+  // the result is as good as the method
   // gets, accepted with a warning (once per solver) that names the
   // tolerance asked for. Above it, a failure: a step of no use so far from
   // the solution is not the round-off floor.

@@ -535,8 +535,8 @@ SequencedSolve solve_sequence(const MeshBuilder& build, const meshing::Domain& s
       const double unknowns_per_cell = double(last.unknowns) / double(last.cells);
       const double unknowns_per_entity = double(last.unknowns) / double(entities_of(domain));
       const double target_cells = std::max(8.0, target_unknowns / unknowns_per_cell);
-      // gmsh makes more or fewer cells than the size map predicts (by up to
-      // 10 %, varying from mesh to mesh): the ratio seen last corrects the
+      // gmsh makes more or fewer cells than the size map predicts (varying
+      // from mesh to mesh): the ratio seen last corrects the
       // request, and a mesh whose unknowns fall outside the band
       // count_tolerance around the target is made again at once with the
       // request corrected by what gmsh made (meshing is cheap next to a

@@ -24,7 +24,7 @@ struct SizeMapParameters
 {
   /// Assumed local behaviour eta_K^2 ~ h_K^exponent of a cell's indicator
   /// under refinement (1 for a cell cut by a slip layer, 6 in smooth P2 flow;
-  /// 2 measured best on the plastic-limit drag, demos/drag/README.md).
+  /// 2 chosen on the plastic-limit drag, demos/drag/README.md).
   double exponent = 2;
   double max_refinement = 4; ///< a cell's size shrinks at most this much per cycle
   double max_coarsening = 4; ///< and grows at most this much

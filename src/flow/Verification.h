@@ -71,7 +71,7 @@ struct ForceVerification
 /// on a coarser and a finer mesh and with a 3x sharper regularisation, then
 /// estimate_error() with the rate the meshes show. Uniform meshes: the
 /// scene's sizes x sqrt 2 and / sqrt 2 (assumed rate 0.65 in the unknowns,
-/// measured 0.58-0.69 on the plastic limit). Adaptive sequences: the level
+/// as on the plastic limit, demos/drag/README.md). Adaptive sequences: the level
 /// before the final one, and one more adaptive cycle at twice the final
 /// unknowns (assumed rate 1.7). Exact-yield methods: no sharper
 /// regularisation (the estimate is the mesh's; F_sharper = the force,
