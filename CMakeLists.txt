@@ -121,6 +121,7 @@ liquepipe_module(common
 liquepipe_module(format
   SOURCES src/format/Results.cpp src/format/StateArchive.cpp src/format/XdmfTimeSeries.cpp
           src/format/CsvTable.cpp src/format/Summary.cpp
+          src/format/NodalMap.cpp
   DEPENDS common
   LINK tomlplusplus::tomlplusplus)
 liquepipe_module(calibration

@@ -11,6 +11,7 @@
 #include "consolidation/PlaneConsolidation.h"
 #include "consolidation/Reconsolidation1D.h"
 #include "format/CsvTable.h"
+#include "format/NodalMap.h"
 #include "format/Results.h"
 #include "format/Summary.h"
 #include "format/XdmfTimeSeries.h"
@@ -21,7 +22,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cassert>
 #include <cmath>
 #include <limits>
 #include <functional>
@@ -273,7 +273,7 @@ void PlaneConsolidateCommand::write_output(double t)
       map.insert(map.end(), {fields[6], fields[7]});
       names.insert(names.end(), {"tau_y", "eta"});
     }
-    write_nodal_map(_comm, *_maps, t, map, names);
+    io::write_nodal_map(_comm, *_maps, t, map, names);
   }
   if (_xdmf)
     for (auto& f : fields)
@@ -444,40 +444,6 @@ int PlaneConsolidateCommand::finish()
   return 0;
 }
 } // namespace
-
-void write_nodal_map(MPI_Comm comm, io::CsvTable& table, double t,
-                     const std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>& fields,
-                     const std::vector<std::string>& names)
-{
-  assert(fields.size() == names.size() and !fields.empty());
-  auto V = fields[0]->function_space();
-  const std::int32_t n = V->dofmap()->index_map->size_local();
-  const std::vector<double> X = V->tabulate_dof_coordinates(false);
-  const std::size_t width = 2 + fields.size();
-  std::vector<double> mine;
-  for (std::int32_t i = 0; i < n; ++i)
-  {
-    mine.insert(mine.end(), {X[3 * i], X[3 * i + 1]});
-    for (auto& f : fields)
-      mine.push_back(f->x()->array()[i]);
-  }
-  int nranks, count = int(mine.size());
-  MPI_Comm_size(comm, &nranks);
-  std::vector<int> counts(nranks), displs(nranks, 0);
-  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
-  for (int r = 1; r < nranks; ++r)
-    displs[r] = displs[r - 1] + counts[r - 1];
-  std::vector<double> all(displs.back() + counts.back());
-  MPI_Gatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
-              MPI_DOUBLE, 0, comm);
-  for (std::size_t i = 0; i + width - 1 < all.size(); i += width)
-  {
-    auto row = table.row().set("t", t).set("x", all[i]).set("y", all[i + 1]);
-    for (std::size_t k = 0; k < names.size(); ++k)
-      row.set(names[k], all[i + 2 + k]);
-    table.write(row);
-  }
-}
 
 int consolidate_plane(MPI_Comm comm, const CommonOptions& options, io::Scene scene,
                       const std::string& name, io::PlaneConsolidationSpec spec)

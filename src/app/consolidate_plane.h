@@ -6,17 +6,8 @@
 #include "scene/PlaneConsolidationScene.h"
 #include "scene/Scene.h"
 
-#include "common/dolfinx_fwd.h"
-
 #include <filesystem>
-#include <memory>
 #include <string>
-#include <vector>
-
-namespace liquepipe::io
-{
-class CsvTable;
-}
 
 namespace liquepipe::app
 {
@@ -43,13 +34,6 @@ struct SceneCommand
 /// @return process exit code (0; 2 if the time stepping failed)
 int consolidate_plane(MPI_Comm comm, const CommonOptions& options, io::Scene scene,
                       const std::string& name, io::PlaneConsolidationSpec spec);
-
-/// @brief Rows (t, x, y, then the fields in order) of maps.csv at time `t`:
-/// the owned nodes of P1 fields sharing one space, gathered on rank 0 (a
-/// plane re-consolidation's u_e map, for the plots). Collective.
-void write_nodal_map(MPI_Comm comm, io::CsvTable& table, double t,
-                     const std::vector<std::shared_ptr<const dolfinx::fem::Function<double>>>& fields,
-                     const std::vector<std::string>& names);
 
 /// @brief The order both consolidation commands run in: open the results
 /// folder, catch SIGINT/SIGTERM (they stop after the step in progress), step

@@ -4,11 +4,11 @@
 // the time loop (pipe.csv, fields.xdmf, checkpoints, progress lines) →
 // --verify → summary.toml → report → plots.
 #include "app/commands.h"
-#include "app/consolidate_plane.h"
 #include "common/Clock.h"
 #include "consolidation/ConsolidationParameters.h"
 #include "flow/Verification.h"
 #include "format/CsvTable.h"
+#include "format/NodalMap.h"
 #include "format/Results.h"
 #include "format/StateArchive.h"
 #include "format/Summary.h"
@@ -558,10 +558,10 @@ void RunCommand::write_maps(double t)
   std::shared_ptr<const dolfinx::fem::Function<double>> zone = solver.node_zone();
   if (!zone)
     zone = std::make_shared<dolfinx::fem::Function<double>>(V); // all 0
-  app::write_nodal_map(_comm, *_maps, t,
-                       {u_e, in_space(*_sim->p_eff_field()), in_space(_sim->flow().yield_stress()),
-                        in_space(_sim->flow().viscosity()), zone},
-                       {"u_e", "p_eff", "tau_y", "eta", "zone"});
+  io::write_nodal_map(_comm, *_maps, t,
+                      {u_e, in_space(*_sim->p_eff_field()), in_space(_sim->flow().yield_stress()),
+                       in_space(_sim->flow().viscosity()), zone},
+                      {"u_e", "p_eff", "tau_y", "eta", "zone"});
 }
 
 /// fields.xdmf at an output time (pipe/FieldsFile).
