@@ -158,8 +158,8 @@ liquepipe_module(rheology
   DEPENDS consolidation)
 liquepipe_module(pipe
   SOURCES src/pipe/PipeMotion.cpp src/pipe/RigidPipe.cpp src/pipe/PipeSoilInteraction.cpp
-          src/pipe/MovingPlaneConsolidation.cpp
-          src/pipe/PipeTable.cpp src/pipe/FieldsFile.cpp
+          src/pipe/MovingPlaneConsolidation.cpp src/pipe/SoilModel.cpp src/pipe/ColumnSoil.cpp
+          src/pipe/PlaneSoil.cpp src/pipe/PipeTable.cpp src/pipe/FieldsFile.cpp
   DEPENDS rheology flow ale consolidation format)
 liquepipe_module(beam
   SOURCES src/beam/Beam.cpp

@@ -43,8 +43,14 @@ struct Case
   }
   std::unique_ptr<PipeSoilInteraction> make() const
   {
-    return std::make_unique<PipeSoilInteraction>(MPI_COMM_WORLD, tank, flow, rheology,
-                                                 pipe, std::nullopt, motion, run);
+    PipeSoilParameters p;
+    p.tank = tank;
+    p.flow = flow;
+    p.rheology = rheology;
+    p.pipe = pipe;
+    p.motion = motion;
+    p.interaction = run;
+    return std::make_unique<PipeSoilInteraction>(MPI_COMM_WORLD, p);
   }
 };
 

@@ -1,6 +1,7 @@
 // liquepipe — verification of the coupled pipe / Bingham flow / mesh motion
 // (paper Eq. 9 with Eqs. 1-8): analytic Newtonian relaxation, the yield
 // threshold, inertia, the staggered scheme's instability and remeshing.
+#include <consolidation/ConsolidationHistory.h>
 #include <pipe/PipeSoilInteraction.h>
 
 #include "catch_dolfinx.h"

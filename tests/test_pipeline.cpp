@@ -145,9 +145,7 @@ TEST_CASE("Identical sections on a beam too stiff to bend equal one run section 
   r.interaction.end_time = 1.0;
   auto make = [&](MPI_Comm comm)
   {
-    return std::make_unique<PipeSoilInteraction>(comm, r.tank, r.flow, r.rheology, r.pipe,
-                                                 r.consolidation, r.motion, r.interaction,
-                                                 r.plane);
+    return std::make_unique<PipeSoilInteraction>(comm, r);
   };
   auto single = make(MPI_COMM_WORLD);
   std::vector<double> w_run;

@@ -4,6 +4,7 @@
 // with its full effective stress in Eq. (4), stays rigid to the solver's
 // resolution while the backfill flows around the rising pipe.
 #include <pipe/PipeSoilInteraction.h>
+#include <pipe/PlaneSoil.h>
 #include <scene/RunScene.h>
 #include <scene/Scene.h>
 #include <consolidation/SoilZones.h>
@@ -65,12 +66,11 @@ double distance_to_outline(const std::vector<std::array<double, 2>>& p, double x
 TEST_CASE("a trench of liquefied backfill in native soil that did not liquefy", "[trench]")
 {
   const io::RunSpec spec = reduced_trench(2.0);
-  PipeSoilInteraction sim(MPI_COMM_WORLD, spec.tank, spec.flow, spec.rheology, spec.pipe,
-                          spec.consolidation, spec.motion, spec.interaction, spec.plane);
-  auto& solver = sim.plane_consolidation()->solver();
-  const auto polygon = spec.plane->zones.at(0).polygon;
+  PipeSoilInteraction sim(MPI_COMM_WORLD, spec);
+  auto& solver = dynamic_cast<PlaneSoil&>(sim.soil()).consolidation().solver();
+  const auto polygon = spec.soil.plane.zones.at(0).polygon;
   const double H = spec.tank.height;
-  const double gamma_b = spec.consolidation->buoyant_unit_weight();
+  const double gamma_b = spec.soil.consolidation.buoyant_unit_weight();
   auto V = solver.space();
   const std::int32_t n = V->dofmap()->index_map->size_local();
 

@@ -113,8 +113,8 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
     weight[i] = spec.sections[i].pipe.weight()[1];
   const auto build = [&](std::size_t i, MPI_Comm group)
   {
-    const io::RunSpec& s = spec.sections[i];
-    InteractionParameters ip = s.interaction;
+    PipeSoilParameters s = spec.sections[i];
+    InteractionParameters& ip = s.interaction;
     // The beam moves the pipe vertically; x is held (a half tank does so itself).
     if (!s.tank.half)
     {
@@ -122,8 +122,7 @@ int pipeline(MPI_Comm comm, const CommonOptions& options, int group_size)
       ip.pipe_motion.velocity[0] = VelocityHistory::rest();
     }
     ip.end_time = std::max(ip.end_time, spec.parameters.end_time);
-    return std::make_unique<PipeSoilInteraction>(group, s.tank, s.flow, s.rheology, s.pipe,
-                                                 s.consolidation, s.motion, ip, s.plane);
+    return std::make_unique<PipeSoilInteraction>(group, s);
   };
   const auto t_setup = Clock::now();
   pipeline::Pipeline line(g, spec.beam, spec.stations, weight, spec.parameters, build);

@@ -8,7 +8,6 @@
 #include "consolidation/ConsolidationParameters.h"
 #include "flow/Verification.h"
 #include "format/CsvTable.h"
-#include "format/NodalMap.h"
 #include "format/Results.h"
 #include "format/StateArchive.h"
 #include "format/Summary.h"
@@ -29,8 +28,6 @@
 #include <fstream>
 #include <sstream>
 
-#include <dolfinx/fem/Function.h>
-#include <dolfinx/fem/FunctionSpace.h>
 #include <dolfinx/io/XDMFFile.h>
 #include <dolfinx/mesh/Mesh.h>
 #include <fmt/format.h>
@@ -276,13 +273,6 @@ RestartPoint read_restart(MPI_Comm comm, const fs::path& dir, const io::Scene& s
   return r;
 }
 
-/// The scene's name of a boundary (meshing::BoundaryTag; [drainage] keys).
-std::string boundary_name(int tag)
-{
-  const char* names[] = {"", "base", "walls", "surface", "pipe", "symmetry", "outer_wall"};
-  return tag >= 1 and tag <= 6 ? names[tag] : "boundary_" + std::to_string(tag);
-}
-
 /// A run in progress.
 class RunCommand
 {
@@ -308,16 +298,10 @@ private:
   std::unique_ptr<PipeSoilInteraction> _sim;
   std::unique_ptr<io::ResultsDirectory> _results;
   std::unique_ptr<io::CsvTable> _table;
-  std::unique_ptr<io::CsvTable> _maps; ///< plane re-consolidation: nodal maps
-  std::unique_ptr<io::CsvTable> _drainage; ///< plane re-consolidation: water balance
-  void write_maps(double t);
   std::unique_ptr<FieldsFile> _fields;
   LoopCounters _c;
   StepRecord _last;
   double _checkpoint_time = -1;
-  /// Largest |water_balance_error| without a warning.
-  static constexpr double water_balance_tolerance = 5e-3;
-  bool _balance_warned = false;
   std::int64_t _unknowns = 0;
   int _interrupted = 0, _code = 0;
   std::string _failure;
@@ -368,20 +352,6 @@ void RunCommand::announce() const
   log->info("{}", _spec.flow.describe());
   log->info("{}", _spec.pipe.describe());
   log->info("{}", _spec.rheology.describe());
-  if (_spec.consolidation)
-    log->info("{}", _spec.consolidation->describe());
-  if (_spec.plane)
-  {
-    std::string drained;
-    for (int tag : _spec.plane->drained_tags)
-      drained += std::string(drained.empty() ? "" : ", ") + boundary_name(tag);
-    log->info("Re-consolidation model: plane (2D, Eqs. 11-14 on the flow mesh, u_e carried "
-              "with the sand; tau_y, eta from the local p'); drained: {}; every other boundary "
-              "impervious",
-              drained);
-  }
-  else if (_spec.consolidation)
-    log->info("Re-consolidation model: column (the paper's 1D p'(z, t))");
   log->info("{}", _spec.interaction.describe());
 }
 
@@ -391,9 +361,7 @@ void RunCommand::set_up()
   const auto t0 = Clock::now();
   try
   {
-    _sim = std::make_unique<PipeSoilInteraction>(_comm, _spec.tank, _spec.flow, _spec.rheology,
-                                                 _spec.pipe, _spec.consolidation, _spec.motion,
-                                                 _spec.interaction, _spec.plane);
+    _sim = std::make_unique<PipeSoilInteraction>(_comm, _spec);
   }
   catch (const ConsolidationError& e)
   {
@@ -401,6 +369,7 @@ void RunCommand::set_up()
     throw std::runtime_error(_options.scene_file.string() + ": " + e.what());
   }
   _unknowns = _sim->flow().num_dofs();
+  log->info("{}", _sim->soil().describe());
   log->info("{} mesh: D = {} m, pipe centre at {:.4f} m, {} unknowns (P2/P1) on {} MPI "
             "rank(s); set up in {:.2f} s",
             _spec.tank.half ? "half-tank" : "tank", _spec.tank.pipe_diameter,
@@ -452,116 +421,14 @@ void RunCommand::open_results()
         fs::copy_file(_dir / "fields.h5", _results->staged(_restart->fields->h5_to));
     }
   }
-  // A restart keeps the earlier rows of a table (up to its time).
-  auto keep_earlier = [&](io::CsvTable& table, const char* name)
-  {
-    if (!_restart or _rank != 0)
-      return;
-    std::ifstream in(_dir / name);
-    std::string line;
-    std::getline(in, line); // header
-    while (std::getline(in, line))
-      if (std::strtod(line.c_str(), nullptr) <= _restart->time * (1 + 1e-10))
-        table.write_line(line);
-  };
-  if (_spec.output.maps)
-  {
-    _maps = std::make_unique<io::CsvTable>(
-        _comm, _results->staged("maps.csv"),
-        std::vector<std::string>{"t", "x", "y", "u_e", "p_eff", "tau_y", "eta", "zone"});
-    keep_earlier(*_maps, "maps.csv");
-  }
-  if (_spec.plane)
-  {
-    // The water balance: through each drained boundary, and (zones) the
-    // surface's share above each zone; the average degree of dissipation.
-    std::vector<std::string> columns = {"t", "degree_of_dissipation", "volume_change",
-                                        "expelled_water", "water_balance_error"};
-    for (int tag : _spec.plane->drained_tags)
-      columns.push_back("expelled_" + boundary_name(tag));
-    if (!_spec.plane->zones.empty())
-    {
-      columns.push_back("expelled_surface_base");
-      for (auto& z : _spec.plane->zones)
-        columns.push_back("expelled_surface_" + z.name);
-    }
-    _drainage = std::make_unique<io::CsvTable>(_comm, _results->staged("drainage.csv"), columns);
-    keep_earlier(*_drainage, "drainage.csv");
-  }
+  // The soil model's own tables (a restart keeps their earlier rows, up to
+  // its time).
+  SoilOutputs soil{_comm, _results.get(), _spec.output.maps};
+  if (_restart)
+    soil.restart_time = _restart->time;
+  _sim->soil().open_outputs(soil);
   if (_spec.output.xdmf)
     _fields = std::make_unique<FieldsFile>(_comm, _results->staged("fields.xdmf"), _c.outputs);
-}
-
-namespace
-{
-/// (volume change - water expelled) / volume change of a plane
-/// re-consolidation [-] (0 while nothing has changed): conserved by the
-/// model (issue 36) to the Newton tolerance.
-double water_balance_error(const PlaneConsolidation& c)
-{
-  const double change = c.volume_change(), expelled = c.expelled_water();
-  const double scale = std::max(std::abs(change), std::abs(expelled));
-  return scale > 1e-15 ? (change - expelled) / scale : 0.0;
-}
-} // namespace
-
-/// maps.csv at an output time: u_e, p', tau_y, eta, the zone at the nodes
-/// (all in the re-consolidation's P1 space); drainage.csv's row.
-void RunCommand::write_maps(double t)
-{
-  auto* plane = _sim->plane_consolidation();
-  if (!plane)
-    return;
-  const auto& solver = plane->solver();
-  if (_drainage)
-  {
-    const double balance = water_balance_error(solver);
-    if (std::abs(balance) > water_balance_tolerance and !_balance_warned)
-    {
-      logger()->warn("t = {:.4g} s: the water balance of the plane re-consolidation is off by "
-                     "{:.2g} % (volume change {:.6g} against water expelled {:.6g} m^2/m; "
-                     "tolerance {:.2g} %): a tighter consolidation_time.newton_tolerance, or "
-                     "report it (drainage.csv: water_balance_error)",
-                     t, 100 * balance, solver.volume_change(), solver.expelled_water(),
-                     100 * water_balance_tolerance);
-      _balance_warned = true;
-    }
-    auto row = _drainage->row()
-                   .set("t", t)
-                   .set("degree_of_dissipation", solver.degree_of_dissipation())
-                   .set("volume_change", solver.volume_change())
-                   .set("expelled_water", solver.expelled_water())
-                   .set("water_balance_error", balance);
-    for (int tag : _spec.plane->drained_tags)
-      row.set("expelled_" + boundary_name(tag), solver.expelled_water(tag));
-    if (!_spec.plane->zones.empty())
-    {
-      row.set("expelled_surface_base",
-              solver.expelled_water(meshing::BoundaryTag::free_surface, 0));
-      for (std::size_t k = 0; k < _spec.plane->zones.size(); ++k)
-        row.set("expelled_surface_" + _spec.plane->zones[k].name,
-                solver.expelled_water(meshing::BoundaryTag::free_surface, int(k) + 1));
-    }
-    _drainage->write(row);
-  }
-  if (!_maps)
-    return;
-  _sim->prepare_output();
-  auto V = plane->solver().space();
-  auto u_e = plane->solver().excess_pore_pressure_function();
-  auto in_space = [&](const dolfinx::fem::Function<double>& f)
-  {
-    auto g = std::make_shared<dolfinx::fem::Function<double>>(V);
-    g->interpolate(f);
-    return g;
-  };
-  std::shared_ptr<const dolfinx::fem::Function<double>> zone = solver.node_zone();
-  if (!zone)
-    zone = std::make_shared<dolfinx::fem::Function<double>>(V); // all 0
-  io::write_nodal_map(_comm, *_maps, t,
-                      {u_e, in_space(*_sim->p_eff_field()), in_space(_sim->flow().yield_stress()),
-                       in_space(_sim->flow().viscosity()), zone},
-                      {"u_e", "p_eff", "tau_y", "eta", "zone"});
 }
 
 /// fields.xdmf at an output time (pipe/FieldsFile).
@@ -621,7 +488,7 @@ void RunCommand::record(const StepRecord& rec)
   if (rec.t >= _c.next_output - 1e-12 or _sim->finished())
   {
     write_fields(rec.t);
-    write_maps(rec.t);
+    _sim->write_soil_outputs();
     while (_c.next_output <= rec.t + 1e-12)
       _c.next_output += _spec.output.interval;
     _c.t_output += seconds_since(t0);
@@ -672,7 +539,7 @@ void RunCommand::loop()
   auto last = Clock::now();
   const auto t_loop = Clock::now();
   if (!_restart)
-    write_maps(0.0); // the liquefied start
+    _sim->write_soil_outputs(); // the liquefied start
   try
   {
     while (!_sim->finished())
@@ -716,8 +583,7 @@ double RunCommand::rerun(const io::RunSpec& s, const std::string& label,
                          std::int64_t& unknowns) const
 {
   const auto t0 = Clock::now();
-  PipeSoilInteraction v(_comm, s.tank, s.flow, s.rheology, s.pipe, s.consolidation, s.motion,
-                        s.interaction, s.plane);
+  PipeSoilInteraction v(_comm, s);
   unknowns = v.flow().num_dofs();
   StepRecord last;
   while (!v.finished())
@@ -817,25 +683,15 @@ void RunCommand::write_summary()
                                 : "|v| < arrest_speed (regularised: the pipe creeps)");
   s.set("arrest_time_lower", sim.arrest_time_lower()).set("steps", _c.steps);
   s.set("rejected_steps", _c.rejected).set("newton_iterations", sim.total_newton_iterations());
-  s.set("meshes", sim.meshes()).set("consolidation_steps", sim.consolidation_steps());
+  s.set("meshes", sim.meshes()).set("consolidation_steps", sim.soil().steps());
   s.set("unknowns", _unknowns).set("wall_time", seconds_since(_start));
   s.set("wall_time_steps", _c.t_flow).set("wall_time_output", _c.t_output);
   s.set("wall_time_flow", tm.flow).set("wall_time_remesh", tm.remesh);
   s.set("wall_time_transfer", tm.transfer).set("wall_time_remesh_jump", tm.jump);
   s.set("wall_time_consolidation", tm.consolidation).set("wall_time_rheology", tm.rheology);
   s.set("wall_time_mesh_motion", tm.motion);
-  s.set("consolidation_model", _spec.plane ? "plane" : _spec.consolidation ? "column" : "none");
-  if (auto* plane = sim.plane_consolidation())
-  {
-    s.set("wall_time_transport", tm.transport);
-    s.set("max_sand_slip", plane->max_slip());
-    s.set("degree_of_dissipation", plane->solver().degree_of_dissipation());
-    s.set("expelled_water", plane->solver().expelled_water());
-    s.set("volume_change", plane->solver().volume_change());
-    s.set("water_balance_error", water_balance_error(plane->solver()));
-    s.set("max_water_correction", plane->max_water_correction());
-    s.set("water_corrected", plane->water_corrected());
-  }
+  s.set("consolidation_model", sim.soil().name());
+  sim.soil().summarise(s, tm);
   s.set("frame", _spec.interaction.mesh_policy.frame == MeshFrame::ale ? "ale" : "fixed_mesh");
   s.set("max_remesh_jump", _c.max_jump).set("final_displacement_x", sim.pipe().displacement()[0]);
   s.set("final_velocity_x", sim.pipe().velocity()[0]);
@@ -854,8 +710,7 @@ void RunCommand::write_summary()
                    sim.transfer_failures());
   // Results already written are kept, also when the run failed.
   _table.reset();
-  _maps.reset();
-  _drainage.reset();
+  _sim->soil().close_outputs();
   _results->commit();
 }
 

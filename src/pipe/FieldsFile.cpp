@@ -160,17 +160,15 @@ void FieldsFile::write(PipeSoilInteraction& sim, double t)
   p.interpolate(*sim.p_eff_field());
   p.name = "p_eff";
   write(p);
-  // The plane re-consolidation's fields (P1 on the vertices), as P2 too.
-  if (auto* plane = sim.plane_consolidation())
-    for (auto& f : plane->solver().output_fields())
-    {
-      if (f->name == "p_eff")
-        continue;
-      dolfinx::fem::Function<double> g(fields[1]->function_space());
-      g.interpolate(*f);
-      g.name = f->name == "u" ? "u_e" : f->name;
-      write(g);
-    }
+  // The soil model's own fields (the plane model's, P1 on the vertices), as
+  // P2 too.
+  for (auto& [name, f] : sim.soil().output_fields())
+  {
+    dolfinx::fem::Function<double> g(fields[1]->function_space());
+    g.interpolate(*f);
+    g.name = name;
+    write(g);
+  }
   // The side file after every output: a run stopped hard still has it.
   if (_h5 >= 0)
   {

@@ -108,13 +108,6 @@ public:
   /// @brief u_e and p' at the pipe boundary node closest to its crown,
   /// invert and springlines. Collective.
   PipeProbes probes(std::array<double, 2> centre, double radius) const;
-  /// The rheology parameters of each zone (0: `base`, the run's).
-  std::vector<EnhancedBinghamParameters> rheology(const EnhancedBinghamParameters& base) const
-  {
-    std::vector<EnhancedBinghamParameters> r = {base};
-    r.insert(r.end(), _plane.zone_rheology.begin(), _plane.zone_rheology.end());
-    return r;
-  }
   /// The solver on the current mesh.
   PlaneConsolidation& solver() { return *_solver; }
   const PlaneConsolidation& solver() const { return *_solver; }

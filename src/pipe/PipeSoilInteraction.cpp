@@ -81,15 +81,13 @@ std::string InteractionParameters::describe() const
   return s.str();
 }
 
-PipeSoilInteraction::PipeSoilInteraction(
-    MPI_Comm comm, const meshing::TankGeometry& tank, const FlowParameters& flow,
-    const EnhancedBinghamParameters& rheology, const RigidPipeParameters& pipe,
-    std::optional<ConsolidationParameters> consolidation,
-    const MeshMotionParameters& motion, const InteractionParameters& parameters,
-    std::optional<PlaneSoilParameters> plane)
-    : _comm(comm), _tank(tank), _flow_parameters(flow), _rheology(rheology),
-      _motion_parameters(motion), _p(parameters), _dt(parameters.initial_step)
+PipeSoilInteraction::PipeSoilInteraction(MPI_Comm comm, const PipeSoilParameters& parameters)
+    : _comm(comm), _tank(parameters.tank), _flow_parameters(parameters.flow),
+      _rheology(parameters.rheology), _motion_parameters(parameters.motion),
+      _p(parameters.interaction), _dt(parameters.interaction.initial_step)
 {
+  const meshing::TankGeometry& tank = parameters.tank;
+  const RigidPipeParameters& pipe = parameters.pipe;
   // A half tank allows vertical motion only: x is held at rest.
   if (tank.half)
   {
@@ -100,18 +98,15 @@ PipeSoilInteraction::PipeSoilInteraction(
   }
   _p.validate();
   _motion_parameters.validate();
-  rheology.validate();
+  parameters.rheology.validate();
   if (std::abs(pipe.outer_diameter - tank.pipe_diameter) > 1e-12)
     throw std::invalid_argument("the pipe diameter differs from the mesh's");
   _pipe = std::make_unique<RigidPipe>(pipe, _p.pipe_motion, _p.initial_displacement,
                                       _p.initial_velocity);
   _pipe->set_max_order(_p.time_order);
-  if (plane and !consolidation)
-    throw std::invalid_argument("the plane re-consolidation needs the soil's consolidation "
-                                "parameters");
-  if (consolidation and !plane)
-    _consolidation = std::make_unique<ConsolidationHistory>(
-        MPI_COMM_SELF, *consolidation, _p.consolidation_start);
+  // (before the mesh: a re-consolidation that fails up to the start time
+  // fails before gmsh runs; the plane model is placed on the first mesh)
+  _soil = make_soil_model(parameters.soil, tank, parameters.rheology, _p.consolidation_start);
   // F_drag is measured along the prescribed motion, else against the net
   // load that drives a free pipe (up for a buoyant one).
   _drag_direction = _p.pipe_motion.prescribed_direction();
@@ -126,17 +121,6 @@ PipeSoilInteraction::PipeSoilInteraction(
                             : std::array<double, 2>{0, 1};
   }
   build_mesh();
-  if (plane)
-  {
-    _plane = std::make_unique<MovingPlaneConsolidation>(
-        _domain, *consolidation, _tank.height, *plane, _p.consolidation_start);
-    if (!plane->zones.empty())
-      for (auto& r : _plane->rheology(rheology))
-      {
-        r.validate();
-        _zone_rheology.emplace_back(r);
-      }
-  }
   fill_rheology(0.0);
 }
 
@@ -192,13 +176,7 @@ void PipeSoilInteraction::build_mesh(std::optional<std::array<double, 2>> w)
   _w_mesh = displacement;
   // The soil's state onto the new mesh (the old one lives on in the solver
   // until then).
-  if (_plane)
-  {
-    const auto t0 = std::chrono::steady_clock::now();
-    _plane->move_to_mesh(_domain);
-    _timings.transport
-        += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
+  _soil->move_to(_domain, _timings);
   ++_meshes;
   _steps_on_mesh = 0;
   _mesh_changed = true;
@@ -284,13 +262,7 @@ void PipeSoilInteraction::save_state(io::StateArchive& a)
                                            _timings.consolidation, _timings.rheology,
                                            _timings.motion});
   _pipe->save_state(a, "pipe.");
-  if (_consolidation)
-    _consolidation->save_state(a, "consolidation.");
-  if (_plane)
-  {
-    _plane->save_state(a, "plane.");
-    a.put("plane.pipe", std::vector<double>{_plane_p_eff, _plane_p_eff_rate});
-  }
+  _soil->save_state(a);
   _flow->save_state(a, "flow.");
   // A factorisation kept from earlier steps makes the next Newton steps
   // differ (at the Krylov tolerance) from those of a restart, which has none.
@@ -299,33 +271,18 @@ void PipeSoilInteraction::save_state(io::StateArchive& a)
 
 void PipeSoilInteraction::load_state(const io::StateArchive& a)
 {
+  _soil->check_checkpoint(a);
   const auto& c = a.array("run.clock", 9);
   const auto& wm = a.array("run.mesh_displacement", 2);
   _pipe->load_state(a, "pipe.");
-  if (_consolidation)
-    _consolidation->load_state(a, "consolidation.");
-  else if (a.has("consolidation.steps"))
-    throw std::runtime_error("checkpoint: written by a run with consolidation, this "
-                             "scene has none");
-  // The mesh the run was on: generated where it was, moved to the pipe.
+  // The mesh the run was on: generated where it was, moved to the pipe;
+  // then the soil's state, which lives on that mesh.
   build_mesh(std::array<double, 2>{wm[0], wm[1]});
   _flow->load_state(a, "flow.");
   if (_motion)
     _motion->move({_pipe->displacement()[0] - _w_mesh[0],
                    _pipe->displacement()[1] - _w_mesh[1]});
-  if (_plane)
-  {
-    if (!a.has("plane.pipe"))
-      throw std::runtime_error("checkpoint: written by a run with the column "
-                               "re-consolidation, this scene has consolidation.model = \"plane\"");
-    _plane->load_state(a, "plane.");
-    const auto& pp = a.array("plane.pipe", 2);
-    _plane_p_eff = pp[0];
-    _plane_p_eff_rate = pp[1];
-  }
-  else if (a.has("plane.pipe"))
-    throw std::runtime_error("checkpoint: written by a run with consolidation.model = "
-                             "\"plane\", this scene has the column model");
+  _soil->load_state(a);
   _t = c[0];
   _dt = c[1];
   _step = int(c[2]);
@@ -343,83 +300,14 @@ void PipeSoilInteraction::load_state(const io::StateArchive& a)
   fill_rheology(_t);
 }
 
-double PipeSoilInteraction::p_eff_at(double z, double t) const
-{
-  return _consolidation ? _consolidation->mean_effective_stress(z, t) : 0.0;
-}
-
-void PipeSoilInteraction::advance_consolidation(double t)
-{
-  if (!_consolidation)
-    return;
-  const auto t0 = std::chrono::steady_clock::now();
-  _consolidation->advance_to(t);
-  _timings.consolidation
-      += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 void PipeSoilInteraction::fill_rheology(double t)
 {
-  if (_plane)
-  {
-    // u_e carried with the sand (the last accepted flow) and dissipated to
-    // t; then tau_y, eta from the local p' at every node (Eqs. 4-7).
-    const auto before = _plane->timings();
-    std::shared_ptr<const dolfinx::fem::Function<double>> v;
-    if (_flow->has_solution())
-      v = _flow->velocity_field();
-    _plane->advance_to(_p.consolidation_start + t, v.get());
-    const auto& after = _plane->timings();
-    _timings.consolidation += after.diffusion - before.diffusion;
-    _timings.transport += after.transport - before.transport;
-    const auto t0 = std::chrono::steady_clock::now();
-    dolfinx::fem::Function<double> p(_plane->solver().space());
-    const std::vector<double> p_eff = _plane->effective_stress();
-    std::copy(p_eff.begin(), p_eff.end(), p.x()->mutable_array().begin());
-    _p_eff->interpolate(p);
-    if (auto zone = _plane->solver().node_zone(); zone and !_zone_rheology.empty())
-    {
-      // Each node's zone's law (a node on an outline takes the polygon's).
-      dolfinx::fem::Function<double> z(_p_eff->function_space());
-      z.interpolate(*zone);
-      std::span<const double> pe = _p_eff->x()->array(), zv = z.x()->array();
-      std::span<double> eta = _flow->viscosity().x()->mutable_array(),
-                        tau = _flow->yield_stress().x()->mutable_array();
-      for (std::size_t i = 0; i < pe.size(); ++i)
-      {
-        const EnhancedBingham& law = _zone_rheology.at(std::size_t(std::lround(zv[i])));
-        eta[i] = law.viscosity(pe[i]);
-        tau[i] = law.yield_stress(pe[i]);
-      }
-    }
-    else
-      _rheology.fill(*_p_eff, _flow->viscosity(), _flow->yield_stress());
-    _timings.rheology
-        += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return;
-  }
-  advance_consolidation(t);
-  const auto t0 = std::chrono::steady_clock::now();
-  _rheology.fill([&](double z) { return p_eff_at(z, t); }, _tank.height,
-                 _flow->viscosity(), _flow->yield_stress(), _p_eff.get());
-  _timings.rheology
-      += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  _soil->fill_rheology(t, *_flow, *_p_eff, _timings);
 }
 
-void PipeSoilInteraction::record_plane(StepRecord& rec, double dt)
+PipeLocation PipeSoilInteraction::pipe_location() const
 {
-  const PipeProbes probes = _plane->probes(pipe_centre(), 0.5 * _tank.pipe_diameter);
-  const auto& u = probes.excess_pore_pressure;
-  rec.u_e_pipe_top = u[0];
-  rec.u_e_pipe_invert = u[1];
-  // The half tank has one springline (at +x; the other is its mirror image).
-  rec.u_e_pipe_springline = {_tank.half ? u[3] : u[2], u[3]};
-  const auto& p = probes.effective_stress;
-  const double p_side = _tank.half ? p[3] : 0.5 * (p[2] + p[3]);
-  if (dt > 0)
-    _plane_p_eff_rate = (p_side - _plane_p_eff) / dt;
-  _plane_p_eff = p_side;
-  rec.p_eff_pipe = p_side;
+  return {pipe_centre(), 0.5 * _tank.pipe_diameter};
 }
 
 std::array<double, 2> PipeSoilInteraction::buoyancy() const
@@ -535,13 +423,13 @@ double PipeSoilInteraction::land_on(double dt, double remaining, bool adaptive)
 
 double PipeSoilInteraction::stress_scale(double t, double speed)
 {
-  const double z = _tank.height - pipe_centre()[1];
-  advance_consolidation(t);
-  // plane: p' at the springlines, extrapolated from the last accepted steps
-  // (advancing the 2D field to every trial time would cost a solve each).
-  const double p = _plane ? std::max(0.0, _plane_p_eff + _plane_p_eff_rate * (t - _t))
-                          : p_eff_at(z, t);
-  return _rheology.yield_stress(p) + _rheology.viscosity(p) * speed / _tank.pipe_diameter;
+  return stress_scale_of(_soil->pipe_effective_stress(t, _t, pipe_location(), _timings), speed);
+}
+
+double PipeSoilInteraction::stress_scale_of(double p_eff, double speed) const
+{
+  return _rheology.yield_stress(p_eff)
+         + _rheology.viscosity(p_eff) * speed / _tank.pipe_diameter;
 }
 
 double PipeSoilInteraction::limit_prescribed_step(double dt)
@@ -563,47 +451,44 @@ double PipeSoilInteraction::limit_prescribed_step(double dt)
   // The rheology at the pipe: the force of a prescribed motion follows the
   // stress scale tau_y + eta U/D; sample it finely enough (also while the
   // pipe rests: the steps are cheap then, and the u_e history is recorded).
+  // (every soil model: the plane model extrapolates its p' at the pipe from
+  // its last steps; issue 36: its steps were not limited. Without
+  // re-consolidation the scale is constant and limits nothing.)
   const double speed = m.max_prescribed_speed(_t, _t + dt);
-  // (either soil model: stress_scale reads the plane model's p' at the pipe,
-  // extrapolated from its last steps; issue 36: the plane model's steps
-  // were not limited, time.rheology_change had no effect)
-  if (_consolidation or _plane)
+  const double U = std::max(speed, m.max_prescribed_speed(0, _p.end_time));
+  const double s0 = stress_scale(_t, U);
+  for (int k = 0; k < 30; ++k)
   {
-    const double U = std::max(speed, m.max_prescribed_speed(0, _p.end_time));
-    const double s0 = stress_scale(_t, U);
-    for (int k = 0; k < 30; ++k)
-    {
-      const double change = std::abs(stress_scale(_t + dt, U) - s0);
-      if (change <= _p.rheology_change * s0 or dt <= _p.min_step)
-        break;
-      dt = std::max(_p.min_step,
-                    dt * std::clamp(0.9 * _p.rheology_change * s0 / change, 0.1, 0.9));
-    }
+    const double change = std::abs(stress_scale(_t + dt, U) - s0);
+    if (change <= _p.rheology_change * s0 or dt <= _p.min_step)
+      break;
+    dt = std::max(_p.min_step,
+                  dt * std::clamp(0.9 * _p.rheology_change * s0 / change, 0.1, 0.9));
   }
   return dt;
 }
 
-bool PipeSoilInteraction::plane_rheology_too_fast(double dt)
+bool PipeSoilInteraction::rheology_outran_prediction(double dt)
 {
-  // The plane model's p' at the pipe, now that it has been advanced to t +
-  // dt: its change may exceed what the extrapolation of limit_prescribed_step
-  // foresaw (p' leaving 0 when the drainage reaches the pipe). Retried
-  // before the flow is solved: a step of the plane model costs little.
-  if (!_plane or !(_p.rheology_change > 0) or dt <= _p.min_step * 1.0001)
+  // The soil's p' at the pipe, now that it has been advanced to t + dt: its
+  // change may exceed what the prediction of limit_prescribed_step foresaw
+  // (the plane model's extrapolation: p' leaving 0 when the drainage
+  // reaches the pipe). Retried before the flow is solved: a step of the
+  // soil model costs little.
+  if (!(_p.rheology_change > 0) or dt <= _p.min_step * 1.0001)
     return false;
-  const PipeProbes probes = _plane->probes(pipe_centre(), 0.5 * _tank.pipe_diameter);
-  const auto& p = probes.effective_stress;
-  const double p_new = _tank.half ? p[3] : 0.5 * (p[2] + p[3]);
+  const std::optional<PipeStressChange> p = _soil->trial_pipe_effective_stress(pipe_location());
+  if (!p)
+    return false; // (the prediction is exact)
   const PipeMotionParameters& m = _p.pipe_motion;
   const double U = std::max(m.max_prescribed_speed(_t, _t + dt), m.max_prescribed_speed(0, _p.end_time));
-  auto scale = [&](double pe)
-  { return _rheology.yield_stress(pe) + _rheology.viscosity(pe) * U / _tank.pipe_diameter; };
-  const double s0 = scale(_plane_p_eff), change = std::abs(scale(p_new) - s0);
+  const double s0 = stress_scale_of(p->accepted, U);
+  const double change = std::abs(stress_scale_of(p->trial, U) - s0);
   // (1.5: the limit is aimed at with 0.9 of it; a step is not retried for
   // the error of that aim)
   if (change <= 1.5 * _p.rheology_change * s0)
     return false;
-  _plane_p_eff_rate = (p_new - _plane_p_eff) / dt; // (the next aim reads it)
+  _soil->correct_prediction(*p, dt); // (the next aim reads it)
   _dt = std::max(_p.min_step, dt * std::clamp(0.9 * _p.rheology_change * s0 / change, 0.1, 0.9));
   return true;
 }
@@ -701,21 +586,7 @@ void PipeSoilInteraction::record_step(StepRecord& rec, double dt, const PipeForc
   const auto B = buoyancy();
   rec.F_drag = -((F.reaction[0] - B[0]) * _drag_direction[0]
                  + (F.reaction[1] - B[1]) * _drag_direction[1]);
-  const double z_pipe = _tank.height - pipe_centre()[1];
-  if (_plane)
-    record_plane(rec, dt);
-  else
-  {
-    rec.p_eff_pipe = p_eff_at(z_pipe, _t);
-    if (_consolidation)
-    {
-      const double r = 0.5 * _tank.pipe_diameter;
-      rec.u_e_pipe_top = _consolidation->excess_pore_pressure(z_pipe - r, _t);
-      rec.u_e_pipe_invert = _consolidation->excess_pore_pressure(z_pipe + r, _t);
-      const double side = _consolidation->excess_pore_pressure(z_pipe, _t);
-      rec.u_e_pipe_springline = {side, side};
-    }
-  }
+  _soil->probe(rec, pipe_location(), _t, dt);
   rec.tau_y_pipe = _rheology.yield_stress(rec.p_eff_pipe);
   rec.eta_pipe = _rheology.viscosity(rec.p_eff_pipe);
   rec.mesh_quality = q.worst();
@@ -766,7 +637,7 @@ StepRecord PipeSoilInteraction::step()
     if (ale)
       q = move_mesh_to(_pipe->predicted_displacement(dt), remesh, rec);
     fill_rheology(_t + dt);
-    if (!fixed and !any_free and plane_rheology_too_fast(dt))
+    if (!fixed and !any_free and rheology_outran_prediction(dt))
     {
       ++rec.rejected;
       continue;
@@ -819,9 +690,8 @@ StepRecord PipeSoilInteraction::step()
     }
     // Accept.
     _pipe->accept(dt, v_new, target);
-    if (_plane)
-      _plane->commit();
     _t = std::isnan(target) ? _t + dt : target;
+    _soil->commit(_t);
     ++_step;
     ++_steps_on_mesh;
     // The force of the solve (on the mesh it was solved on), then the mesh
@@ -854,8 +724,6 @@ StepRecord PipeSoilInteraction::step()
     rec.remesh_reason = remesh;
     _total_newton += total_newton;
     _last_force = F.reaction;
-    if (_consolidation)
-      _consolidation->discard_before(_t);
     rec.wall_time = seconds(t0);
     return rec;
   }
@@ -933,9 +801,8 @@ StepRecord PipeSoilInteraction::accept_driven_step(const std::array<double, 2>& 
   _driven_remesh = RemeshReason::none;
   _driven_jump = std::numeric_limits<double>::quiet_NaN();
   _pipe->impose(d.dt, w, v);
-  if (_plane)
-    _plane->commit();
   _t += d.dt;
+  _soil->commit(_t);
   ++_step;
   ++_steps_on_mesh;
   MeshQuality q = d.quality;
@@ -953,8 +820,6 @@ StepRecord PipeSoilInteraction::accept_driven_step(const std::array<double, 2>& 
   rec.remesh_reason = d.remesh;
   _total_newton += d.newton;
   _last_force = d.force.reaction;
-  if (_consolidation)
-    _consolidation->discard_before(_t);
   rec.wall_time = std::chrono::duration<double>(clock::now() - d.start).count();
   return rec;
 }

@@ -1,17 +1,18 @@
 // liquepipe — one coupled run: rigid pipe (Eq. 9) in a regularised Bingham
-// fluid (Eqs. 1-3, 8) whose yield stress and viscosity follow p'(z, t) of the
-// 1D re-consolidation (Eqs. 4-7, 10-14), on a mesh that follows the pipe.
+// fluid (Eqs. 1-3, 8) whose yield stress and viscosity follow p' of the
+// re-consolidating soil (Eqs. 4-7; SoilModel: the 1D p'(z, t) of Eqs.
+// 10-14, the plane u_e on the flow mesh, or none), on a mesh that follows
+// the pipe.
 #pragma once
 
 #include "meshing/PipeMeshes.h"
 #include "ale/MeshMotion.h"
 #include "ale/MeshPolicy.h"
-#include "consolidation/ConsolidationHistory.h"
 #include "flow/FlowSolver.h"
 #include "rheology/EnhancedBingham.h"
-#include "pipe/MovingPlaneConsolidation.h"
 #include "pipe/PipeMotion.h"
 #include "pipe/RigidPipe.h"
+#include "pipe/SoilModel.h"
 #include "pipe/StepRecord.h"
 
 #include <array>
@@ -102,34 +103,40 @@ public:
   using StepFailure::StepFailure;
 };
 
+/// @brief Everything a coupled run is built from (SI units).
+struct PipeSoilParameters
+{
+  meshing::TankGeometry tank;
+  FlowParameters flow;
+  /// The base soil's rheology (Eqs. 4-7; a plane model's zones have their own)
+  EnhancedBinghamParameters rheology;
+  RigidPipeParameters pipe;
+  /// The soil model and its parameters (make_soil_model)
+  SoilParameters soil;
+  MeshMotionParameters motion;
+  InteractionParameters interaction;
+};
+
 /// @brief The time loop of a coupled run (flotation, dragging, any mix of
 /// free and prescribed pipe motion): owns the mesh (regenerated when needed),
-/// the flow solver, the mesh motion, the pipe and the consolidation.
+/// the flow solver, the mesh motion, the pipe and the soil model.
 ///
 /// One step: choose dt (displacement-error control for free components;
 /// travel per step, rheology change and the velocity table's breakpoints for
 /// prescribed ones) -> predict the pipe position and move the mesh there, or
 /// regenerate it around the pipe (MeshPolicyParameters; the flow state is
-/// carried over) -> advance the consolidation and fill tau_y, eta at every
-/// mesh node from p' at its current depth -> solve flow and free pipe
+/// carried over) -> advance the soil model and fill tau_y, eta at every
+/// mesh node from p' where it is now -> solve flow and free pipe
 /// velocities (implicit or staggered) -> estimate the time error, accept or
 /// retry. The flow is quasi-static (no inertia), so it has no state of its
 /// own across steps apart from Newton's initial guess.
 class PipeSoilInteraction
 {
 public:
-  /// @param[in] consolidation if empty, p' = 0 (constant tau_y^0, eta^0)
-  /// @param[in] plane if given (with `consolidation`), the plane (2D)
-  /// re-consolidation on the flow mesh (MovingPlaneConsolidation) instead
-  /// of the column model
-  PipeSoilInteraction(MPI_Comm comm, const meshing::TankGeometry& tank,
-                      const FlowParameters& flow,
-                      const EnhancedBinghamParameters& rheology,
-                      const RigidPipeParameters& pipe,
-                      std::optional<ConsolidationParameters> consolidation,
-                      const MeshMotionParameters& motion,
-                      const InteractionParameters& parameters,
-                      std::optional<PlaneSoilParameters> plane = std::nullopt);
+  /// @throws ConsolidationError if the soil's re-consolidation up to
+  /// InteractionParameters::consolidation_start fails;
+  /// std::invalid_argument on bad parameters
+  PipeSoilInteraction(MPI_Comm comm, const PipeSoilParameters& parameters);
   ~PipeSoilInteraction();
 
   /// @brief Take one accepted time step. Collective.
@@ -205,14 +212,12 @@ public:
   const InteractionParameters& parameters() const { return _p; }
   /// Total flow Newton iterations so far.
   long total_newton_iterations() const { return _total_newton; }
-  /// Consolidation steps so far.
-  int consolidation_steps() const
-  {
-    return _consolidation ? _consolidation->steps() : _plane ? _plane->steps() : 0;
-  }
-  /// The plane re-consolidation on the flow mesh (null with the column model).
-  MovingPlaneConsolidation* plane_consolidation() { return _plane.get(); }
-  const MovingPlaneConsolidation* plane_consolidation() const { return _plane.get(); }
+  /// The soil model (its steps, summary, outputs).
+  SoilModel& soil() { return *_soil; }
+  const SoilModel& soil() const { return *_soil; }
+  /// @brief The soil model's own tables at the current time
+  /// (SoilModel::write_outputs, after SoilModel::open_outputs). Collective.
+  void write_soil_outputs() { _soil->write_outputs(_t, *_flow, *_p_eff, _timings); }
   /// Unit vector along which F_drag is measured: the prescribed motion's
   /// direction, or (free motion) that of the net no-soil load W + buoyancy.
   std::array<double, 2> drag_direction() const { return _drag_direction; }
@@ -226,8 +231,8 @@ public:
   bool mesh_changed();
 
   /// @brief Store everything the next steps depend on, this rank's part:
-  /// time and step controller, the pipe and its BDF2 history, the
-  /// consolidation, where the mesh was generated, the flow state. Also drops
+  /// time and step controller, the pipe and its BDF2 history, the soil
+  /// model, where the mesh was generated, the flow state. Also drops
   /// the flow solver's kept factorisation, so that the run continues as a
   /// restart from this state does. Collective.
   void save_state(io::StateArchive& archive);
@@ -251,20 +256,21 @@ private:
   /// Regenerate around the current pipe position, carry the flow over and
   /// (optionally) measure the force jump; returns the jump (or NaN).
   double regenerate();
-  void fill_rheology(double t);      // on the current node positions
-  /// plane: u_e, p' at the pipe into `rec` (p_eff_pipe: the springlines' mean)
-  void record_plane(StepRecord& rec, double dt);
-  void advance_consolidation(double t);
+  /// The soil model advanced to t, tau_y and eta on the current node positions.
+  void fill_rheology(double t);
   FlowSolveStats solve_staggered(const PipeVelocityLaw& law, int& iterations);
-  double p_eff_at(double z, double t) const;
+  /// Where the pipe is now, for the soil model.
+  PipeLocation pipe_location() const;
+  /// The soil model advanced to t + dt changed the stress scale at the pipe
+  /// by more than time.rheology_change allows, which its prediction did not
+  /// foresee: retry with a smaller step (set here). Prescribed motion only.
+  bool rheology_outran_prediction(double dt);
   /// Step limits of prescribed motion (travel, rheology change) from dt.
-  /// The plane model advanced to t + dt changed the stress scale at the
-  /// pipe by more than time.rheology_change allows: retry with a smaller
-  /// step (set here). Prescribed motion only.
-  bool plane_rheology_too_fast(double dt);
   double limit_prescribed_step(double dt);
-  /// tau_y + eta U/D at the pipe centre's depth at time t [Pa].
+  /// tau_y + eta U/D at the pipe at time t, p' from the soil model [Pa].
   double stress_scale(double t, double speed);
+  /// tau_y + eta U/D of the base soil at p' = `p_eff` [Pa].
+  double stress_scale_of(double p_eff, double speed) const;
   /// True if the pipe is held at rest over [t, t + dt] (no free component):
   /// the flow is then the hydrostatic rest state, no solve needed.
   bool at_rest(double dt) const;
@@ -278,12 +284,7 @@ private:
   MeshMotionParameters _motion_parameters;
   InteractionParameters _p;
   std::unique_ptr<RigidPipe> _pipe;
-  std::unique_ptr<ConsolidationHistory> _consolidation;
-  std::unique_ptr<MovingPlaneConsolidation> _plane;
-  std::vector<EnhancedBingham> _zone_rheology; ///< plane with zones: per zone (0: the base)
-  /// plane: p' at the springlines (mean) at the last accepted step and its
-  /// rate [Pa, Pa/s] (the stress scale of a prescribed motion ahead)
-  double _plane_p_eff = 0, _plane_p_eff_rate = 0;
+  std::unique_ptr<SoilModel> _soil;
   meshing::Domain _domain;
   std::unique_ptr<FlowSolver> _flow;
   std::unique_ptr<MeshMotion> _motion;

@@ -72,9 +72,9 @@ void read_trench(Scene& s, RunSpec& r)
   SoilZone zone;
   zone.name = "trench";
   zone.polygon = t.polygon(r.tank.height);
-  zone.soil = read_zone_soil(s, "trench.", *r.consolidation);
-  r.plane->zones = {zone};
-  r.plane->zone_rheology = {read_rheology_parameters(s, "trench.", r.rheology)};
+  zone.soil = read_zone_soil(s, "trench.", r.soil.consolidation);
+  r.soil.plane.zones = {zone};
+  r.soil.plane.zone_rheology = {read_rheology_parameters(s, "trench.", r.rheology)};
 }
 } // namespace
 
@@ -219,12 +219,16 @@ void read_consolidation_part(Scene& s, RunSpec& r)
     if (read_consolidation_model(s) == "plane")
     {
       std::vector<std::pair<std::string, std::string>> kinds;
-      r.plane = PlaneSoilParameters{read_drainage(s, kinds)};
+      r.soil.model = SoilModelKind::plane;
+      r.soil.plane = PlaneSoilParameters{read_drainage(s, kinds)};
     }
     else
+    {
+      r.soil.model = SoilModelKind::column;
       refuse_plane_keys(s);
-    r.consolidation = read_consolidation_parameters(s);
-    if (std::abs(r.consolidation->layer_thickness - r.tank.height)
+    }
+    r.soil.consolidation = read_consolidation_parameters(s);
+    if (std::abs(r.soil.consolidation.layer_thickness - r.tank.height)
         > 1e-9 * r.tank.height)
       s.fail("soil.layer_thickness",
              "must equal domain.height = " + std::to_string(r.tank.height)
@@ -232,11 +236,12 @@ void read_consolidation_part(Scene& s, RunSpec& r)
     // (Beyond the end of the re-consolidation p' is final: no cost.)
     it.consolidation_start = s.number("consolidation.start_time", 0.0,
                                       Range::between(0.0, 1e12, "s"));
-    if (r.plane and s.has("trench"))
+    const bool plane = r.soil.model == SoilModelKind::plane;
+    if (plane and s.has("trench"))
       read_trench(s, r);
     // The fixed-mesh reduced model assumes a p' that depends on depth only;
     // the plane model's u_e moves with the sand and needs the ALE mesh.
-    if (r.plane and r.interaction.mesh_policy.frame == MeshFrame::fixed_mesh)
+    if (plane and r.interaction.mesh_policy.frame == MeshFrame::fixed_mesh)
       s.fail("motion.frame", "= \"fixed_mesh\": the plane re-consolidation carries u_e with "
                              "the sand around the moving pipe, which the fixed-mesh reduced "
                              "model (p' by depth only) cannot; use motion.frame = \"ale\"");
@@ -446,8 +451,8 @@ void read_output(Scene& s, RunSpec& r)
   r.output.checkpoints = s.flag("output.checkpoints", true);
   // maps.csv: the plane re-consolidation's nodal u_e, p', tau_y, eta at the
   // output times (the u_e maps; ParaView has them in fields.xdmf too).
-  r.output.maps = r.plane and s.flag("output.maps", true);
-  if (!r.plane and s.has("output.maps") and r.consolidation)
+  r.output.maps = r.soil.model == SoilModelKind::plane and s.flag("output.maps", true);
+  if (r.soil.model == SoilModelKind::column and s.has("output.maps"))
     s.fail("output.maps", "is an output of the plane re-consolidation (consolidation.model = "
                           "\"plane\"); remove it");
   r.output.progress_interval = s.number("output.progress_interval",

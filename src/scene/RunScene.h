@@ -4,7 +4,6 @@
 #include "pipe/PipeSoilInteraction.h"
 #include "scene/Scene.h"
 
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,18 +25,10 @@ struct RunOutput
   bool maps = false;
 };
 
-/// Everything a coupled run is built from.
-struct RunSpec
+/// Everything a coupled run is built from (PipeSoilParameters: soil.model
+/// from consolidation.enabled and consolidation.model), and what it writes.
+struct RunSpec : PipeSoilParameters
 {
-  meshing::TankGeometry tank;
-  FlowParameters flow;
-  EnhancedBinghamParameters rheology;
-  RigidPipeParameters pipe;
-  std::optional<ConsolidationParameters> consolidation;
-  /// consolidation.model = "plane": the 2D re-consolidation on the flow mesh
-  std::optional<PlaneSoilParameters> plane;
-  MeshMotionParameters motion;
-  InteractionParameters interaction;
   RunOutput output;
   /// consolidation.enabled = false: the re-consolidation's keys the scene
   /// gives, accepted and unused (Scene::ignore; one warning names them)
