@@ -616,10 +616,10 @@ void PipeSoilInteraction::record_step(StepRecord& rec, double dt, const PipeForc
 StepRecord PipeSoilInteraction::step()
 {
   auto seconds = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
-  const auto t0 = clock::now();
+  Attempt a;
+  a.start = clock::now();
   if (finished())
     throw std::logic_error("PipeSoilInteraction::step() called after end_time");
-  StepRecord rec;
   const bool fixed = _p.fixed_step > 0;
   const bool ale = _p.mesh_policy.frame == MeshFrame::ale;
   const bool any_free = _pipe->motion().any_free();
@@ -627,19 +627,18 @@ StepRecord PipeSoilInteraction::step()
   // prescribed motion has none (its displacement is exact).
   const bool error_control = !fixed and any_free;
   const int order_exponent = _pipe->order() + 1;
-  int failures = 0, total_newton = 0;
-  RemeshReason remesh = RemeshReason::none;
+  int failures = 0;
   while (true)
   {
     double target;
     const double dt = choose_step(target);
     MeshQuality q;
     if (ale)
-      q = move_mesh_to(_pipe->predicted_displacement(dt), remesh, rec);
+      q = move_mesh_to(_pipe->predicted_displacement(dt), a.remesh, a.record);
     fill_rheology(_t + dt);
     if (!fixed and !any_free and rheology_outran_prediction(dt))
     {
-      ++rec.rejected;
+      ++a.record.rejected;
       continue;
     }
     const PipeVelocityLaw law = _pipe->velocity_law(dt);
@@ -660,12 +659,12 @@ StepRecord PipeSoilInteraction::step()
     else
       st = solve_staggered(law, coupling_its);
     _timings.flow += seconds(t_flow);
-    total_newton += st.newton_iterations;
+    a.total_newton += st.newton_iterations;
     if (!st.converged)
     {
       _flow->restore_checkpoint();
       ++failures;
-      ++rec.rejected;
+      ++a.record.rejected;
       if (fixed or failures >= _p.max_step_failures or dt / 4 < _p.min_step)
         throw StepFailure(fmt::format("t = {:.6g} s: the coupled solve failed {} time(s), last "
                                       "with step {:.3g} s: {}",
@@ -682,58 +681,69 @@ StepRecord PipeSoilInteraction::step()
     {
       // Retry from the last step's flow; on a regenerated mesh keep this
       // converged flow, the better guess.
-      if (remesh == RemeshReason::none)
+      if (a.remesh == RemeshReason::none)
         _flow->restore_checkpoint();
-      ++rec.rejected;
+      ++a.record.rejected;
       _dt = std::max(_p.min_step, dt * std::clamp(factor, 0.2, 0.9));
       continue;
     }
-    // Accept.
-    _pipe->accept(dt, v_new, target);
-    _t = std::isnan(target) ? _t + dt : target;
-    _soil->commit(_t);
-    ++_step;
-    ++_steps_on_mesh;
-    // The force of the solve (on the mesh it was solved on), then the mesh
-    // to the accepted pipe position (for output and the next step; it moves
-    // by at most the step's error). The rheology fields follow the nodes
-    // only when needed: the next step refills them, prepare_output() too.
-    // At rest the fluid force is Archimedes' buoyancy exactly (the discrete
+    // Accept. The force of the solve (on the mesh it was solved on); at
+    // rest the fluid force is Archimedes' buoyancy exactly (the discrete
     // rest state is only Newton's next initial guess: P1 pressure on curved
     // cells holds the hydrostatic field to O(h^3) only).
-    PipeForce F;
+    _pipe->accept(dt, v_new, target);
+    a.dt = dt;
+    a.quality = q;
     if (rest)
-      F.reaction = F.traction = buoyancy();
+      a.force.reaction = a.force.traction = buoyancy();
     else
-      F = _flow->pipe_force();
-    if (ale)
-    {
-      const auto tm = clock::now();
-      q = _motion->move({_pipe->displacement()[0] - _w_mesh[0],
-                         _pipe->displacement()[1] - _w_mesh[1]});
-      _timings.motion += seconds(tm);
-      _mesh_changed = true;
-    }
+      a.force = _flow->pipe_force();
+    a.rest = rest;
+    a.error = err;
+    a.newton = st.newton_iterations;
+    a.coupling = coupling_its;
     if (!fixed)
       _dt = std::min(_p.max_step, dt * std::clamp(factor, 0.5, _p.max_step_growth));
-    record_step(rec, dt, F, q, rest, err);
-    rec.newton_iterations = st.newton_iterations;
-    rec.total_newton_iterations = total_newton;
-    rec.coupling_iterations = coupling_its;
-    rec.remeshed = remesh != RemeshReason::none;
-    rec.remesh_reason = remesh;
-    _total_newton += total_newton;
-    _last_force = F.reaction;
-    rec.wall_time = seconds(t0);
-    return rec;
+    return accept(a, std::isnan(target) ? _t + dt : target);
   }
+}
+
+StepRecord PipeSoilInteraction::accept(Attempt& a, double t)
+{
+  _soil->commit(t);
+  _t = t;
+  ++_step;
+  ++_steps_on_mesh;
+  // The mesh to the accepted pipe position (for output and the next step;
+  // it moves by at most the step's error). The rheology fields follow the
+  // nodes only when needed: the next step refills them, prepare_output()
+  // too.
+  if (_p.mesh_policy.frame == MeshFrame::ale)
+  {
+    const auto tm = clock::now();
+    a.quality = _motion->move({_pipe->displacement()[0] - _w_mesh[0],
+                               _pipe->displacement()[1] - _w_mesh[1]});
+    _timings.motion += std::chrono::duration<double>(clock::now() - tm).count();
+    _mesh_changed = true;
+  }
+  StepRecord rec = a.record;
+  record_step(rec, a.dt, a.force, a.quality, a.rest, a.error);
+  rec.newton_iterations = a.newton;
+  rec.total_newton_iterations = a.total_newton;
+  rec.coupling_iterations = a.coupling;
+  rec.remeshed = a.remesh != RemeshReason::none;
+  rec.remesh_reason = a.remesh;
+  _total_newton += a.total_newton;
+  _last_force = a.force.reaction;
+  rec.wall_time = std::chrono::duration<double>(clock::now() - a.start).count();
+  return rec;
 }
 
 void PipeSoilInteraction::begin_driven_step(double dt, const std::array<double, 2>& w_predicted)
 {
   if (!(dt > 0))
     throw std::invalid_argument(fmt::format("begin_driven_step: dt = {:g} s must be > 0", dt));
-  DrivenStep d;
+  Attempt d;
   d.start = clock::now();
   d.dt = dt;
   d.remesh = _driven_remesh;
@@ -778,7 +788,7 @@ FlowSolveStats PipeSoilInteraction::solve_driven(const std::array<double, 2>& ve
       force = _flow->pipe_force();
     _driven->rest = false;
   }
-  _driven->newton += st.newton_iterations;
+  _driven->total_newton += st.newton_iterations;
   _driven->force = force;
   _timings.flow += std::chrono::duration<double>(clock::now() - t0).count();
   return st;
@@ -796,39 +806,20 @@ StepRecord PipeSoilInteraction::accept_driven_step(const std::array<double, 2>& 
 {
   if (!_driven)
     throw std::logic_error("accept_driven_step() outside a driven step");
-  DrivenStep d = std::move(*_driven);
+  Attempt d = std::move(*_driven);
   _driven.reset();
   _driven_remesh = RemeshReason::none;
   _driven_jump = std::numeric_limits<double>::quiet_NaN();
   _pipe->impose(d.dt, w, v);
-  _t += d.dt;
-  _soil->commit(_t);
-  ++_step;
-  ++_steps_on_mesh;
-  MeshQuality q = d.quality;
-  if (_p.mesh_policy.frame == MeshFrame::ale)
-  {
-    const auto tm = clock::now();
-    q = _motion->move({w[0] - _w_mesh[0], w[1] - _w_mesh[1]});
-    _timings.motion += std::chrono::duration<double>(clock::now() - tm).count();
-    _mesh_changed = true;
-  }
-  StepRecord rec = d.record;
-  record_step(rec, d.dt, d.force, q, d.rest, 0.0);
-  rec.newton_iterations = rec.total_newton_iterations = d.newton;
-  rec.remeshed = d.remesh != RemeshReason::none;
-  rec.remesh_reason = d.remesh;
-  _total_newton += d.newton;
-  _last_force = d.force.reaction;
-  rec.wall_time = std::chrono::duration<double>(clock::now() - d.start).count();
-  return rec;
+  d.newton = d.total_newton; // (every solve of the beam's iterations)
+  return accept(d, _t + d.dt);
 }
 
 void PipeSoilInteraction::abandon_driven_step()
 {
   if (!_driven)
     return;
-  _total_newton += _driven->newton;
+  _total_newton += _driven->total_newton;
   _flow->restore_checkpoint();
   _driven.reset();
 }

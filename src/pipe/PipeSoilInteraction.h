@@ -244,10 +244,30 @@ public:
 
 private:
   using clock = std::chrono::steady_clock;
+  /// A converged attempt of a step (free or driven), as accept() takes it.
+  struct Attempt
+  {
+    double dt = 0;
+    RemeshReason remesh = RemeshReason::none; ///< the step's regeneration
+    MeshQuality quality;
+    StepRecord record; ///< so far: rejected attempts, the remesh jump
+    PipeForce force;   ///< the fluid's, of the solve (at rest: buoyancy)
+    bool rest = false; ///< the pipe at rest: no flow solve
+    double error = 0;  ///< time-error estimate [m]
+    int newton = 0;    ///< flow iterations of the accepted solve(s)
+    int total_newton = 0; ///< ... including rejected attempts
+    int coupling = 0;  ///< staggered iterations (1 implicit; 0 driven)
+    clock::time_point start;
+  };
+
   double choose_step(double& target);
   MeshQuality move_mesh_to(const std::array<double, 2>& w_pred, RemeshReason& remesh,
                            StepRecord& rec);
   void guess_flow(const PipeVelocityLaw& law, double dt);
+  /// @brief The attempt accepted, the pipe already at the step's end and
+  /// the clock to go to `t`: the soil's state committed, the mesh to the
+  /// pipe, the record. Shared by step() and accept_driven_step().
+  StepRecord accept(Attempt& attempt, double t);
   void record_step(StepRecord& rec, double dt, const PipeForce& F, const MeshQuality& q,
                    bool rest, double err);
 
@@ -300,18 +320,7 @@ private:
   LoopTimings _timings;
   bool _mesh_changed = true;
   /// The driven step under way (begin_driven_step .. accept/abandon).
-  struct DrivenStep
-  {
-    double dt = 0;
-    RemeshReason remesh = RemeshReason::none;
-    MeshQuality quality;
-    StepRecord record;
-    PipeForce force;
-    bool rest = false;
-    int newton = 0;
-    std::chrono::steady_clock::time_point start;
-  };
-  std::optional<DrivenStep> _driven;
+  std::optional<Attempt> _driven;
   /// A regeneration in an attempt of the driven step under way: retried
   /// attempts keep that mesh (at most one per step, as in step()).
   RemeshReason _driven_remesh = RemeshReason::none;
