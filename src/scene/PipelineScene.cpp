@@ -234,38 +234,10 @@ void build_sections(const fs::path& file, PipelineSpec& p, toml::table& base,
   }
 }
 
-} // namespace
-
-PipelineSpec read_pipeline(const fs::path& file)
+/// [beam]: Euler-Bernoulli, its defaults from the sections' [pipe] (`first`,
+/// Table 1); its supports, the zone and the stations, checked and bounded.
+void read_beam(Scene& s, const fs::path& file, PipelineSpec& p, const RunSpec& first)
 {
-  toml::table t = read_toml(file);
-  // [sections.vary] holds scene keys of the sections (one value per
-  // station): read apart from the pipeline's own keys.
-  // [sections.set] scene keys set in every section: both apart.
-  toml::table vary, common;
-  if (auto* sections = t["sections"].as_table())
-  {
-    if (auto* v = (*sections)["vary"].as_table())
-    {
-      vary = *v;
-      sections->erase("vary");
-    }
-    if (auto* v = (*sections)["set"].as_table())
-    {
-      common = *v;
-      sections->erase("set");
-    }
-  }
-  Scene s = Scene::from_string(toml_text(t), file.string());
-  PipelineSpec p;
-  p.file = file;
-  p.name = read_scene_name(s);
-
-  // The base scene of the sections: its pipe gives the beam's defaults.
-  toml::table base;
-  const RunSpec first = read_section_base(s, file, p, base);
-
-  // [beam]: Euler-Bernoulli, defaults from the section's [pipe] (Table 1).
   beam::BeamParameters& b = p.beam;
   b.length = s.number("beam.length", first.pipe.length, Range::positive("m"));
   b.bending_stiffness
@@ -307,8 +279,12 @@ PipelineSpec read_pipeline(const fs::path& file)
     throw SceneError(fmt::format("{}: [beam] with supports {}: {}", file.string(), supports, what));
   }
   bound_beam_nodes(s, b, p.stations);
+}
 
-  // [time], [coupling]: defaults from the sections' scene.
+/// [time], [coupling]: defaults from the sections' scene (`first`); the
+/// work bounded.
+void read_time_and_coupling(Scene& s, PipelineSpec& p, const RunSpec& first)
+{
   pipeline::PipelineParameters& q = p.parameters;
   const InteractionParameters& ip = first.interaction;
   q.end_time = s.number("time.end_time", ip.end_time, Range::positive("s"));
@@ -343,8 +319,13 @@ PipelineSpec read_pipeline(const fs::path& file)
                          fixed ? "fixed_step" : "max_step", steps,
                          fixed ? "fixed_step" : "max_step", fixed ? q.fixed_step : q.max_step));
   }
+}
 
-  // [output]
+/// [output]: its defaults from the sections' scene (`first`) and the stations.
+void read_pipeline_output(Scene& s, PipelineSpec& p, const RunSpec& first)
+{
+  const beam::BeamParameters& b = p.beam;
+  const pipeline::PipelineParameters& q = p.parameters;
   PipelineOutput& o = p.output;
   o.interval = s.number("output.interval", first.output.interval, Range::positive("s"));
   if (q.end_time / o.interval > io::ConsolidationOutput::max_outputs)
@@ -361,6 +342,42 @@ PipelineSpec read_pipeline(const fs::path& file)
   o.strain_limit = s.number("output.strain_limit", 0.0,
                             Range::between(0.0, 0.1, "(0: none; 0.002-0.005 typical)"));
   o.strain_limit_source = s.text("output.strain_limit_source", "");
+}
+
+} // namespace
+
+PipelineSpec read_pipeline(const fs::path& file)
+{
+  toml::table t = read_toml(file);
+  // [sections.vary] holds scene keys of the sections (one value per
+  // station): read apart from the pipeline's own keys.
+  // [sections.set] scene keys set in every section: both apart.
+  toml::table vary, common;
+  if (auto* sections = t["sections"].as_table())
+  {
+    if (auto* v = (*sections)["vary"].as_table())
+    {
+      vary = *v;
+      sections->erase("vary");
+    }
+    if (auto* v = (*sections)["set"].as_table())
+    {
+      common = *v;
+      sections->erase("set");
+    }
+  }
+  Scene s = Scene::from_string(toml_text(t), file.string());
+  PipelineSpec p;
+  p.file = file;
+  p.name = read_scene_name(s);
+
+  // The base scene of the sections: its pipe gives the beam's defaults.
+  toml::table base;
+  const RunSpec first = read_section_base(s, file, p, base);
+
+  read_beam(s, file, p, first);
+  read_time_and_coupling(s, p, first);
+  read_pipeline_output(s, p, first);
   s.check_no_unknown_keys();
 
   build_sections(file, p, base, vary, common);
