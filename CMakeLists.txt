@@ -121,6 +121,7 @@ liquepipe_module(common
 liquepipe_module(format
   SOURCES src/format/Results.cpp src/format/StateArchive.cpp src/format/XdmfTimeSeries.cpp
           src/format/CsvTable.cpp src/format/Summary.cpp
+          src/format/NodalMap.cpp
   DEPENDS common
   LINK tomlplusplus::tomlplusplus)
 liquepipe_module(calibration
@@ -157,8 +158,8 @@ liquepipe_module(rheology
   DEPENDS consolidation)
 liquepipe_module(pipe
   SOURCES src/pipe/PipeMotion.cpp src/pipe/RigidPipe.cpp src/pipe/PipeSoilInteraction.cpp
-          src/pipe/MovingPlaneConsolidation.cpp
-          src/pipe/PipeTable.cpp src/pipe/FieldsFile.cpp
+          src/pipe/MovingPlaneConsolidation.cpp src/pipe/SoilModel.cpp src/pipe/ColumnSoil.cpp
+          src/pipe/PlaneSoil.cpp src/pipe/PipeTable.cpp src/pipe/FieldsFile.cpp
   DEPENDS rheology flow ale consolidation format)
 liquepipe_module(beam
   SOURCES src/beam/Beam.cpp
