@@ -39,7 +39,7 @@ namespace liquepipe
 /// start (r_u,0 = 1) this is the paper's p' = -Delta u_e (Eq. 10), and a
 /// soil that never liquefied (r_u,0 = 0) keeps its full effective stress.
 /// Where flow around an obstacle raises u_e above its start (below an
-/// impervious pipe, by up to ~2 % here) sigma'_v < 0: the soil stays
+/// impervious pipe) sigma'_v < 0: the soil stays
 /// liquefied, p' = 0.
 class PlaneConsolidation : public ConsolidationSolver
 {

@@ -45,7 +45,7 @@ namespace liquepipe
 /// their XDMF attributes into a side file (`fields.xdmf.nodal`) that
 /// io::merge_xdmf_time_series folds into the time grids: dolfinx 0.5.2's
 /// `write_function` evaluates each field at every node by a non-affine
-/// pull-back (measured: 13 % of a Towhata run). The mesh and the cell
+/// pull-back (a sizable share of a run, README.md, "Commands"). The mesh and the cell
 /// fields are dolfinx's.
 class FieldsFile
 {

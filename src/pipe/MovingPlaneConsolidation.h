@@ -54,10 +54,10 @@ struct PipeProbes
 /// flow's velocity (explicit in the transport, as the data flow of a step
 /// is consolidation -> rheology -> flow). The state carried is
 /// PlaneConsolidation::material_state() (the volumetric strain and the
-/// initial effective stress; u_e follows the total stress). Numerical
-/// diffusion, measured in tests/test_plane_transport.cpp (a Gaussian of
-/// width sigma carried 5 D at Courant number 0.5): 4.0 % of its amplitude
-/// with sigma/h = 6, order 1.4; plain linear interpolation lost 35 % there.
+/// initial effective stress; u_e follows the total stress). Its numerical
+/// diffusion is measured by CTest plane.transport (a Gaussian carried 5 D;
+/// the numbers in demos/plane_consolidation/README.md), far below plain
+/// linear interpolation's.
 /// Where the mesh follows the sand (delta = 0) nothing is interpolated:
 /// exact.
 ///

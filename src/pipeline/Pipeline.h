@@ -32,8 +32,8 @@ struct PipelineParameters
   int max_step_failures = 10;
   /// The coupling iterations stop when the station-velocity update is below
   /// this fraction of the largest station velocity. Not much below 1e-6: the
-  /// sections' forces carry the round-off of their Newton solves (measured
-  /// on pipe 3: F repeats to ~1e-7, so updates stall at ~1e-8 of v).
+  /// sections' forces carry the round-off of their Newton solves, at which
+  /// the updates stall.
   double coupling_tolerance = 1e-6;
   int coupling_max_iterations = 30;
   /// The velocity scale of the tolerance is at least this [m/s]: the
