@@ -1,5 +1,6 @@
 // liquepipe — gmsh-generated 2D meshes of a rigid pipe in a fluid domain.
 #include "meshing/PipeMeshes.h"
+#include "meshing/GmshSession.h"
 
 #include <algorithm>
 #include <array>
@@ -205,42 +206,6 @@ struct RawMesh
   std::vector<std::int64_t> cells;    // (num_cells, nodes_per_cell), dolfinx order
   std::vector<std::int64_t> facets;   // (num_facets, nodes_per_facet), dolfinx order
   std::vector<std::int32_t> facet_values; // BoundaryTag of each facet
-};
-
-/// RAII gmsh session: gmsh keeps global state, so it is opened and closed
-/// around every mesh build (gmsh 4.8 has no isInitialized to share one).
-class GmshSession
-{
-public:
-  explicit GmshSession(const std::string& model_name)
-  {
-    // Do not read the user's gmshrc: meshes must not depend on it.
-    gmsh::initialize(0, nullptr, false);
-    // initialize() switches terminal output on; the library must be silent.
-    gmsh::option::setNumber("General.Terminal", 0);
-    // One thread and gmsh's fixed random seed, whatever the defaults of the
-    // installed build: the same size field gives the same mesh every time.
-    gmsh::option::setNumber("General.NumThreads", 1);
-    gmsh::option::setNumber("Mesh.MaxNumThreads2D", 1);
-    gmsh::option::setNumber("Mesh.RandomSeed", 1);
-    // Keep gmsh messages so that a failure can be reported with its cause.
-    gmsh::logger::start();
-    gmsh::model::add(model_name);
-  }
-  GmshSession(const GmshSession&) = delete;
-  GmshSession& operator=(const GmshSession&) = delete;
-  ~GmshSession()
-  {
-    try
-    {
-      gmsh::logger::stop();
-      gmsh::finalize();
-    }
-    catch (...)
-    {
-      // A destructor must not throw; gmsh state is discarded anyway.
-    }
-  }
 };
 
 /// @brief Add circle arcs from angle theta0 to theta1 (either direction)

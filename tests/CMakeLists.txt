@@ -9,7 +9,7 @@ function(liquepipe_test name)
 endfunction()
 foreach(t test_units test_consolidation test_plane_consolidation test_plane_transport test_trench test_flow test_exact_yield
           test_interior_point test_flotation test_adaptivity test_dragging test_beam test_pipeline
-          test_newton_system)
+          test_newton_system test_sphere_stokes)
   liquepipe_test(${t})
 endforeach()
 
@@ -842,6 +842,12 @@ tier(repro.study 12 cli mpi)
 tier(repro.calibrate 30 cli mpi)
 
 tier(flow.plastic_limit_full 240 full)
+# 3D Stokes sphere (issue 38): drag against Haberman & Sayre's exact value.
+add_test(NAME flow3d.sphere_shell COMMAND test_sphere_stokes "[sphere_shell]")
+add_test(NAME flow3d.sphere_shell_refinement_full COMMAND test_sphere_stokes "[sphere_shell_refinement]")
+set_tests_properties(flow3d.sphere_shell flow3d.sphere_shell_refinement_full PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+tier(flow3d.sphere_shell 15 physics)
+tier(flow3d.sphere_shell_refinement_full 80 full)
 tier(exact.plastic_limit_full 700 full)
 tier(interior.iterations_full 600 full)
 tier(pipeline.oracle_full 300 full)
