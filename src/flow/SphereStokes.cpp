@@ -150,7 +150,7 @@ SphereDrag SphereStokes::solve(double speed)
   VecDestroy(&bv);
   VecDestroy(&xv);
   if (reason < 0)
-    throw std::runtime_error("SphereStokes: LU solve failed (KSP reason "
+    throw std::runtime_error("SphereStokes: the direct (MUMPS L D L^T) solve failed (KSP reason "
                              + std::to_string(int(reason)) + ")");
   _w->x()->scatter_fwd();
 

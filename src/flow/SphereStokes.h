@@ -23,7 +23,7 @@ struct SphereDrag
 
 /// @brief Stokes flow of a Newtonian fluid (viscosity mu) between a sphere
 /// translating at speed U along x and a fixed concentric container, no-slip
-/// on both; solved by LU (MUMPS). The pressure, defined up to a constant,
+/// on both; solved by MUMPS (L D L^T). The pressure, defined up to a constant,
 /// is fixed at one dof of the container.
 class SphereStokes
 {
