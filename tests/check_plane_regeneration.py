@@ -15,6 +15,7 @@ import sys
 import tomllib
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from liquepipe_tools.checks import report  # noqa: E402
 from liquepipe_tools.scene import override  # noqa: E402
 
 
@@ -59,11 +60,7 @@ def main():
         b = abs(s["water_balance_error"])
         checks.append((b <= a.balance, f"{label}: water balance error {b:.2e} (tolerance {a.balance:.1e}); "
                                        f"largest correction of a transfer {s['max_water_correction']:.2e}"))
-    failed = 0
-    for ok, msg in checks:
-        print(("ok   " if ok else "FAIL ") + msg)
-        failed += not ok
-    sys.exit(1 if failed else 0)
+    report(checks)
 
 
 if __name__ == "__main__":

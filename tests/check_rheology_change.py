@@ -13,6 +13,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from liquepipe_tools.checks import report  # noqa: E402
 from liquepipe_tools.scene import override  # noqa: E402
 
 
@@ -49,11 +50,7 @@ def main():
         (worst <= 0.02 * a.slack, f"largest change of tau_y + eta U/D between steps {100 * worst:.2f} % "
                                   f"(limit 2 %, x {a.slack} slack)"),
     ]
-    failed = 0
-    for ok, msg in checks:
-        print(("ok   " if ok else "FAIL ") + msg)
-        failed += not ok
-    sys.exit(1 if failed else 0)
+    report(checks)
 
 
 if __name__ == "__main__":
