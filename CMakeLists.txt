@@ -50,7 +50,7 @@ function(liquepipe_form form)
     VERBATIM)
   set_source_files_properties(${CMAKE_BINARY_DIR}/forms/${form}.c PROPERTIES COMPILE_FLAGS "-O2 -w")
 endfunction()
-foreach(form bingham_stokes augmented_lagrangian interior_point mesh_motion stokes3d)
+foreach(form bingham_stokes augmented_lagrangian interior_point mesh_motion stokes3d bingham_stokes3d)
   liquepipe_form(${form})
 endforeach()
 # The column and plane consolidation share their constitutive laws.
@@ -130,7 +130,8 @@ liquepipe_module(calibration
   DEPENDS common
   LINK Boost::headers Eigen3::Eigen)
 liquepipe_module(meshing
-  SOURCES meshing/PipeMeshes.cpp meshing/ColumnStrip.cpp meshing/SphereShell.cpp
+  SOURCES meshing/PipeMeshes.cpp meshing/ColumnStrip.cpp meshing/SphereShell.cpp meshing/TetMesh.cpp
+          meshing/PipeBox.cpp
   DEPENDS common
   LINK ${GMSH_LIBRARY})
 target_include_directories(liquepipe_meshing PUBLIC ${GMSH_INCLUDE_DIR})
@@ -149,9 +150,10 @@ liquepipe_module(flow
   SOURCES src/flow/FlowProblem.cpp src/flow/FlowSolver.cpp src/flow/BinghamStokes.cpp
           src/flow/AugmentedLagrangian.cpp src/flow/InteriorPoint.cpp src/flow/StrainPoints.cpp
           src/flow/MeshAdaptation.cpp
-          src/flow/Verification.cpp src/flow/SphereStokes.cpp
+          src/flow/Verification.cpp src/flow/SphereStokes.cpp src/flow/SaddlePointSolver.cpp
+          src/flow/BinghamStokes3D.cpp
   DEPENDS common format meshing ale
-  FORMS bingham_stokes augmented_lagrangian interior_point stokes3d
+  FORMS bingham_stokes augmented_lagrangian interior_point stokes3d bingham_stokes3d
   LINK Eigen3::Eigen)
 liquepipe_module(rheology
   SOURCES src/rheology/EnhancedBingham.cpp

@@ -34,6 +34,13 @@ a = (2.0 * viscosity * inner(strain_rate(u), strain_rate(v))
      - p * div(v) - q * div(u)) * dxq
 L = inner(body_force, v) * dxq
 
+# The matrix the iterative solver's block preconditioner is built from
+# (flow/SaddlePointSolver.h): the velocity block of `a` and, in the pressure
+# block, -(1/mu) M_p, the inverse-viscosity-weighted pressure mass matrix
+# that approximates the Schur complement -B A^-1 B^T (sign included).
+a_precond = (2.0 * viscosity * inner(strain_rate(u), strain_rate(v))
+             - (1.0 / viscosity) * p * q) * dxq
+
 # Drag as a reaction: the residual of the momentum equation tested with
 # `rigid_mode`, a W-function equal to the unit vector e at the velocity dofs
 # of the sphere and zero elsewhere (and zero pressure). By Green's formula
@@ -55,4 +62,4 @@ ds_sphere = Measure("ds", domain=mesh, subdomain_id=1,
 sigma = -pw * Identity(3) + 2.0 * viscosity * strain_rate(uw)
 traction = -inner(sigma * n, direction) * ds_sphere
 
-forms = [a, L, reaction, traction]
+forms = [a, L, a_precond, reaction, traction]

@@ -9,7 +9,7 @@ function(liquepipe_test name)
 endfunction()
 foreach(t test_units test_consolidation test_plane_consolidation test_plane_transport test_trench test_flow test_exact_yield
           test_interior_point test_flotation test_adaptivity test_dragging test_beam test_pipeline
-          test_newton_system test_sphere_stokes)
+          test_newton_system test_sphere_stokes test_box_flow)
   liquepipe_test(${t})
 endforeach()
 

@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
+#include <algorithm>
 
 using namespace liquepipe;
 
@@ -24,11 +26,13 @@ struct Run
   double surface;     ///< relative error of the traction drag
   std::int64_t unknowns;
   double seconds;
+  double drag;
+  int iterations;
 };
 
 /// Mesh the shell a = l b with n edges round the sphere's great circle and
 /// the outer size scaled with it, solve, compare with the exact drag.
-Run run(double l, int n, double outer_size)
+Run run(double l, int n, double outer_size, const LinearSolverParameters& linear = {})
 {
   const auto start = std::chrono::steady_clock::now();
   meshing::SphereShellGeometry g;
@@ -36,16 +40,18 @@ Run run(double l, int n, double outer_size)
   g.outer_radius = b;
   g.inner_segments = n;
   g.outer_size = outer_size;
-  SphereStokes stokes(meshing::build_sphere_shell(MPI_COMM_WORLD, g), mu);
+  SphereStokes stokes(meshing::build_sphere_shell(MPI_COMM_WORLD, g), mu, linear);
   const SphereDrag d = stokes.solve(speed);
   const double exact = sphere_shell_drag(mu, speed, g.inner_radius, b);
   const double seconds
       = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  Run r{d.reaction / exact - 1, d.traction / exact - 1, d.unknowns, seconds};
-  std::printf("sphere_shell l = %.3g, n = %d, outer_size = %.3g: %lld unknowns, drag %.6g N "
-              "(exact %.6g N), error %+.3e (traction %+.3e), %.1f s\n",
-              l, n, outer_size, static_cast<long long>(d.unknowns), d.reaction, exact, r.error,
-              r.surface, seconds);
+  Run r{d.reaction / exact - 1, d.traction / exact - 1, d.unknowns, seconds, d.reaction,
+        d.krylov_iterations};
+  std::printf("sphere_shell l = %.3g, n = %d, outer_size = %.3g, %s: %lld unknowns, drag %.9g N "
+              "(exact %.9g N), error %+.3e (traction %+.3e), %d iterations, %.1f s\n",
+              l, n, outer_size, to_string(linear.method).c_str(),
+              static_cast<long long>(d.unknowns), d.reaction, exact, r.error, r.surface,
+              d.krylov_iterations, seconds);
   return r;
 }
 } // namespace
@@ -97,4 +103,42 @@ TEST_CASE("Stokes sphere: the drag error falls at the element's order",
       CHECK(order > 2.0);
     }
   }
+}
+
+/// The iterative solver with its default (GAMG) or BoomerAMG velocity cycle.
+LinearSolverParameters iterative(const std::string& multigrid = "gamg")
+{
+  LinearSolverParameters p;
+  p.method = LinearMethod::iterative;
+  p.velocity_multigrid = multigrid;
+  return p;
+}
+
+TEST_CASE("Stokes sphere: the iterative solve equals the direct one", "[sphere_shell_iterative]")
+{
+  // FGMRES stops at a preconditioned residual 1e-10 of the initial one; the
+  // drag, a linear functional, then differs from the direct solve's by
+  // about that much (measured: below 1e-9).
+  for (const std::string multigrid : {"gamg", "hypre"})
+  {
+    const Run direct = run(0.5, 16, outer_size(16));
+    const Run krylov = run(0.5, 16, outer_size(16), iterative(multigrid));
+    CHECK(std::abs(krylov.drag / direct.drag - 1) < 1e-8);
+    CHECK(krylov.iterations > 1);
+  }
+}
+
+TEST_CASE("Stokes sphere: Krylov iterations flat over three refinements",
+          "[sphere_shell_iterations]")
+{
+  const std::vector<int> segments = {12, 16, 24};
+  std::vector<int> iterations;
+  for (int n : segments)
+    iterations.push_back(run(0.5, n, outer_size(n), iterative()).iterations);
+  const auto [low, high] = std::minmax_element(iterations.begin(), iterations.end());
+  std::printf("sphere_shell iterations over the refinements: %d .. %d\n", *low, *high);
+  // Flat: within +-30 % of their mean.
+  const double mean = (*low + *high) / 2.0;
+  CHECK(*high <= 1.3 * mean);
+  CHECK(*low >= 0.7 * mean);
 }

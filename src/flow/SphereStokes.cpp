@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <numbers>
 #include <span>
 
@@ -29,8 +30,9 @@ namespace liquepipe
 {
 using meshing::SphereShellTag;
 
-SphereStokes::SphereStokes(const meshing::SphereShellDomain& domain, double viscosity)
-    : _domain(domain)
+SphereStokes::SphereStokes(const meshing::SphereShellDomain& domain, double viscosity,
+                           const LinearSolverParameters& linear)
+    : _domain(domain), _linear(linear)
 {
   auto mesh = _domain.mesh;
   if (mesh->geometry().cmap().degree() != 2 or mesh->topology().dim() != 3)
@@ -54,6 +56,7 @@ SphereStokes::SphereStokes(const meshing::SphereShellDomain& domain, double visc
   };
   _a = form(form_stokes3d_a, {_W, _W});
   _L = form(form_stokes3d_L, {_W});
+  _a_precond = form(form_stokes3d_a_precond, {_W, _W});
   _reaction = form(form_stokes3d_reaction, {});
   _traction = form(form_stokes3d_traction, {});
 }
@@ -87,38 +90,44 @@ void SphereStokes::create_bcs(double speed)
       _unit_x = fixed(Vi, on(Vi, inner), 1.0);
   }
 
+  if (_linear.method == LinearMethod::iterative)
+    return; // the Krylov method removes the constant pressure (SaddlePointSolver)
   auto Q = _W->sub({1});
-  auto pressure = on(Q, outer);
-  auto imap = Q->dofmap()->index_map;
-  const int bs = Q->dofmap()->index_map_bs();
-  std::vector<std::int32_t> blocks(pressure.size());
-  std::transform(pressure.begin(), pressure.end(), blocks.begin(), [bs](auto d) { return d / bs; });
-  std::vector<std::int64_t> global(blocks.size());
-  imap->local_to_global(blocks, global);
-  std::int64_t best = std::numeric_limits<std::int64_t>::max(), best_all = 0;
-  for (std::size_t k = 0; k < blocks.size(); ++k)
-    if (blocks[k] < imap->size_local())
-      best = std::min(best, global[k]);
-  MPI_Allreduce(&best, &best_all, 1, MPI_INT64_T, MPI_MIN, _domain.mesh->comm());
-  std::vector<std::int32_t> pin;
-  for (std::size_t k = 0; k < blocks.size(); ++k)
-    if (global[k] == best_all)
-      pin.push_back(pressure[k]);
+  std::vector<std::int32_t> pin = smallest_global_dof(*Q, on(Q, outer));
   _bcs.push_back(fixed(Q, std::move(pin), 0.0));
 }
+
+namespace
+{
+/// Assemble a bilinear form with identity rows and columns at the
+/// Dirichlet dofs (the lifting keeps the operator symmetric).
+std::unique_ptr<dolfinx::la::petsc::Matrix>
+assemble_operator(const dolfinx::fem::Form<T>& a,
+                  const std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<T>>>& bcs)
+{
+  auto A = std::make_unique<dolfinx::la::petsc::Matrix>(dolfinx::fem::petsc::create_matrix(a),
+                                                        false);
+  dolfinx::fem::assemble_matrix(dolfinx::la::petsc::Matrix::set_block_fn(A->mat(), ADD_VALUES),
+                                a, bcs);
+  petsc_check(MatAssemblyBegin(A->mat(), MAT_FLUSH_ASSEMBLY), "MatAssemblyBegin");
+  petsc_check(MatAssemblyEnd(A->mat(), MAT_FLUSH_ASSEMBLY), "MatAssemblyEnd");
+  dolfinx::fem::set_diagonal<T>(dolfinx::la::petsc::Matrix::set_fn(A->mat(), INSERT_VALUES),
+                                *a.function_spaces().at(0), bcs);
+  petsc_check(MatAssemblyBegin(A->mat(), MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
+  petsc_check(MatAssemblyEnd(A->mat(), MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  // A symmetric form with the Dirichlet rows and columns both eliminated.
+  petsc_check(MatSetOption(A->mat(), MAT_SYMMETRIC, PETSC_TRUE), "MatSetOption");
+  return A;
+}
+} // namespace
 
 SphereDrag SphereStokes::solve(double speed)
 {
   create_bcs(speed);
-  dolfinx::la::petsc::Matrix A(dolfinx::fem::petsc::create_matrix(*_a), false);
-  dolfinx::fem::assemble_matrix(dolfinx::la::petsc::Matrix::set_block_fn(A.mat(), ADD_VALUES),
-                                *_a, _bcs);
-  petsc_check(MatAssemblyBegin(A.mat(), MAT_FLUSH_ASSEMBLY), "MatAssemblyBegin");
-  petsc_check(MatAssemblyEnd(A.mat(), MAT_FLUSH_ASSEMBLY), "MatAssemblyEnd");
-  dolfinx::fem::set_diagonal<T>(dolfinx::la::petsc::Matrix::set_fn(A.mat(), INSERT_VALUES), *_W,
-                                _bcs);
-  petsc_check(MatAssemblyBegin(A.mat(), MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
-  petsc_check(MatAssemblyEnd(A.mat(), MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  auto A = assemble_operator(*_a, _bcs);
+  std::unique_ptr<dolfinx::la::petsc::Matrix> P;
+  if (_linear.method == LinearMethod::iterative)
+    P = assemble_operator(*_a_precond, _bcs);
 
   Function<T> rhs(_W);
   std::span<T> b = rhs.x()->mutable_array();
@@ -129,29 +138,21 @@ SphereDrag SphereStokes::solve(double speed)
 
   Vec bv = dolfinx::la::petsc::create_vector_wrap(*rhs.x());
   Vec xv = dolfinx::la::petsc::create_vector_wrap(*_w->x());
-  KSP ksp;
-  PC pc;
-  petsc_check(KSPCreate(_domain.mesh->comm(), &ksp), "KSPCreate");
-  petsc_check(KSPSetOperators(ksp, A.mat(), A.mat()), "KSPSetOperators");
-  petsc_check(KSPSetType(ksp, KSPPREONLY), "KSPSetType");
-  petsc_check(KSPGetPC(ksp, &pc), "KSPGetPC");
-  // The operator is symmetric (a symmetric form, Dirichlet rows and columns
-  // both eliminated): MUMPS's L D L^T needs about half the time and memory
-  // of LU.
-  petsc_check(MatSetOption(A.mat(), MAT_SYMMETRIC, PETSC_TRUE), "MatSetOption");
-  petsc_check(PCSetType(pc, PCCHOLESKY), "PCSetType");
-  petsc_check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
-  petsc_check(KSPSetOptionsPrefix(ksp, "sphere_stokes_"), "KSPSetOptionsPrefix");
-  petsc_check(KSPSetFromOptions(ksp), "KSPSetFromOptions");
-  petsc_check(KSPSolve(ksp, bv, xv), "KSPSolve");
-  KSPConvergedReason reason;
-  petsc_check(KSPGetConvergedReason(ksp, &reason), "KSPGetConvergedReason");
-  KSPDestroy(&ksp);
+  SaddlePointSolver solver(*_W, _linear, "sphere_stokes_", true);
+  solver.set_operators(A->mat(), P ? P->mat() : nullptr, true);
+  int iterations = 0;
+  try
+  {
+    iterations = solver.solve(bv, xv);
+  }
+  catch (...)
+  {
+    VecDestroy(&bv);
+    VecDestroy(&xv);
+    throw;
+  }
   VecDestroy(&bv);
   VecDestroy(&xv);
-  if (reason < 0)
-    throw std::runtime_error("SphereStokes: the direct (MUMPS L D L^T) solve failed (KSP reason "
-                             + std::to_string(int(reason)) + ")");
   _w->x()->scatter_fwd();
 
   // Rigid mode: e_x at the sphere's velocity dofs (ghosts included).
@@ -166,7 +167,7 @@ SphereDrag SphereStokes::solve(double speed)
   const auto imap = _W->dofmap()->index_map;
   // The traction form gives F_x (the fluid's force on the sphere): drag = -F_x.
   return {total(*_reaction), -total(*_traction),
-          imap->size_global() * _W->dofmap()->index_map_bs()};
+          imap->size_global() * _W->dofmap()->index_map_bs(), iterations};
 }
 
 double sphere_shell_drag(double viscosity, double speed, double a, double b)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/dolfinx_fwd.h"
+#include "flow/SaddlePointSolver.h"
 #include "meshing/SphereShell.h"
 
 namespace liquepipe
@@ -19,18 +20,22 @@ struct SphereDrag
   double reaction;   ///< drag from the momentum residual [N] (the accurate one)
   double traction;   ///< drag from the traction integral over the sphere [N]
   std::int64_t unknowns; ///< velocity and pressure dofs (global)
+  int krylov_iterations; ///< FGMRES iterations (1 for the direct solve)
 };
 
 /// @brief Stokes flow of a Newtonian fluid (viscosity mu) between a sphere
 /// translating at speed U along x and a fixed concentric container, no-slip
-/// on both; solved by MUMPS (L D L^T). The pressure, defined up to a constant,
-/// is fixed at one dof of the container.
+/// on both; solved by MUMPS (L D L^T) or by FGMRES with the block
+/// preconditioner of SaddlePointSolver. The pressure, defined up to a
+/// constant, is fixed at one dof of the container.
 class SphereStokes
 {
 public:
   /// @param[in] domain The shell mesh (curved order-2 tetrahedra) and tags
   /// @param[in] viscosity mu [Pa s]
-  SphereStokes(const meshing::SphereShellDomain& domain, double viscosity);
+  /// @param[in] linear the linear solver (PETSc options prefix "sphere_stokes_")
+  SphereStokes(const meshing::SphereShellDomain& domain, double viscosity,
+               const LinearSolverParameters& linear = {});
   ~SphereStokes();
 
   /// @brief Solve for the sphere moving at `speed` [m/s] along +x and
@@ -43,7 +48,8 @@ private:
   meshing::SphereShellDomain _domain;
   std::shared_ptr<const dolfinx::fem::FunctionSpace> _W;
   std::shared_ptr<dolfinx::fem::Function<double>> _w, _rigid_mode;
-  std::shared_ptr<const dolfinx::fem::Form<double>> _a, _L, _reaction, _traction;
+  std::shared_ptr<const dolfinx::fem::Form<double>> _a, _L, _a_precond, _reaction, _traction;
+  LinearSolverParameters _linear;
   std::vector<std::shared_ptr<const dolfinx::fem::DirichletBC<double>>> _bcs;
   std::shared_ptr<const dolfinx::fem::DirichletBC<double>> _unit_x;
 };
