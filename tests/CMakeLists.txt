@@ -848,6 +848,34 @@ add_test(NAME flow3d.sphere_shell_refinement_full COMMAND test_sphere_stokes "[s
 set_tests_properties(flow3d.sphere_shell flow3d.sphere_shell_refinement_full PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 tier(flow3d.sphere_shell 15 physics)
 tier(flow3d.sphere_shell_refinement_full 80 full)
+# The Krylov solver (FGMRES + Schur fieldsplit, GAMG on the velocity block):
+# equal to the direct one (GAMG and BoomerAMG), iterations flat over meshes.
+add_test(NAME flow3d.sphere_shell_iterative COMMAND test_sphere_stokes "[sphere_shell_iterative]")
+add_test(NAME flow3d.sphere_shell_iterations COMMAND test_sphere_stokes "[sphere_shell_iterations]")
+
+# The pipe in a box (issue 38): the plane-strain limit against the 2D
+# solver, iterative against direct, Krylov iterations over refinements,
+# two ranks against one, refused geometry.
+add_test(NAME flow3d.box_plane_strain COMMAND test_box_flow "[plane_strain]")
+add_test(NAME flow3d.box_iterative COMMAND test_box_flow "[iterative]")
+add_test(NAME flow3d.box_iterations COMMAND test_box_flow "[iterations]")
+add_test(NAME flow3d.box_bad_input COMMAND test_box_flow "[bad_input]")
+add_test(NAME flow3d.box_mpi COMMAND sh -c "${MPIRUN} $<TARGET_FILE:test_box_flow> [mpi]")
+add_test(NAME flow3d.box_iterative_full COMMAND test_box_flow "[iterative_full]")
+add_test(NAME flow3d.box_iterations_full COMMAND test_box_flow "[iterations_full]")
+set_tests_properties(flow3d.sphere_shell_iterative flow3d.sphere_shell_iterations
+  flow3d.box_plane_strain flow3d.box_iterative flow3d.box_iterations flow3d.box_bad_input
+  flow3d.box_mpi flow3d.box_iterative_full flow3d.box_iterations_full
+  PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+tier(flow3d.sphere_shell_iterative 6 physics)
+tier(flow3d.sphere_shell_iterations 7 physics)
+tier(flow3d.box_plane_strain 12 physics)
+tier(flow3d.box_iterative 20 physics)
+tier(flow3d.box_iterations 15 physics)
+tier(flow3d.box_bad_input 1 unit)
+tier(flow3d.box_mpi 28 mpi)
+tier(flow3d.box_iterative_full 400 full)
+tier(flow3d.box_iterations_full 900 full)
 tier(exact.plastic_limit_full 700 full)
 tier(interior.iterations_full 600 full)
 tier(pipeline.oracle_full 300 full)

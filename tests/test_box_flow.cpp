@@ -80,7 +80,8 @@ struct Result3D
 };
 
 Result3D drag_3d(const meshing::BoxGeometry& g, double bingham, EndWalls walls,
-                 const LinearSolverParameters& linear = {})
+                 const LinearSolverParameters& linear = {},
+                 SurfaceCondition surface = SurfaceCondition::traction_free)
 {
   const auto start = std::chrono::steady_clock::now();
   Flow3DParameters p;
@@ -88,6 +89,7 @@ Result3D drag_3d(const meshing::BoxGeometry& g, double bingham, EndWalls walls,
   p.regularization_parameter = m;
   p.end_walls = walls;
   p.linear = linear;
+  p.surface = surface;
   BinghamStokes3D flow(meshing::build_box(MPI_COMM_WORLD, g), p);
   flow.set_uniform_rheology(eta, yield_stress(bingham));
   flow.set_pipe_velocity({speed, 0});
@@ -110,11 +112,14 @@ Result3D drag_3d(const meshing::BoxGeometry& g, double bingham, EndWalls walls,
 }
 
 /// The plane-strain slab: the section, a pipe spanning `thickness`.
-meshing::BoxGeometry slab(int segments, double thickness)
+/// Extruded in `layers` layers of prisms (each cut into three tetrahedra),
+/// so that the 3D mesh has the 2D mesh's cross-section.
+meshing::BoxGeometry slab(int segments, double thickness, int layers = 1)
 {
   meshing::BoxGeometry g = section(segments);
   g.length = thickness;
   g.pipe_length = thickness;
+  g.layers = layers;
   return g;
 }
 } // namespace
@@ -126,23 +131,247 @@ TEST_CASE("Plane-strain limit: a pipe spanning a slab with slip end walls gives 
   for (double bingham : {0.0, 100.0})
   {
     const double F2 = drag_2d(24, bingham);
-    const Result3D r = drag_3d(slab(24, 0.012), bingham, EndWalls::slip);
+    const Result3D r = drag_3d(slab(24, 0.004), bingham, EndWalls::slip);
     std::printf("plane-strain limit, Bi = %g: 3D/2D - 1 = %+.3e\n", bingham,
                 r.per_metre / F2 - 1);
     CHECK(std::abs(r.per_metre / F2 - 1) < 0.005);
   }
 }
 
+/// A finite pipe, half of it (the mid-length plane z = 0 a symmetry
+/// plane): 0.3 m of pipe in a box 0.6 m long, modelled as 0.15 m of pipe in
+/// 0.3 m of box, no-slip end walls.
+meshing::BoxGeometry finite_pipe(int segments)
+{
+  meshing::BoxGeometry g = section(segments);
+  g.length = 0.6;
+  g.pipe_length = 0.3;
+  g.half_length = true;
+  return g;
+}
+
+/// The CI-sized finite pipe: a section 0.2 m x 0.16 m (walls 3 D from the
+/// pipe), 0.15 m of pipe in a box 0.3 m long, its half modelled; coarse
+/// (far_size 0.04 m), with FAR overriding the far size.
+meshing::BoxGeometry small_finite_pipe(int segments)
+{
+  meshing::BoxGeometry g = section(segments);
+  g.width = 0.2;
+  g.height = 0.16;
+  g.pipe_x = 0.1;
+  g.pipe_y = 0.08;
+  g.far_size = std::getenv("FAR") ? std::stod(std::getenv("FAR")) : 0.04;
+  g.grading_distance = 0.06;
+  g.length = 0.3;
+  g.pipe_length = 0.15;
+  g.half_length = true;
+  return g;
+}
+
+LinearSolverParameters iterative()
+{
+  LinearSolverParameters p;
+  p.method = LinearMethod::iterative;
+  return p;
+}
+
+/// Iterative against direct on `g` at each Bingham number.
+void check_iterative_equals_direct(const meshing::BoxGeometry& g, std::vector<double> bingham)
+{
+  // FGMRES to 1e-10 of the first residual at the end, Newton to a full
+  // increment below 1e-9 of the solution: the drag agrees within 1e-7
+  // (measured: 7e-9 Newtonian, 1e-10 at Bi = 10).
+  for (double bi : bingham)
+  {
+    const Result3D direct = drag_3d(g, bi, EndWalls::no_slip);
+    const Result3D krylov = drag_3d(g, bi, EndWalls::no_slip, iterative());
+    std::printf("finite pipe, Bi = %g: iterative/direct - 1 = %+.3e, %.0f Krylov iterations per "
+                "Newton iteration\n",
+                bi, krylov.drag / direct.drag - 1,
+                double(krylov.stats.krylov_iterations) / krylov.stats.newton_iterations);
+    CHECK(std::abs(krylov.drag / direct.drag - 1) < 1e-7);
+    CHECK(krylov.stats.krylov_iterations > krylov.stats.newton_iterations);
+  }
+}
+
+/// Krylov iterations per Newton iteration on three meshes of the family
+/// `geometry(segments)`: within +-30 % of their mean.
+template <typename Geometry>
+void check_iterations_flat(Geometry geometry, std::vector<int> segments, double bingham)
+{
+  std::vector<double> per_solve;
+  for (int n : segments)
+  {
+    const Result3D r = drag_3d(geometry(n), bingham, EndWalls::no_slip, iterative());
+    per_solve.push_back(double(r.stats.krylov_iterations) / r.stats.newton_iterations);
+  }
+  const auto [low, high] = std::minmax_element(per_solve.begin(), per_solve.end());
+  double mean = 0;
+  for (double k : per_solve)
+    mean += k / per_solve.size();
+  std::printf("finite pipe, Bi = %g: Krylov iterations per Newton iteration over the "
+              "refinements %.1f .. %.1f\n",
+              bingham, *low, *high);
+  CHECK(*high < 1.3 * mean);
+  CHECK(*low > 0.7 * mean);
+}
+
+TEST_CASE("Finite pipe: the iterative solve equals the direct one", "[box][iterative]")
+{
+  check_iterative_equals_direct(small_finite_pipe(10), {0.0, 10.0});
+}
+
+TEST_CASE("Finite pipe: the iterative solve equals the direct one, larger and at Bi = 100",
+          "[box][iterative_full]")
+{
+  check_iterative_equals_direct(small_finite_pipe(10), {100.0});
+  check_iterative_equals_direct(finite_pipe(12), {0.0, 10.0});
+}
+
+TEST_CASE("Finite pipe: Krylov iterations flat over three refinements", "[box][iterations]")
+{
+  // Newtonian (one tight FGMRES solve) on three meshes, the mesh size
+  // halved from the first to the last.
+  check_iterations_flat(
+      [](int n)
+      {
+        meshing::BoxGeometry g = small_finite_pipe(n);
+        g.far_size *= 12.0 / n;
+        return g;
+      },
+      {12, 16, 24}, 0.0);
+}
+
+TEST_CASE("Finite pipe: Krylov iterations flat over three refinements at Bi = 10 and 100",
+          "[box][iterations_full]")
+{
+  for (double bingham : {10.0, 100.0})
+    check_iterations_flat(finite_pipe, {12, 16, 24}, bingham);
+}
+
+TEST_CASE("Finite pipe: two ranks give the serial result", "[box][mpi]")
+{
+  // Every rank solves the whole problem alone (MPI_COMM_SELF), then all
+  // together (MPI_COMM_WORLD). Direct: within 1e-8; iterative: within the
+  // linear tolerance (1e-7, as above). Bi = 10: the Newtonian stage and
+  // the continuation in m on the way.
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  for (const LinearSolverParameters& linear : {LinearSolverParameters{}, iterative()})
+  {
+    const double tolerance = linear.method == LinearMethod::direct ? 1e-8 : 1e-7;
+    auto force = [&](MPI_Comm comm)
+    {
+      Flow3DParameters p;
+      p.density = 0;
+      p.regularization_parameter = m;
+      p.end_walls = EndWalls::no_slip;
+      p.linear = linear;
+      BinghamStokes3D flow(meshing::build_box(comm, small_finite_pipe(10)), p);
+      flow.set_uniform_rheology(eta, yield_stress(10));
+      flow.set_pipe_velocity({speed, 0});
+      REQUIRE(flow.solve().converged);
+      return -flow.pipe_force()[0];
+    };
+    const double serial = force(MPI_COMM_SELF), parallel = force(MPI_COMM_WORLD);
+    std::printf("finite pipe on %d ranks, %s, Bi = 10: %.10g N, serial %.10g N, %+.2e\n", size,
+                to_string(linear.method).c_str(), parallel, serial, parallel / serial - 1);
+    CHECK(std::abs(parallel / serial - 1) < tolerance);
+  }
+}
+
+TEST_CASE("Box: bad geometry and motion refused with the key and the allowed range",
+          "[box][bad_input]")
+{
+  auto refused = [](meshing::BoxGeometry g, const std::string& words)
+  {
+    try
+    {
+      meshing::validate(g, 5e6);
+    }
+    catch (const std::invalid_argument& e)
+    {
+      const std::string what = e.what();
+      INFO(what);
+      CHECK(what.find(words) != std::string::npos);
+      return;
+    }
+    FAIL("accepted: " << words);
+  };
+  meshing::BoxGeometry g = finite_pipe(12);
+  g.pipe_length = 0.7;
+  refused(g, "pipe_length = 0.7 is longer than the box");
+  g = finite_pipe(12);
+  g.pipe_y = 0.23;
+  refused(g, "pipe_y = 0.23 puts the pipe");
+  g = finite_pipe(12);
+  g.pipe_x = -0.1;
+  refused(g, "pipe_x = -0.1");
+  g = finite_pipe(12);
+  g.pipe_segments = 4;
+  refused(g, "pipe_segments = 4 must be in [8, 1000]");
+  g = finite_pipe(12);
+  g.width = std::nan("");
+  refused(g, "width");
+  g = finite_pipe(12);
+  g.far_size = 1e-5;
+  refused(g, "cells, more than the bound");
+  g = finite_pipe(12);
+  g.half_width = true;
+  g.pipe_x = 0.1;
+  refused(g, "symmetry = \"vertical\" needs the pipe at mid-width");
+
+  // Motion the symmetry breaks: a lateral velocity with the vertical plane
+  // of symmetry.
+  g = finite_pipe(12);
+  g.half_width = true;
+  Flow3DParameters p;
+  p.end_walls = EndWalls::no_slip;
+  BinghamStokes3D flow(meshing::build_box(MPI_COMM_WORLD, g), p);
+  CHECK_THROWS_WITH(flow.set_pipe_velocity({speed, 0}),
+                    Catch::Contains("holds only for vertical motion"));
+  CHECK_NOTHROW(flow.set_pipe_velocity({0, speed}));
+  // A pipe spanning the box between no-slip end walls would be sheared
+  // off at its ends.
+  Flow3DParameters q;
+  q.end_walls = EndWalls::no_slip;
+  CHECK_THROWS_WITH(BinghamStokes3D(meshing::build_box(MPI_COMM_WORLD, slab(12, 0.004)), q),
+                    Catch::Contains("slip"));
+}
+
+/// Exploration (not a test): env N (pipe edges), T (slab thickness), L
+/// (layers), BI, LIN (direct|iterative), MG (gamg|hypre), BOX (box length,
+/// finite pipe of length PL), HALF (mid-length symmetry), SKIP2D.
 TEST_CASE("measure", "[.measure]")
 {
-  const int n = std::stoi(std::getenv("N") ? std::getenv("N") : "24");
-  const double t = std::stod(std::getenv("T") ? std::getenv("T") : "0.012");
-  const double F2 = drag_2d(n, 100);
-  if (std::getenv("THREE"))
+  auto env = [](const char* k, const char* d) { return std::getenv(k) ? std::getenv(k) : d; };
+  const int n = std::stoi(env("N", "24"));
+  if (std::getenv("SMALL"))
   {
-    meshing::BoxGeometry g = slab(n, t);
-    g.layers = std::getenv("L") ? std::stoi(std::getenv("L")) : 0;
-    const Result3D r = drag_3d(g, 100, EndWalls::slip);
-    std::printf("ratio %+.3e\n", r.per_metre / F2 - 1);
+    LinearSolverParameters lin;
+    lin.method = linear_method(env("LIN", "direct"));
+    drag_3d(small_finite_pipe(n), std::stod(env("BI", "10")), EndWalls::no_slip, lin);
+    return;
   }
+  const double bingham = std::stod(env("BI", "100"));
+  const double F2 = std::getenv("SKIP2D") ? 1.0 : drag_2d(n, bingham);
+  meshing::BoxGeometry g = slab(n, std::stod(env("T", "0.004")), std::stoi(env("L", "1")));
+  EndWalls walls = EndWalls::slip;
+  if (std::getenv("BOX"))
+  {
+    g.length = std::stod(env("BOX", "0.6"));
+    g.pipe_length = std::stod(env("PL", "0.3"));
+    g.layers = 0;
+    g.half_length = std::getenv("HALF") != nullptr;
+    walls = EndWalls::no_slip;
+  }
+  LinearSolverParameters lin;
+  lin.method = linear_method(env("LIN", "direct"));
+  lin.velocity_multigrid = env("MG", "gamg");
+  const Result3D r = drag_3d(g, bingham, walls, lin,
+                             std::getenv("LID") ? SurfaceCondition::rigid_lid
+                                                : SurfaceCondition::traction_free);
+  std::printf("ratio to 2D %+.3e\n", r.per_metre / F2 - 1);
+  for (const ForceSlice& s : r.profile)
+    std::printf("  slice z %.4f..%.4f: %.6g N/m\n", s.z0, s.z1, -s.force[0] / (s.z1 - s.z0));
 }

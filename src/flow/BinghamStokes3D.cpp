@@ -297,6 +297,14 @@ double BinghamStokes3D::newton_stage(double m, double rtol, Flow3DStats& stats)
     return std::sqrt(sum_all(local, comm));
   };
   double norm = residual();
+  // The scale of the problem: the first residual of the first (Newtonian)
+  // stage. FGMRES stops at a relative linear tolerance of it too, so that
+  // the last check of a converged stage (its residual at round-off) costs
+  // no iterations.
+  if (!(_reference_residual > 0))
+    _reference_residual = norm;
+  const double atol = _p.linear.relative_tolerance * _reference_residual;
+  double previous = norm;
   for (int it = 0; it < _p.max_iterations; ++it)
   {
     assemble_into(*_A, *_J, _bcs);
@@ -304,6 +312,16 @@ double BinghamStokes3D::newton_stage(double m, double rtol, Flow3DStats& stats)
       assemble_into(*_P, *_J_precond, _bcs);
     _linear->set_operators(_A->mat(), _P ? _P->mat() : nullptr,
                            _pressure_up_to_constant and _P != nullptr);
+    // Inexact Newton (Eisenstat & Walker 1996, choice 2): the linear
+    // tolerance follows the residual's last reduction, between the linear
+    // relative_tolerance and 1e-2; the stage still converges on its full
+    // increment, so only the number of Krylov iterations changes.
+    const double ratio = norm / previous;
+    // The Newtonian stage (m = 0) is linear: one solve, tight.
+    const double forcing = m == 0 ? 0 : it == 0 ? 1e-2 : 0.9 * ratio * ratio;
+    _linear->set_tolerances(
+        std::clamp(forcing, _p.linear.relative_tolerance, std::max(1e-2, _p.linear.relative_tolerance)),
+        atol);
     stats.krylov_iterations += _linear->solve(bv, dv);
     _dw->x()->scatter_fwd();
     ++stats.newton_iterations;
@@ -337,6 +355,7 @@ double BinghamStokes3D::newton_stage(double m, double rtol, Flow3DStats& stats)
     }
     if (!std::isfinite(trial))
       break;
+    previous = norm;
     norm = trial;
   }
   VecDestroy(&bv);
@@ -365,6 +384,7 @@ Flow3DStats BinghamStokes3D::solve()
         stages.push_back(m);
     stages.push_back(target);
   }
+  _reference_residual = 0;
   for (std::size_t s = 0; s < stages.size(); ++s)
   {
     const bool last = s + 1 == stages.size();

@@ -137,6 +137,7 @@ private:
   std::unique_ptr<SaddlePointSolver> _linear;
   std::unique_ptr<dolfinx::la::petsc::Matrix> _A, _P;
   bool _pressure_up_to_constant = false;
+  double _reference_residual = 0; ///< first residual of solve() (the linear atol's scale)
 };
 
 } // namespace liquepipe

@@ -285,6 +285,14 @@ void SaddlePointSolver::set_operators(Mat A, Mat P, bool constant_pressure)
   }
 }
 
+void SaddlePointSolver::set_tolerances(double rtol, double atol)
+{
+  assert(rtol > 0 and rtol < 1 and atol >= 0);
+  if (_parameters.method == LinearMethod::iterative)
+    petsc_check(KSPSetTolerances(_ksp, rtol, atol, PETSC_DEFAULT, _parameters.max_iterations),
+                "KSPSetTolerances");
+}
+
 int SaddlePointSolver::solve(Vec b, Vec x)
 {
   petsc_check(KSPSolve(_ksp, b, x), "KSPSolve");

@@ -96,6 +96,17 @@ public:
   /// @return the Krylov iterations of this solve (1 for the direct method)
   int solve(Vec b, Vec x);
 
+  /// @brief The residual tolerances of the iterative method for the next
+  /// solves (the direct method ignores them). A Newton method sets the
+  /// absolute one from the size of its first residual, so that a
+  /// right-hand side already at round-off (the last Newton check) ends the
+  /// solve at once instead of asking FGMRES for a relative 1e-10 of
+  /// round-off, which it cannot reach; and it may loosen the relative one
+  /// while far from the solution (inexact Newton).
+  /// @param[in] rtol relative tolerance (0 < rtol < 1)
+  /// @param[in] atol absolute tolerance (>= 0)
+  void set_tolerances(double rtol, double atol);
+
   /// The method in use.
   LinearMethod method() const { return _parameters.method; }
   /// Krylov iterations summed over all solves.
