@@ -174,13 +174,13 @@ liquepipe_module(scene
   SOURCES src/scene/Scene.cpp src/scene/ConsolidationScene.cpp src/scene/FlowScene.cpp
           src/scene/RunScene.cpp src/scene/DragScene.cpp src/scene/CaseFiles.cpp
           src/scene/StudyFile.cpp src/scene/CalibrationFile.cpp
-          src/scene/PlaneConsolidationScene.cpp src/scene/PipelineScene.cpp
+          src/scene/PlaneConsolidationScene.cpp src/scene/PipelineScene.cpp src/scene/BoxScene.cpp
   DEPENDS pipeline pipe flow consolidation meshing format
   LINK tomlplusplus::tomlplusplus)
 liquepipe_module(app
   SOURCES src/app/run.cpp src/app/consolidate.cpp src/app/consolidate_plane.cpp
           src/app/drag.cpp src/app/study.cpp src/app/cases.cpp src/app/calibrate.cpp
-          src/app/pipeline.cpp
+          src/app/pipeline.cpp src/app/run_box.cpp
   DEPENDS scene calibration beam pipeline
   LINK CLI11::CLI11)
 target_compile_definitions(liquepipe_format PRIVATE

@@ -229,7 +229,7 @@ void validate(const BoxGeometry& g, double max_cells)
          + ", width / 2 = " + str(g.width / 2));
   const double cells = estimate_cells(g);
   if (cells > max_cells)
-    fail("the mesh would have about " + str(std::round(cells)) + " cells, more than the bound "
+    throw std::invalid_argument("[domain]: the mesh would have about " + str(std::round(cells)) + " cells, more than the bound "
          + str(max_cells) + ": coarsen pipe_segments = " + std::to_string(g.pipe_segments)
          + " or far_size = " + str(g.far_size)
          + ", use a symmetry plane, or pass --force to mesh it anyway");

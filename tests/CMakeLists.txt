@@ -867,6 +867,20 @@ set_tests_properties(flow3d.sphere_shell_iterative flow3d.sphere_shell_iteration
   flow3d.box_plane_strain flow3d.box_iterative flow3d.box_iterations flow3d.box_bad_input
   flow3d.box_mpi flow3d.box_iterative_full flow3d.box_iterations_full
   PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+# The 3D scenes as a user runs them: the plane-strain slab against the 2D
+# Towhata scene, and refused 3D input.
+add_test(NAME flow3d.plane_strain_scene
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_box_run.py
+          --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/box_run
+          --scene3d ${PROJECT_SOURCE_DIR}/demos/three_d/plane_strain_check.toml
+          --scene2d ${PROJECT_SOURCE_DIR}/demos/dragging/towhata_8mms.toml compare)
+add_test(NAME flow3d.bad_box_scenes
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_box_run.py
+          --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/bad_box_scenes
+          --scene3d ${PROJECT_SOURCE_DIR}/demos/three_d/plane_strain_check.toml
+          --scene2d ${PROJECT_SOURCE_DIR}/demos/dragging/towhata_8mms.toml bad)
+tier(flow3d.plane_strain_scene 24 physics)
+tier(flow3d.bad_box_scenes 4 cli)
 tier(flow3d.sphere_shell_iterative 6 physics)
 tier(flow3d.sphere_shell_iterations 7 physics)
 tier(flow3d.box_plane_strain 12 physics)

@@ -56,6 +56,13 @@ int drag(MPI_Comm comm, const CommonOptions& options);
 /// steps done are written either way)
 int run(MPI_Comm comm, const CommonOptions& options);
 
+/// @brief `liquepipe run SCENE.toml` of a 3D scene (domain.kind = "box"):
+/// the pipe dragged through the box at constant depth; forces.csv,
+/// force_profile.csv, fields.xdmf, summary.toml. run() hands such scenes
+/// over.
+/// @return 0; 2 if a step failed (the steps done are written)
+int run_box(MPI_Comm comm, const CommonOptions& options);
+
 /// @brief `liquepipe study STUDY.toml`: a base scene of any command with some
 /// keys varied (lists, ranges, or a grid); the cases are spread over groups
 /// of `group_size` MPI ranks, each written to DIR/case_NNN as if run alone,

@@ -15,6 +15,7 @@
 #include "pipe/FieldsFile.h"
 #include "pipe/PipeSoilInteraction.h"
 #include "pipe/PipeTable.h"
+#include "scene/BoxScene.h"
 #include "scene/FlowScene.h"
 #include "scene/RunScene.h"
 #include "scene/Scene.h"
@@ -769,6 +770,8 @@ int RunCommand::report()
 
 int run(MPI_Comm comm, const CommonOptions& options)
 {
+  if (io::is_box_scene(options.scene_file))
+    return run_box(comm, options);
   // SIGINT/SIGTERM from here on stop the run after the step in progress
   // (meshing included), with the steps done committed; a second one ends it.
   io::catch_interrupts();

@@ -1,6 +1,7 @@
 // liquepipe — regularised Bingham Stokes flow round a pipe in a box (3D).
 #include "flow/BinghamStokes3D.h"
 
+#include "common/Log.h"
 #include "common/fem_names.h"
 #include "common/petsc_check.h"
 
@@ -130,6 +131,8 @@ BinghamStokes3D::BinghamStokes3D(const meshing::BoxDomain& domain,
   _rigid_mode = std::make_shared<Function<T>>(_W);
   _viscosity = std::make_shared<Function<T>>(_S);
   _yield_stress = std::make_shared<Function<T>>(_S);
+  _viscosity->name = "viscosity";
+  _yield_stress->name = "yield_stress";
   _m = std::make_shared<Constant<T>>(_p.regularization_parameter);
   _pipe_velocity = {std::make_shared<Constant<T>>(0.0), std::make_shared<Constant<T>>(0.0)};
   const std::map<std::string, std::shared_ptr<const Constant<T>>> constants
@@ -333,14 +336,19 @@ double BinghamStokes3D::newton_stage(double m, double rtol, Flow3DStats& stats)
     // fall).
     const double du = max_abs(dw, _velocity_owned, comm);
     const double dp = max_abs(dw, _pressure_owned, comm);
-    const double u = max_abs(w, _velocity_owned, comm), p = max_abs(w, _pressure_owned, comm);
+    // The scales of the increments: the solution, but at least the pipe's
+    // speed (and 1 um/s) and 1 Pa, so that a pipe at rest, whose velocity
+    // is zero up to round-off, converges too.
+    const double U = std::hypot(_pipe_velocity[0]->value[0], _pipe_velocity[1]->value[0]);
+    const double u = std::max({max_abs(w, _velocity_owned, comm), U, 1e-6});
+    const double p = std::max(max_abs(w, _pressure_owned, comm), 1.0);
     if (du <= rtol * u and dp <= rtol * p)
     {
       for (std::size_t i = 0; i < w.size(); ++i)
         w[i] -= dw[i];
       VecDestroy(&bv);
       VecDestroy(&dv);
-      return u > 0 ? du / u : du;
+      return du / u;
     }
     // Backtracking on the residual norm (halving, at most 8 times).
     std::vector<T> w0(w.begin(), w.end());
@@ -385,6 +393,25 @@ Flow3DStats BinghamStokes3D::solve()
     stages.push_back(target);
   }
   _reference_residual = 0;
+  if (_p.warm_start and _solved and target > 0)
+  {
+    // From the previous solution at the target m; from rest if that fails.
+    std::vector<T> previous(_w->x()->array().begin(), _w->x()->array().end());
+    const int before = stats.newton_iterations;
+    if (!std::isnan(newton_stage(target, _p.rtol, stats)))
+    {
+      stats.stages = 1;
+      stats.warm = stats.converged = true;
+      return stats;
+    }
+    logger()->debug("3D flow: Newton from the previous solution failed after {} iterations; "
+              "retrying from rest with the continuation in m",
+              stats.newton_iterations - before);
+    std::copy(previous.begin(), previous.end(), _w->x()->mutable_array().begin());
+    _reference_residual = 0;
+  }
+  _solved = false;
+  std::fill(_w->x()->mutable_array().begin(), _w->x()->mutable_array().end(), 0.0);
   for (std::size_t s = 0; s < stages.size(); ++s)
   {
     const bool last = s + 1 == stages.size();
@@ -398,7 +425,7 @@ Flow3DStats BinghamStokes3D::solve()
                                + " iterations; raise solver.max_iterations or lower "
                                  "continuation_factor");
   }
-  stats.converged = true;
+  stats.converged = _solved = true;
   return stats;
 }
 

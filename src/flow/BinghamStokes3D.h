@@ -49,6 +49,10 @@ struct Flow3DParameters
   double continuation_factor = 10;
   /// The linear solver of each Newton step (PETSc prefix "flow3d_").
   LinearSolverParameters linear;
+  /// A solve after a converged one starts from that solution at the target
+  /// m (a time step's rheology and velocity change little); if Newton fails
+  /// from there, the solve is retried from rest with the full continuation.
+  bool warm_start = true;
 
   /// @brief Throws std::invalid_argument naming the field, value and range.
   void validate() const;
@@ -62,6 +66,7 @@ struct Flow3DStats
   bool converged = false;
   int newton_iterations = 0;
   int stages = 0;
+  bool warm = false; ///< converged from the previous solution (no continuation)
   std::int64_t krylov_iterations = 0; ///< summed over the Newton steps
 };
 
@@ -116,6 +121,11 @@ public:
   std::shared_ptr<const dolfinx::fem::Function<double>> solution() const;
   /// The factor from the modelled part to the whole pipe (2 per symmetry plane).
   double mirror_factor() const;
+  /// eta [Pa s] and tau_y [Pa] at the P1 nodes (as set).
+  const dolfinx::fem::Function<double>& viscosity() const { return *_viscosity; }
+  const dolfinx::fem::Function<double>& yield_stress() const { return *_yield_stress; }
+  /// The box.
+  const meshing::BoxDomain& domain() const { return _domain; }
 
 private:
   void create_bcs();
@@ -137,6 +147,7 @@ private:
   std::unique_ptr<SaddlePointSolver> _linear;
   std::unique_ptr<dolfinx::la::petsc::Matrix> _A, _P;
   bool _pressure_up_to_constant = false;
+  bool _solved = false;            ///< the last solve converged (warm start)
   double _reference_residual = 0; ///< first residual of solve() (the linear atol's scale)
 };
 
