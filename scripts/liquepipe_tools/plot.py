@@ -10,6 +10,7 @@ results folder. KIND is one of the commands' results:
   yielded        the yielded and rigid zones of a drag result
   plane_consolidation  u_e maps and the pipe's probes (consolidate, plane model)
   pipeline       uplift, moment and strain profiles, station curves (pipeline)
+  box            force per metre and its profile along the pipe (run, 3D box)
 """
 import importlib
 import inspect
@@ -25,6 +26,7 @@ KINDS = {
     "yielded": "plot_yielded",
     "plane_consolidation": "plot_plane_consolidation",
     "pipeline": "plot_pipeline",
+    "box": "plot_box",
 }
 
 

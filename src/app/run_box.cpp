@@ -24,6 +24,7 @@
 #include <dolfinx/io/XDMFFile.h>
 #include <dolfinx/mesh/Mesh.h>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 namespace liquepipe::app
 {
@@ -42,6 +43,15 @@ public:
     _name = io::read_scene_name(_scene);
     _spec = io::read_box_run(_scene, max_cells());
     _scene.check_no_unknown_keys();
+    if (!_spec.ignored_keys.empty())
+      logger()->warn("{}: consolidation.enabled = false: the re-consolidation is off, so {} "
+                     "key(s) of its tables are ignored: {}",
+                     _scene.file(), _spec.ignored_keys.size(),
+                     fmt::format("{}", fmt::join(_spec.ignored_keys, ", ")));
+    if (options.verify)
+      throw std::runtime_error(_scene.file() + ": --verify is not available for 3D (box) "
+                                               "scenes yet; refine domain.pipe_segments and "
+                                               "far_size by hand and compare");
     if (options.restart_dir)
       throw std::runtime_error(_scene.file() + ": --restart is not available for 3D (box) "
                                                "scenes yet; run the scene again");
@@ -281,6 +291,8 @@ int BoxRun::finish()
   _results->commit();
   logger()->info("results in {} ({} steps, {:.1f} s)", _dir.string(), _steps,
                  seconds_since(_start));
+  if (_options.plots)
+    io::run_plot(_comm, "box", _dir, _options.quiet());
   return _interrupted ? 128 + _interrupted : _code;
 }
 } // namespace

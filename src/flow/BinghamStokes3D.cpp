@@ -322,10 +322,15 @@ double BinghamStokes3D::newton_stage(double m, double rtol, Flow3DStats& stats)
     const double ratio = norm / previous;
     // The Newtonian stage (m = 0) is linear: one solve, tight.
     const double forcing = m == 0 ? 0 : it == 0 ? 1e-2 : 0.9 * ratio * ratio;
-    _linear->set_tolerances(
-        std::clamp(forcing, _p.linear.relative_tolerance, std::max(1e-2, _p.linear.relative_tolerance)),
-        atol);
-    stats.krylov_iterations += _linear->solve(bv, dv);
+    const double linear_rtol = std::clamp(forcing, _p.linear.relative_tolerance,
+                                          std::max(1e-2, _p.linear.relative_tolerance));
+    _linear->set_tolerances(linear_rtol, atol);
+    const int krylov = _linear->solve(bv, dv);
+    stats.krylov_iterations += krylov;
+    logger()->debug("3D flow, m = {:.4g} s: Newton {} residual {:.3e}, {} Krylov iteration{} "
+                    "(linear rtol {:.1e})",
+                    m, it + 1, norm, krylov, krylov == 1 ? "" : "s",
+                    linear_rtol);
     _dw->x()->scatter_fwd();
     ++stats.newton_iterations;
 

@@ -115,7 +115,7 @@ std::filesystem::path scripts_dir();
 
 /// @brief Draw a results folder's plots on rank 0: `python3 -m
 /// liquepipe_tools.plot KIND DIR` with Debian's python3 (kinds:
-/// consolidation, drag, flotation, dragging, study, calibration). Returns
+/// consolidation, drag, flotation, dragging, study, calibration, box). Returns
 /// false, with a warning, when python3/matplotlib or the package is
 /// unavailable; the results are never touched by a failed plot.
 bool run_plot(MPI_Comm comm, const std::string& kind, const std::filesystem::path& dir,

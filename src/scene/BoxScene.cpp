@@ -107,7 +107,11 @@ void read_box_soil(Scene& s, BoxRunSpec& r)
 {
   r.rheology = read_rheology_parameters(s);
   if (!s.flag("consolidation.enabled", true))
+  {
+    r.ignored_keys = s.ignore({"consolidation", "soil", "permeability", "stiffness",
+                               "consolidation_mesh", "consolidation_time"});
     return;
+  }
   if (read_consolidation_model(s) == "plane")
     s.fail("consolidation.model",
            "\"plane\" (the 2D pore pressure round the pipe) is not available in a 3D scene: a "

@@ -28,6 +28,9 @@ struct BoxRunSpec
   /// consolidation.enabled: p'(depth, t) of the column (Eqs. 10-14)
   std::optional<ConsolidationParameters> consolidation;
   double consolidation_start = 0; ///< consolidation time at run time 0 [s]
+  /// consolidation.enabled = false: the re-consolidation's keys the scene
+  /// gives, accepted and unused (one warning names them)
+  std::vector<std::string> ignored_keys;
   std::array<VelocityHistory, 2> velocity; ///< U_x(t), U_y(t) of the pipe [m/s]
   double end_time = 1;                     ///< [s]
   double time_step = 0.5;                  ///< [s], fixed
