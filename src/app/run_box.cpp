@@ -16,6 +16,7 @@
 #include "format/XdmfTimeSeries.h"
 #include "scene/BoxScene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
