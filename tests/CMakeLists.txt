@@ -860,11 +860,13 @@ add_test(NAME flow3d.box_plane_strain COMMAND test_box_flow "[plane_strain]")
 add_test(NAME flow3d.box_iterative COMMAND test_box_flow "[iterative]")
 add_test(NAME flow3d.box_iterations COMMAND test_box_flow "[iterations]")
 add_test(NAME flow3d.box_bad_input COMMAND test_box_flow "[bad_input]")
+add_test(NAME flow3d.box_fallback COMMAND test_box_flow "[fallback]")
 add_test(NAME flow3d.box_mpi COMMAND sh -c "${MPIRUN} $<TARGET_FILE:test_box_flow> [mpi]")
 add_test(NAME flow3d.box_iterative_full COMMAND test_box_flow "[iterative_full]")
 add_test(NAME flow3d.box_iterations_full COMMAND test_box_flow "[iterations_full]")
 set_tests_properties(flow3d.sphere_shell_iterative flow3d.sphere_shell_iterations
   flow3d.box_plane_strain flow3d.box_iterative flow3d.box_iterations flow3d.box_bad_input
+  flow3d.box_fallback
   flow3d.box_mpi flow3d.box_iterative_full flow3d.box_iterations_full
   PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 # The 3D scenes as a user runs them: the plane-strain slab against the 2D
@@ -887,6 +889,7 @@ tier(flow3d.box_plane_strain 12 physics)
 tier(flow3d.box_iterative 20 physics)
 tier(flow3d.box_iterations 15 physics)
 tier(flow3d.box_bad_input 1 unit)
+tier(flow3d.box_fallback 5 physics)
 tier(flow3d.box_mpi 28 mpi)
 tier(flow3d.box_iterative_full 400 full)
 tier(flow3d.box_iterations_full 900 full)

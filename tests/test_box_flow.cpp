@@ -280,6 +280,24 @@ TEST_CASE("Finite pipe: two ranks give the serial result", "[box][mpi]")
   }
 }
 
+TEST_CASE("A failed Krylov solve is retried with the direct solver", "[box][fallback]")
+{
+  // The one-layer slab stalls FGMRES (every vertex on the boundary: a
+  // small inf-sup constant); the flow retries with MUMPS and keeps it.
+  LinearSolverParameters linear = iterative();
+  linear.max_iterations = 50;
+  const Result3D direct = drag_3d(slab(16, 0.004), 0.0, EndWalls::slip);
+  const Result3D retried = drag_3d(slab(16, 0.004), 0.0, EndWalls::slip, linear);
+  CHECK(retried.stats.converged);
+  CHECK(std::abs(retried.drag / direct.drag - 1) < 1e-9);
+  // ... and with the rigid lid, whose direct solve needs a pressure datum.
+  const Result3D lid_direct = drag_3d(slab(16, 0.004), 0.0, EndWalls::slip, {},
+                                      SurfaceCondition::rigid_lid);
+  const Result3D lid_retried
+      = drag_3d(slab(16, 0.004), 0.0, EndWalls::slip, linear, SurfaceCondition::rigid_lid);
+  CHECK(std::abs(lid_retried.drag / lid_direct.drag - 1) < 1e-9);
+}
+
 TEST_CASE("Box: bad geometry and motion refused with the key and the allowed range",
           "[box][bad_input]")
 {

@@ -11,25 +11,16 @@ force_profile.png: the force per metre along the pipe, F_x(s) / slice
   length, from mid-length (or the modelled end) to the pipe's end face, at
   each output time: the end effect as a profile.
 """
-import bisect
 import csv
 import os
 
 from .plotting import plt, results_parser, save
+from .scene import interpolate
 
 
 def rows(path):
     return [{k: float(v) for k, v in r.items() if v not in ("", None)}
             for r in csv.DictReader(open(path))]
-
-
-def interpolate(t, F, x):
-    i = bisect.bisect_left(t, x)
-    if i == 0:
-        return F[0]
-    if i >= len(t):
-        return F[-1]
-    return F[i - 1] + (F[i] - F[i - 1]) * (x - t[i - 1]) / (t[i] - t[i - 1])
 
 
 def main():

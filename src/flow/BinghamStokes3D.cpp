@@ -172,6 +172,18 @@ BinghamStokes3D::BinghamStokes3D(const meshing::BoxDomain& domain,
 
 BinghamStokes3D::~BinghamStokes3D() = default;
 
+/// p = 0 at one dof of the rigid lid: the datum the direct method needs
+/// (the iterative one takes the constant as its null space).
+void BinghamStokes3D::pin_pressure()
+{
+  const std::vector<std::int32_t> top = _domain.facet_tags->find(meshing::box_free_surface);
+  auto Q = _W->sub({1});
+  auto pin = smallest_global_dof(
+      *Q, dolfinx::fem::locate_dofs_topological(*Q, 2, std::span<const std::int32_t>(top)));
+  _bcs.push_back(
+      std::make_shared<const BC>(std::make_shared<const Constant<T>>(0.0), std::move(pin), Q));
+}
+
 /// The Dirichlet conditions by boundary (BoxTag); the pipe's last, so that
 /// its velocity wins on the edges it shares with a wall or symmetry plane.
 void BinghamStokes3D::create_bcs()
@@ -212,12 +224,7 @@ void BinghamStokes3D::create_bcs()
     fix(1, top, zero);
     _pressure_up_to_constant = true;
     if (_p.linear.method == LinearMethod::direct)
-    {
-      auto Q = _W->sub({1});
-      auto pin = smallest_global_dof(
-          *Q, dolfinx::fem::locate_dofs_topological(*Q, 2, std::span<const std::int32_t>(top)));
-      _bcs.push_back(std::make_shared<const BC>(zero, std::move(pin), Q));
-    }
+      pin_pressure();
   }
 
   const auto pipe = facets({box_pipe, box_pipe_end});
@@ -377,6 +384,33 @@ double BinghamStokes3D::newton_stage(double m, double rtol, Flow3DStats& stats)
 }
 
 Flow3DStats BinghamStokes3D::solve()
+{
+  if (_p.linear.method == LinearMethod::direct)
+    return solve_continuation();
+  const std::vector<T> start(_w->x()->array().begin(), _w->x()->array().end());
+  try
+  {
+    return solve_continuation();
+  }
+  catch (const LinearSolveError& e)
+  {
+    // Retried once with MUMPS, which then solves this flow's later steps
+    // too: a Krylov method that failed once on this mesh would again.
+    logger()->warn("3D flow: {}; retrying with the direct solver (MUMPS), which is used "
+                   "from now on",
+                   e.what());
+    _p.linear.method = LinearMethod::direct;
+    _linear = std::make_unique<SaddlePointSolver>(*_W, _p.linear, "flow3d_", true);
+    if (_pressure_up_to_constant)
+      pin_pressure();
+    _P.reset();
+    std::copy(start.begin(), start.end(), _w->x()->mutable_array().begin());
+    _solved = false;
+    return solve_continuation();
+  }
+}
+
+Flow3DStats BinghamStokes3D::solve_continuation()
 {
   Flow3DStats stats;
   const double U = std::hypot(_pipe_velocity[0]->value[0], _pipe_velocity[1]->value[0]);

@@ -105,7 +105,8 @@ public:
   void set_pipe_velocity(std::array<double, 2> velocity);
 
   /// @brief Solve (collective); throws std::runtime_error if Newton fails
-  /// at a stage after its retries.
+  /// at a stage after its retries. A failed iterative linear solve is
+  /// retried with the direct method, which the flow then keeps.
   Flow3DStats solve();
 
   /// @brief The force of the fluid on the whole pipe [N] (the modelled part
@@ -129,6 +130,8 @@ public:
 
 private:
   void create_bcs();
+  void pin_pressure();
+  Flow3DStats solve_continuation();
   double newton_stage(double m, double rtol, Flow3DStats& stats);
   std::array<double, 2> reaction_on(const std::vector<std::array<std::int32_t, 2>>& dofs) const;
 

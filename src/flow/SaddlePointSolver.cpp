@@ -252,6 +252,11 @@ void SaddlePointSolver::set_operators(Mat A, Mat P, bool constant_pressure)
   if (_parameters.method == LinearMethod::direct)
   {
     petsc_check(MatSetOptionsPrefixFactor(A, _prefix.c_str()), "MatSetOptionsPrefixFactor");
+    // A matrix an iterative solver had (a retry with this one) may still
+    // carry the constant-pressure null space, which the pinned pressure
+    // contradicts.
+    petsc_check(MatSetNullSpace(A, nullptr), "MatSetNullSpace");
+    petsc_check(MatSetTransposeNullSpace(A, nullptr), "MatSetTransposeNullSpace");
     petsc_check(KSPSetOperators(_ksp, A, A), "KSPSetOperators");
   }
   else
@@ -305,10 +310,15 @@ int SaddlePointSolver::solve(Vec b, Vec x)
     const std::string what = _parameters.method == LinearMethod::direct
                                  ? "the direct (MUMPS) solve"
                                  : "FGMRES (" + std::to_string(iterations) + " iterations)";
-    throw std::runtime_error(
+    throw LinearSolveError(
         "saddle-point solve (" + _prefix + "): " + what + " failed, KSP reason "
         + std::string(KSPConvergedReasons[reason]) + " (" + std::to_string(int(reason))
-        + "); for the iterative method raise linear.max_iterations or use \"direct\"");
+        + (_parameters.method == LinearMethod::direct
+               ? std::string(")")
+               : "); raise solver.linear_max_iterations (now "
+                     + std::to_string(_parameters.max_iterations)
+                     + ") or set solver.linear = \"direct\" (a slab one element thick, whose "
+                       "vertices are all on the boundary, stalls the Schur preconditioner)"));
   }
   const int n = _parameters.method == LinearMethod::direct ? 1 : int(iterations);
   _total_iterations += n;

@@ -7,6 +7,7 @@
 #include "common/dolfinx_fwd.h"
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,14 @@ std::vector<std::int32_t> smallest_global_dof(const dolfinx::fem::FunctionSpace&
 LinearMethod linear_method(const std::string& name);
 /// The name of a method, as in the configs.
 std::string to_string(LinearMethod m);
+
+/// A linear solve that failed (its KSP reason in the message): callers may
+/// retry with the direct method.
+class LinearSolveError : public std::runtime_error
+{
+public:
+  using std::runtime_error::runtime_error;
+};
 
 /// @brief A KSP for the system on a mixed space W = (P2 vector, P1 scalar),
 /// set up for `parameters` and configured further by the PETSc options under
