@@ -50,7 +50,8 @@ function(liquepipe_form form)
     VERBATIM)
   set_source_files_properties(${CMAKE_BINARY_DIR}/forms/${form}.c PROPERTIES COMPILE_FLAGS "-O2 -w")
 endfunction()
-foreach(form bingham_stokes augmented_lagrangian interior_point mesh_motion stokes3d bingham_stokes3d)
+foreach(form bingham_stokes augmented_lagrangian interior_point mesh_motion stokes3d bingham_stokes3d
+             augmented_lagrangian3d)
   liquepipe_form(${form})
 endforeach()
 # The column and plane consolidation share their constitutive laws.
@@ -151,9 +152,10 @@ liquepipe_module(flow
           src/flow/AugmentedLagrangian.cpp src/flow/InteriorPoint.cpp src/flow/StrainPoints.cpp
           src/flow/MeshAdaptation.cpp
           src/flow/Verification.cpp src/flow/SphereStokes.cpp src/flow/SaddlePointSolver.cpp
-          src/flow/BinghamStokes3D.cpp
+          src/flow/BoxFlow.cpp src/flow/BinghamStokes3D.cpp src/flow/AugmentedLagrangian3D.cpp
   DEPENDS common format meshing ale
   FORMS bingham_stokes augmented_lagrangian interior_point stokes3d bingham_stokes3d
+        augmented_lagrangian3d
   LINK Eigen3::Eigen)
 liquepipe_module(rheology
   SOURCES src/rheology/EnhancedBingham.cpp

@@ -862,11 +862,15 @@ add_test(NAME flow3d.box_iterations COMMAND test_box_flow "[iterations]")
 add_test(NAME flow3d.box_bad_input COMMAND test_box_flow "[bad_input]")
 add_test(NAME flow3d.box_fallback COMMAND test_box_flow "[fallback]")
 add_test(NAME flow3d.box_mpi COMMAND sh -c "${MPIRUN} $<TARGET_FILE:test_box_flow> [mpi]")
+add_test(NAME flow3d.box_plane_strain_alg2 COMMAND test_box_flow "[plane_strain_alg2]")
+add_test(NAME flow3d.box_alg2_iterative COMMAND test_box_flow "[alg2_iterative]")
+add_test(NAME flow3d.box_alg2_iterations COMMAND test_box_flow "[alg2_iterations]")
 add_test(NAME flow3d.box_iterative_full COMMAND test_box_flow "[iterative_full]")
 add_test(NAME flow3d.box_iterations_full COMMAND test_box_flow "[iterations_full]")
 set_tests_properties(flow3d.sphere_shell_iterative flow3d.sphere_shell_iterations
   flow3d.box_plane_strain flow3d.box_iterative flow3d.box_iterations flow3d.box_bad_input
-  flow3d.box_fallback
+  flow3d.box_fallback flow3d.box_plane_strain_alg2 flow3d.box_alg2_iterative
+  flow3d.box_alg2_iterations
   flow3d.box_mpi flow3d.box_iterative_full flow3d.box_iterations_full
   PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 # The 3D scenes as a user runs them: the plane-strain slab against the 2D
@@ -876,6 +880,12 @@ add_test(NAME flow3d.plane_strain_scene
           --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/box_run
           --scene3d ${PROJECT_SOURCE_DIR}/demos/three_d/plane_strain_check.toml
           --scene2d ${PROJECT_SOURCE_DIR}/demos/dragging/towhata_8mms.toml compare)
+add_test(NAME flow3d.plane_strain_scene_alg2
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_box_run.py
+          --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/box_run_alg2
+          --scene3d ${PROJECT_SOURCE_DIR}/demos/three_d/plane_strain_check.toml
+          --scene2d ${PROJECT_SOURCE_DIR}/demos/dragging/towhata_8mms.toml
+          --method augmented_lagrangian compare)
 add_test(NAME flow3d.bad_box_scenes
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_box_run.py
           --liquepipe $<TARGET_FILE:liquepipe> --work ${CMAKE_CURRENT_BINARY_DIR}/bad_box_scenes
@@ -883,6 +893,10 @@ add_test(NAME flow3d.bad_box_scenes
           --scene2d ${PROJECT_SOURCE_DIR}/demos/dragging/towhata_8mms.toml bad)
 tier(flow3d.plane_strain_scene 24 physics)
 tier(flow3d.bad_box_scenes 4 cli)
+tier(flow3d.plane_strain_scene_alg2 9 physics)
+tier(flow3d.box_plane_strain_alg2 12 physics)
+tier(flow3d.box_alg2_iterative 75 physics)
+tier(flow3d.box_alg2_iterations 60 physics)
 tier(flow3d.sphere_shell_iterative 6 physics)
 tier(flow3d.sphere_shell_iterations 7 physics)
 tier(flow3d.box_plane_strain 12 physics)
@@ -890,7 +904,7 @@ tier(flow3d.box_iterative 20 physics)
 tier(flow3d.box_iterations 15 physics)
 tier(flow3d.box_bad_input 1 unit)
 tier(flow3d.box_fallback 5 physics)
-tier(flow3d.box_mpi 28 mpi)
+tier(flow3d.box_mpi 40 mpi)
 tier(flow3d.box_iterative_full 400 full)
 tier(flow3d.box_iterations_full 900 full)
 tier(exact.plastic_limit_full 700 full)

@@ -9,6 +9,9 @@ at every time the pipe moves (issue 38's acceptance), and the 3D run must
 write forces.csv, force_profile.csv, fields.xdmf and summary.toml (with
 krylov_iterations).
 
+--method augmented_lagrangian runs both scenes by ALG2 (exact yield, the
+[regularization] tables removed) instead of the regularised Newton method.
+
 --bad: 3D input that must be refused before anything runs, with the file,
 the key and the fix in the message, and no results folder left behind."""
 import argparse
@@ -43,13 +46,22 @@ def run(liquepipe, path, out):
                                                       else "pipe.csv")))]
 
 
+def by_method(text, method):
+    """The scene solved by `method` (ALG2 has no regularisation keys)."""
+    if method == "newton":
+        return text
+    text = remove(remove(text, "regularization.m"), "regularization.law")
+    text = "\n".join(l for l in text.splitlines() if l.strip() != "[regularization]")
+    return apply_overrides(text, [f'solver.method="{method}"'])
+
+
 def compare(a):
     end = "6.0"
-    three = write(a.work, "plane_strain_3d", apply_overrides(
-        open(a.scene3d).read(), [f"time.end_time={end}", "time.step=1.0"]))
-    two = write(a.work, "towhata_2d", apply_overrides(
+    three = write(a.work, "plane_strain_3d", by_method(apply_overrides(
+        open(a.scene3d).read(), [f"time.end_time={end}", "time.step=1.0"]), a.method))
+    two = write(a.work, "towhata_2d", by_method(apply_overrides(
         remove(open(a.scene2d).read(), "time.rheology_change"),
-        [f"time.end_time={end}", "time.fixed_step=1.0", "time.initial_step=1.0"]))
+        [f"time.end_time={end}", "time.fixed_step=1.0", "time.initial_step=1.0"]), a.method))
     out3 = os.path.join(a.work, "out_3d")
     rows3 = run(a.liquepipe, three, out3)
     rows2 = {round(r["t"], 9): r["F_drag"] for r in run(a.liquepipe, two, os.path.join(a.work, "out_2d"))}
@@ -90,7 +102,12 @@ BAD = [
     ("ALE in 3D", ['motion.frame="ale"'], [], ["motion.frame", "fixed_mesh"]),
     ("a free pipe in 3D", ['motion.y="free"'], [], ["motion.y", "prescribe"]),
     ("a 2D-only key in a 3D scene", ["pipe.stiffness=10.0"], [], ["pipe.stiffness"]),
-    ("a 2D-only method in 3D", ['solver.method="alg2"'], [], ["solver.method", "newton"]),
+    ("a 2D-only method in 3D", ['solver.method="interior_point"'], [],
+     ["solver.method", "augmented_lagrangian"]),
+    ("a Newton key with ALG2", ['solver.method="augmented_lagrangian"'], [],
+     ["regularization.m", "augmented_lagrangian"]),
+    ("ALG2 keys with Newton", ["augmented_lagrangian.max_iterations=100"], [],
+     ["augmented_lagrangian", "newton"]),
     ("layer thickness not the box height", ["soil.layer_thickness=0.5"], [],
      ["soil.layer_thickness", "domain.height"]),
     ("a mesh too large", ["domain.far_size=0.002", "domain.layers=0"], [],
@@ -133,6 +150,7 @@ def main():
     ap.add_argument("--work", required=True)
     ap.add_argument("--scene3d", required=True)
     ap.add_argument("--scene2d", required=True)
+    ap.add_argument("--method", default="newton", choices=["newton", "augmented_lagrangian"])
     ap.add_argument("mode", choices=["compare", "bad"])
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)

@@ -2,6 +2,7 @@
 // against the 2D solver, the symmetry planes, the end effect, the
 // iterative solver against the direct one.
 #include <flow/BinghamStokes.h>
+#include <flow/AugmentedLagrangian3D.h>
 #include <flow/BinghamStokes3D.h>
 #include <meshing/PipeBox.h>
 #include <meshing/PipeMeshes.h>
@@ -44,8 +45,9 @@ double yield_stress(double bingham) { return bingham * eta * speed / D; }
 /// Papanastasiou m with m U / D = 100 (as the 2D benchmark box40_bi100).
 constexpr double m = 100 * D / speed;
 
-/// The 2D drag per metre on the same section (BinghamStokes, weightless).
-double drag_2d(int segments, double bingham)
+/// The 2D drag per metre on the same section (weightless), by `method`.
+double drag_2d(int segments, double bingham,
+               FlowMethod method = FlowMethod::regularized_newton)
 {
   const meshing::BoxGeometry b = section(segments);
   meshing::TankGeometry t;
@@ -60,13 +62,15 @@ double drag_2d(int segments, double bingham)
   FlowParameters p;
   p.density = 0;
   p.newton.regularization_parameter = m;
-  BinghamStokes flow(meshing::build_tank(MPI_COMM_WORLD, t), p);
-  flow.set_uniform_rheology(eta, yield_stress(bingham));
-  flow.set_pipe_velocity({speed, 0});
-  REQUIRE(flow.solve().converged);
-  const double F = -flow.pipe_force().reaction[0];
-  std::printf("2D section, %d pipe edges, Bi = %g: %lld unknowns, drag %.6g N/m\n", segments,
-              bingham, static_cast<long long>(flow.num_dofs()), F);
+  p.method = method;
+  auto flow = make_flow_solver(meshing::build_tank(MPI_COMM_WORLD, t), p);
+  flow->set_uniform_rheology(eta, yield_stress(bingham));
+  flow->set_pipe_velocity({speed, 0});
+  REQUIRE(flow->solve().converged);
+  const double F = -flow->pipe_force().reaction[0];
+  std::printf("2D section, %d pipe edges, Bi = %g, %s: %lld unknowns, drag %.6g N/m\n", segments,
+              bingham, std::string(flow_method_traits(method).key).c_str(),
+              static_cast<long long>(flow->num_dofs()), F);
   return F;
 }
 
@@ -81,33 +85,35 @@ struct Result3D
 
 Result3D drag_3d(const meshing::BoxGeometry& g, double bingham, EndWalls walls,
                  const LinearSolverParameters& linear = {},
-                 SurfaceCondition surface = SurfaceCondition::traction_free)
+                 SurfaceCondition surface = SurfaceCondition::traction_free,
+                 FlowMethod method = FlowMethod::regularized_newton)
 {
   const auto start = std::chrono::steady_clock::now();
   Flow3DParameters p;
+  p.method = method;
   p.density = 0;
   p.regularization_parameter = m;
   p.end_walls = walls;
   p.linear = linear;
   p.surface = surface;
-  BinghamStokes3D flow(meshing::build_box(MPI_COMM_WORLD, g), p);
-  flow.set_uniform_rheology(eta, yield_stress(bingham));
-  flow.set_pipe_velocity({speed, 0});
+  auto flow = make_box_flow(meshing::build_box(MPI_COMM_WORLD, g), p);
+  flow->set_uniform_rheology(eta, yield_stress(bingham));
+  flow->set_pipe_velocity({speed, 0});
   Result3D r;
-  r.stats = flow.solve();
-  r.drag = -flow.pipe_force()[0];
+  r.stats = flow->solve();
+  r.drag = -flow->pipe_force()[0];
   r.per_metre = r.drag / g.pipe_length;
-  r.unknowns = flow.num_dofs();
-  r.profile = flow.force_profile(6);
+  r.unknowns = flow->num_dofs();
+  r.profile = flow->force_profile(6);
   const double seconds
       = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("3D box %g x %g x %g, pipe %g m%s%s, %d edges, Bi = %g, %s: %lld unknowns, drag "
-              "%.6g N = %.6g N/m, %d Newton, %lld Krylov iterations, %.1f s\n",
+              "%.6g N = %.6g N/m, %d %s, %lld Krylov iterations, %.1f s\n",
               g.width, g.height, g.length, g.pipe_length, g.half_length ? ", half length" : "",
               walls == EndWalls::slip ? ", slip ends" : ", no-slip ends", g.pipe_segments,
               bingham, to_string(linear.method).c_str(), static_cast<long long>(r.unknowns),
               r.drag, r.per_metre, r.stats.newton_iterations,
-              static_cast<long long>(r.stats.krylov_iterations), seconds);
+              std::string(flow_method_traits(method).iterations).c_str(), static_cast<long long>(r.stats.krylov_iterations), seconds);
   return r;
 }
 
@@ -133,6 +139,20 @@ TEST_CASE("Plane-strain limit: a pipe spanning a slab with slip end walls gives 
     const double F2 = drag_2d(24, bingham);
     const Result3D r = drag_3d(slab(24, 0.004), bingham, EndWalls::slip);
     std::printf("plane-strain limit, Bi = %g: 3D/2D - 1 = %+.3e\n", bingham,
+                r.per_metre / F2 - 1);
+    CHECK(std::abs(r.per_metre / F2 - 1) < 0.005);
+  }
+}
+
+TEST_CASE("Plane-strain limit by ALG2 (exact yield): the slab gives the 2D drag per metre",
+          "[box][plane_strain_alg2]")
+{
+  for (double bingham : {0.0, 100.0})
+  {
+    const double F2 = drag_2d(24, bingham, FlowMethod::augmented_lagrangian);
+    const Result3D r = drag_3d(slab(24, 0.004), bingham, EndWalls::slip, {},
+                               SurfaceCondition::traction_free, FlowMethod::augmented_lagrangian);
+    std::printf("plane-strain limit by ALG2, Bi = %g: 3D/2D - 1 = %+.3e\n", bingham,
                 r.per_metre / F2 - 1);
     CHECK(std::abs(r.per_metre / F2 - 1) < 0.005);
   }
@@ -176,19 +196,23 @@ LinearSolverParameters iterative()
 }
 
 /// Iterative against direct on `g` at each Bingham number.
-void check_iterative_equals_direct(const meshing::BoxGeometry& g, std::vector<double> bingham)
+void check_iterative_equals_direct(const meshing::BoxGeometry& g, std::vector<double> bingham,
+                                   FlowMethod method = FlowMethod::regularized_newton)
 {
   // FGMRES to 1e-10 of the first residual at the end, Newton to a full
   // increment below 1e-9 of the solution: the drag agrees within 1e-7
   // (measured: 7e-9 Newtonian, 1e-10 at Bi = 10).
   for (double bi : bingham)
   {
-    const Result3D direct = drag_3d(g, bi, EndWalls::no_slip);
-    const Result3D krylov = drag_3d(g, bi, EndWalls::no_slip, iterative());
-    std::printf("finite pipe, Bi = %g: iterative/direct - 1 = %+.3e, %.0f Krylov iterations per "
-                "Newton iteration\n",
-                bi, krylov.drag / direct.drag - 1,
-                double(krylov.stats.krylov_iterations) / krylov.stats.newton_iterations);
+    const auto surface = SurfaceCondition::traction_free;
+    const Result3D direct = drag_3d(g, bi, EndWalls::no_slip, {}, surface, method);
+    const Result3D krylov = drag_3d(g, bi, EndWalls::no_slip, iterative(), surface, method);
+    std::printf("finite pipe, Bi = %g, %s: iterative/direct - 1 = %+.3e, %.0f Krylov iterations "
+                "per %s iteration\n",
+                bi, std::string(flow_method_traits(method).key).c_str(),
+                krylov.drag / direct.drag - 1,
+                double(krylov.stats.krylov_iterations) / krylov.stats.newton_iterations,
+                std::string(flow_method_traits(method).iterations).c_str());
     CHECK(std::abs(krylov.drag / direct.drag - 1) < 1e-7);
     CHECK(krylov.stats.krylov_iterations > krylov.stats.newton_iterations);
   }
@@ -197,21 +221,24 @@ void check_iterative_equals_direct(const meshing::BoxGeometry& g, std::vector<do
 /// Krylov iterations per Newton iteration on three meshes of the family
 /// `geometry(segments)`: within +-30 % of their mean.
 template <typename Geometry>
-void check_iterations_flat(Geometry geometry, std::vector<int> segments, double bingham)
+void check_iterations_flat(Geometry geometry, std::vector<int> segments, double bingham,
+                           FlowMethod method = FlowMethod::regularized_newton)
 {
   std::vector<double> per_solve;
   for (int n : segments)
   {
-    const Result3D r = drag_3d(geometry(n), bingham, EndWalls::no_slip, iterative());
+    const Result3D r = drag_3d(geometry(n), bingham, EndWalls::no_slip, iterative(),
+                               SurfaceCondition::traction_free, method);
     per_solve.push_back(double(r.stats.krylov_iterations) / r.stats.newton_iterations);
   }
   const auto [low, high] = std::minmax_element(per_solve.begin(), per_solve.end());
   double mean = 0;
   for (double k : per_solve)
     mean += k / per_solve.size();
-  std::printf("finite pipe, Bi = %g: Krylov iterations per Newton iteration over the "
+  std::printf("finite pipe, Bi = %g, %s: Krylov iterations per %s iteration over the "
               "refinements %.1f .. %.1f\n",
-              bingham, *low, *high);
+              bingham, std::string(flow_method_traits(method).key).c_str(),
+              std::string(flow_method_traits(method).iterations).c_str(), *low, *high);
   CHECK(*high < 1.3 * mean);
   CHECK(*low > 0.7 * mean);
 }
@@ -249,33 +276,83 @@ TEST_CASE("Finite pipe: Krylov iterations flat over three refinements at Bi = 10
     check_iterations_flat(finite_pipe, {12, 16, 24}, bingham);
 }
 
+TEST_CASE("Finite pipe by ALG2: the iterative solve equals the direct one", "[box][alg2_iterative]")
+{
+  // The Stokes operator of ALG2 (viscosity r) is built once per solve: one
+  // preconditioned FGMRES solve per iteration, from the last correction
+  // scaled. Newtonian (r = 0.3 eta) and Bi = 10.
+  check_iterative_equals_direct(small_finite_pipe(10), {0.0, 10.0},
+                                FlowMethod::augmented_lagrangian);
+}
+
+TEST_CASE("Finite pipe by ALG2: Krylov iterations per Stokes solve flat over three refinements",
+          "[box][alg2_iterations]")
+{
+  // The operator is Stokes with the uniform viscosity r whatever the Bingham
+  // number (r = 0.3 (eta + tau_y / gamma_ref)): its first 20 solves at
+  // Bi = 10, the mesh size halved from the first mesh to the last.
+  constexpr int solves = 20;
+  std::vector<double> per_solve;
+  for (int n : {12, 16, 24})
+  {
+    meshing::BoxGeometry g = small_finite_pipe(n);
+    g.far_size *= 12.0 / n;
+    Flow3DParameters p;
+    p.method = FlowMethod::augmented_lagrangian;
+    p.density = 0;
+    p.linear = iterative();
+    p.augmented.max_iterations = solves;
+    AugmentedLagrangian3D flow(meshing::build_box(MPI_COMM_WORLD, g), p);
+    flow.set_uniform_rheology(eta, yield_stress(10));
+    flow.set_pipe_velocity({speed, 0});
+    CHECK_THROWS_WITH(flow.solve(), Catch::Contains("augmented_lagrangian.max_iterations"));
+    CHECK(flow.operator_builds() == 1);
+    per_solve.push_back(double(flow.krylov_iterations()) / solves);
+    std::printf("ALG2 operator, %d pipe edges, %lld unknowns: %.1f Krylov iterations per solve\n",
+                n, static_cast<long long>(flow.num_dofs()), per_solve.back());
+  }
+  const auto [low, high] = std::minmax_element(per_solve.begin(), per_solve.end());
+  const double mean = (per_solve[0] + per_solve[1] + per_solve[2]) / 3;
+  CHECK(*high < 1.3 * mean);
+  CHECK(*low > 0.7 * mean);
+}
+
 TEST_CASE("Finite pipe: two ranks give the serial result", "[box][mpi]")
 {
   // Every rank solves the whole problem alone (MPI_COMM_SELF), then all
   // together (MPI_COMM_WORLD). Direct: within 1e-8; iterative: within the
   // linear tolerance (1e-7, as above). Bi = 10: the Newtonian stage and
-  // the continuation in m on the way.
+  // the continuation in m on the way; ALG2 (direct) to its tolerances.
   int size = 1;
   MPI_Comm_size(MPI_COMM_WORLD, &size);
-  for (const LinearSolverParameters& linear : {LinearSolverParameters{}, iterative()})
+  struct Case
   {
-    const double tolerance = linear.method == LinearMethod::direct ? 1e-8 : 1e-7;
+    FlowMethod method;
+    LinearSolverParameters linear;
+  };
+  for (const Case& c : {Case{FlowMethod::regularized_newton, {}},
+                        Case{FlowMethod::regularized_newton, iterative()},
+                        Case{FlowMethod::augmented_lagrangian, {}}})
+  {
+    const double tolerance = c.linear.method == LinearMethod::direct ? 1e-8 : 1e-7;
     auto force = [&](MPI_Comm comm)
     {
       Flow3DParameters p;
+      p.method = c.method;
       p.density = 0;
       p.regularization_parameter = m;
       p.end_walls = EndWalls::no_slip;
-      p.linear = linear;
-      BinghamStokes3D flow(meshing::build_box(comm, small_finite_pipe(10)), p);
-      flow.set_uniform_rheology(eta, yield_stress(10));
-      flow.set_pipe_velocity({speed, 0});
-      REQUIRE(flow.solve().converged);
-      return -flow.pipe_force()[0];
+      p.linear = c.linear;
+      auto flow = make_box_flow(meshing::build_box(comm, small_finite_pipe(10)), p);
+      flow->set_uniform_rheology(eta, yield_stress(10));
+      flow->set_pipe_velocity({speed, 0});
+      REQUIRE(flow->solve().converged);
+      return -flow->pipe_force()[0];
     };
     const double serial = force(MPI_COMM_SELF), parallel = force(MPI_COMM_WORLD);
-    std::printf("finite pipe on %d ranks, %s, Bi = 10: %.10g N, serial %.10g N, %+.2e\n", size,
-                to_string(linear.method).c_str(), parallel, serial, parallel / serial - 1);
+    std::printf("finite pipe on %d ranks, %s, %s, Bi = 10: %.10g N, serial %.10g N, %+.2e\n",
+                size, std::string(flow_method_traits(c.method).key).c_str(),
+                to_string(c.linear.method).c_str(), parallel, serial, parallel / serial - 1);
     CHECK(std::abs(parallel / serial - 1) < tolerance);
   }
 }
@@ -364,11 +441,15 @@ TEST_CASE("measure", "[.measure]")
 {
   auto env = [](const char* k, const char* d) { return std::getenv(k) ? std::getenv(k) : d; };
   const int n = std::stoi(env("N", "24"));
+  const FlowMethod method = std::getenv("ALG2") ? FlowMethod::augmented_lagrangian
+                                                 : FlowMethod::regularized_newton;
   if (std::getenv("SMALL"))
   {
     LinearSolverParameters lin;
     lin.method = linear_method(env("LIN", "direct"));
-    drag_3d(small_finite_pipe(n), std::stod(env("BI", "10")), EndWalls::no_slip, lin);
+    lin.relative_tolerance = std::stod(env("LRTOL", "1e-10"));
+    drag_3d(small_finite_pipe(n), std::stod(env("BI", "10")), EndWalls::no_slip, lin,
+            SurfaceCondition::traction_free, method);
     return;
   }
   const double bingham = std::stod(env("BI", "100"));

@@ -3,13 +3,13 @@
 // depth (the fixed-mesh reduced model) through re-consolidating liquefied
 // sand. Per time step: p'(depth, t) of the column (Eqs. 10-14) -> tau_y, eta
 // at every node (Eqs. 4-7) -> regularised Bingham Stokes flow in the box
-// (Eqs. 1-3, 8; flow/BinghamStokes3D) -> the fluid force on the pipe (N),
+// (Eqs. 1-3, 8; flow/BinghamStokes3D, flow/AugmentedLagrangian3D) -> the fluid force on the pipe (N),
 // per metre of pipe, and along it (force_profile.csv). forces.csv,
 // force_profile.csv, fields.xdmf, summary.toml.
 #include "app/commands.h"
 #include "common/Clock.h"
 #include "consolidation/ConsolidationHistory.h"
-#include "flow/BinghamStokes3D.h"
+#include "flow/BoxFlow.h"
 #include "format/CsvTable.h"
 #include "format/Results.h"
 #include "format/Summary.h"
@@ -72,7 +72,7 @@ private:
   io::BoxRunSpec _spec;
   fs::path _dir;
   std::unique_ptr<io::ResultsDirectory> _results;
-  std::unique_ptr<BinghamStokes3D> _flow;
+  std::unique_ptr<BoxFlow> _flow;
   std::unique_ptr<ConsolidationHistory> _history;
   std::unique_ptr<io::CsvTable> _forces, _profile;
   std::unique_ptr<dolfinx::io::XDMFFile> _xdmf;
@@ -120,7 +120,7 @@ void BoxRun::set_up()
   if (_spec.linear_auto)
     _spec.flow.linear.method
         = _cells < io::auto_direct_cells ? LinearMethod::direct : LinearMethod::iterative;
-  _flow = std::make_unique<BinghamStokes3D>(domain, _spec.flow);
+  _flow = make_box_flow(domain, _spec.flow);
   logger()->info("mesh: {} tetrahedra, {} unknowns ({:.1f} s); linear solver: {}{}", _cells,
                  _flow->num_dofs(), seconds_since(t0), to_string(_spec.flow.linear.method),
                  _spec.linear_auto ? " (solver.linear = \"auto\")" : "");
@@ -219,9 +219,10 @@ void BoxRun::step(double t)
     _next_output += _spec.output_interval;
   }
   logger()->info("t = {:.4g} s  U = ({:.4g}, {:.4g}) mm/s  F = ({:.5g}, {:.5g}) N = ({:.5g}, "
-                 "{:.5g}) N/m  p' = {:.4g} Pa  Newton {}{}, Krylov {}  {:.1f} s",
+                 "{:.5g}) N/m  p' = {:.4g} Pa  {} {}{}, Krylov {}  {:.1f} s",
                  t, 1e3 * U[0], 1e3 * U[1], F[0], F[1], F[0] / g.pipe_length,
-                 F[1] / g.pipe_length, p_pipe, stats.newton_iterations,
+                 F[1] / g.pipe_length, p_pipe,
+                 flow_method_traits(_spec.flow.method).iterations, stats.newton_iterations,
                  stats.warm ? " (warm)" : "", stats.krylov_iterations, seconds);
 }
 
@@ -271,7 +272,9 @@ int BoxRun::finish()
       .set("ranks", _ranks)
       .set("cells", _cells)
       .set("unknowns", _flow ? _flow->num_dofs() : 0)
-      .set("linear_solver", to_string(_spec.flow.linear.method))
+      .set("method", std::string(flow_method_traits(_spec.flow.method).key))
+      .set("linear_solver",
+           to_string(_flow ? _flow->parameters().linear.method : _spec.flow.linear.method))
       .set("steps", _steps)
       .set("completed", _code == 0 and _interrupted == 0)
       .set("end_time", _t_last)

@@ -298,8 +298,11 @@ void SaddlePointSolver::set_tolerances(double rtol, double atol)
                 "KSPSetTolerances");
 }
 
-int SaddlePointSolver::solve(Vec b, Vec x)
+int SaddlePointSolver::solve(Vec b, Vec x, bool nonzero_guess)
 {
+  if (_parameters.method == LinearMethod::iterative)
+    petsc_check(KSPSetInitialGuessNonzero(_ksp, nonzero_guess ? PETSC_TRUE : PETSC_FALSE),
+                "KSPSetInitialGuessNonzero");
   petsc_check(KSPSolve(_ksp, b, x), "KSPSolve");
   KSPConvergedReason reason;
   petsc_check(KSPGetConvergedReason(_ksp, &reason), "KSPGetConvergedReason");

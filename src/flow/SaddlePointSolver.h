@@ -102,8 +102,10 @@ public:
 
   /// @brief Solve A x = b. Throws std::runtime_error with the KSP's reason
   /// if the solve fails (divergence, iteration limit).
+  /// @param[in] nonzero_guess the Krylov method starts from x (the direct
+  /// method ignores it); otherwise from zero
   /// @return the Krylov iterations of this solve (1 for the direct method)
-  int solve(Vec b, Vec x);
+  int solve(Vec b, Vec x, bool nonzero_guess = false);
 
   /// @brief The residual tolerances of the iterative method for the next
   /// solves (the direct method ignores them). A Newton method sets the

@@ -1,6 +1,8 @@
 #include "flow/StrainPoints.h"
 
 #include <algorithm>
+#include <cassert>
+#include <cmath>
 #include <numeric>
 
 #include <Eigen/Dense>
@@ -21,28 +23,44 @@ namespace liquepipe
 
 StrainPoints::StrainPoints(const dolfinx::mesh::Mesh& mesh) : _mesh(mesh)
 {
-  auto map = mesh.topology().index_map(2);
+  const int tdim = mesh.topology().dim();
+  assert(tdim == 2 or tdim == 3);
+  _n = tdim + 1;
+  auto map = mesh.topology().index_map(tdim);
   _num_owned = map->size_local();
   _cells.resize(map->size_local() + map->num_ghosts());
   std::iota(_cells.begin(), _cells.end(), 0);
-  // Vertex values of the linear function through the values at the three
-  // points X_q: f(v_j) = sum_q l_q(v_j) f_q, l_q the Lagrange basis on the
-  // points (from the 3x3 Vandermonde matrix [1 X0 X1]; basix's default
-  // degree-2 rule, Xiao-Gimbutas, as the forms' quadrature_degree 2).
-  const double X[3][2] = {{1.0 / 6, 1.0 / 6}, {1.0 / 6, 2.0 / 3}, {2.0 / 3, 1.0 / 6}};
-  const double Vx[3][2] = {{0, 0}, {1, 0}, {0, 1}}; // DG1 nodes: the vertices
-  Eigen::Matrix3d A;
-  for (int q = 0; q < 3; ++q)
-    A.row(q) << 1.0, X[q][0], X[q][1];
-  const Eigen::Matrix3d inv = A.inverse(); // the points are fixed: A is well conditioned
-  for (int j = 0; j < 3; ++j)
-    for (int q = 0; q < 3; ++q)
-      _to_vertex[j][q] = inv(0, q) + Vx[j][0] * inv(1, q) + Vx[j][1] * inv(2, q);
+  // Vertex values of the linear function through the values at the points
+  // X_q: f(v_j) = sum_q l_q(v_j) f_q, l_q the Lagrange basis on the points
+  // (from the Vandermonde matrix [1 X]); basix's default degree-2 rule
+  // (Xiao-Gimbutas), as the forms' quadrature_degree 2.
+  const double a = (5 + 3 * std::sqrt(5.0)) / 20, b = (5 - std::sqrt(5.0)) / 20;
+  const std::vector<std::vector<double>> X
+      = tdim == 2 ? std::vector<std::vector<double>>{{1.0 / 6, 1.0 / 6},
+                                                     {1.0 / 6, 2.0 / 3},
+                                                     {2.0 / 3, 1.0 / 6}}
+                  : std::vector<std::vector<double>>{{a, b, b}, {b, a, b}, {b, b, a}, {b, b, b}};
+  Eigen::MatrixXd A(_n, _n);
+  for (int q = 0; q < _n; ++q)
+  {
+    A(q, 0) = 1.0;
+    for (int k = 0; k < tdim; ++k)
+      A(q, k + 1) = X[q][k];
+  }
+  // The points are fixed: A is well conditioned. (Fixed-size inverses, as
+  // the triangle's has always been computed: results stay bitwise.)
+  const Eigen::MatrixXd inv = tdim == 2 ? Eigen::MatrixXd(Eigen::Matrix3d(A).inverse())
+                                        : Eigen::MatrixXd(Eigen::Matrix4d(A).inverse());
+  // DG1 nodes: the reference vertices 0, e_1, .., e_tdim.
+  _to_vertex.assign(_n * _n, 0.0);
+  for (int j = 0; j < _n; ++j)
+    for (int q = 0; q < _n; ++q)
+      _to_vertex[_n * j + q] = inv(0, q) + (j > 0 ? inv(j, q) : 0.0);
 }
 
 std::vector<double> StrainPoints::at_points(const dolfinx::fem::Expression<double>& e) const
 {
-  const std::size_t cols = 3 * e.value_size();
+  const std::size_t cols = _n * e.value_size();
   xt::xtensor<double, 2> values({_cells.size(), cols});
   e.eval(std::span<const std::int32_t>(_cells), values);
   return std::vector<double>(values.begin(), values.end());
@@ -56,12 +74,12 @@ void StrainPoints::to_dg1(const std::vector<double>& a, int k,
   for (std::int32_t c = 0; c < num_cells(); ++c)
   {
     auto nodes = dofs->cell_dofs(c);
-    for (int j = 0; j < 3; ++j)
+    for (int j = 0; j < _n; ++j)
       for (int i = 0; i < k; ++i)
       {
         double v = 0;
-        for (int q = 0; q < 3; ++q)
-          v += _to_vertex[j][q] * a[3 * k * c + k * q + i];
+        for (int q = 0; q < _n; ++q)
+          v += _to_vertex[_n * j + q] * a[_n * k * c + k * q + i];
         x[k * nodes[j] + i] = v;
       }
   }

@@ -1,6 +1,7 @@
 // liquepipe — reading a 3D box scene (BoxScene.h).
 #include "scene/BoxScene.h"
 #include "scene/ConsolidationScene.h"
+#include "scene/FlowScene.h"
 #include "scene/PlaneConsolidationScene.h"
 #include "scene/RunScene.h"
 
@@ -73,22 +74,47 @@ void read_box_solver(Scene& s, BoxRunSpec& r)
                       == "rigid_lid"
                   ? SurfaceCondition::rigid_lid
                   : SurfaceCondition::traction_free;
-  s.choice("regularization.law", "papanastasiou", {"papanastasiou"});
-  f.regularization_parameter
-      = s.number("regularization.m", 1e3, Range{0.0, 1e10, false, true, "s"});
-  f.strain_rate_floor = s.number("regularization.strain_rate_floor", f.strain_rate_floor,
-                                 Range::between(0, 1, "1/s"));
-  // 3D has the regularised Newton method only (issue 38 lists ALG2 and
-  // the interior point as to do).
-  s.choice("solver.method", "newton", {"newton"});
-  f.max_iterations
-      = int(s.integer("solver.newton_max_iterations", f.max_iterations, Range::between(1, 1000)));
-  f.rtol = s.number("solver.newton_rtol", f.rtol, Range{0.0, 0.1, false, true, ""});
-  f.stage_rtol = s.number("solver.stage_rtol", f.stage_rtol, Range{0.0, 0.5, false, true, ""});
-  f.continuation_start
-      = s.number("solver.continuation_start", f.continuation_start, Range::positive(""));
-  f.continuation_factor = s.number("solver.continuation_factor", f.continuation_factor,
-                                   Range{1.0, 1e6, false, true, ""});
+  // 3D has the regularised Newton method and ALG2; each refuses the
+  // other's keys (they would be ignored).
+  if (s.has("solver.method") and s.text("solver.method", std::nullopt) == "interior_point")
+    s.fail("solver.method", "\"interior_point\" is not available in 3D yet; use \"newton\" "
+                            "(regularised) or \"augmented_lagrangian\" (exact yield, ALG2)");
+  f.method = s.choice("solver.method", "newton", {"newton", "augmented_lagrangian"}) == "newton"
+                 ? FlowMethod::regularized_newton
+                 : FlowMethod::augmented_lagrangian;
+  if (f.method == FlowMethod::augmented_lagrangian)
+  {
+    for (const char* key : {"regularization.law", "regularization.m",
+                            "regularization.strain_rate_floor", "solver.newton_max_iterations",
+                            "solver.newton_rtol", "solver.stage_rtol", "solver.continuation_start",
+                            "solver.continuation_factor"})
+      if (s.has(key))
+        s.fail(key, "is a parameter of the regularised Newton method, but solver.method = "
+                    "\"augmented_lagrangian\" solves the exact yield stress (it would be "
+                    "ignored): remove it, or set solver.method = \"newton\"");
+    f.augmented = read_augmented_lagrangian(s);
+  }
+  else
+  {
+    if (s.has("augmented_lagrangian"))
+      s.fail("augmented_lagrangian", "holds parameters of solver.method = "
+                                     "\"augmented_lagrangian\", but this scene solves with "
+                                     "\"newton\" (they would be ignored): remove the table, or "
+                                     "set solver.method = \"augmented_lagrangian\"");
+    s.choice("regularization.law", "papanastasiou", {"papanastasiou"});
+    f.regularization_parameter
+        = s.number("regularization.m", 1e3, Range{0.0, 1e10, false, true, "s"});
+    f.strain_rate_floor = s.number("regularization.strain_rate_floor", f.strain_rate_floor,
+                                   Range::between(0, 1, "1/s"));
+    f.max_iterations = int(
+        s.integer("solver.newton_max_iterations", f.max_iterations, Range::between(1, 1000)));
+    f.rtol = s.number("solver.newton_rtol", f.rtol, Range{0.0, 0.1, false, true, ""});
+    f.stage_rtol = s.number("solver.stage_rtol", f.stage_rtol, Range{0.0, 0.5, false, true, ""});
+    f.continuation_start
+        = s.number("solver.continuation_start", f.continuation_start, Range::positive(""));
+    f.continuation_factor = s.number("solver.continuation_factor", f.continuation_factor,
+                                     Range{1.0, 1e6, false, true, ""});
+  }
   f.warm_start = s.flag("solver.warm_start", f.warm_start);
   const std::string linear = s.choice("solver.linear", "auto", {"auto", "direct", "iterative"});
   r.linear_auto = linear == "auto";

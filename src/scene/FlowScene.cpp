@@ -142,29 +142,6 @@ RegularizedNewtonParameters read_regularized_newton(Scene& s)
   return p;
 }
 
-/// [augmented_lagrangian] (read for every method, as before the interior
-/// point had keys of its own: resolved scenes of any method list them).
-AugmentedLagrangianParameters read_augmented_lagrangian(Scene& s)
-{
-  AugmentedLagrangianParameters a;
-  a.augmentation = s.number("augmented_lagrangian.augmentation", a.augmentation,
-                            Range{0.0, 1e15, true, true, "Pa s"});
-  a.augmentation_factor = s.number("augmented_lagrangian.augmentation_factor",
-                                   a.augmentation_factor, Range::between(1e-4, 1e4));
-  a.reference_shear_rate = s.number("augmented_lagrangian.reference_shear_rate",
-                                    a.reference_shear_rate, Range::between(1e-9, 1e6, "1/s"));
-  a.max_iterations = int(s.integer("augmented_lagrangian.max_iterations",
-                                   a.max_iterations, Range::between(1, 1000000)));
-  a.tolerance = s.number("augmented_lagrangian.tolerance", a.tolerance,
-                         Range::between(1e-12, 0.5));
-  a.force_tolerance = s.number("augmented_lagrangian.force_tolerance",
-                               a.force_tolerance, Range::between(1e-14, 0.5));
-  a.window = int(s.integer("augmented_lagrangian.window", a.window,
-                           Range::between(1, 10000)));
-  a.accelerate = s.flag("augmented_lagrangian.accelerate", a.accelerate);
-  return a;
-}
-
 /// The [interior_point] keys, refused for another method (it would ignore
 /// them).
 constexpr std::array interior_point_keys
@@ -211,6 +188,29 @@ FlowMethod read_method(Scene& s)
   return std::ranges::find(flow_methods(), key, &FlowMethodTraits::key)->method;
 }
 } // namespace
+
+/// [augmented_lagrangian] (read for every method, as before the interior
+/// point had keys of its own: resolved scenes of any method list them).
+AugmentedLagrangianParameters read_augmented_lagrangian(Scene& s)
+{
+  AugmentedLagrangianParameters a;
+  a.augmentation = s.number("augmented_lagrangian.augmentation", a.augmentation,
+                            Range{0.0, 1e15, true, true, "Pa s"});
+  a.augmentation_factor = s.number("augmented_lagrangian.augmentation_factor",
+                                   a.augmentation_factor, Range::between(1e-4, 1e4));
+  a.reference_shear_rate = s.number("augmented_lagrangian.reference_shear_rate",
+                                    a.reference_shear_rate, Range::between(1e-9, 1e6, "1/s"));
+  a.max_iterations = int(s.integer("augmented_lagrangian.max_iterations",
+                                   a.max_iterations, Range::between(1, 1000000)));
+  a.tolerance = s.number("augmented_lagrangian.tolerance", a.tolerance,
+                         Range::between(1e-12, 0.5));
+  a.force_tolerance = s.number("augmented_lagrangian.force_tolerance",
+                               a.force_tolerance, Range::between(1e-14, 0.5));
+  a.window = int(s.integer("augmented_lagrangian.window", a.window,
+                           Range::between(1, 10000)));
+  a.accelerate = s.flag("augmented_lagrangian.accelerate", a.accelerate);
+  return a;
+}
 
 FlowParameters read_flow_parameters(Scene& s)
 {

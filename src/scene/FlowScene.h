@@ -41,6 +41,9 @@ DomainSpec read_domain(Scene& scene);
 /// keys are refused unless solver.method = "interior_point").
 FlowParameters read_flow_parameters(Scene& scene);
 
+/// @brief Read [augmented_lagrangian] (ALG2's r, tolerances, limits).
+AugmentedLagrangianParameters read_augmented_lagrangian(Scene& scene);
+
 /// @brief Refuse a solver.lu_package that cannot factorise a flow on
 /// `ranks` MPI ranks ("umfpack" and "klu", SuiteSparse's, run on one rank
 /// only), naming the scene `file`, the key, the value and what works.
