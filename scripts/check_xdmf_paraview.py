@@ -22,7 +22,12 @@ the nodal values are written by liquepipe itself, so this also checks their
 node order). A pipeline folder: beam.xdmf has one dataset per output
 time whose w equals profile.csv's at the beam's nodes (to 1e-6 of the largest
 |w|: ParaView may hold the data in single precision), and each
-section_NNN folder passes the `run` checks. Exit code 1 on any mismatch.
+section_NNN folder passes the `run` checks. A 3D (box) run folder: one
+dataset of summary.toml's number of tetrahedra per output time, velocity,
+pressure, viscosity and yield_stress finite on it, and the velocity at
+every node on the pipe's surface (at radius D/2 from its axis) equal to
+forces.csv's (U_x, U_y, 0) to 1e-5 of the largest pipe speed. Exit code 1
+on any mismatch.
 """
 import csv
 import os
@@ -145,10 +150,67 @@ def check_pipeline(d):
     return 1 if problems else 0
 
 
+BOX_FIELDS = ["velocity", "pressure", "viscosity", "yield_stress"]
+
+
+def check_box(d):
+    """A 3D run: the tetrahedra, the fields, no slip on the pipe."""
+    summary = tomllib.load(open(os.path.join(d, "summary.toml"), "rb"))
+    domain = tomllib.load(open(os.path.join(d, "scene.toml"), "rb"))["domain"]
+    xc, yc, radius = domain["pipe_x"], domain["pipe_y"], domain["pipe_diameter"] / 2
+    rows = list(csv.DictReader(open(os.path.join(d, "forces.csv"))))
+    v_of_t = {float(r["t"]): (float(r["U_x"]), float(r["U_y"])) for r in rows}
+    v_max = max([max(abs(v[0]), abs(v[1])) for v in v_of_t.values()] + [0.0])
+    xdmf = os.path.join(d, "fields.xdmf")
+    fields = listed_fields(xdmf)
+    reader = Xdmf3ReaderS(FileName=[xdmf])
+    times = time_steps(reader)
+    problems, worst_slip = 0, 0.0
+    missing = [f for f in BOX_FIELDS if f not in fields]
+    if missing:
+        print(f"FAIL: fields.xdmf does not list {missing}")
+        problems += 1
+    for t in times:
+        pieces, bad = step_datasets(reader, t, fields)
+        t_csv = min(v_of_t, key=lambda s: abs(s - t))
+        U = v_of_t[t_csv]
+        on_pipe = 0
+        if pieces:
+            data = pieces[0]
+            velocity = data.GetPointData().GetArray("velocity")
+            pts = data.GetPoints()
+            for i in range(pts.GetNumberOfPoints() if velocity else 0):
+                p = pts.GetPoint(i)
+                if abs(((p[0] - xc) ** 2 + (p[1] - yc) ** 2) ** 0.5 - radius) < 1e-5 * radius:
+                    on_pipe += 1
+                    u = velocity.GetTuple(i)
+                    slip = max(abs(u[0] - U[0]), abs(u[1] - U[1]), abs(u[2]))
+                    worst_slip = max(worst_slip, slip / max(v_max, 1e-300))
+            if data.GetNumberOfCells() != summary["cells"]:
+                bad.append(f"{data.GetNumberOfCells()} cells, summary.toml: {summary['cells']}")
+            if on_pipe == 0:
+                bad.append("no node on the pipe's surface")
+        ok = len(pieces) == 1 and not bad and abs(t_csv - t) < 1e-6 * max(1.0, t)
+        problems += not ok
+        print(f"{'ok  ' if ok else 'FAIL'} t = {t:.6g} s: {len(pieces)} dataset(s), "
+              f"{pieces[0].GetNumberOfCells() if pieces else 0} cells, {on_pipe} nodes on the "
+              f"pipe, fields {', '.join(fields)}" + (f"; {bad}" if bad else ""))
+    if v_max > 0 and not worst_slip <= 1e-5:
+        print(f"FAIL: the velocity on the pipe differs from forces.csv's by {worst_slip:.2e} "
+              "of the largest pipe speed (tolerance 1e-5)")
+        problems += 1
+    print(f"3D: {len(times)} time step(s), {problems} problem(s); velocity on the pipe = "
+          f"forces.csv's to {worst_slip:.2e} of the largest pipe speed {v_max:.3e} m/s")
+    return 1 if problems else 0
+
+
 def main():
     d = sys.argv[1]
     if os.path.exists(os.path.join(d, "pipeline.toml")):
         return check_pipeline(d)
+    summary = os.path.join(d, "summary.toml")
+    if os.path.exists(summary) and tomllib.load(open(summary, "rb")).get("dimension") == 3:
+        return check_box(d)
     return check_run(d)
 
 

@@ -409,8 +409,12 @@ if(PVPYTHON AND XVFB_RUN)
   add_test(NAME pipeline.paraview
     COMMAND sh -c "rm -rf pv_pipeline && ${MPIRUN} $<TARGET_FILE:liquepipe> pipeline ${CMAKE_CURRENT_SOURCE_DIR}/scenes/pipeline_mpi.toml --out pv_pipeline --quiet && test -s pv_pipeline/pipeline_profiles.png && test -s pv_pipeline/pipeline_stations.png && ${PV_CHECK} pv_pipeline"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  # A 3D run (the plane-strain slab, 5 output times) on 2 ranks.
+  add_test(NAME flow3d.paraview
+    COMMAND sh -c "rm -rf pv_box && ${MPIRUN} $<TARGET_FILE:liquepipe> run ${PROJECT_SOURCE_DIR}/demos/three_d/plane_strain_check.toml --out pv_box --quiet --no-plots && ${PV_CHECK} pv_box"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(flotation.paraview flotation.paraview_mpi drag.paraview
-    consolidation.paraview plane.paraview pipeline.paraview
+    consolidation.paraview plane.paraview pipeline.paraview flow3d.paraview
     PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
 # A flow solve that cannot converge: retried with smaller steps, then reported

@@ -119,7 +119,11 @@ void BoxRun::set_up()
   _cells = cells.size_global();
   if (_spec.linear_auto)
     _spec.flow.linear.method
-        = _cells < io::auto_direct_cells ? LinearMethod::direct : LinearMethod::iterative;
+        = _cells < (_spec.flow.method == FlowMethod::augmented_lagrangian
+                        ? io::auto_direct_cells_alg2
+                        : io::auto_direct_cells)
+              ? LinearMethod::direct
+              : LinearMethod::iterative;
   _flow = make_box_flow(domain, _spec.flow);
   logger()->info("mesh: {} tetrahedra, {} unknowns ({:.1f} s); linear solver: {}{}", _cells,
                  _flow->num_dofs(), seconds_since(t0), to_string(_spec.flow.linear.method),

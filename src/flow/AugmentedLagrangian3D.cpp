@@ -366,7 +366,12 @@ Flow3DStats AugmentedLagrangian3D::iterate()
     if (!std::isfinite(mismatch) or !std::isfinite(R[0]) or !std::isfinite(R[1]))
       throw std::runtime_error("3D flow (ALG2): the iterate is not finite after "
                                + std::to_string(k) + " iterations");
-    if (settled and mismatch <= a.tolerance * gamma_ref and gap <= a.force_tolerance)
+    // A pipe at rest does no work: the balance reads dissipation = power
+    // of gravity, both zero for the soil at rest up to the linear solver's
+    // round-off (an iterative solve leaves ~1e-8 W on the Towhata box),
+    // so it is no criterion there.
+    if (settled and mismatch <= a.tolerance * gamma_ref
+        and (gap <= a.force_tolerance or !(U > 0)))
     {
       stats.converged = _solved = true;
       break;

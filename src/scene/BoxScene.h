@@ -21,8 +21,9 @@ struct BoxRunSpec
 {
   meshing::BoxGeometry geometry;
   Flow3DParameters flow;
-  /// solver.linear = "auto": direct below auto_direct_cells cells, iterative
-  /// above (resolved once the mesh is built).
+  /// solver.linear = "auto": direct below auto_direct_cells cells
+  /// (auto_direct_cells_alg2 for ALG2), iterative above (resolved once the
+  /// mesh is built).
   bool linear_auto = true;
   EnhancedBinghamParameters rheology;
   /// consolidation.enabled: p'(depth, t) of the column (Eqs. 10-14)
@@ -43,6 +44,11 @@ struct BoxRunSpec
 /// (measured on the finite pipe at Bi = 10: MUMPS and FGMRES+GAMG within 15 %
 /// at 28-48 k unknowns, about 7 k cells; README, demos/three_d).
 constexpr double auto_direct_cells = 5000;
+/// The same for ALG2, whose Stokes operator is factorised once per solve
+/// and back-substituted at every iteration: direct is far ahead there
+/// (towhata_3d, 25.6 k cells, 118 k unknowns: README, demos/three_d) and is
+/// kept up to about 280 k unknowns, where MUMPS's factors reach some 6 GB.
+constexpr double auto_direct_cells_alg2 = 60000;
 
 /// @brief True if the scene file's [domain] has kind = "box" (the file is
 /// parsed only for that; errors are left to the full reading).
