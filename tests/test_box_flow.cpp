@@ -81,6 +81,7 @@ struct Result3D
   std::int64_t unknowns;
   Flow3DStats stats;
   std::vector<ForceSlice> profile;
+  double rigid = -1; ///< ALG2: the fraction of strain points with d = 0 exactly
 };
 
 Result3D drag_3d(const meshing::BoxGeometry& g, double bingham, EndWalls walls,
@@ -105,6 +106,8 @@ Result3D drag_3d(const meshing::BoxGeometry& g, double bingham, EndWalls walls,
   r.per_metre = r.drag / g.pipe_length;
   r.unknowns = flow->num_dofs();
   r.profile = flow->force_profile(6);
+  if (const auto* alg2 = dynamic_cast<const AugmentedLagrangian3D*>(flow.get()))
+    r.rigid = alg2->rigid_fraction();
   const double seconds
       = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("3D box %g x %g x %g, pipe %g m%s%s, %d edges, Bi = %g, %s: %lld unknowns, drag "
@@ -152,9 +155,15 @@ TEST_CASE("Plane-strain limit by ALG2 (exact yield): the slab gives the 2D drag 
     const double F2 = drag_2d(24, bingham, FlowMethod::augmented_lagrangian);
     const Result3D r = drag_3d(slab(24, 0.004), bingham, EndWalls::slip, {},
                                SurfaceCondition::traction_free, FlowMethod::augmented_lagrangian);
-    std::printf("plane-strain limit by ALG2, Bi = %g: 3D/2D - 1 = %+.3e\n", bingham,
-                r.per_metre / F2 - 1);
+    std::printf("plane-strain limit by ALG2, Bi = %g: 3D/2D - 1 = %+.3e, rigid fraction %.3f\n",
+                bingham, r.per_metre / F2 - 1, r.rigid);
     CHECK(std::abs(r.per_metre / F2 - 1) < 0.005);
+    // Exact yield: no plug without a yield stress, true plugs (d = 0
+    // exactly) at Bi = 100.
+    if (bingham == 0)
+      CHECK(r.rigid == 0);
+    else
+      CHECK(r.rigid > 0.05);
   }
 }
 
