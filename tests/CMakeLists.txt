@@ -870,12 +870,13 @@ add_test(NAME flow3d.box_plane_strain_alg2 COMMAND test_box_flow "[plane_strain_
 add_test(NAME flow3d.box_alg2_iterative COMMAND test_box_flow "[alg2_iterative]")
 add_test(NAME flow3d.box_alg2_iterations COMMAND test_box_flow "[alg2_iterations]")
 add_test(NAME flow3d.box_iterative_full COMMAND test_box_flow "[iterative_full]")
+add_test(NAME flow3d.box_alg2_iterative_full COMMAND test_box_flow "[alg2_iterative_full]")
 add_test(NAME flow3d.box_iterations_full COMMAND test_box_flow "[iterations_full]")
 set_tests_properties(flow3d.sphere_shell_iterative flow3d.sphere_shell_iterations
   flow3d.box_plane_strain flow3d.box_iterative flow3d.box_iterations flow3d.box_bad_input
   flow3d.box_fallback flow3d.box_plane_strain_alg2 flow3d.box_alg2_iterative
   flow3d.box_alg2_iterations
-  flow3d.box_mpi flow3d.box_iterative_full flow3d.box_iterations_full
+  flow3d.box_mpi flow3d.box_iterative_full flow3d.box_alg2_iterative_full flow3d.box_iterations_full
   PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 # The 3D scenes as a user runs them: the plane-strain slab against the 2D
 # Towhata scene, and refused 3D input.
@@ -910,6 +911,7 @@ tier(flow3d.box_bad_input 1 unit)
 tier(flow3d.box_fallback 5 physics)
 tier(flow3d.box_mpi 40 mpi)
 tier(flow3d.box_iterative_full 400 full)
+tier(flow3d.box_alg2_iterative_full 900 full)
 tier(flow3d.box_iterations_full 900 full)
 tier(exact.plastic_limit_full 700 full)
 tier(interior.iterations_full 600 full)

@@ -294,6 +294,12 @@ TEST_CASE("Finite pipe by ALG2: the iterative solve equals the direct one", "[bo
                                 FlowMethod::augmented_lagrangian);
 }
 
+TEST_CASE("Finite pipe by ALG2: the iterative solve equals the direct one at Bi = 100",
+          "[box][alg2_iterative_full]")
+{
+  check_iterative_equals_direct(small_finite_pipe(10), {100.0}, FlowMethod::augmented_lagrangian);
+}
+
 TEST_CASE("Finite pipe by ALG2: Krylov iterations per Stokes solve flat over three refinements",
           "[box][alg2_iterations]")
 {
