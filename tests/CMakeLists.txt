@@ -869,13 +869,14 @@ add_test(NAME flow3d.box_mpi COMMAND sh -c "${MPIRUN} $<TARGET_FILE:test_box_flo
 add_test(NAME flow3d.box_plane_strain_alg2 COMMAND test_box_flow "[plane_strain_alg2]")
 add_test(NAME flow3d.box_alg2_iterative COMMAND test_box_flow "[alg2_iterative]")
 add_test(NAME flow3d.box_alg2_iterations COMMAND test_box_flow "[alg2_iterations]")
+add_test(NAME flow3d.box_symmetry COMMAND test_box_flow "[symmetry]")
 add_test(NAME flow3d.box_iterative_full COMMAND test_box_flow "[iterative_full]")
 add_test(NAME flow3d.box_alg2_iterative_full COMMAND test_box_flow "[alg2_iterative_full]")
 add_test(NAME flow3d.box_iterations_full COMMAND test_box_flow "[iterations_full]")
 set_tests_properties(flow3d.sphere_shell_iterative flow3d.sphere_shell_iterations
   flow3d.box_plane_strain flow3d.box_iterative flow3d.box_iterations flow3d.box_bad_input
   flow3d.box_fallback flow3d.box_plane_strain_alg2 flow3d.box_alg2_iterative
-  flow3d.box_alg2_iterations
+  flow3d.box_alg2_iterations flow3d.box_symmetry
   flow3d.box_mpi flow3d.box_iterative_full flow3d.box_alg2_iterative_full flow3d.box_iterations_full
   PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 # The 3D scenes as a user runs them: the plane-strain slab against the 2D
@@ -902,6 +903,7 @@ tier(flow3d.plane_strain_scene_alg2 9 physics)
 tier(flow3d.box_plane_strain_alg2 12 physics)
 tier(flow3d.box_alg2_iterative 75 physics)
 tier(flow3d.box_alg2_iterations 75 physics)
+tier(flow3d.box_symmetry 40 physics)
 tier(flow3d.sphere_shell_iterative 6 physics)
 tier(flow3d.sphere_shell_iterations 7 physics)
 tier(flow3d.box_plane_strain 12 physics)

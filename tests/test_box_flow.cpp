@@ -332,6 +332,57 @@ TEST_CASE("Finite pipe by ALG2: Krylov iterations per Stokes solve flat over thr
   CHECK(*low > 0.7 * mean);
 }
 
+TEST_CASE("Symmetry planes: the half and the quarter model give the whole pipe's force",
+          "[box][symmetry]")
+{
+  // The finite pipe moved vertically (both planes hold for vertical
+  // motion), modelled whole, as the half z >= 0 and as the quarter z >= 0,
+  // x >= pipe_x; the force is multiplied back. The meshes differ (each is
+  // meshed on its own part), so the forces agree to the discretisation,
+  // not to round-off. Newton and ALG2 at Bi = 10.
+  auto force = [](bool half_length, bool half_width, FlowMethod method)
+  {
+    meshing::BoxGeometry g = small_finite_pipe(10);
+    if (std::getenv("N"))
+      g = small_finite_pipe(std::stoi(std::getenv("N")));
+    g.half_length = half_length; // length and pipe_length are the whole box's and pipe's
+    g.half_width = half_width;
+    Flow3DParameters p;
+    p.method = method;
+    p.density = 0;
+    p.regularization_parameter = m;
+    auto flow = make_box_flow(meshing::build_box(MPI_COMM_WORLD, g), p);
+    flow->set_uniform_rheology(eta, yield_stress(10));
+    flow->set_pipe_velocity({0, speed});
+    REQUIRE(flow->solve().converged);
+    const auto F = flow->pipe_force();
+    std::printf("vertical motion, %s, %s%s: %lld unknowns, F = (%.3e, %.6g) N\n",
+                std::string(flow_method_traits(method).key).c_str(),
+                half_length ? "half length" : "whole length", half_width ? ", half width" : "",
+                static_cast<long long>(flow->num_dofs()), F[0], F[1]);
+    return F;
+  };
+  //
+  // Measured (Newton; half and quarter against whole): -0.44 % and -1.44 %
+  // on this mesh, +0.07 % and -0.67 % on a finer one (N=14 FAR=0.025,
+  // 41 k unknowns whole), whose force is itself 4.3 % lower: the gaps are
+  // the meshes' discretisation error and shrink with it. A wrong mirror
+  // factor or a symmetry plane holding the wrong component would be off by
+  // tens of per cent. The half model's F_x (zero for the whole pipe) is
+  // mesh noise, 0.24 % of F_y; the quarter model's is zero by its mirror.
+  const auto newton = FlowMethod::regularized_newton;
+  const auto whole = force(false, false, newton), half = force(true, false, newton),
+             quarter = force(true, true, newton);
+  for (const auto& F : {half, quarter})
+    CHECK(std::abs(F[1] / whole[1] - 1) < 0.02);
+  CHECK(std::abs(half[0]) < 0.01 * std::abs(half[1]));
+  CHECK(quarter[0] == 0);
+  const auto alg2 = FlowMethod::augmented_lagrangian;
+  const auto alg2_half = force(true, false, alg2), alg2_quarter = force(true, true, alg2);
+  CHECK(std::abs(alg2_quarter[1] / alg2_half[1] - 1) < 0.02);
+  CHECK(alg2_quarter[0] == 0);
+}
+
 TEST_CASE("Finite pipe: two ranks give the serial result", "[box][mpi]")
 {
   // Every rank solves the whole problem alone (MPI_COMM_SELF), then all

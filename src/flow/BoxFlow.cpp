@@ -315,7 +315,11 @@ double BoxFlow::mirror_factor() const
 std::array<double, 2> BoxFlow::pipe_force() const
 {
   auto f = reaction_on(_pipe_dofs);
-  return {f[0] * mirror_factor(), f[1] * mirror_factor()};
+  // The mirror image across the vertical plane x = pipe_x carries the
+  // opposite lateral force: the whole pipe's F_x is zero (the modelled
+  // half's is not).
+  const double lateral = _domain.geometry.half_width ? 0.0 : f[0] * mirror_factor();
+  return {lateral, f[1] * mirror_factor()};
 }
 
 std::vector<ForceSlice> BoxFlow::force_profile(int slices) const
@@ -339,7 +343,7 @@ std::vector<ForceSlice> BoxFlow::force_profile(int slices) const
     auto f = reaction_on(dofs);
     // Only the mirror across the vertical plane adds to a slice.
     const double mirror = _domain.geometry.half_width ? 2.0 : 1.0;
-    out.push_back({a, b, {f[0] * mirror, f[1] * mirror}});
+    out.push_back({a, b, {_domain.geometry.half_width ? 0.0 : f[0], f[1] * mirror}});
   }
   return out;
 }
