@@ -1,4 +1,5 @@
 #include "flow/AugmentedLagrangian.h"
+#include "flow/FastAdmm.h"
 #include "flow/StrainPoints.h"
 
 #include "common/Log.h"
@@ -366,34 +367,8 @@ double AugmentedLagrangian::extrapolate(double combined, double& alpha, double& 
                                         std::vector<T>& d_hat, std::vector<T>& l_hat,
                                         std::vector<T>& d_new, std::vector<T>& l_new)
 {
-  const auto& a = _p.augmented;
-  const std::size_t n = _d.size();
-  double beta = 0;
-  if (a.accelerate and combined < 0.999 * c_prev)
-  {
-    const double alpha_next = 0.5 * (1 + std::sqrt(1 + 4 * alpha * alpha));
-    beta = (alpha - 1) / alpha_next;
-    alpha = alpha_next;
-    c_prev = combined;
-  }
-  else
-  {
-    alpha = 1;
-    c_prev = a.accelerate ? c_prev / 0.999 : combined;
-  }
-  // The (d, lam) of this Stokes step: the iterate's force is its reaction.
-  _d_step.swap(d_hat);
-  _lam_step.swap(l_hat);
-  d_hat.resize(n);
-  l_hat.resize(n);
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    d_hat[i] = d_new[i] + beta * (d_new[i] - _d[i]);
-    l_hat[i] = l_new[i] + beta * (l_new[i] - _lam[i]);
-  }
-  _d.swap(d_new);
-  _lam.swap(l_new);
-  return beta;
+  return fast_admm_extrapolate(_p.augmented.accelerate, combined, alpha, c_prev,
+                               {_d, _lam, _d_step, _lam_step, d_hat, l_hat, d_new, l_new});
 }
 
 FlowSolveStats AugmentedLagrangian::iterate(const std::optional<PipeVelocityLaw>& law)

@@ -3,6 +3,7 @@
 
 #include "common/Log.h"
 #include "common/fem_names.h"
+#include "flow/FastAdmm.h"
 #include "flow/StrainPoints.h"
 
 #include <augmented_lagrangian3d.h>
@@ -195,39 +196,6 @@ std::pair<double, double> AugmentedLagrangian3D::project(const std::vector<doubl
   return {mismatch, combined};
 }
 
-/// Fast ADMM with restart (Goldstein et al. 2014), as AugmentedLagrangian:
-/// the next (d_hat, lam_hat) extrapolated while the combined residual falls.
-double AugmentedLagrangian3D::extrapolate(double combined, double& alpha, double& c_prev,
-                                          std::vector<double>& d_hat, std::vector<double>& l_hat,
-                                          std::vector<double>& d_new, std::vector<double>& l_new)
-{
-  double beta = 0;
-  if (_p.augmented.accelerate and combined < 0.999 * c_prev)
-  {
-    const double alpha_next = 0.5 * (1 + std::sqrt(1 + 4 * alpha * alpha));
-    beta = (alpha - 1) / alpha_next;
-    alpha = alpha_next;
-    c_prev = combined;
-  }
-  else
-  {
-    alpha = 1;
-    c_prev = _p.augmented.accelerate ? c_prev / 0.999 : combined;
-  }
-  _d_step.swap(d_hat);
-  _lam_step.swap(l_hat);
-  d_hat.resize(_d.size());
-  l_hat.resize(_d.size());
-  for (std::size_t i = 0; i < _d.size(); ++i)
-  {
-    d_hat[i] = d_new[i] + beta * (d_new[i] - _d[i]);
-    l_hat[i] = l_new[i] + beta * (l_new[i] - _lam[i]);
-  }
-  _d.swap(d_new);
-  _lam.swap(l_new);
-  return beta;
-}
-
 /// |dissipation - (power of the pipe + power of gravity)| / dissipation of
 /// the modelled part (floored): zero at the solution only.
 double AugmentedLagrangian3D::work_gap(const std::array<double, 2>& R, double floor)
@@ -341,7 +309,9 @@ Flow3DStats AugmentedLagrangian3D::iterate()
     auto [local_mismatch, combined] = project(E, l_hat, d_hat, d_new, l_new);
     MPI_Allreduce(&local_mismatch, &mismatch, 1, MPI_DOUBLE, MPI_MAX, _domain.mesh->comm());
     combined = sum_all(combined);
-    const double beta = extrapolate(combined, alpha, c_prev, d_hat, l_hat, d_new, l_new);
+    const double beta = fast_admm_extrapolate(
+        a.accelerate, combined, alpha, c_prev,
+        {_d, _lam, _d_step, _lam_step, d_hat, l_hat, d_new, l_new});
     stats.newton_iterations = k;
     history.push_back(R);
     if (int(history.size()) > a.window + 1)

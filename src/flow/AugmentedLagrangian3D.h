@@ -55,9 +55,6 @@ private:
   std::pair<double, double> project(const std::vector<double>& E, const std::vector<double>& l_hat,
                                     const std::vector<double>& d_hat, std::vector<double>& d_new,
                                     std::vector<double>& l_new) const;
-  double extrapolate(double combined, double& alpha, double& c_prev, std::vector<double>& d_hat,
-                     std::vector<double>& l_hat, std::vector<double>& d_new,
-                     std::vector<double>& l_new);
   double residual(dolfinx::fem::Function<double>& b);
   double work_gap(const std::array<double, 2>& R_modelled, double floor);
 
